@@ -1,0 +1,126 @@
+# Floating-filament self-folding pipeline.
+#   make          build the commands into bin/
+#   make test     install what is missing, build, run every test
+#   make asan     the test suite under AddressSanitizer and UBSan
+#   make sweep    the default sweep (configs/grid.json) into runs/
+#   make bench    benchmarks (long; figures go in docs/)
+#   make figures  PNG figures into figures/
+#
+# Layout: each folder's sources form one library (solver -> libfil, analysis ->
+# libcat, sweep -> libsweep); the command of a folder is <command>.c plus its
+# cli_*.c files. tests/test_*.c are Check suites gathered into one runner.
+
+BUILD   ?= build
+BIN     ?= bin
+NPROC   := $(shell nproc 2>/dev/null || echo 1)
+
+PKGS    := gsl lapacke jansson hdf5
+CC      := gcc
+MPICC   := mpicc
+OPT     ?= -O2 -march=native
+CFLAGS  ?= $(OPT) -g
+CFLAGS  += -std=c11 -D_POSIX_C_SOURCE=200809L -Wall -Wextra -Werror -Wshadow \
+           -Isolver -Ianalysis -Isweep
+DEPS_OK := $(BUILD)/.deps-ok
+PKG_CFLAGS = $(shell pkg-config --cflags $(PKGS))
+PKG_LIBS   = $(shell pkg-config --libs $(PKGS)) -lm
+CHECK_CFLAGS = $(shell pkg-config --cflags check)
+CHECK_LIBS   = $(shell pkg-config --libs check)
+VERSION := $(shell git describe --always --dirty 2>/dev/null || echo unknown)
+
+SOLVER_CLI   := solver/filament.c $(wildcard solver/cli_*.c)
+SOLVER_LIB   := $(filter-out $(SOLVER_CLI),$(wildcard solver/*.c))
+ANALYSIS_CLI := $(wildcard analysis/catalogue.c analysis/cli_*.c)
+ANALYSIS_LIB := $(filter-out $(ANALYSIS_CLI),$(wildcard analysis/*.c))
+SWEEP_CLI    := $(wildcard sweep/sweep.c sweep/cli_*.c)
+SWEEP_LIB    := $(filter-out $(SWEEP_CLI),$(wildcard sweep/*.c))
+TEST_SRC     := $(wildcard tests/test_*.c)
+BENCH_SRC    := $(wildcard bench/bench_*.c)
+BENCHES      := $(patsubst bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
+
+obj = $(patsubst %.c,$(BUILD)/%.o,$(1))
+LIBFIL   := $(BUILD)/libfil.a
+LIBCAT   := $(BUILD)/libcat.a
+LIBSWEEP := $(BUILD)/libsweep.a
+LIBS_ALL := $(LIBCAT) $(LIBFIL)
+
+PROGRAMS := $(BIN)/filament $(if $(ANALYSIS_CLI),$(BIN)/catalogue) $(if $(SWEEP_CLI),$(BIN)/sweep)
+TEST_RUNNER := $(BUILD)/tests/run_tests
+
+.PHONY: all deps test asan sweep bench figures tradeoff clean
+all: $(PROGRAMS)
+
+deps: $(DEPS_OK)
+$(DEPS_OK): tools/install-deps
+	@tools/install-deps
+	@mkdir -p $(@D) && touch $@
+
+$(BUILD)/%.o: %.c | $(DEPS_OK)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(PKG_CFLAGS) -DFIL_VERSION='"$(VERSION)"' -MMD -MP -c $< -o $@
+
+$(BUILD)/sweep/%.o: sweep/%.c | $(DEPS_OK)
+	@mkdir -p $(@D)
+	$(MPICC) $(CFLAGS) $(PKG_CFLAGS) -DFIL_VERSION='"$(VERSION)"' -MMD -MP -c $< -o $@
+
+$(BUILD)/tests/%.o: tests/%.c $(BUILD)/tests/suites.h | $(DEPS_OK)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(PKG_CFLAGS) $(CHECK_CFLAGS) -I$(BUILD)/tests -MMD -MP -c $< -o $@
+
+$(LIBFIL): $(call obj,$(SOLVER_LIB))
+	@rm -f $@; ar rcs $@ $^
+$(LIBCAT): $(call obj,$(ANALYSIS_LIB))
+	@rm -f $@; ar rcs $@ $^
+$(LIBSWEEP): $(call obj,$(SWEEP_LIB))
+	@rm -f $@; ar rcs $@ $^
+
+$(BIN)/filament: $(call obj,$(SOLVER_CLI)) $(LIBFIL)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -o $@ $^ $(PKG_LIBS)
+$(BIN)/catalogue: $(call obj,$(ANALYSIS_CLI)) $(LIBS_ALL)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -o $@ $^ $(PKG_LIBS)
+$(BIN)/sweep: $(call obj,$(SWEEP_CLI)) $(LIBSWEEP) $(LIBS_ALL)
+	@mkdir -p $(@D)
+	$(MPICC) $(CFLAGS) -o $@ $^ $(PKG_LIBS)
+
+# The runner calls every `Suite *name_suite(void)` that a test file defines.
+$(BUILD)/tests/suites.h: $(TEST_SRC)
+	@mkdir -p $(@D)
+	@sed -n 's/^Suite \*\([a-z0-9_]*_suite\)(void).*/SUITE(\1)/p' $(TEST_SRC) > $@.tmp
+	@cmp -s $@.tmp $@ && rm $@.tmp || mv $@.tmp $@
+
+$(TEST_RUNNER): $(call obj,$(TEST_SRC) tests/run_tests.c tests/testutil.c) $(if $(SWEEP_LIB),$(LIBSWEEP)) $(LIBS_ALL)
+	$(CC) $(CFLAGS) -o $@ $^ $(PKG_LIBS) $(CHECK_LIBS)
+
+# Each bench/bench_NAME.c is one benchmark program; tools/bench runs them all.
+$(BUILD)/bench/%: $(BUILD)/bench/%.o $(LIBS_ALL)
+	$(CC) $(CFLAGS) -o $@ $^ $(PKG_LIBS)
+
+# Tests run the commands in $(BIN); FIL_TEST_FAST keeps the suite within minutes.
+MPI_ENV := OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+test: $(PROGRAMS) $(TEST_RUNNER)
+	$(MPI_ENV) FIL_BIN=$(abspath $(BIN)) CK_DEFAULT_TIMEOUT=900 $(TEST_RUNNER) $(SUITES)
+
+asan:
+	$(MAKE) BUILD=build-asan BIN=build-asan/bin \
+	    OPT="-O1 -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined" \
+	    test SUITES="$(ASAN_SUITES)"
+
+sweep: $(PROGRAMS)
+	@mkdir -p runs
+	$(MPI_ENV) mpirun -np $(NPROC) $(BIN)/sweep configs/grid.json
+
+bench: $(PROGRAMS) $(BENCHES)
+	BUILD=$(BUILD) BIN=$(BIN) tools/bench
+
+figures: $(PROGRAMS)
+	tools/figures
+
+tradeoff: $(PROGRAMS)
+	tools/tradeoff
+
+clean:
+	rm -rf $(BUILD) build-asan $(BIN)
+
+-include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

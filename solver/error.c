@@ -1,0 +1,22 @@
+#include "fil.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+
+#ifndef FIL_VERSION
+#define FIL_VERSION "unknown"
+#endif
+
+int fil_error_set(fil_error *err, int code, const char *fmt, ...)
+{
+    if (err) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(err->msg, sizeof err->msg, fmt, ap);
+        va_end(ap);
+        err->code = code;
+    }
+    return code;
+}
+
+const char *fil_version(void) { return FIL_VERSION; }

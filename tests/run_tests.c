@@ -1,0 +1,47 @@
+/* One Check runner for every suite: `run_tests [suite ...]` runs the named
+ * suites (all when none is named) and ends with Check's summary line. */
+#include <check.h>
+#include <stdio.h>
+#include <string.h>
+
+#define SUITE(name) Suite *name(void);
+#include "suites.h"
+#undef SUITE
+
+struct entry { const char *name; Suite *(*make)(void); };
+
+static const struct entry suites[] = {
+#define SUITE(name) {#name, name},
+#include "suites.h"
+#undef SUITE
+};
+
+static int wanted(const char *name, int argc, char **argv)
+{
+    if (argc < 2) return 1;
+    for (int i = 1; i < argc; i++) {
+        size_t n = strlen(argv[i]);
+        if (strncmp(name, argv[i], n) == 0 && strcmp(name + n, "_suite") == 0) return 1;
+        if (strcmp(name, argv[i]) == 0) return 1;
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    SRunner *runner = NULL;
+    size_t n = sizeof suites / sizeof suites[0];
+    for (size_t i = 0; i < n; i++) {
+        if (!wanted(suites[i].name, argc, argv)) continue;
+        if (!runner) runner = srunner_create(suites[i].make());
+        else srunner_add_suite(runner, suites[i].make());
+    }
+    if (!runner) {
+        fprintf(stderr, "run_tests: no suite matches the names given\n");
+        return 2;
+    }
+    srunner_run_all(runner, CK_NORMAL);
+    int failed = srunner_ntests_failed(runner);
+    srunner_free(runner);
+    return failed ? 1 : 0;
+}

@@ -1,0 +1,21 @@
+/* Shared test helpers: running the project's commands and reading their JSON. */
+#ifndef TESTUTIL_H
+#define TESTUTIL_H
+#include <jansson.h>
+
+/* Path of a command in the bin directory the Makefile names in FIL_BIN. */
+const char *tu_bin(const char *command);
+
+/* Runs `cmdline` with /bin/sh; returns its exit code (or -1) and, when `out`
+ * is not NULL, its stdout as a malloc'ed string; stderr goes to `err` likewise. */
+int tu_run(const char *cmdline, char **out, char **err);
+
+/* Parses `text` as one JSON value; fails the running test when it is not. */
+json_t *tu_json(const char *text);
+
+/* A fresh empty directory under TMPDIR, malloc'ed path. */
+char *tu_tmpdir(void);
+
+/* Writes `text` to `path`; fails the running test on error. */
+void tu_write(const char *path, const char *text);
+#endif
