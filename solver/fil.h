@@ -66,4 +66,133 @@ int fil_linear_omega_c(double force, double *omega_c, fil_error *err);
 /* Everything above for one (Omega, F), Omega >= 0, F >= 0. */
 int fil_linear_analyse(double omega, double force, fil_linear *out, fil_error *err);
 
+/* ------------------------------------------------------ scenes (scene.c) */
+
+#define FIL_MAX_PHASES 16
+#define FIL_PATH_MAX 1024
+
+/* Initial shapes; the filament lies along x, perturbed in y, unit length,
+ * parametrised by arc length. */
+enum fil_shape {
+    FIL_SHAPE_STRAIGHT,   /* y = 0 */
+    FIL_SHAPE_SINE,       /* y = A sin(n pi s + skew s) */
+    FIL_SHAPE_WAVENUMBER, /* y = A sin(k s): the growth-rate protocol's seed */
+    FIL_SHAPE_BEAM_MODE,  /* y = A phi_n(s), free-free beam eigenfunction n */
+    FIL_SHAPE_HAIRPIN,    /* two straight legs joined by a half circle */
+    FIL_SHAPE_FILE,       /* positions from a CSV (x,y per line) or a run file */
+};
+
+typedef struct fil_initial {
+    enum fil_shape shape;
+    int mode;          /* sine, beam_mode: n >= 1 */
+    double amplitude;  /* sine, wavenumber, beam_mode */
+    double skew;       /* sine: the paper's "+ 0.01 s" */
+    double k;          /* wavenumber */
+    double gap;        /* hairpin: distance between the legs (default 0.1) */
+    double fold;       /* hairpin: arc length of the middle of the bend (default 0.5) */
+    double noise;      /* amplitude of a random combination of sine modes 1..noise_modes */
+    int noise_modes;
+    char path[FIL_PATH_MAX]; /* file */
+} fil_initial;
+
+/* End force F(t), piecewise constant: F = force[i] for t_start[i] <= t < t_start[i+1].
+ * Symmetric pulling: F0 = -F e, F1 = F e, e the initial end-to-end direction. */
+typedef struct fil_force_schedule {
+    int n;
+    double t_start[FIL_MAX_PHASES];
+    double force[FIL_MAX_PHASES];
+} fil_force_schedule;
+
+double fil_force_at(const fil_force_schedule *f, double t);
+
+/* How s' outside [0,1] enters the primed integral (docs/model.md). */
+enum fil_kernel_domain {
+    FIL_KERNEL_TANGENT = 0, /* [-delta, 1+delta], filament continued along its end tangents */
+    FIL_KERNEL_UNIT = 1,    /* [0, 1] only */
+};
+
+typedef struct fil_scene {
+    double omega;               /* elastocapillary number Omega = gamma L^3 / B */
+    fil_force_schedule force;   /* end force F(t); default 0 */
+    double delta;               /* cut-off a/L; default 0.01 */
+    double epsilon;             /* contact radius; default delta */
+    double p;                   /* near-contact exponent; default 12 */
+    double beta;                /* arc-length penalty; default from the resolution */
+    enum fil_kernel_domain kernel_domain; /* default tangent */
+    fil_initial initial;
+    char preset[32];            /* resolution preset name, or "custom" */
+    int M;                      /* grid intervals: s_i = i/M */
+    double dt;                  /* time step */
+    double t_end;
+    double output_every;        /* snapshot interval in time; 0: first and last only */
+    long seed;                  /* random seed of the initial noise; default 0 */
+    double max_wall_s;          /* 0: no limit */
+    long max_steps;             /* 0: no limit */
+    int contact;                /* near-contact regularisation on (default 1) */
+    double equilibrium_tol;     /* stop when max |x_t| < tol (0: never); default 0 */
+} fil_scene;
+
+/* Fills the defaults of every optional field. */
+void fil_scene_defaults(fil_scene *scene);
+
+/* Parses a scene object (docs/scene.md). Unknown keys, wrong types and
+ * out-of-range values give FIL_EINVAL with the JSON path of the field in the
+ * message, e.g. "initial.mode: -1 is not >= 1". `json` is a json_t*. */
+int fil_scene_from_json(const void *json, fil_scene *scene, fil_error *err);
+int fil_scene_load(const char *path, fil_scene *scene, fil_error *err);
+
+/* Resolution presets: fills M, dt, beta for "draft", "standard", "paper". */
+int fil_preset(const char *name, fil_scene *scene, fil_error *err);
+
+/* ---------------------------------------------------- runs (run.c, h5md.c) */
+
+enum fil_status {
+    FIL_RUN_OK = 0,       /* reached t_end */
+    FIL_RUN_EQUILIBRIUM,  /* stopped early: the shape stopped changing */
+    FIL_RUN_DIVERGED,     /* NaN/Inf or exploding stretch: see reason */
+    FIL_RUN_TIME_LIMIT,   /* limits.wall_s reached */
+    FIL_RUN_STEP_LIMIT,   /* limits.steps reached */
+};
+const char *fil_status_name(int status);
+
+typedef struct fil_result {
+    int status;              /* enum fil_status */
+    char reason[256];        /* why it stopped, for every status but ok */
+    double t;                /* final time */
+    long steps;
+    double wall_s;
+    double energy_initial;   /* eq. Energy plus the work of the end forces at t = 0 */
+    double energy, energy_bending, energy_capillary, energy_work; /* at the end */
+    double max_stretch;      /* max over the run of max_i |1 - |x_s(s_i)|| */
+    size_t M;                /* snapshots hold M+1 stations */
+    /* snapshots: position (n_snap, M+1, 2), tension (n_snap, M+1); the last is the final state */
+    size_t n_snap;
+    long *snap_step;
+    double *snap_t, *snap_xy, *snap_tension;
+    /* observables, one entry per trace point */
+    size_t n_trace;
+    long *trace_step;
+    double *trace_t, *trace_energy, *trace_bending, *trace_capillary, *trace_stretch, *trace_dt;
+    /* adaptivity log: time, step size and grid after each change */
+    size_t n_events;
+    double *event_t, *event_dt;
+    long *event_M;
+    size_t cap_snap, cap_trace, cap_events;
+} fil_result;
+
+void fil_result_free(fil_result *r);
+
+/* Called every few steps with the time reached (for progress bars); may be NULL. */
+typedef void (*fil_progress_fn)(double t, double t_end, void *ctx);
+
+/* Runs a scene to its end, its limits, equilibrium or divergence. A diverging
+ * run is a result (status), not an error; errors are bad input or resources. */
+int fil_run(const fil_scene *scene, fil_result *result, fil_progress_fn progress, void *ctx,
+            fil_error *err);
+
+/* Writes the run file (H5MD 1.1, docs/runfile.md) to a temporary name and
+ * renames it; an existing `path` is kept unless `overwrite`. */
+int fil_write_run(const char *path, const fil_scene *scene, const char *scene_json,
+                  const fil_result *result, int overwrite, fil_error *err);
+
 #endif

@@ -1,0 +1,282 @@
+/* Run files in the H5MD 1.1 layout (docs/runfile.md), and reading positions
+ * back from a run file or a CSV. HDF5 stays in this file. */
+#include "fil_internal.h"
+
+#include <hdf5.h>
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+/* A dataset, chunked (one chunk per leading index, whole otherwise) with
+ * Fletcher-32 checksums. */
+static herr_t put_dataset(hid_t loc, const char *name, hid_t type, int rank,
+                          const hsize_t *dims, const void *data)
+{
+    hsize_t chunk[3];
+    for (int d = 0; d < rank; d++) chunk[d] = dims[d] ? dims[d] : 1;
+    if (rank > 1) chunk[0] = 1;
+    hid_t space = H5Screate_simple(rank, dims, NULL);
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, rank, chunk);
+    H5Pset_fletcher32(dcpl);
+    hid_t ds = H5Dcreate2(loc, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    herr_t st = ds < 0 ? -1 : H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+    if (ds >= 0) H5Dclose(ds);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+    return st;
+}
+
+static herr_t put_attr_string(hid_t loc, const char *name, const char *value)
+{
+    hid_t type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, strlen(value) + 1);
+    hid_t space = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(loc, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+    herr_t st = a < 0 ? -1 : H5Awrite(a, type, value);
+    if (a >= 0) H5Aclose(a);
+    H5Sclose(space);
+    H5Tclose(type);
+    return st;
+}
+
+static herr_t put_attr(hid_t loc, const char *name, hid_t type, hsize_t n, const void *value)
+{
+    hid_t space = n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, NULL);
+    hid_t a = H5Acreate2(loc, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+    herr_t st = a < 0 ? -1 : H5Awrite(a, type, value);
+    if (a >= 0) H5Aclose(a);
+    H5Sclose(space);
+    return st;
+}
+
+static herr_t put_double(hid_t loc, const char *name, double v)
+{
+    return put_attr(loc, name, H5T_NATIVE_DOUBLE, 1, &v);
+}
+
+/* An H5MD time series element: group with step, time, value. */
+static herr_t put_series(hid_t parent, const char *name, size_t n, const long *step,
+                         const double *t, int rank, const hsize_t *vdims, const double *value,
+                         const char *unit)
+{
+    hid_t g = H5Gcreate2(parent, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (g < 0) return -1;
+    hsize_t dn = n;
+    herr_t st = put_dataset(g, "step", H5T_NATIVE_LONG, 1, &dn, step);
+    st |= put_dataset(g, "time", H5T_NATIVE_DOUBLE, 1, &dn, t);
+    st |= put_dataset(g, "value", H5T_NATIVE_DOUBLE, rank, vdims, value);
+    hid_t v = H5Dopen2(g, "value", H5P_DEFAULT);
+    if (v >= 0) {
+        st |= put_attr_string(v, "unit", unit);
+        H5Dclose(v);
+    }
+    H5Gclose(g);
+    return st;
+}
+
+static herr_t write_parameters(hid_t file, const fil_scene *sc, const char *scene_json,
+                               const fil_result *r)
+{
+    hid_t g = H5Gcreate2(file, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (g < 0) return -1;
+    static const char *const shapes[] = {"straight", "sine", "wavenumber", "beam_mode",
+                                         "hairpin", "file"};
+    herr_t st = put_double(g, "omega", sc->omega);
+    st |= put_double(g, "delta", sc->delta);
+    st |= put_double(g, "epsilon", sc->epsilon);
+    st |= put_double(g, "p", sc->p);
+    st |= put_double(g, "beta", sc->beta);
+    st |= put_double(g, "dt", sc->dt);
+    st |= put_double(g, "t_end", sc->t_end);
+    st |= put_double(g, "output_every", sc->output_every);
+    int M = sc->M;
+    st |= put_attr(g, "M", H5T_NATIVE_INT, 1, &M);
+    st |= put_attr(g, "seed", H5T_NATIVE_LONG, 1, &sc->seed);
+    st |= put_attr(g, "force_t_start", H5T_NATIVE_DOUBLE, (hsize_t)sc->force.n, sc->force.t_start);
+    st |= put_attr(g, "force", H5T_NATIVE_DOUBLE, (hsize_t)sc->force.n, sc->force.force);
+    st |= put_attr_string(g, "kernel_domain",
+                          sc->kernel_domain == FIL_KERNEL_UNIT ? "unit" : "tangent");
+    st |= put_attr_string(g, "preset", sc->preset);
+    st |= put_attr_string(g, "initial_shape", shapes[sc->initial.shape]);
+    st |= put_attr_string(g, "scene", scene_json ? scene_json : "");
+    st |= put_attr_string(g, "code_version", fil_version());
+    st |= put_attr_string(g, "status", fil_status_name(r->status));
+    st |= put_attr_string(g, "reason", r->reason);
+    st |= put_double(g, "wall_s", r->wall_s);
+    st |= put_double(g, "max_stretch", r->max_stretch);
+    H5Gclose(g);
+    return st;
+}
+
+static herr_t write_file(hid_t file, const fil_scene *sc, const char *scene_json,
+                         const fil_result *r)
+{
+    herr_t st = 0;
+    hid_t h5md = H5Gcreate2(file, "h5md", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    int version[2] = {1, 1};
+    st |= put_attr(h5md, "version", H5T_NATIVE_INT, 2, version);
+    hid_t author = H5Gcreate2(h5md, "author", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    st |= put_attr_string(author, "name", "filament");
+    H5Gclose(author);
+    hid_t creator = H5Gcreate2(h5md, "creator", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    st |= put_attr_string(creator, "name", "filament (floating-filament self-folding solver)");
+    st |= put_attr_string(creator, "version", fil_version());
+    H5Gclose(creator);
+    H5Gclose(h5md);
+
+    const hsize_t ns = r->n_snap, nst = r->M + 1, nt = r->n_trace;
+    hid_t parts = H5Gcreate2(file, "particles", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t fil = H5Gcreate2(parts, "filament", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t box = H5Gcreate2(fil, "box", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    int dim = 2;
+    st |= put_attr(box, "dimension", H5T_NATIVE_INT, 1, &dim);
+    st |= put_attr_string(box, "boundary", "none");
+    H5Gclose(box);
+    hsize_t pdims[3] = {ns, nst, 2};
+    st |= put_series(fil, "position", ns, r->snap_step, r->snap_t, 3, pdims, r->snap_xy,
+                     "filament length L");
+    H5Gclose(fil);
+    H5Gclose(parts);
+
+    hid_t obs = H5Gcreate2(file, "observables", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hsize_t tdims[2] = {ns, nst};
+    st |= put_series(obs, "tension", ns, r->snap_step, r->snap_t, 2, tdims, r->snap_tension,
+                     "B/L^2");
+    st |= put_series(obs, "energy", nt, r->trace_step, r->trace_t, 1, &nt, r->trace_energy, "B/L");
+    st |= put_series(obs, "energy_bending", nt, r->trace_step, r->trace_t, 1, &nt,
+                     r->trace_bending, "B/L");
+    st |= put_series(obs, "energy_capillary", nt, r->trace_step, r->trace_t, 1, &nt,
+                     r->trace_capillary, "B/L");
+    st |= put_series(obs, "stretch", nt, r->trace_step, r->trace_t, 1, &nt, r->trace_stretch, "1");
+    st |= put_series(obs, "dt", nt, r->trace_step, r->trace_t, 1, &nt, r->trace_dt,
+                     "zeta L^4/B");
+    if (r->n_events) {
+        hid_t log = H5Gcreate2(obs, "adaptivity", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+        hsize_t ne = r->n_events;
+        st |= put_dataset(log, "time", H5T_NATIVE_DOUBLE, 1, &ne, r->event_t);
+        st |= put_dataset(log, "dt", H5T_NATIVE_DOUBLE, 1, &ne, r->event_dt);
+        st |= put_dataset(log, "M", H5T_NATIVE_LONG, 1, &ne, r->event_M);
+        H5Gclose(log);
+    }
+    H5Gclose(obs);
+    st |= write_parameters(file, sc, scene_json, r);
+    return st;
+}
+
+int fil_write_run(const char *path, const fil_scene *sc, const char *scene_json,
+                  const fil_result *r, int overwrite, fil_error *err)
+{
+    if (!overwrite && access(path, F_OK) == 0)
+        return fil_error_set(err, FIL_EINVAL, "%s: exists (use --force to overwrite)", path);
+    char tmp[FIL_PATH_MAX + 32];
+    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    hid_t file = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (file < 0) return fil_error_set(err, FIL_EIO, "%s: cannot create the run file", tmp);
+    herr_t st = write_file(file, sc, scene_json, r);
+    st |= H5Fclose(file);
+    if (st < 0) {
+        remove(tmp);
+        return fil_error_set(err, FIL_EIO, "%s: writing the run file failed", path);
+    }
+    if (rename(tmp, path) != 0) {
+        int e = errno;
+        remove(tmp);
+        return fil_error_set(err, FIL_EIO, "%s: cannot rename the run file into place (%s)",
+                             path, strerror(e));
+    }
+    return FIL_OK;
+}
+
+static int read_h5md(const char *path, double **px, double **py, size_t *pn, fil_error *err)
+{
+    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (file < 0) return fil_error_set(err, FIL_EIO, "%s: cannot open as HDF5", path);
+    hid_t ds = H5Dopen2(file, "/particles/filament/position/value", H5P_DEFAULT);
+    int rc = FIL_OK;
+    hsize_t dims[3];
+    hid_t space = ds >= 0 ? H5Dget_space(ds) : -1;
+    if (ds < 0 || space < 0 || H5Sget_simple_extent_ndims(space) != 3 ||
+        H5Sget_simple_extent_dims(space, dims, NULL) < 0 || dims[2] != 2 || dims[0] < 1 ||
+        dims[1] < 2) {
+        rc = fil_error_set(err, FIL_EINVAL,
+                           "%s: no /particles/filament/position/value of shape (n, M+1, 2)", path);
+    } else {
+        hsize_t start[3] = {dims[0] - 1, 0, 0}, count[3] = {1, dims[1], 2};
+        double *buf = malloc(2 * dims[1] * sizeof(double));
+        double *x = malloc(dims[1] * sizeof(double)), *y = malloc(dims[1] * sizeof(double));
+        hid_t mem = H5Screate_simple(3, count, NULL);
+        H5Sselect_hyperslab(space, H5S_SELECT_SET, start, NULL, count, NULL);
+        if (!buf || !x || !y || H5Dread(ds, H5T_NATIVE_DOUBLE, mem, space, H5P_DEFAULT, buf) < 0) {
+            rc = fil_error_set(err, FIL_EIO, "%s: reading the last snapshot failed", path);
+            free(x);
+            free(y);
+        } else {
+            for (hsize_t i = 0; i < dims[1]; i++) {
+                x[i] = buf[2 * i];
+                y[i] = buf[2 * i + 1];
+            }
+            *px = x;
+            *py = y;
+            *pn = dims[1];
+        }
+        free(buf);
+        H5Sclose(mem);
+    }
+    if (space >= 0) H5Sclose(space);
+    if (ds >= 0) H5Dclose(ds);
+    H5Fclose(file);
+    return rc;
+}
+
+static int read_csv(const char *path, double **px, double **py, size_t *pn, fil_error *err)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) return fil_error_set(err, FIL_EIO, "%s: %s", path, strerror(errno));
+    size_t cap = 1024, n = 0, line = 0;
+    double *x = malloc(cap * sizeof(double)), *y = malloc(cap * sizeof(double));
+    char buf[512];
+    int rc = FIL_OK;
+    while (x && y && fgets(buf, sizeof buf, f)) {
+        line++;
+        if (buf[0] == '#' || buf[0] == '\n') continue;
+        double a, b;
+        if (sscanf(buf, " %lf , %lf", &a, &b) != 2) {
+            if (n == 0 && line == 1) continue; /* a header line */
+            rc = fil_error_set(err, FIL_EINVAL, "%s:%zu: not an \"x,y\" line", path, line);
+            break;
+        }
+        if (n == cap) {
+            cap *= 2;
+            double *nx = realloc(x, cap * sizeof(double)), *ny = realloc(y, cap * sizeof(double));
+            if (nx) x = nx;
+            if (ny) y = ny;
+            if (!nx || !ny) break;
+        }
+        x[n] = a;
+        y[n] = b;
+        n++;
+    }
+    fclose(f);
+    if (!rc && n < 2) rc = fil_error_set(err, FIL_EINVAL, "%s: fewer than 2 stations", path);
+    if (rc) {
+        free(x);
+        free(y);
+        return rc;
+    }
+    *px = x;
+    *py = y;
+    *pn = n;
+    return FIL_OK;
+}
+
+int fil_read_positions(const char *path, double **x, double **y, size_t *n, fil_error *err)
+{
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    if (access(path, R_OK) != 0) return fil_error_set(err, FIL_EIO, "%s: %s", path, strerror(errno));
+    if (H5Fis_hdf5(path) > 0) return read_h5md(path, x, y, n, err);
+    return read_csv(path, x, y, n, err);
+}

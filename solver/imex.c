@@ -1,0 +1,136 @@
+/* The IMEX time step of appendix A: bending implicit, everything else
+ * explicit and extrapolated. First step backward Euler, then BDF2 with
+ * variable-step coefficients (omega = dt_n / dt_{n-1}):
+ *   a0 x^{n+1} + a1 x^n + a2 x^{n-1} = -D^4 x^{n+1} + (1+omega) N^n - omega N^{n-1}
+ * with a0 = (1+2 omega)/((1+omega) dt), a1 = -(1+omega)/dt, a2 = omega^2/((1+omega) dt).
+ * The end nodes are not advanced by the equation of motion: rows 0, 1, M-1, M
+ * of the operator are replaced by one-sided stencils of eqs. bcs0, bcs2, bcs3
+ * (ghost elimination with the equation kept at the end node is first order
+ * there). The band LU is recomputed only when a0 changes. */
+#include "fil_internal.h"
+
+#include <lapacke.h>
+#include <math.h>
+#include <string.h>
+
+enum { KL = 3, KU = 3, LDAB = 2 * KL + KU + 1 };
+
+static void put(double *ab, size_t i, size_t j, double v) { ab[(KL + KU + i - j) + j * LDAB] = v; }
+
+/* A boundary row: the stencil of derivative m at node `at`, scaled by h^m. */
+static void boundary_row(fil_sim *sim, size_t row, int m, size_t at)
+{
+    size_t first, npts;
+    double w[FIL_FD_MAXPTS], scale = pow(sim->h, m);
+    fil_fd_stencil(&sim->fd, m, at, &first, &npts, w);
+    for (size_t k = 0; k < npts; k++) put(sim->ab, row, first + k, w[k] * scale);
+}
+
+static int factorise(fil_sim *sim, double a0, fil_error *err)
+{
+    const size_t M = sim->M, n = M + 1;
+    const double ih4 = 1.0 / pow(sim->h, 4);
+    memset(sim->ab, 0, LDAB * n * sizeof(double));
+    for (size_t i = 2; i + 2 <= M; i++) {
+        put(sim->ab, i, i - 2, ih4);
+        put(sim->ab, i, i - 1, -4.0 * ih4);
+        put(sim->ab, i, i, a0 + 6.0 * ih4);
+        put(sim->ab, i, i + 1, -4.0 * ih4);
+        put(sim->ab, i, i + 2, ih4);
+    }
+    boundary_row(sim, 0, 2, 0);
+    boundary_row(sim, 1, 3, 0);
+    boundary_row(sim, M - 1, 3, M);
+    boundary_row(sim, M, 2, M);
+    lapack_int info = LAPACKE_dgbtrf(LAPACK_COL_MAJOR, (lapack_int)n, (lapack_int)n, KL, KU,
+                                     sim->ab, LDAB, sim->ipiv);
+    if (info != 0)
+        return fil_error_set(err, FIL_ENUMERIC, "implicit operator: dgbtrf failed (info %d)",
+                             (int)info);
+    sim->a0_factored = a0;
+    return FIL_OK;
+}
+
+/* (I - t t^T) F e for the unit tangent t = (tx, ty) */
+static void project_normal(double tx, double ty, const double e[2], double F, double out[2])
+{
+    double len = hypot(tx, ty);
+    tx /= len;
+    ty /= len;
+    double te = tx * e[0] + ty * e[1];
+    out[0] = F * (e[0] - te * tx);
+    out[1] = F * (e[1] - te * ty);
+}
+
+int fil_sim_step(fil_sim *sim, double dt, fil_error *err)
+{
+    const size_t M = sim->M, n = M + 1;
+    double a0, c1, c2, n1, n2; /* rhs = c1 x^n + c2 x^{n-1} + n1 N^n + n2 N^{n-1} */
+    if (sim->step == 0) {
+        a0 = 1.0 / dt;
+        c1 = 1.0 / dt;
+        c2 = 0.0;
+        n1 = 1.0;
+        n2 = 0.0;
+    } else {
+        double w = dt / sim->dt_prev;
+        a0 = (1.0 + 2.0 * w) / ((1.0 + w) * dt);
+        c1 = (1.0 + w) / dt;
+        c2 = -w * w / ((1.0 + w) * dt);
+        n1 = 1.0 + w;
+        n2 = -w;
+    }
+    if (a0 != sim->a0_factored) {
+        int rc = factorise(sim, a0, err);
+        if (rc) return rc;
+    }
+    double *bx = sim->bx, *by = sim->by;
+    for (size_t i = 0; i < n; i++) {
+        bx[i] = c1 * sim->x[i] + c2 * sim->xo[i] + n1 * sim->Nx[i] + n2 * sim->Nxo[i];
+        by[i] = c1 * sim->y[i] + c2 * sim->yo[i] + n1 * sim->Ny[i] + n2 * sim->Nyo[i];
+    }
+    /* end rows: x_ss = 0; x_sss(0) = (I - t t^T) F0, x_sss(1) = -(I - t t^T) F1,
+     * with F0 = -F e, F1 = F e and t the extrapolated end tangent */
+    double F = fil_force_at(&sim->force, sim->t + dt);
+    double e1 = sim->step == 0 ? 0.0 : dt / sim->dt_prev;
+    size_t first, npts;
+    double w[FIL_FD_MAXPTS], tan0[2] = {0, 0}, tan1[2] = {0, 0};
+    fil_fd_stencil(&sim->fd, 1, 0, &first, &npts, w);
+    for (size_t k = 0; k < npts; k++) {
+        tan0[0] += w[k] * ((1 + e1) * sim->x[k] - e1 * sim->xo[k]);
+        tan0[1] += w[k] * ((1 + e1) * sim->y[k] - e1 * sim->yo[k]);
+    }
+    fil_fd_stencil(&sim->fd, 1, M, &first, &npts, w);
+    for (size_t k = 0; k < npts; k++) {
+        size_t j = first + k;
+        tan1[0] += w[k] * ((1 + e1) * sim->x[j] - e1 * sim->xo[j]);
+        tan1[1] += w[k] * ((1 + e1) * sim->y[j] - e1 * sim->yo[j]);
+    }
+    double b0[2], b1[2], h3 = pow(sim->h, 3);
+    project_normal(tan0[0], tan0[1], sim->e, -F, b0);
+    project_normal(tan1[0], tan1[1], sim->e, F, b1);
+    bx[0] = by[0] = 0.0;
+    bx[M] = by[M] = 0.0;
+    bx[1] = h3 * b0[0];
+    by[1] = h3 * b0[1];
+    bx[M - 1] = -h3 * b1[0];
+    by[M - 1] = -h3 * b1[1];
+    lapack_int info = LAPACKE_dgbtrs(LAPACK_COL_MAJOR, 'N', (lapack_int)n, KL, KU, 2, sim->ab,
+                                     LDAB, sim->ipiv, bx, (lapack_int)n);
+    if (info != 0)
+        return fil_error_set(err, FIL_ENUMERIC, "implicit solve: dgbtrs failed (info %d)",
+                             (int)info);
+    /* shift the history: x^{n-1} <- x^n <- x^{n+1}, N^{n-1} <- N^n */
+    double *t;
+    t = sim->xo; sim->xo = sim->x; sim->x = t;
+    t = sim->yo; sim->yo = sim->y; sim->y = t;
+    memcpy(sim->x, bx, n * sizeof(double));
+    memcpy(sim->y, by, n * sizeof(double));
+    t = sim->Nxo; sim->Nxo = sim->Nx; sim->Nx = t;
+    t = sim->Nyo; sim->Nyo = sim->Ny; sim->Ny = t;
+    sim->t += dt;
+    sim->dt_prev = dt;
+    sim->step++;
+    fil_sim_forces(sim, sim->x, sim->y, sim->t, sim->Nx, sim->Ny);
+    return FIL_OK;
+}

@@ -1,0 +1,212 @@
+/* The run loop: initial shape, time stepping, diagnostics, stopping rules. */
+#include "fil_internal.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+/* A run is declared diverged when the stretch |1 - |x_s|| passes this: the
+ * penalty keeps it near 1e-4 in healthy runs, so 0.2 means the scheme lost it. */
+#define DIVERGED_STRETCH 0.2
+/* Trace points per run when output.every does not ask for more. */
+#define TRACE_POINTS 1000
+
+const char *fil_status_name(int status)
+{
+    static const char *const names[] = {"ok", "equilibrium", "diverged", "time_limit",
+                                        "step_limit"};
+    return status >= 0 && status <= FIL_RUN_STEP_LIMIT ? names[status] : "unknown";
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Grows every array in `arrays` (element sizes `sizes`) to hold `need` items. */
+static int grow(void **const *arrays, const size_t *sizes, size_t count, size_t *cap, size_t need)
+{
+    if (need <= *cap) return FIL_OK;
+    size_t ncap = *cap ? 2 * *cap : 64;
+    while (ncap < need) ncap *= 2;
+    for (size_t a = 0; a < count; a++) {
+        void *p = realloc(*arrays[a], ncap * sizes[a]);
+        if (!p) return FIL_ENOMEM;
+        *arrays[a] = p;
+    }
+    *cap = ncap;
+    return FIL_OK;
+}
+
+static int add_snapshot(fil_result *r, const fil_sim *sim)
+{
+    const size_t n = sim->M + 1;
+    void **arrays[] = {(void **)&r->snap_step, (void **)&r->snap_t, (void **)&r->snap_xy,
+                       (void **)&r->snap_tension};
+    const size_t sizes[] = {sizeof(long), sizeof(double), 2 * n * sizeof(double),
+                            n * sizeof(double)};
+    if (grow(arrays, sizes, 4, &r->cap_snap, r->n_snap + 1)) return FIL_ENOMEM;
+    size_t k = r->n_snap++;
+    r->snap_step[k] = sim->step;
+    r->snap_t[k] = sim->t;
+    double *xy = r->snap_xy + 2 * n * k;
+    for (size_t i = 0; i < n; i++) {
+        xy[2 * i] = sim->x[i];
+        xy[2 * i + 1] = sim->y[i];
+    }
+    memcpy(r->snap_tension + n * k, sim->T, n * sizeof(double));
+    return FIL_OK;
+}
+
+static int add_trace(fil_result *r, fil_sim *sim, double stretch, double dt)
+{
+    void **arrays[] = {(void **)&r->trace_step,   (void **)&r->trace_t,
+                       (void **)&r->trace_energy, (void **)&r->trace_bending,
+                       (void **)&r->trace_capillary, (void **)&r->trace_stretch,
+                       (void **)&r->trace_dt};
+    const size_t sizes[] = {sizeof(long), sizeof(double), sizeof(double), sizeof(double),
+                            sizeof(double), sizeof(double), sizeof(double)};
+    if (grow(arrays, sizes, 7, &r->cap_trace, r->n_trace + 1)) return FIL_ENOMEM;
+    fil_energy e;
+    fil_sim_energy(sim, &e);
+    size_t k = r->n_trace++;
+    r->trace_step[k] = sim->step;
+    r->trace_t[k] = sim->t;
+    r->trace_energy[k] = e.total;
+    r->trace_bending[k] = e.bending;
+    r->trace_capillary[k] = e.capillary;
+    r->trace_stretch[k] = stretch;
+    r->trace_dt[k] = dt;
+    r->energy = e.total;
+    r->energy_bending = e.bending;
+    r->energy_capillary = e.capillary;
+    r->energy_work = e.work;
+    return FIL_OK;
+}
+
+void fil_result_free(fil_result *r)
+{
+    free(r->snap_step);
+    free(r->snap_t);
+    free(r->snap_xy);
+    free(r->snap_tension);
+    free(r->trace_step);
+    free(r->trace_t);
+    free(r->trace_energy);
+    free(r->trace_bending);
+    free(r->trace_capillary);
+    free(r->trace_stretch);
+    free(r->trace_dt);
+    free(r->event_t);
+    free(r->event_dt);
+    free(r->event_M);
+    memset(r, 0, sizeof *r);
+}
+
+static int finite_state(const fil_sim *sim)
+{
+    double acc = 0.0;
+    for (size_t i = 0; i <= sim->M; i++) acc += sim->x[i] * 0.0 + sim->y[i] * 0.0;
+    return acc == 0.0; /* NaN or Inf anywhere makes acc NaN */
+}
+
+/* max_i |x^{n} - x^{n-1}| / dt: the speed of the fastest station. */
+static double max_speed(const fil_sim *sim, double dt)
+{
+    double v = 0.0;
+    for (size_t i = 0; i <= sim->M; i++) {
+        double s = hypot(sim->x[i] - sim->xo[i], sim->y[i] - sim->yo[i]);
+        if (s > v) v = s;
+    }
+    return v / dt;
+}
+
+int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *ctx,
+            fil_error *err)
+{
+    memset(r, 0, sizeof *r);
+    const double t0 = now_s();
+    const size_t M = (size_t)sc->M, n = M + 1;
+    double *x0 = malloc(2 * n * sizeof(double));
+    if (!x0) return fil_error_set(err, FIL_ENOMEM, "run: out of memory");
+    int rc = fil_initial_shape(&sc->initial, sc->seed, M, x0, x0 + n, err);
+    fil_sim sim;
+    if (!rc) rc = fil_sim_init(&sim, sc, x0, x0 + n, M, err);
+    free(x0);
+    if (rc) return rc;
+    r->M = M;
+
+    const double dt = sc->dt;
+    const long total_steps = (long)ceil(sc->t_end / dt - 1e-9);
+    long trace_every = total_steps / TRACE_POINTS;
+    if (trace_every < 1) trace_every = 1;
+    long snap_every = sc->output_every > 0 ? (long)llround(sc->output_every / dt) : total_steps;
+    if (snap_every < 1) snap_every = 1;
+
+    double stretch = fil_sim_stretch(&sim);
+    r->max_stretch = stretch;
+    if (add_snapshot(r, &sim) || add_trace(r, &sim, stretch, dt)) goto nomem;
+    r->energy_initial = r->energy;
+    r->status = FIL_RUN_OK;
+
+    while (sim.step < total_steps) {
+        double h = dt;
+        if (sim.step == total_steps - 1) h = sc->t_end - sim.t; /* land on t_end */
+        if (h <= 0.0) break;
+        rc = fil_sim_step(&sim, h, err);
+        if (rc) goto fail;
+        stretch = fil_sim_stretch(&sim);
+        if (!(stretch <= r->max_stretch)) r->max_stretch = stretch;
+        if (!finite_state(&sim) || !(stretch < DIVERGED_STRETCH)) {
+            r->status = FIL_RUN_DIVERGED;
+            snprintf(r->reason, sizeof r->reason, "%s at t = %.6g (step %ld)",
+                     finite_state(&sim) ? "stretch exceeded 0.2" : "NaN or Inf in the positions",
+                     sim.t, sim.step);
+            break;
+        }
+        int last = sim.step >= total_steps;
+        if (sim.step % trace_every == 0 || last) {
+            if (add_trace(r, &sim, stretch, h)) goto nomem;
+            if (sc->equilibrium_tol > 0 && sim.step > 2 && max_speed(&sim, h) < sc->equilibrium_tol) {
+                r->status = FIL_RUN_EQUILIBRIUM;
+                snprintf(r->reason, sizeof r->reason,
+                         "max |x_t| below %g at t = %.6g", sc->equilibrium_tol, sim.t);
+                break;
+            }
+            if (progress) progress(sim.t, sc->t_end, ctx);
+        }
+        if (!last && sim.step % snap_every == 0 && add_snapshot(r, &sim)) goto nomem;
+        if (sc->max_steps > 0 && sim.step >= sc->max_steps && !last) {
+            r->status = FIL_RUN_STEP_LIMIT;
+            snprintf(r->reason, sizeof r->reason, "limits.steps = %ld reached at t = %.6g",
+                     sc->max_steps, sim.t);
+            break;
+        }
+        if (sc->max_wall_s > 0 && now_s() - t0 > sc->max_wall_s && !last) {
+            r->status = FIL_RUN_TIME_LIMIT;
+            snprintf(r->reason, sizeof r->reason, "limits.wall_s = %g reached at t = %.6g",
+                     sc->max_wall_s, sim.t);
+            break;
+        }
+    }
+    if (r->status != FIL_RUN_DIVERGED) {
+        if (r->trace_step[r->n_trace - 1] != sim.step && add_trace(r, &sim, stretch, dt)) goto nomem;
+    }
+    /* a diverged state is not a shape: the last snapshot stays the last finite one */
+    if (finite_state(&sim) && add_snapshot(r, &sim)) goto nomem;
+    r->t = sim.t;
+    r->steps = sim.step;
+    r->wall_s = now_s() - t0;
+    fil_sim_free(&sim);
+    return FIL_OK;
+nomem:
+    rc = fil_error_set(err, FIL_ENOMEM, "run: out of memory for the output");
+fail:
+    fil_sim_free(&sim);
+    fil_result_free(r);
+    return rc;
+}

@@ -1,0 +1,329 @@
+/* Scenes: strict JSON parsing (docs/scene.md). Every rejection names the JSON
+ * path of the field and its value. */
+#include "fil_internal.h"
+
+#include <jansson.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+double fil_force_at(const fil_force_schedule *f, double t)
+{
+    double F = 0.0;
+    for (int i = 0; i < f->n; i++)
+        if (t >= f->t_start[i]) F = f->force[i];
+    return F;
+}
+
+void fil_scene_defaults(fil_scene *sc)
+{
+    memset(sc, 0, sizeof *sc);
+    sc->force.n = 1;
+    sc->delta = 0.01;
+    sc->epsilon = -1.0; /* = delta, resolved after parsing */
+    sc->p = 12.0;
+    sc->beta = -1.0;    /* from the resolution */
+    sc->kernel_domain = FIL_KERNEL_TANGENT;
+    sc->initial.noise_modes = 8;
+    sc->initial.gap = 0.1;
+    sc->initial.fold = 0.5;
+    sc->contact = 1;
+    fil_preset("standard", sc, NULL);
+}
+
+/* Presets: M, dt, and beta with beta dt = 0.05 (the explicit penalty needs
+ * beta dt < 0.5; the paper's 5e6 at 1e-8). Their accuracy: docs/tradeoff.md. */
+static const struct preset {
+    const char *name;
+    int M;
+    double dt;
+} presets[] = {
+    {"draft", 100, 5e-8},
+    {"standard", 200, 2e-8},
+    {"paper", 600, 1e-8},
+};
+
+int fil_preset(const char *name, fil_scene *sc, fil_error *err)
+{
+    for (size_t i = 0; i < sizeof presets / sizeof presets[0]; i++) {
+        if (strcmp(name, presets[i].name)) continue;
+        snprintf(sc->preset, sizeof sc->preset, "%s", name);
+        sc->M = presets[i].M;
+        sc->dt = presets[i].dt;
+        return FIL_OK;
+    }
+    return fil_error_set(err, FIL_EINVAL,
+                         "resolution: unknown preset \"%s\" (draft, standard, paper)", name);
+}
+
+/* ---- field readers: path is the JSON path of the parent object ---- */
+
+static int check_keys(const json_t *obj, const char *path, const char *const *allowed,
+                      fil_error *err)
+{
+    const char *key;
+    json_t *v;
+    json_object_foreach((json_t *)obj, key, v) {
+        int ok = 0;
+        for (const char *const *a = allowed; *a; a++)
+            if (!strcmp(key, *a)) ok = 1;
+        if (!ok)
+            return fil_error_set(err, FIL_EINVAL, "%s%s%s: unknown field", path, *path ? "." : "",
+                                 key);
+    }
+    return FIL_OK;
+}
+
+static void describe(const json_t *v, char *buf, size_t n)
+{
+    char *text = json_dumps(v, JSON_ENCODE_ANY | JSON_COMPACT);
+    snprintf(buf, n, "%.60s", text ? text : "?");
+    free(text);
+}
+
+static int get_number(const json_t *obj, const char *path, const char *key, int required,
+                      double lo, double hi, int lo_open, double *out, fil_error *err)
+{
+    json_t *v = json_object_get(obj, key);
+    const char *dot = *path ? "." : "";
+    if (!v) {
+        if (required)
+            return fil_error_set(err, FIL_EINVAL, "%s%s%s: missing (required)", path, dot, key);
+        return FIL_OK;
+    }
+    char text[80];
+    describe(v, text, sizeof text);
+    if (!json_is_number(v))
+        return fil_error_set(err, FIL_EINVAL, "%s%s%s: %s is not a number", path, dot, key, text);
+    double x = json_number_value(v);
+    if (!isfinite(x) || x < lo || x > hi || (lo_open && x == lo))
+        return fil_error_set(err, FIL_EINVAL, "%s%s%s: %s is out of range %s%g, %g]", path, dot,
+                             key, text, lo_open ? "(" : "[", lo, hi);
+    *out = x;
+    return FIL_OK;
+}
+
+static int get_int(const json_t *obj, const char *path, const char *key, int required,
+                   long lo, long hi, long *out, fil_error *err)
+{
+    json_t *v = json_object_get(obj, key);
+    const char *dot = *path ? "." : "";
+    if (!v) {
+        if (required)
+            return fil_error_set(err, FIL_EINVAL, "%s%s%s: missing (required)", path, dot, key);
+        return FIL_OK;
+    }
+    char text[80];
+    describe(v, text, sizeof text);
+    if (!json_is_integer(v))
+        return fil_error_set(err, FIL_EINVAL, "%s%s%s: %s is not an integer", path, dot, key,
+                             text);
+    long x = (long)json_integer_value(v);
+    if (x < lo || x > hi)
+        return fil_error_set(err, FIL_EINVAL, "%s%s%s: %s is out of range [%ld, %ld]", path, dot,
+                             key, text, lo, hi);
+    *out = x;
+    return FIL_OK;
+}
+
+static int get_object(const json_t *obj, const char *key, json_t **out, fil_error *err)
+{
+    json_t *v = json_object_get(obj, key);
+    *out = v;
+    if (v && !json_is_object(v)) {
+        char text[80];
+        describe(v, text, sizeof text);
+        return fil_error_set(err, FIL_EINVAL, "%s: %s is not an object", key, text);
+    }
+    return FIL_OK;
+}
+
+#define TRY(call)                \
+    do {                         \
+        int rc_ = (call);        \
+        if (rc_) return rc_;     \
+    } while (0)
+
+static int parse_force(const json_t *v, fil_force_schedule *f, fil_error *err)
+{
+    if (json_is_number(v)) {
+        json_t *wrap = json_pack("{sO}", "force", (json_t *)v);
+        int rc = get_number(wrap, "", "force", 1, 0.0, 1e7, 0, &f->force[0], err);
+        json_decref(wrap);
+        f->n = 1;
+        f->t_start[0] = 0.0;
+        return rc;
+    }
+    if (!json_is_array(v) || json_array_size(v) == 0 || json_array_size(v) > FIL_MAX_PHASES) {
+        char text[80];
+        describe(v, text, sizeof text);
+        return fil_error_set(err, FIL_EINVAL,
+                             "force: %s is neither a number nor a list of 1 to %d {\"t\", \"F\"} phases",
+                             text, FIL_MAX_PHASES);
+    }
+    static const char *const keys[] = {"t", "F", NULL};
+    f->n = (int)json_array_size(v);
+    for (int i = 0; i < f->n; i++) {
+        char path[32];
+        snprintf(path, sizeof path, "force[%d]", i);
+        json_t *ph = json_array_get(v, (size_t)i);
+        if (!json_is_object(ph))
+            return fil_error_set(err, FIL_EINVAL, "%s: not an object {\"t\", \"F\"}", path);
+        TRY(check_keys(ph, path, keys, err));
+        TRY(get_number(ph, path, "t", 1, 0.0, 1e6, 0, &f->t_start[i], err));
+        TRY(get_number(ph, path, "F", 1, 0.0, 1e7, 0, &f->force[i], err));
+        if (i == 0 && f->t_start[0] != 0.0)
+            return fil_error_set(err, FIL_EINVAL, "force[0].t: %g must be 0", f->t_start[0]);
+        if (i > 0 && f->t_start[i] <= f->t_start[i - 1])
+            return fil_error_set(err, FIL_EINVAL, "%s.t: %g is not after the previous phase",
+                                 path, f->t_start[i]);
+    }
+    return FIL_OK;
+}
+
+static int parse_initial(const json_t *v, fil_initial *in, fil_error *err)
+{
+    static const struct {
+        const char *name;
+        enum fil_shape shape;
+        const char *const keys[8];
+    } shapes[] = {
+        {"straight", FIL_SHAPE_STRAIGHT, {"shape", "noise", "noise_modes", NULL}},
+        {"sine", FIL_SHAPE_SINE, {"shape", "mode", "amplitude", "skew", "noise", "noise_modes", NULL}},
+        {"wavenumber", FIL_SHAPE_WAVENUMBER, {"shape", "k", "amplitude", "noise", "noise_modes", NULL}},
+        {"beam_mode", FIL_SHAPE_BEAM_MODE, {"shape", "mode", "amplitude", "noise", "noise_modes", NULL}},
+        {"hairpin", FIL_SHAPE_HAIRPIN, {"shape", "gap", "fold", NULL}},
+        {"file", FIL_SHAPE_FILE, {"shape", "path", NULL}},
+    };
+    if (!json_is_object(v)) return fil_error_set(err, FIL_EINVAL, "initial: not an object");
+    json_t *sh = json_object_get(v, "shape");
+    if (!json_is_string(sh))
+        return fil_error_set(err, FIL_EINVAL, "initial.shape: missing or not a string");
+    const char *name = json_string_value(sh);
+    size_t which = sizeof shapes / sizeof shapes[0];
+    for (size_t i = 0; i < sizeof shapes / sizeof shapes[0]; i++)
+        if (!strcmp(name, shapes[i].name)) which = i;
+    if (which == sizeof shapes / sizeof shapes[0])
+        return fil_error_set(err, FIL_EINVAL,
+                             "initial.shape: \"%s\" is not one of straight, sine, wavenumber, "
+                             "beam_mode, hairpin, file",
+                             name);
+    in->shape = shapes[which].shape;
+    TRY(check_keys(v, "initial", shapes[which].keys, err));
+    long mode = 1, nm = in->noise_modes;
+    int needs_mode = in->shape == FIL_SHAPE_SINE || in->shape == FIL_SHAPE_BEAM_MODE;
+    int needs_amp = needs_mode || in->shape == FIL_SHAPE_WAVENUMBER;
+    TRY(get_int(v, "initial", "mode", needs_mode, 1, 1000, &mode, err));
+    in->mode = (int)mode;
+    TRY(get_number(v, "initial", "amplitude", needs_amp, -1.0, 1.0, 0, &in->amplitude, err));
+    TRY(get_number(v, "initial", "skew", 0, -100.0, 100.0, 0, &in->skew, err));
+    TRY(get_number(v, "initial", "k", in->shape == FIL_SHAPE_WAVENUMBER, 0.0, 1e4, 1, &in->k, err));
+    TRY(get_number(v, "initial", "gap", 0, 0.0, 0.5, 1, &in->gap, err));
+    TRY(get_number(v, "initial", "fold", 0, 0.0, 1.0, 1, &in->fold, err));
+    TRY(get_number(v, "initial", "noise", 0, 0.0, 0.5, 0, &in->noise, err));
+    TRY(get_int(v, "initial", "noise_modes", 0, 1, 64, &nm, err));
+    in->noise_modes = (int)nm;
+    if (in->shape == FIL_SHAPE_FILE) {
+        json_t *p = json_object_get(v, "path");
+        if (!json_is_string(p) || !*json_string_value(p))
+            return fil_error_set(err, FIL_EINVAL, "initial.path: missing or not a string");
+        if (strlen(json_string_value(p)) >= FIL_PATH_MAX)
+            return fil_error_set(err, FIL_EINVAL, "initial.path: longer than %d characters",
+                                 FIL_PATH_MAX - 1);
+        snprintf(in->path, sizeof in->path, "%s", json_string_value(p));
+    }
+    return FIL_OK;
+}
+
+static int parse_resolution(const json_t *v, fil_scene *sc, fil_error *err)
+{
+    if (json_is_string(v)) return fil_preset(json_string_value(v), sc, err);
+    if (!json_is_object(v))
+        return fil_error_set(err, FIL_EINVAL,
+                             "resolution: neither a preset name nor an object {\"M\", \"dt\"}");
+    static const char *const keys[] = {"M", "dt", NULL};
+    TRY(check_keys(v, "resolution", keys, err));
+    long M = 0;
+    TRY(get_int(v, "resolution", "M", 1, 16, 20000, &M, err));
+    TRY(get_number(v, "resolution", "dt", 1, 0.0, 1e-3, 1, &sc->dt, err));
+    sc->M = (int)M;
+    snprintf(sc->preset, sizeof sc->preset, "custom");
+    return FIL_OK;
+}
+
+int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
+{
+    const json_t *root = json;
+    fil_scene_defaults(sc);
+    if (!json_is_object(root)) return fil_error_set(err, FIL_EINVAL, "scene: not a JSON object");
+    static const char *const keys[] = {"omega",  "force",  "delta",      "epsilon", "p",
+                                       "beta",   "kernel_domain", "initial", "resolution",
+                                       "t_end",  "output", "seed",       "limits",  "contact",
+                                       "equilibrium", "comment", NULL};
+    TRY(check_keys(root, "", keys, err));
+    TRY(get_number(root, "", "omega", 1, 0.0, 1e6, 0, &sc->omega, err));
+    json_t *f = json_object_get(root, "force");
+    if (f) TRY(parse_force(f, &sc->force, err));
+    TRY(get_number(root, "", "delta", 0, 0.0, 0.25, 1, &sc->delta, err));
+    TRY(get_number(root, "", "epsilon", 0, 0.0, 0.25, 1, &sc->epsilon, err));
+    TRY(get_number(root, "", "p", 0, 0.0, 64.0, 1, &sc->p, err));
+    json_t *kd = json_object_get(root, "kernel_domain");
+    if (kd) {
+        const char *s = json_is_string(kd) ? json_string_value(kd) : "";
+        if (!strcmp(s, "tangent")) sc->kernel_domain = FIL_KERNEL_TANGENT;
+        else if (!strcmp(s, "unit")) sc->kernel_domain = FIL_KERNEL_UNIT;
+        else return fil_error_set(err, FIL_EINVAL, "kernel_domain: must be \"tangent\" or \"unit\"");
+    }
+    json_t *in = json_object_get(root, "initial");
+    if (!in) return fil_error_set(err, FIL_EINVAL, "initial: missing (required)");
+    TRY(parse_initial(in, &sc->initial, err));
+    json_t *res = json_object_get(root, "resolution");
+    if (res) TRY(parse_resolution(res, sc, err));
+    TRY(get_number(root, "", "beta", 0, 0.0, 1e12, 0, &sc->beta, err));
+    TRY(get_number(root, "", "t_end", 1, 0.0, 1e3, 1, &sc->t_end, err));
+    json_t *out, *lim, *eq;
+    TRY(get_object(root, "output", &out, err));
+    if (out) {
+        static const char *const okeys[] = {"every", NULL};
+        TRY(check_keys(out, "output", okeys, err));
+        TRY(get_number(out, "output", "every", 0, 0.0, 1e3, 0, &sc->output_every, err));
+    }
+    TRY(get_int(root, "", "seed", 0, 0, 0x7fffffffL, &sc->seed, err));
+    TRY(get_object(root, "limits", &lim, err));
+    if (lim) {
+        static const char *const lkeys[] = {"wall_s", "steps", NULL};
+        TRY(check_keys(lim, "limits", lkeys, err));
+        TRY(get_number(lim, "limits", "wall_s", 0, 0.0, 1e9, 0, &sc->max_wall_s, err));
+        TRY(get_int(lim, "limits", "steps", 0, 0, 0x7fffffffffffL, &sc->max_steps, err));
+    }
+    json_t *c = json_object_get(root, "contact");
+    if (c) {
+        if (!json_is_boolean(c)) return fil_error_set(err, FIL_EINVAL, "contact: not true or false");
+        sc->contact = json_is_true(c);
+    }
+    TRY(get_object(root, "equilibrium", &eq, err));
+    if (eq) {
+        static const char *const ekeys[] = {"tol", NULL};
+        TRY(check_keys(eq, "equilibrium", ekeys, err));
+        TRY(get_number(eq, "equilibrium", "tol", 0, 0.0, 1e6, 0, &sc->equilibrium_tol, err));
+    }
+    if (sc->epsilon < 0.0) sc->epsilon = sc->delta;
+    if (sc->beta < 0.0) sc->beta = 0.05 / sc->dt < 5e6 ? 0.05 / sc->dt : 5e6;
+    if (sc->beta * sc->dt > 0.5)
+        return fil_error_set(err, FIL_EINVAL,
+                             "beta: %g with dt %g exceeds the explicit penalty's limit beta dt <= 0.5",
+                             sc->beta, sc->dt);
+    return FIL_OK;
+}
+
+int fil_scene_load(const char *path, fil_scene *sc, fil_error *err)
+{
+    json_error_t jerr;
+    json_t *root = json_load_file(path, JSON_REJECT_DUPLICATES, &jerr);
+    if (!root)
+        return fil_error_set(err, FIL_EINVAL, "%s:%d:%d: %s", path, jerr.line, jerr.column,
+                             jerr.text);
+    int rc = fil_scene_from_json(root, sc, err);
+    json_decref(root);
+    return rc;
+}

@@ -1,0 +1,186 @@
+/* The simulation state and the explicit forces of eq. filpos, with the
+ * tension of eq. filten solved for S = T + Omega C(s) (C' = c): the source
+ * Omega c_s then cancels, so a straight filament is an exact discrete
+ * equilibrium (DESIGN.md, pitfalls). */
+#include "fil_internal.h"
+
+#include <lapacke.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { N_ARRAYS = 30 };
+
+int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const double *y0,
+                 size_t M, fil_error *err)
+{
+    memset(sim, 0, sizeof *sim);
+    if (M < 8) return fil_error_set(err, FIL_EINVAL, "M: %zu is below 8", M);
+    sim->M = M;
+    sim->h = 1.0 / (double)M;
+    sim->omega = scene->omega;
+    sim->delta = scene->delta;
+    sim->epsilon = scene->epsilon;
+    sim->p = scene->p;
+    sim->beta = scene->beta;
+    sim->force = scene->force;
+    sim->contact = scene->contact;
+    sim->min_gap = INFINITY;
+    const size_t n = M + 1;
+    double *block = calloc(N_ARRAYS * n, sizeof(double));
+    sim->block = block;
+    sim->ab = calloc(10 * n, sizeof(double));
+    sim->ipiv = calloc(n, sizeof(int));
+    if (!block || !sim->ab || !sim->ipiv) {
+        free(block);
+        free(sim->ab);
+        free(sim->ipiv);
+        return fil_error_set(err, FIL_ENOMEM, "solver: out of memory at M = %zu", M);
+    }
+    double **arrays[] = {&sim->x,    &sim->y,     &sim->xo,    &sim->yo,   &sim->Nx,
+                         &sim->Ny,   &sim->Nxo,   &sim->Nyo,   &sim->T,    &sim->xs,
+                         &sim->ys,   &sim->xss,   &sim->yss,   &sim->xsss, &sim->ysss,
+                         &sim->xssss, &sim->yssss, &sim->Kx,   &sim->Ky,   &sim->Kxs,
+                         &sim->Kys,  &sim->S,     &sim->rhs,   &sim->diag, &sim->bx,
+                         &sim->by,   &sim->tri};
+    size_t na = sizeof arrays / sizeof arrays[0];
+    for (size_t a = 0; a < na; a++) *arrays[a] = block + a * n;
+    /* tri needs 3 arrays (sub, main, super diagonals): it is last, with room */
+    fil_fd_init(&sim->fd, M);
+    int rc = fil_kernel_init(&sim->kernel, M, scene->delta,
+                             scene->kernel_domain, err);
+    if (rc) {
+        fil_sim_free(sim);
+        return rc;
+    }
+    memcpy(sim->x, x0, n * sizeof(double));
+    memcpy(sim->y, y0, n * sizeof(double));
+    memcpy(sim->xo, x0, n * sizeof(double));
+    memcpy(sim->yo, y0, n * sizeof(double));
+    double ex = x0[M] - x0[0], ey = y0[M] - y0[0], len = hypot(ex, ey);
+    sim->e[0] = len > 0 ? ex / len : 1.0;
+    sim->e[1] = len > 0 ? ey / len : 0.0;
+    fil_sim_forces(sim, sim->x, sim->y, 0.0, sim->Nx, sim->Ny);
+    return FIL_OK;
+}
+
+void fil_sim_free(fil_sim *sim)
+{
+    free(sim->block);
+    free(sim->ab);
+    free(sim->ipiv);
+    fil_kernel_free(&sim->kernel);
+    memset(sim, 0, sizeof *sim);
+}
+
+/* Solves S_ss - d S = rhs on the interior nodes with S_0, S_M given
+ * (second-order central differences; tridiagonal, O(M)). */
+static void solve_tension(fil_sim *sim, double S0, double SM)
+{
+    const size_t M = sim->M, m = M - 1;
+    const double ih2 = 1.0 / (sim->h * sim->h);
+    double *sub = sim->tri, *mid = sub + m, *sup = mid + m, *b = sim->S + 1;
+    for (size_t k = 0; k < m; k++) {
+        size_t i = k + 1;
+        mid[k] = -2.0 * ih2 - sim->diag[i];
+        sub[k] = sup[k] = ih2;
+        b[k] = sim->rhs[i];
+    }
+    b[0] -= ih2 * S0;
+    b[m - 1] -= ih2 * SM;
+    /* diagonally dominant (mid <= -2/h^2): no pivoting needed, cannot fail */
+    LAPACKE_dgtsv(LAPACK_COL_MAJOR, (lapack_int)m, 1, sub, mid, sup, b, (lapack_int)m);
+    sim->S[0] = S0;
+    sim->S[M] = SM;
+}
+
+void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, double *Nx,
+                    double *Ny)
+{
+    const size_t M = sim->M, n = M + 1;
+    const double omega = sim->omega, beta = sim->beta;
+    const fil_fd *fd = &sim->fd;
+    fil_fd_apply(fd, 1, x, sim->xs);
+    fil_fd_apply(fd, 1, y, sim->ys);
+    fil_fd_apply(fd, 2, x, sim->xss);
+    fil_fd_apply(fd, 2, y, sim->yss);
+    fil_fd_apply(fd, 3, x, sim->xsss);
+    fil_fd_apply(fd, 3, y, sim->ysss);
+    fil_fd_apply(fd, 4, x, sim->xssss);
+    fil_fd_apply(fd, 4, y, sim->yssss);
+    const double *C = sim->kernel.C;
+    if (omega != 0.0) {
+        fil_kernel_apply(&sim->kernel, x, y, sim->xs, sim->ys, sim->xss, sim->yss, sim->Kx,
+                         sim->Ky);
+        fil_fd_apply(fd, 1, sim->Kx, sim->Kxs);
+        fil_fd_apply(fd, 1, sim->Ky, sim->Kys);
+    }
+    /* eq. filten in S: S_ss - |x_ss|^2 S = -Omega C |x_ss|^2
+     *   - [4 x_ss.x_ssss + 3 |x_sss|^2] - Omega x_s.K_s + beta (1 - |x_s|^2) */
+    for (size_t i = 0; i < n; i++) {
+        double k2 = sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i];
+        double bend = 4.0 * (sim->xss[i] * sim->xssss[i] + sim->yss[i] * sim->yssss[i]) +
+                      3.0 * (sim->xsss[i] * sim->xsss[i] + sim->ysss[i] * sim->ysss[i]);
+        double g2 = sim->xs[i] * sim->xs[i] + sim->ys[i] * sim->ys[i];
+        double r = -bend + beta * (1.0 - g2);
+        if (omega != 0.0)
+            r -= omega * (C[i] * k2 + sim->xs[i] * sim->Kxs[i] + sim->ys[i] * sim->Kys[i]);
+        sim->diag[i] = k2;
+        sim->rhs[i] = r;
+    }
+    /* eq. bcs1 with F0 = -F e, F1 = F e */
+    double F = fil_force_at(&sim->force, t);
+    double T0 = F * (sim->e[0] * sim->xs[0] + sim->e[1] * sim->ys[0]);
+    double T1 = F * (sim->e[0] * sim->xs[M] + sim->e[1] * sim->ys[M]);
+    solve_tension(sim, T0 + omega * C[0], T1 + omega * C[M]);
+    double *Ss = sim->rhs; /* reused: S_s */
+    fil_fd_apply(fd, 1, sim->S, Ss);
+    for (size_t i = 0; i < n; i++) {
+        sim->T[i] = sim->S[i] - omega * C[i];
+        double a = sim->S[i] - omega * C[i];
+        Nx[i] = Ss[i] * sim->xs[i] + a * sim->xss[i];
+        Ny[i] = Ss[i] * sim->ys[i] + a * sim->yss[i];
+        if (omega != 0.0) {
+            Nx[i] += omega * sim->Kx[i];
+            Ny[i] += omega * sim->Ky[i];
+        }
+    }
+}
+
+double fil_sim_stretch(fil_sim *sim)
+{
+    fil_fd_apply(&sim->fd, 1, sim->x, sim->xs);
+    fil_fd_apply(&sim->fd, 1, sim->y, sim->ys);
+    double worst = 0.0;
+    for (size_t i = 0; i <= sim->M; i++) {
+        double d = fabs(1.0 - hypot(sim->xs[i], sim->ys[i]));
+        if (!(d <= worst)) worst = d; /* NaN propagates */
+    }
+    return worst;
+}
+
+void fil_sim_energy(fil_sim *sim, fil_energy *out)
+{
+    const size_t M = sim->M;
+    const double h = sim->h;
+    fil_fd_apply(&sim->fd, 1, sim->x, sim->xs);
+    fil_fd_apply(&sim->fd, 1, sim->y, sim->ys);
+    fil_fd_apply(&sim->fd, 2, sim->x, sim->xss);
+    fil_fd_apply(&sim->fd, 2, sim->y, sim->yss);
+    double bend = 0.0, ten = 0.0;
+    for (size_t i = 0; i <= M; i++) {
+        double w = (i == 0 || i == M) ? 0.5 * h : h;
+        bend += w * 0.5 * (sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i]);
+        ten += w * sim->T[i] * (sim->xs[i] * sim->xs[i] + sim->ys[i] * sim->ys[i] - 1.0);
+    }
+    out->bending = bend;
+    out->tension = ten;
+    out->capillary = sim->omega != 0.0
+                         ? 0.5 * sim->omega *
+                               fil_kernel_log_energy(&sim->kernel, sim->x, sim->y, sim->xs, sim->ys)
+                         : 0.0;
+    /* E_F = -F0.x(0) - F1.x(1) = -F e.(x(1) - x(0)) */
+    double F = fil_force_at(&sim->force, sim->t);
+    out->work = -F * (sim->e[0] * (sim->x[M] - sim->x[0]) + sim->e[1] * (sim->y[M] - sim->y[0]));
+    out->total = out->bending + out->tension + out->capillary + out->work;
+}
