@@ -5,4 +5,152 @@
 
 #include "fil.h"
 
+/* ---- finite differences (fd.c) ----
+ * Second-order derivatives of order 1..4 of a grid function u_i = u(i h),
+ * i = 0..M, h = 1/M: central stencils where they fit, and near the ends
+ * one-sided windows of order+2 points (weights from Fornberg's algorithm),
+ * so every node is second order. */
+#define FIL_FD_MAXORDER 4
+#define FIL_FD_MAXPTS 6
+typedef struct fil_fd {
+    size_t M;
+    double h;
+    /* edge[m][i][k]: weight of u_k for derivative m at node i (i = 0, 1),
+     * already divided by h^m. The right end mirrors it. */
+    double edge[FIL_FD_MAXORDER + 1][2][FIL_FD_MAXPTS];
+} fil_fd;
+
+/* Fornberg's weights for derivative m at z on nodes t[0..n-1]. */
+void fil_fd_weights(double z, const double *t, size_t n, int m, double *w);
+/* Requires M >= 8. */
+void fil_fd_init(fil_fd *fd, size_t M);
+/* du = d^m u / ds^m at every node. */
+void fil_fd_apply(const fil_fd *fd, int m, const double *u, double *du);
+/* The stencil of derivative m at node i in column order: npts weights w for
+ * columns first .. first+npts-1 (for the row-replaced end conditions). */
+void fil_fd_stencil(const fil_fd *fd, int m, size_t i, size_t *first, size_t *npts,
+                    double w[FIL_FD_MAXPTS]);
+
+/* ---- capillary kernel (kernel.c) ----
+ * The nonlocal terms of eq. filpos: c(s) = log((1+delta-s)/(s+delta)), its
+ * antiderivative C(s) (the tension is solved for S = T + Omega C), and the
+ * singularity-subtracted integral
+ *   K[x](s) = int_D { (x(s')-x(s))/|x(s')-x(s)|^2 - x_s(s)/(s'-s) } ds'
+ * by the trapezoid rule on the grid with the finite part on the diagonal.
+ * D = [-delta, 1+delta] with the filament continued along its end tangents
+ * (FIL_KERNEL_TANGENT, the paper's limits), or D = [0, 1] (FIL_KERNEL_UNIT). */
+#define FIL_KERNEL_NQ 8 /* Gauss-Legendre points on each tangent extension */
+
+typedef struct fil_kernel {
+    size_t M;
+    double h, delta;
+    enum fil_kernel_domain domain;
+    double *W;  /* sum_{j != i} w_j / (s_j - s_i): the discrete subtraction */
+    double *c;  /* c(s_i) */
+    double *C;  /* C(s_i), C' = c */
+    double *L;  /* int' log|s'-s| ds' at s_i (singular part of the energy) */
+    double q_s[FIL_KERNEL_NQ], q_w[FIL_KERNEL_NQ]; /* Gauss rule on [-delta, 0] */
+} fil_kernel;
+
+int fil_kernel_init(fil_kernel *k, size_t M, double delta, enum fil_kernel_domain domain,
+                    fil_error *err);
+void fil_kernel_free(fil_kernel *k);
+double fil_kernel_c(double s, double delta);
+double fil_kernel_C(double s, double delta);
+/* K at every node from positions and their first two derivatives. */
+void fil_kernel_apply(const fil_kernel *k, const double *x, const double *y, const double *xs,
+                      const double *ys, const double *xss, const double *yss, double *Kx,
+                      double *Ky);
+/* int_0^1 int' log R(s,s') ds' ds (the capillary energy without Omega/2). */
+double fil_kernel_log_energy(const fil_kernel *k, const double *x, const double *y,
+                             const double *xs, const double *ys);
+
+/* ---- the simulation (sim.c: state and forces; imex.c: time step) ---- */
+typedef struct fil_sim {
+    /* parameters, from the scene */
+    size_t M;
+    double h, omega, delta, epsilon, p, beta;
+    double e[2];                 /* pulling direction: initial end-to-end unit vector */
+    fil_force_schedule force;
+    int contact;
+    /* state: x^n, x^{n-1} and the explicit forces N^n, N^{n-1} */
+    double t, dt_prev;
+    long step;
+    double *x, *y, *xo, *yo;
+    double *Nx, *Ny, *Nxo, *Nyo;
+    double *T;                   /* tension at x^n */
+    /* workspace, allocated once in `block` (the pointers above rotate in it) */
+    double *block;
+    double *xs, *ys, *xss, *yss, *xsss, *ysss, *xssss, *yssss;
+    double *Kx, *Ky, *Kxs, *Kys, *S, *rhs, *diag, *tri;
+    double *bx, *by;             /* right-hand sides of the implicit solve */
+    fil_fd fd;
+    fil_kernel kernel;
+    /* implicit operator a0 I + D^4 with end rows, LAPACK band LU */
+    double *ab;
+    int *ipiv;
+    double a0_factored;
+    /* diagnostics of the last force evaluation */
+    int contact_active;          /* stations whose normal force was regularised */
+    double min_gap;              /* smallest distance between non-neighbours seen (or INFINITY) */
+} fil_sim;
+
+int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const double *y0,
+                 size_t M, fil_error *err);
+void fil_sim_free(fil_sim *sim);
+/* The explicit force N = (S x_s)_s - Omega C x_ss + Omega K (eq. filpos without
+ * -x_ssss, with T = S - Omega C) at (x, y), time t; the tension goes in sim->T. */
+void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, double *Nx,
+                    double *Ny);
+/* One IMEX step of size dt: backward Euler first, then variable-step BDF2. */
+int fil_sim_step(fil_sim *sim, double dt, fil_error *err);
+
+typedef struct fil_energy {
+    double total, bending, capillary, tension, work;
+} fil_energy;
+/* eq. Energy plus the work of the end forces, at the current state. */
+void fil_sim_energy(fil_sim *sim, fil_energy *out);
+/* max_i |1 - |x_s(s_i)|| at the current state. */
+double fil_sim_stretch(fil_sim *sim);
+
+/* ---- initial shapes (initial.c) ---- */
+/* Stations of the initial shape on s_i = i/M, unit length, uniform arc length. */
+int fil_initial_shape(const fil_initial *init, long seed, size_t M, double *x, double *y,
+                      fil_error *err);
+/* lambda_n of the free-free beam, cosh(l) cos(l) = 1, n >= 1 (4.7300, 7.8532, ...). */
+double fil_beam_lambda(int n);
+/* The free-free beam eigenfunction n, normalised to int_0^1 phi^2 ds = 1. */
+double fil_beam_mode(int n, double s);
+/* Reads stations from a CSV of x,y lines or the last snapshot of a run file
+ * (malloc'ed arrays). */
+int fil_read_positions(const char *path, double **x, double **y, size_t *n, fil_error *err);
+
+/* ---- contact detection (contact.c) ----
+ * Near-contact partners (appendix A) of stations (x[i], y[i]), i < n, at arc
+ * length s_i = i h: for each station i, the station j nearest to it in the
+ * plane among those with |s_j - s_i| > exclude (evaluated as |j - i| h >
+ * exclude), kept only when that distance is below radius; ties go to the
+ * smaller j. Outputs: partner[i] (or -1) and dist[i] (or INFINITY), and, when
+ * min_dist is not NULL, the smallest dist[i] (INFINITY when no pair is within
+ * radius: then no contact work is needed). h > 0, exclude >= 0 and radius > 0
+ * (INFINITY allowed for both); every coordinate must be finite (FIL_EINVAL).
+ * n < 2 is no error: nobody has a partner. */
+typedef struct fil_contact fil_contact;
+
+/* A workspace for up to max_stations stations; fil_contact_find grows it when
+ * given more. NULL when out of memory. */
+fil_contact *fil_contact_new(size_t max_stations);
+void fil_contact_free(fil_contact *w);
+/* O(M log M) per call for a filament folded into strands at least ~2 epsilon
+ * apart (bounding boxes along the filament, see contact.c); no allocation
+ * unless the workspace must grow (FIL_ENOMEM if that fails). */
+int fil_contact_find(fil_contact *w, const double *x, const double *y, size_t n, double h,
+                     double exclude, double radius, int *partner, double *dist,
+                     double *min_dist, fil_error *err);
+/* The O(n^2) oracle of the tests and benchmark, identical results; w is
+ * unused and may be NULL. */
+int fil_contact_find_brute(fil_contact *w, const double *x, const double *y, size_t n, double h,
+                           double exclude, double radius, int *partner, double *dist,
+                           double *min_dist, fil_error *err);
+
 #endif
