@@ -195,4 +195,27 @@ int fil_run(const fil_scene *scene, fil_result *result, fil_progress_fn progress
 int fil_write_run(const char *path, const fil_scene *scene, const char *scene_json,
                   const fil_result *result, int overwrite, fil_error *err);
 
+/* ------------------------------------------- growth rates (growth.c, sec. IV A) */
+
+typedef struct fil_growth {
+    double omega, force, k, delta;
+    int M, steps;
+    double dt, amplitude;
+    enum fil_kernel_domain kernel_domain;
+    double sigma_numeric;  /* the protocol: log(a_n / a_0) / (n dt), a = 2 int sin(ks) y ds */
+    double sigma_analytic; /* eq. dispersion */
+    double sigma_linear;   /* <sin ks, L sin ks> / <sin ks, sin ks>, L linearised about the
+                              straight state with T*(s) of eq. T0 and the actual delta */
+} fil_growth;
+
+/* Fills the protocol's defaults: M = 2000, dt = 1e-9, 10 steps, a0 = 1e-4, delta = 0.01. */
+void fil_growth_defaults(fil_growth *g);
+/* Measures all three rates for g->omega, g->force, g->k with g's settings. */
+int fil_growth_measure(fil_growth *g, fil_error *err);
+/* The exact instantaneous linear rate alone (adaptive quadrature, no grid). */
+int fil_growth_linear(double omega, double force, double k, double delta,
+                      enum fil_kernel_domain domain, double *sigma, fil_error *err);
+/* Eq. T0: the tension of the straight filament under symmetric pulling F. */
+double fil_straight_tension(double s, double omega, double force, double delta);
+
 #endif

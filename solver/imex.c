@@ -17,11 +17,20 @@ enum { KL = 3, KU = 3, LDAB = 2 * KL + KU + 1 };
 
 static void put(double *ab, size_t i, size_t j, double v) { ab[(KL + KU + i - j) + j * LDAB] = v; }
 
-/* A boundary row: the stencil of derivative m at node `at`, scaled by h^m. */
-static void boundary_row(fil_sim *sim, size_t row, int m, size_t at)
+/* The end rows are scaled to the size of the interior rows: LU with partial
+ * pivoting is backward stable relative to the whole matrix, so rows left at
+ * O(1) beside O(h^-4) ones would be solved with a relative error of
+ * eps h^-4 (1e-5 at M = 600), enough to tear the ends off. */
+static double row_scale(const fil_sim *sim, int m, double a0)
+{
+    return (a0 + 6.0 / pow(sim->h, 4)) * pow(sim->h, m);
+}
+
+/* A boundary row: the stencil of derivative m at node `at`, scaled. */
+static void boundary_row(fil_sim *sim, size_t row, int m, size_t at, double a0)
 {
     size_t first, npts;
-    double w[FIL_FD_MAXPTS], scale = pow(sim->h, m);
+    double w[FIL_FD_MAXPTS], scale = row_scale(sim, m, a0);
     fil_fd_stencil(&sim->fd, m, at, &first, &npts, w);
     for (size_t k = 0; k < npts; k++) put(sim->ab, row, first + k, w[k] * scale);
 }
@@ -38,10 +47,10 @@ static int factorise(fil_sim *sim, double a0, fil_error *err)
         put(sim->ab, i, i + 1, -4.0 * ih4);
         put(sim->ab, i, i + 2, ih4);
     }
-    boundary_row(sim, 0, 2, 0);
-    boundary_row(sim, 1, 3, 0);
-    boundary_row(sim, M - 1, 3, M);
-    boundary_row(sim, M, 2, M);
+    boundary_row(sim, 0, 2, 0, a0);
+    boundary_row(sim, 1, 3, 0, a0);
+    boundary_row(sim, M - 1, 3, M, a0);
+    boundary_row(sim, M, 2, M, a0);
     lapack_int info = LAPACKE_dgbtrf(LAPACK_COL_MAJOR, (lapack_int)n, (lapack_int)n, KL, KU,
                                      sim->ab, LDAB, sim->ipiv);
     if (info != 0)
@@ -106,7 +115,7 @@ int fil_sim_step(fil_sim *sim, double dt, fil_error *err)
         tan1[0] += w[k] * ((1 + e1) * sim->x[j] - e1 * sim->xo[j]);
         tan1[1] += w[k] * ((1 + e1) * sim->y[j] - e1 * sim->yo[j]);
     }
-    double b0[2], b1[2], h3 = pow(sim->h, 3);
+    double b0[2], b1[2], h3 = row_scale(sim, 3, a0);
     project_normal(tan0[0], tan0[1], sim->e, -F, b0);
     project_normal(tan1[0], tan1[1], sim->e, F, b1);
     bx[0] = by[0] = 0.0;
