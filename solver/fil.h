@@ -39,15 +39,19 @@ const char *fil_version(void);
 
 /* g(k) = 2[1 - cos k + gamma_E + log k - k Si(k) - Ci(k)] (appendix B), the
  * projection of the nonlocal operator K on e^{iks}; g(0) = 0, g(k) < 0 for
- * k > 0. Accurate to a few ulp-scaled digits for every k >= 0 (a series is
- * used where the closed form cancels). */
+ * k > 0. Relative error a few eps for every k > 0 (measured below 3 eps on
+ * (0, 30]); its power series is used below k = 4, where the closed form
+ * cancels (docs/linear.md).
+ * NaN for k < 0 or NaN. */
 double fil_linear_g(double k);
 
-/* sigma(k) = -k^4 + k^2 (Omega - 2F)/2 + Omega g(k) (eq. dispersion). */
+/* sigma(k) = -k^4 + k^2 (Omega - 2F)/2 + Omega g(k) (eq. dispersion),
+ * evaluated without the cancellations of small k. NaN for a negative or
+ * non-finite Omega or F, or k < 0. */
 double fil_linear_sigma(double k, double omega, double force);
 
 /* Large-k estimates of the paper: k* ~ sqrt(Omega - 2F)/2 (eq. ks),
- * k_max ~ sqrt(2) k*. Return 0 when Omega <= 2F. */
+ * k_max ~ sqrt(2) k*. Return 0 when Omega <= 2F, NaN for bad input. */
 double fil_linear_k_star_estimate(double omega, double force);
 double fil_linear_k_max_estimate(double omega, double force);
 
@@ -55,15 +59,18 @@ typedef struct fil_linear {
     double omega, force;
     double omega_c;      /* critical Omega at this force: smallest Omega with some sigma(k>0) > 0 */
     int unstable;        /* 1 when some k > 0 has sigma > 0 */
-    double k_star;       /* most unstable wavenumber (valid when unstable) */
-    double sigma_star;   /* sigma(k_star) */
-    double k_lo, k_hi;   /* the unstable band: sigma > 0 on (k_lo, k_hi) */
+    double k_star;       /* most unstable wavenumber (NaN when stable) */
+    double sigma_star;   /* sigma(k_star) (NaN when stable) */
+    double k_lo, k_hi;   /* the unstable band: sigma > 0 on (k_lo, k_hi); k_lo = 0
+                            at F = 0 (NaN when stable) */
 } fil_linear;
 
-/* Critical Omega for end force F >= 0 (Omega_c(0) = 144, Omega_c(200) = 1138). */
+/* Critical Omega for end force 0 <= F <= 1e150 (Omega_c(0) = 144 exactly,
+ * Omega_c(200) = 1138); FIL_EINVAL outside. */
 int fil_linear_omega_c(double force, double *omega_c, fil_error *err);
 
-/* Everything above for one (Omega, F), Omega >= 0, F >= 0. */
+/* Everything above for one (Omega, F), 0 <= Omega, F <= 1e150; FIL_EINVAL
+ * outside. Marginal cases, Omega within rounding of Omega_c, are stable. */
 int fil_linear_analyse(double omega, double force, fil_linear *out, fil_error *err);
 
 /* ------------------------------------------------------ scenes (scene.c) */
