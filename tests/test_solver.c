@@ -1,0 +1,384 @@
+/* The solver against independent truth: exact finite differences on
+ * polynomials, the free-free beam rates, eq. T0, the exact linear growth
+ * rates, energy decay, convergence orders, symmetry and invariance. */
+#include "fil_internal.h"
+
+#include <check.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- finite differences ---- */
+
+START_TEST(fd_exact_on_polynomials)
+{
+    /* second-order stencils of derivative m are exact on polynomials of
+     * degree m+1, at every node including the one-sided ends */
+    const size_t M = 20;
+    fil_fd fd;
+    fil_fd_init(&fd, M);
+    double u[21], du[21];
+    for (int m = 1; m <= 4; m++) {
+        for (size_t i = 0; i <= M; i++) {
+            double s = (double)i / M;
+            u[i] = pow(s, m + 1) - 0.3 * pow(s, m);
+        }
+        fil_fd_apply(&fd, m, u, du);
+        for (size_t i = 0; i <= M; i++) {
+            double s = (double)i / M, exact;
+            /* d^m/ds^m of s^{m+1} - 0.3 s^m = (m+1)! s - 0.3 m! */
+            double fm = tgamma(m + 1.0), fm1 = tgamma(m + 2.0);
+            exact = fm1 * s - 0.3 * fm;
+            ck_assert_msg(fabs(du[i] - exact) < 1e-6 * (1 + fabs(exact)),
+                          "D%d at node %zu: %g vs %g", m, i, du[i], exact);
+        }
+    }
+}
+END_TEST
+
+START_TEST(fd_second_order_on_sine)
+{
+    for (int m = 1; m <= 4; m++) {
+        double err[2];
+        for (int r = 0; r < 2; r++) {
+            size_t M = 80u << r;
+            fil_fd fd;
+            fil_fd_init(&fd, M);
+            double *u = malloc((M + 1) * sizeof(double)), *du = malloc((M + 1) * sizeof(double));
+            for (size_t i = 0; i <= M; i++) u[i] = sin(3.0 * i / (double)M + 0.2);
+            fil_fd_apply(&fd, m, u, du);
+            err[r] = 0;
+            for (size_t i = 0; i <= M; i++) {
+                double s = (double)i / M, a = 3.0 * s + 0.2;
+                double ex = pow(3.0, m) * (m % 4 == 1 ? cos(a) : m % 4 == 2 ? -sin(a)
+                                                     : m % 4 == 3 ? -cos(a) : sin(a));
+                err[r] = fmax(err[r], fabs(du[i] - ex));
+            }
+            free(u);
+            free(du);
+        }
+        double order = log2(err[0] / err[1]);
+        ck_assert_msg(order > 1.8 && order < 2.4, "D%d: order %g", m, order);
+    }
+}
+END_TEST
+
+/* ---- helpers ---- */
+
+static void scene_for(fil_scene *sc, double omega, double force, size_t M, double dt)
+{
+    fil_scene_defaults(sc);
+    sc->omega = omega;
+    sc->force.force[0] = force;
+    sc->M = (int)M;
+    sc->dt = dt;
+    sc->beta = 5e6 * dt <= 0.05 ? 5e6 : 0.05 / dt;
+    sc->epsilon = sc->delta;
+}
+
+static void init_sim(fil_sim *sim, fil_scene *sc, double *xy)
+{
+    fil_error err;
+    const size_t M = (size_t)sc->M, n = M + 1;
+    ck_assert_int_eq(fil_initial_shape(&sc->initial, sc->seed, M, xy, xy + n, &err), 0);
+    ck_assert_int_eq(fil_sim_init(sim, sc, xy, xy + n, M, &err), 0);
+}
+
+static void advance(fil_sim *sim, double dt, long steps)
+{
+    fil_error err;
+    for (long k = 0; k < steps; k++) ck_assert_int_eq(fil_sim_step(sim, dt, &err), 0);
+}
+
+/* int_0^1 y phi_n ds by the trapezoid rule */
+static double beam_projection(const fil_sim *sim, int mode)
+{
+    double acc = 0;
+    for (size_t i = 0; i <= sim->M; i++) {
+        double w = (i == 0 || i == sim->M) ? 0.5 : 1.0;
+        acc += w * sim->y[i] * fil_beam_mode(mode, (double)i / sim->M);
+    }
+    return acc / sim->M;
+}
+
+START_TEST(beam_modes_decay_at_free_free_rates)
+{
+    /* Omega = 0, F = 0: y = A e^{-lambda^4 t} phi_n, cosh(l) cos(l) = 1 */
+    static const double lambda[] = {4.730040744862704, 7.853204624095838, 10.995607838001671};
+    for (int n = 1; n <= 3; n++) {
+        ck_assert(fabs(fil_beam_lambda(n) - lambda[n - 1]) < 1e-9);
+        fil_scene sc;
+        double rate = pow(lambda[n - 1], 4), t = 0.7 / rate, dt = t / 400;
+        scene_for(&sc, 0.0, 0.0, 200, dt);
+        sc.initial.shape = FIL_SHAPE_BEAM_MODE;
+        sc.initial.mode = n;
+        sc.initial.amplitude = 1e-4;
+        double xy[402];
+        fil_sim sim;
+        init_sim(&sim, &sc, xy);
+        double a0 = beam_projection(&sim, n);
+        advance(&sim, dt, 400);
+        double measured = -log(beam_projection(&sim, n) / a0) / sim.t;
+        ck_assert_msg(fabs(measured / rate - 1) < 0.01, "mode %d: rate %g vs lambda^4 = %g", n,
+                      measured, rate);
+        fil_sim_free(&sim);
+    }
+}
+END_TEST
+
+/* eq. T0, transcribed independently of the solver */
+static double tension_T0(double s, double omega, double F, double d)
+{
+    double c = log((1 + d - s) / (s + d));
+    return F + omega * ((1 - s) * c + log((s + d) / (1 + d)) +
+                        d * log((1 - s + d) * (s + d) / (d * (1 + d))));
+}
+
+START_TEST(straight_filament_tension_is_T0)
+{
+    const double cases[][3] = {{0, 0, 0.01}, {2500, 0, 0.01}, {1000, 300, 0.01},
+                               {3500, 500, 0.002}, {200, 50, 0.05}};
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        fil_scene sc;
+        scene_for(&sc, cases[c][0], cases[c][1], 200, 1e-8);
+        sc.delta = sc.epsilon = cases[c][2];
+        sc.initial.shape = FIL_SHAPE_STRAIGHT;
+        double xy[402];
+        fil_sim sim;
+        init_sim(&sim, &sc, xy);
+        double worst = 0, scale = 1 + cases[c][0] + cases[c][1];
+        for (size_t i = 0; i <= sim.M; i++) {
+            double s = (double)i / sim.M;
+            worst = fmax(worst, fabs(sim.T[i] - tension_T0(s, cases[c][0], cases[c][1], cases[c][2])));
+        }
+        ck_assert_msg(worst < 1e-6 * scale, "case %zu: |T - T0| = %g", c, worst);
+        /* and it stays straight and still */
+        advance(&sim, 1e-8, 20);
+        for (size_t i = 0; i <= sim.M; i++) {
+            ck_assert(fabs(sim.y[i]) < 1e-12);
+            ck_assert(fabs(sim.x[i] - (double)i / sim.M) < 1e-10);
+        }
+        fil_sim_free(&sim);
+    }
+}
+END_TEST
+
+START_TEST(growth_rates_match_exact_linear_rates)
+{
+    /* the Fig. 2 cases; dt = 1e-10 so that the seed's violation of the end
+     * condition on x_sss costs little (docs/validation.md) */
+    const double cases[][2] = {{140, 0}, {2000, 0}, {2500, 600}, {3200, 600}};
+    const double kpi[] = {1, 3, 5, 8, 12};
+    int checked = 0;
+    for (size_t c = 0; c < 4; c++) {
+        for (size_t j = 0; j < sizeof kpi / sizeof kpi[0]; j++) {
+            fil_growth g;
+            fil_growth_defaults(&g);
+            g.omega = cases[c][0];
+            g.force = cases[c][1];
+            g.k = kpi[j] * M_PI;
+            g.dt = 1e-10;
+            fil_error err;
+            ck_assert_int_eq(fil_growth_measure(&g, &err), 0);
+            /* "not near zero": sigma is a sum of terms of size k^4 and
+             * |Omega - 2F| k^2 / 2 that cancel near the band edges; skip
+             * where it is below 5% of them */
+            double terms = pow(g.k, 4) + fabs(g.omega - 2 * g.force) * g.k * g.k / 2;
+            if (fabs(g.sigma_linear) < 0.05 * terms) continue;
+            ck_assert_msg(fabs(g.sigma_numeric - g.sigma_linear) < 0.02 * fabs(g.sigma_linear),
+                          "Omega %g F %g k %g pi: numeric %g linear %g", g.omega, g.force,
+                          kpi[j], g.sigma_numeric, g.sigma_linear);
+            checked++;
+        }
+    }
+    ck_assert_int_ge(checked, 12);
+}
+END_TEST
+
+START_TEST(energy_decreases_and_stretch_small_in_smooth_run)
+{
+    /* the first buckling of 0.05 sin(pi s) at Omega = 2500, before any contact */
+    fil_scene sc;
+    scene_for(&sc, 2500, 0, 200, 1e-8);
+    sc.initial.shape = FIL_SHAPE_SINE;
+    sc.initial.mode = 1;
+    sc.initial.amplitude = 0.05;
+    double xy[402];
+    fil_sim sim;
+    init_sim(&sim, &sc, xy);
+    fil_energy e;
+    fil_sim_energy(&sim, &e);
+    double prev = e.total, first = e.total;
+    for (int k = 0; k < 50; k++) {
+        advance(&sim, 1e-8, 100);
+        fil_sim_energy(&sim, &e);
+        ck_assert_msg(e.total <= prev + 1e-9 * fabs(prev), "energy rose at t = %g: %.12g > %.12g",
+                      sim.t, e.total, prev);
+        prev = e.total;
+        ck_assert_msg(fil_sim_stretch(&sim) < 1e-3, "stretch %g at t = %g",
+                      fil_sim_stretch(&sim), sim.t);
+    }
+    ck_assert(prev < first - 10.0); /* it did buckle */
+    fil_sim_free(&sim);
+}
+END_TEST
+
+/* final y after time t from 0.05 sin(pi s), Omega = 2500 */
+static void smooth_run(size_t M, double dt, double t, double *y_out)
+{
+    fil_scene sc;
+    scene_for(&sc, 2500, 0, M, dt);
+    sc.beta = 5e5;
+    sc.initial.shape = FIL_SHAPE_SINE;
+    sc.initial.mode = 1;
+    sc.initial.amplitude = 0.05;
+    double *xy = malloc(2 * (M + 1) * sizeof(double));
+    fil_sim sim;
+    init_sim(&sim, &sc, xy);
+    advance(&sim, dt, (long)llround(t / dt));
+    memcpy(y_out, sim.y, (M + 1) * sizeof(double));
+    fil_sim_free(&sim);
+    free(xy);
+}
+
+START_TEST(second_order_in_space)
+{
+    /* nodes of M = 50 are shared by every finer grid */
+    const size_t Ms[] = {50, 100, 200, 400};
+    double *y[4];
+    for (int r = 0; r < 4; r++) {
+        y[r] = malloc((Ms[r] + 1) * sizeof(double));
+        smooth_run(Ms[r], 2e-8, 1e-5, y[r]);
+    }
+    /* successive differences d_r = |y_r - y_{r+1}| ~ C h_r^p */
+    double d[3];
+    for (int r = 0; r < 3; r++) {
+        d[r] = 0;
+        for (size_t i = 0; i <= 50; i++)
+            d[r] = fmax(d[r], fabs(y[r][i * (Ms[r] / 50)] - y[r + 1][i * (Ms[r + 1] / 50)]));
+    }
+    double p1 = log2(d[0] / d[1]), p2 = log2(d[1] / d[2]);
+    ck_assert_msg(p2 > 1.7 && p2 < 2.4, "spatial order %g, %g (differences %g %g %g)", p1, p2,
+                  d[0], d[1], d[2]);
+    for (int r = 0; r < 4; r++) free(y[r]);
+}
+END_TEST
+
+START_TEST(second_order_in_time)
+{
+    const double dts[] = {4e-8, 2e-8, 1e-8, 5e-9};
+    double *y[4];
+    for (int r = 0; r < 4; r++) {
+        y[r] = malloc(101 * sizeof(double));
+        smooth_run(100, dts[r], 2e-5, y[r]);
+    }
+    double d[3];
+    for (int r = 0; r < 3; r++) {
+        d[r] = 0;
+        for (size_t i = 0; i <= 100; i++) d[r] = fmax(d[r], fabs(y[r][i] - y[r + 1][i]));
+    }
+    double p1 = log2(d[0] / d[1]), p2 = log2(d[1] / d[2]);
+    ck_assert_msg(p1 > 1.7 && p2 > 1.7 && p2 < 2.4, "temporal order %g, %g", p1, p2);
+    for (int r = 0; r < 4; r++) free(y[r]);
+}
+END_TEST
+
+START_TEST(mirror_symmetric_shape_stays_symmetric)
+{
+    fil_scene sc;
+    scene_for(&sc, 2500, 300, 200, 1e-8);
+    sc.initial.shape = FIL_SHAPE_SINE;
+    sc.initial.mode = 3;
+    sc.initial.amplitude = 0.05;
+    double xy[402];
+    fil_sim sim;
+    init_sim(&sim, &sc, xy);
+    advance(&sim, 1e-8, 2000);
+    const size_t M = sim.M;
+    double xmid = 0.5 * (sim.x[0] + sim.x[M]), worst = 0, size = 0;
+    for (size_t i = 0; i <= M; i++) {
+        worst = fmax(worst, fabs(sim.y[i] - sim.y[M - i]));
+        worst = fmax(worst, fabs((sim.x[i] - xmid) + (sim.x[M - i] - xmid)));
+        size = fmax(size, fabs(sim.y[i] - xy[M + 1 + i]));
+    }
+    ck_assert(size > 1e-3); /* it moved */
+    ck_assert_msg(worst < 1e-9, "asymmetry %g", worst);
+    fil_sim_free(&sim);
+}
+END_TEST
+
+START_TEST(rigid_motion_commutes_with_dynamics)
+{
+    fil_scene sc;
+    scene_for(&sc, 2000, 200, 100, 2e-8);
+    sc.initial.shape = FIL_SHAPE_SINE;
+    sc.initial.mode = 2;
+    sc.initial.amplitude = 0.08;
+    sc.initial.skew = 0.3;
+    const size_t M = 100, n = M + 1;
+    double xy[202], rxy[202];
+    fil_error err;
+    ck_assert_int_eq(fil_initial_shape(&sc.initial, 0, M, xy, xy + n, &err), 0);
+    const double a = 0.7, c = cos(a), s = sin(a), tx = 3.0, ty = -1.5;
+    for (size_t i = 0; i < n; i++) {
+        rxy[i] = c * xy[i] - s * xy[n + i] + tx;
+        rxy[n + i] = s * xy[i] + c * xy[n + i] + ty;
+    }
+    fil_sim A, B;
+    ck_assert_int_eq(fil_sim_init(&A, &sc, xy, xy + n, M, &err), 0);
+    ck_assert_int_eq(fil_sim_init(&B, &sc, rxy, rxy + n, M, &err), 0);
+    advance(&A, 2e-8, 1000);
+    advance(&B, 2e-8, 1000);
+    double worst = 0;
+    for (size_t i = 0; i < n; i++) {
+        double px = c * A.x[i] - s * A.y[i] + tx, py = s * A.x[i] + c * A.y[i] + ty;
+        worst = fmax(worst, hypot(px - B.x[i], py - B.y[i]));
+    }
+    ck_assert_msg(worst < 1e-8, "rotated run differs by %g", worst);
+    fil_sim_free(&A);
+    fil_sim_free(&B);
+}
+END_TEST
+
+START_TEST(divergence_is_a_status)
+{
+    /* far too large a step for Omega = 1e5 at M = 400 */
+    fil_scene sc;
+    scene_for(&sc, 1e5, 0, 400, 1e-5);
+    sc.beta = 0;
+    sc.t_end = 1e-2;
+    sc.initial.shape = FIL_SHAPE_SINE;
+    sc.initial.mode = 1;
+    sc.initial.amplitude = 0.05;
+    fil_result r;
+    fil_error err;
+    ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
+    ck_assert_int_eq(r.status, FIL_RUN_DIVERGED);
+    ck_assert(strstr(r.reason, "at t =") != NULL);
+    ck_assert(r.n_snap >= 1);
+    for (size_t i = 0; i < 2 * (r.M + 1); i++) ck_assert(isfinite(r.snap_xy[2 * (r.M + 1) * (r.n_snap - 1) + i]));
+    fil_result_free(&r);
+}
+END_TEST
+
+Suite *solver_suite(void)
+{
+    Suite *s = suite_create("solver");
+    TCase *fd = tcase_create("fd");
+    tcase_add_test(fd, fd_exact_on_polynomials);
+    tcase_add_test(fd, fd_second_order_on_sine);
+    suite_add_tcase(s, fd);
+    TCase *phys = tcase_create("physics");
+    tcase_set_timeout(phys, 600);
+    tcase_add_test(phys, beam_modes_decay_at_free_free_rates);
+    tcase_add_test(phys, straight_filament_tension_is_T0);
+    tcase_add_test(phys, growth_rates_match_exact_linear_rates);
+    tcase_add_test(phys, energy_decreases_and_stretch_small_in_smooth_run);
+    tcase_add_test(phys, second_order_in_space);
+    tcase_add_test(phys, second_order_in_time);
+    tcase_add_test(phys, mirror_symmetric_shape_stays_symmetric);
+    tcase_add_test(phys, rigid_motion_commutes_with_dynamics);
+    tcase_add_test(phys, divergence_is_a_status);
+    suite_add_tcase(s, phys);
+    return s;
+}
