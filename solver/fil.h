@@ -39,9 +39,9 @@ const char *fil_version(void);
 
 /* g(k) = 2[1 - cos k + gamma_E + log k - k Si(k) - Ci(k)] (appendix B), the
  * projection of the nonlocal operator K on e^{iks}; g(0) = 0, g(k) < 0 for
- * k > 0. Relative error a few eps for every k > 0 (measured below 3 eps on
- * (0, 30]); its power series is used below k = 4, where the closed form
- * cancels (docs/linear.md).
+ * k > 0. Relative error a few eps for every k > 0 (measured: at most 3.5 eps
+ * on [1e-8, 20]); its power series is used below k = 4, where the closed
+ * form cancels (docs/linear.md).
  * NaN for k < 0 or NaN. */
 double fil_linear_g(double k);
 

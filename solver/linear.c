@@ -27,7 +27,7 @@
 /* Below these k the series are used, above them the closed form. Measured
  * against a __float128 evaluation of the series (docs/linear.md): g's closed
  * form loses ~7.6 eps / k^2 for k < 1 and is within 3 eps above k = 4, where
- * the series is within 3 eps; p = k^2/2 + g loses more in the closed form
+ * the series is within 3.5 eps; p = k^2/2 + g loses more in the closed form
  * (11 eps at k = 4) and its series is within 4.4 eps up to k = 7. */
 #define G_SERIES_BELOW 4.0
 #define P_SERIES_BELOW 7.0
