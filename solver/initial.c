@@ -7,6 +7,7 @@
 #include <gsl/gsl_rng.h>
 #include <gsl/gsl_randist.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 
 #define MAX_NOISE_MODES 64
@@ -204,7 +205,12 @@ int fil_initial_shape(const fil_initial *init, long seed, size_t M, double *x, d
         double *px, *py;
         size_t np;
         int rc = fil_read_positions(init->path, &px, &py, &np, err);
-        if (rc) return rc;
+        if (rc) {
+            /* an unreadable initial file is bad input, named by its field */
+            char why[sizeof err->msg];
+            snprintf(why, sizeof why, "%s", err ? err->msg : "");
+            return fil_error_set(err, FIL_EINVAL, "initial.path: %.400s", why);
+        }
         rc = polyline_shape(px, py, np, M, x, y, err, init->path);
         free(px);
         free(py);
