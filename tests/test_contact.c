@@ -1,0 +1,495 @@
+/* Contact detection (solver/contact.c): the fast finder against the brute
+ * force, exactly, on clouds, curves and folded shapes; folded shapes and a
+ * closed circle against their analytic partners; the exclusion and radius
+ * rules at their boundaries; bad and degenerate input. */
+#include "fil_internal.h"
+
+#include <check.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+
+static const double PI = 3.14159265358979323846;
+
+/* epsilon = 2^-7 ~ 0.01 makes the gap 2 epsilon and the stacked legs' y
+ * exact, so the analytic distances below hold to the last bit. */
+#define EPS (1.0 / 128)
+
+struct cloud {
+    size_t n;
+    double *x, *y;
+};
+
+static struct cloud cloud_new(size_t n)
+{
+    struct cloud c = {n, calloc(n + 1, sizeof(double)), calloc(n + 1, sizeof(double))};
+    ck_assert(c.x && c.y);
+    return c;
+}
+
+static void cloud_free(struct cloud *c)
+{
+    free(c->x);
+    free(c->y);
+}
+
+/* splitmix64: reproducible on every platform, unlike rand(). */
+static double uniform(uint64_t *state)
+{
+    uint64_t z = (*state += 0x9e3779b97f4a7c15u);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9u;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebu;
+    z ^= z >> 31;
+    return (double)(z >> 11) * 0x1p-53;
+}
+
+/* n stations uniform in [0, scale]^2. */
+static struct cloud random_cloud(size_t n, uint64_t seed, double scale)
+{
+    struct cloud c = cloud_new(n);
+    for (size_t i = 0; i < n; i++) c.x[i] = scale * uniform(&seed), c.y[i] = scale * uniform(&seed);
+    return c;
+}
+
+/* The smallest index gap that the exclusion rule lets through. */
+static size_t gap_allowed(double h, double exclude)
+{
+    size_t k = 1;
+    while (!((double)k * h > exclude)) k++;
+    return k;
+}
+
+struct found {
+    int *partner;
+    double *dist;
+    double min_dist;
+};
+
+static void found_free(struct found *f)
+{
+    free(f->partner);
+    free(f->dist);
+}
+
+/* Runs both finders and requires identical output; returns the fast one's.
+ * The fast finder uses workspace w, or a fresh one when w is NULL. */
+static struct found find_both(fil_contact *w, const struct cloud *c, double h, double exclude,
+                              double radius)
+{
+    size_t m = c->n + 1;
+    struct found fast = {malloc(m * sizeof(int)), malloc(m * sizeof(double)), 0};
+    struct found slow = {malloc(m * sizeof(int)), malloc(m * sizeof(double)), 0};
+    ck_assert(fast.partner && fast.dist && slow.partner && slow.dist);
+    fil_contact *own = w ? NULL : fil_contact_new(c->n);
+    ck_assert(w || own);
+    fil_error err = {0};
+    ck_assert_int_eq(fil_contact_find(w ? w : own, c->x, c->y, c->n, h, exclude, radius, fast.partner,
+                                      fast.dist, &fast.min_dist, &err),
+                     FIL_OK);
+    ck_assert_int_eq(fil_contact_find_brute(NULL, c->x, c->y, c->n, h, exclude, radius,
+                                            slow.partner, slow.dist, &slow.min_dist, &err),
+                     FIL_OK);
+    fil_contact_free(own);
+    for (size_t i = 0; i < c->n; i++) {
+        ck_assert_msg(fast.partner[i] == slow.partner[i], "n %zu station %zu: partner %d, brute %d",
+                      c->n, i, fast.partner[i], slow.partner[i]);
+        ck_assert_msg(fast.dist[i] == slow.dist[i], "n %zu station %zu: dist %.17g, brute %.17g",
+                      c->n, i, fast.dist[i], slow.dist[i]);
+    }
+    ck_assert(fast.min_dist == slow.min_dist);
+    found_free(&slow);
+    return fast;
+}
+
+static void agree(const struct cloud *c, double h, double exclude, double radius)
+{
+    struct found f = find_both(NULL, c, h, exclude, radius);
+    found_free(&f);
+}
+
+static size_t contacts(const struct found *f, size_t n)
+{
+    size_t k = 0;
+    for (size_t i = 0; i < n; i++) k += f->partner[i] >= 0;
+    return k;
+}
+
+static const size_t SIZES[] = {51, 201, 601, 2001, 4001};
+#define NSIZES (sizeof SIZES / sizeof SIZES[0])
+
+/* ------------------------------------------------------------ clouds */
+
+START_TEST(test_random_clouds)
+{
+    for (size_t s = 0; s < NSIZES; s++) {
+        size_t n = SIZES[s];
+        struct cloud c = random_cloud(n, 7 + s, 1);
+        double h = 1.0 / (double)(n - 1), spacing = 1 / sqrt((double)n);
+        /* radii below, at and well above the mean spacing */
+        const double radii[] = {0.3 * spacing, spacing, 4 * spacing, INFINITY};
+        for (size_t r = 0; r < 4; r++) {
+            struct found f = find_both(NULL, &c, h, 4 * EPS, radii[r]);
+            if (r > 0) ck_assert_uint_gt(contacts(&f, n), 0);
+            found_free(&f);
+        }
+        cloud_free(&c);
+    }
+}
+END_TEST
+
+/* Points of a coarse lattice: many equal distances and coincident points, so
+ * the smaller-index rule decides most partners. */
+START_TEST(test_lattice_ties)
+{
+    const size_t n = 3000;
+    struct cloud c = cloud_new(n);
+    uint64_t seed = 3;
+    for (size_t i = 0; i < n; i++) {
+        c.x[i] = floor(uniform(&seed) * 40) * 0x1p-5;
+        c.y[i] = floor(uniform(&seed) * 40) * 0x1p-5;
+    }
+    agree(&c, 1.0 / (double)(n - 1), 4 * EPS, 0.05);
+    agree(&c, 1.0 / (double)(n - 1), 0, 0.01);
+    cloud_free(&c);
+}
+END_TEST
+
+/* ------------------------------------------------------------ curves */
+
+/* Unit-speed curve of random tangent angle sum_k a_k sin(k pi s + phi_k):
+ * loops and near-crossings at every scale. */
+START_TEST(test_smooth_curves)
+{
+    for (size_t s = 0; s < NSIZES; s++) {
+        for (uint64_t seed = 1; seed <= 3; seed++) {
+            size_t n = SIZES[s];
+            double h = 1.0 / (double)(n - 1), a[6], phi[6];
+            uint64_t st = seed * 1000 + s;
+            for (int k = 0; k < 6; k++) {
+                a[k] = 14 * (2 * uniform(&st) - 1) / (k + 1);
+                phi[k] = 2 * PI * uniform(&st);
+            }
+            struct cloud c = cloud_new(n);
+            for (size_t i = 1; i < n; i++) {
+                double sm = ((double)i - 0.5) * h, th = 0;
+                for (int k = 0; k < 6; k++) th += a[k] * sin((k + 1) * PI * sm + phi[k]);
+                c.x[i] = c.x[i - 1] + h * cos(th);
+                c.y[i] = c.y[i - 1] + h * sin(th);
+            }
+            agree(&c, h, 4 * EPS, 3 * EPS);
+            agree(&c, h, 4 * EPS, 0.2);
+            cloud_free(&c);
+        }
+    }
+}
+END_TEST
+
+/* ------------------------------------------------------- folded shapes */
+
+/* K horizontal legs at y = k g, g = 2 epsilon, alternately rightward and
+ * leftward, joined by semicircles of diameter g; leg stations sit at x = c h
+ * (c = 0..nl) on every leg, so stations of adjacent legs face each other
+ * exactly. Fills c with about m stations (less when the turns round down);
+ * *nl is the last x index of a leg, *first[k] the index of leg k's first
+ * station. */
+static struct cloud accordion(int K, size_t m, double h, size_t *nl, size_t *first)
+{
+    double g = 2 * EPS;
+    size_t turn = (size_t)lround(PI * g / 2 / h); /* segments per semicircle */
+    if (turn < 1) turn = 1;
+    *nl = (m - (size_t)(K - 1) * (turn - 1)) / (size_t)K - 1;
+    struct cloud c = cloud_new((size_t)K * (*nl + 1) + (size_t)(K - 1) * (turn - 1));
+    size_t i = 0;
+    for (int k = 0; k < K; k++) {
+        first[k] = i;
+        for (size_t q = 0; q <= *nl; q++, i++) {
+            c.x[i] = (double)(k % 2 ? *nl - q : q) * h;
+            c.y[i] = k * g;
+        }
+        if (k == K - 1) break;
+        /* the turn to leg k+1, at the right end after a rightward leg */
+        double cx = k % 2 ? 0 : (double)*nl * h, side = k % 2 ? -1 : 1;
+        for (size_t q = 1; q < turn; q++, i++) {
+            double a = PI * (double)q / (double)turn;
+            c.x[i] = cx + side * (g / 2) * sin(a);
+            c.y[i] = k * g + (g / 2) * (1 - cos(a));
+        }
+    }
+    ck_assert_uint_eq(i, c.n);
+    return c;
+}
+
+/* Stations at least 2g from both ends of their leg face a station of the
+ * adjacent leg at exactly g, and nothing else is that close: the partner is
+ * the one below (smaller index), on leg 1 for leg 0; g is also the minimum. */
+static void check_zipped(int K, size_t m)
+{
+    double g = 2 * EPS, h = 1.0 / (double)(m - 1);
+    size_t nl, first[16];
+    struct cloud c = accordion(K, m, h, &nl, first);
+    struct found f = find_both(NULL, &c, h, 4 * EPS, 3 * EPS);
+    size_t checked = 0;
+    for (int k = 0; k < K; k++) {
+        for (size_t q = 0; q <= nl; q++) {
+            double xq = (double)q * h;
+            if (xq < 2 * g || xq > (double)nl * h - 2 * g) continue;
+            size_t i = first[k] + (k % 2 ? nl - q : q);
+            int below = k > 0 ? k - 1 : 1;
+            size_t j = first[below] + (below % 2 ? nl - q : q);
+            ck_assert_msg(f.dist[i] == g, "K %d m %zu station %zu: dist %.17g", K, m, i,
+                          f.dist[i]);
+            ck_assert_int_eq(f.partner[i], (int)j);
+            checked++;
+        }
+    }
+    ck_assert_uint_gt(checked, c.n / 3);
+    ck_assert(f.min_dist == g);
+    found_free(&f);
+    cloud_free(&c);
+}
+
+START_TEST(test_hairpin)
+{
+    for (size_t s = 0; s < NSIZES; s++) check_zipped(2, SIZES[s]);
+}
+END_TEST
+
+START_TEST(test_accordion)
+{
+    for (size_t s = 0; s < NSIZES; s++) check_zipped(6, SIZES[s]);
+    check_zipped(3, 601);
+}
+END_TEST
+
+/* A circle of circumference 1 through stations i = 0..M, so station M lies on
+ * station 0: along the circle every station within radius is excluded, and
+ * only stations near the closure touch, each side's partner the other end. */
+START_TEST(test_circle_closure)
+{
+    const size_t Ms[] = {50, 200, 1000, 4000};
+    double exclude = 0.04, radius = 0.03;
+    for (size_t s = 0; s < 4; s++) {
+        size_t M = Ms[s];
+        double h = 1.0 / (double)M, R = 1 / (2 * PI);
+        struct cloud c = cloud_new(M + 1);
+        for (size_t i = 0; i <= M; i++) {
+            c.x[i] = R * cos(2 * PI * (double)i * h);
+            c.y[i] = R * sin(2 * PI * (double)i * h);
+        }
+        struct found f = find_both(NULL, &c, h, exclude, radius);
+        size_t kmin = gap_allowed(h, exclude);
+        for (size_t i = 0; i <= M; i++) {
+            size_t k = i < M - i ? i : M - i; /* stations from the closure */
+            double chord = sin(PI * (double)k * h) / PI;
+            if (k < kmin && chord < radius) {
+                ck_assert_int_eq(f.partner[i], i < M - i ? (int)M : 0);
+                ck_assert_double_eq_tol(f.dist[i], chord, 1e-14);
+            } else {
+                ck_assert_int_eq(f.partner[i], -1);
+                ck_assert(isinf(f.dist[i]));
+            }
+        }
+        ck_assert_double_eq_tol(f.min_dist, 0, 1e-15);
+        found_free(&f);
+        cloud_free(&c);
+    }
+}
+END_TEST
+
+/* ------------------------------------------------------------- the rules */
+
+/* Stations on a line at x = i h with h = 2^-6: every distance is an exact
+ * multiple of h, so both boundaries can be hit to the bit. */
+START_TEST(test_exclusion_boundary)
+{
+    const size_t n = 65;
+    double h = 0x1p-6;
+    struct cloud c = cloud_new(n);
+    for (size_t i = 0; i < n; i++) c.x[i] = (double)i * h;
+    /* |s_j - s_i| > exclude is strict: at exclude = 4h the gap 4 is out */
+    const struct {
+        double exclude, radius;
+        int gap;
+    } cases[] = {
+        {4 * h, 8 * h, 5},
+        {nextafter(4 * h, 0), 8 * h, 4},
+        {0, 8 * h, 1},
+        {4 * h, 5 * h, 0},                      /* distance < radius is strict too */
+        {4 * h, nextafter(5 * h, INFINITY), 5},
+        {1.0, 8 * h, 0},                        /* longer than the filament */
+        {INFINITY, 8 * h, 0},
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        struct found f = find_both(NULL, &c, h, cases[k].exclude, cases[k].radius);
+        int gap = cases[k].gap;
+        for (size_t i = 0; i < n; i++) {
+            /* equidistant on both sides: the smaller index wins */
+            int want = gap == 0 ? -1 : (int)i >= gap ? (int)i - gap : (int)i + gap;
+            ck_assert_msg(f.partner[i] == want, "case %zu station %zu: partner %d, want %d", k, i,
+                          f.partner[i], want);
+            ck_assert(gap == 0 ? isinf(f.dist[i]) : f.dist[i] == gap * h);
+        }
+        ck_assert(gap == 0 ? isinf(f.min_dist) : f.min_dist == gap * h);
+        found_free(&f);
+    }
+    /* a spacing that is not a binary fraction: the rule still holds as
+     * |j - i| h > exclude, whatever i h - j h rounds to */
+    double h5 = 1.0 / 200;
+    for (size_t i = 0; i < n; i++) c.x[i] = (double)i * h5;
+    struct found f = find_both(NULL, &c, h5, 4 * h5, 10 * h5);
+    for (size_t i = 0; i < n; i++) ck_assert_int_eq(abs(f.partner[i] - (int)i), 5);
+    found_free(&f);
+    cloud_free(&c);
+}
+END_TEST
+
+/* ------------------------------------------------------- degenerate input */
+
+static int find_rc(fil_contact *w, const double *x, const double *y, size_t n, double h,
+                   double exclude, double radius, int brute)
+{
+    int partner[4];
+    double dist[4], min_dist;
+    fil_error err = {0};
+    int rc = (brute ? fil_contact_find_brute : fil_contact_find)(
+        w, x, y, n, h, exclude, radius, partner, dist, &min_dist, &err);
+    if (rc) {
+        ck_assert_int_eq(err.code, rc);
+        ck_assert(err.msg[0] != '\0');
+    }
+    return rc;
+}
+
+START_TEST(test_bad_input)
+{
+    fil_contact *w = fil_contact_new(4);
+    ck_assert_ptr_nonnull(w);
+    double x[4] = {0, 0.1, 0.2, 0.3}, y[4] = {0, 0, 0, 0}, h = 0.1;
+    for (int brute = 0; brute <= 1; brute++) {
+        ck_assert_int_eq(find_rc(w, x, y, 4, h, 0.15, 0.5, brute), FIL_OK);
+        const double bad_h[] = {0, -1, NAN, INFINITY}, bad_r[] = {0, -0.1, NAN};
+        const double bad_e[] = {-1e-300, NAN};
+        for (int k = 0; k < 4; k++)
+            ck_assert_int_eq(find_rc(w, x, y, 4, bad_h[k], 0.15, 0.5, brute), FIL_EINVAL);
+        for (int k = 0; k < 3; k++)
+            ck_assert_int_eq(find_rc(w, x, y, 4, h, 0.15, bad_r[k], brute), FIL_EINVAL);
+        for (int k = 0; k < 2; k++)
+            ck_assert_int_eq(find_rc(w, x, y, 4, h, bad_e[k], 0.5, brute), FIL_EINVAL);
+        const double bad_xy[] = {NAN, INFINITY, -INFINITY};
+        for (int k = 0; k < 3; k++) {
+            x[2] = bad_xy[k];
+            ck_assert_int_eq(find_rc(w, x, y, 4, h, 0.15, 0.5, brute), FIL_EINVAL);
+            x[2] = 0.2, y[3] = bad_xy[k];
+            ck_assert_int_eq(find_rc(w, x, y, 4, h, 0.15, 0.5, brute), FIL_EINVAL);
+            y[3] = 0;
+        }
+        ck_assert_int_eq(find_rc(w, NULL, y, 4, h, 0.15, 0.5, brute), FIL_EINVAL);
+    }
+    ck_assert_int_eq(find_rc(NULL, x, y, 4, h, 0.15, 0.5, 0), FIL_EINVAL);
+    fil_contact_free(w);
+    fil_contact_free(NULL);
+}
+END_TEST
+
+START_TEST(test_few_stations)
+{
+    fil_contact *w = fil_contact_new(0);
+    ck_assert_ptr_nonnull(w);
+    int partner[2] = {7, 7};
+    double x[2] = {0, 0.01}, y[2] = {0, 0}, dist[2], min_dist = 0;
+    ck_assert_int_eq(fil_contact_find(w, NULL, NULL, 0, 0.5, 0, 1, NULL, NULL, &min_dist, NULL),
+                     FIL_OK);
+    ck_assert(isinf(min_dist));
+    ck_assert_int_eq(fil_contact_find(w, x, y, 1, 0.5, 0, 1, partner, dist, &min_dist, NULL),
+                     FIL_OK);
+    ck_assert_int_eq(partner[0], -1);
+    ck_assert(isinf(dist[0]) && isinf(min_dist));
+    ck_assert_int_eq(fil_contact_find(w, x, y, 2, 0.5, 0.4, 1, partner, dist, NULL, NULL),
+                     FIL_OK);
+    ck_assert(partner[0] == 1 && partner[1] == 0 && dist[0] == 0.01 && dist[1] == 0.01);
+    fil_contact_free(w);
+}
+END_TEST
+
+/* Every station on one point: all distances tie at 0 and the partner is the
+ * smallest index outside the exclusion. */
+START_TEST(test_one_point)
+{
+    const size_t n = 4001;
+    struct cloud c = cloud_new(n);
+    for (size_t i = 0; i < n; i++) c.x[i] = c.y[i] = 0.5;
+    double h = 1.0 / (double)(n - 1);
+    struct found f = find_both(NULL, &c, h, 4 * EPS, 3 * EPS);
+    size_t kmin = gap_allowed(h, 4 * EPS);
+    for (size_t i = 0; i < n; i++) {
+        ck_assert_int_eq(f.partner[i], i >= kmin ? 0 : (int)(i + kmin));
+        ck_assert(f.dist[i] == 0);
+    }
+    ck_assert(f.min_dist == 0);
+    found_free(&f);
+    cloud_free(&c);
+}
+END_TEST
+
+/* Stations spread over 1e12 (and a few near +-1e300, whose differences
+ * overflow) with a radius of 1e-3: a grid over the bounding box would need
+ * 1e30 cells. Planted pairs are the only contacts. */
+START_TEST(test_huge_box)
+{
+    const size_t n = 2000;
+    struct cloud c = random_cloud(n, 11, 1e12);
+    c.x[5] = 1e300, c.x[1500] = -1e300, c.y[900] = 1e300;
+    for (size_t i = 0; i < 10; i++) {
+        c.x[1000 + i] = c.x[100 + i] + 1e-4;
+        c.y[1000 + i] = c.y[100 + i];
+    }
+    struct found f = find_both(NULL, &c, 1.0 / (double)(n - 1), 4 * EPS, 1e-3);
+    ck_assert_uint_eq(contacts(&f, n), 20);
+    for (size_t i = 0; i < 10; i++) ck_assert_int_eq(f.partner[100 + i], (int)(1000 + i));
+    found_free(&f);
+    cloud_free(&c);
+}
+END_TEST
+
+/* A workspace made for few stations grows for many and still serves few. */
+START_TEST(test_workspace_reuse)
+{
+    fil_contact *w = fil_contact_new(10);
+    ck_assert_ptr_nonnull(w);
+    const size_t sizes[] = {51, 4001, 201, 2001, 51};
+    size_t nl, first[6];
+    for (size_t s = 0; s < 5; s++) {
+        double h = 1.0 / (double)(sizes[s] - 1);
+        struct cloud c = accordion(6, sizes[s], h, &nl, first);
+        struct found f = find_both(w, &c, h, 4 * EPS, 3 * EPS);
+        ck_assert(f.min_dist == 2 * EPS);
+        found_free(&f);
+        cloud_free(&c);
+    }
+    fil_contact_free(w);
+}
+END_TEST
+
+Suite *contact_suite(void)
+{
+    Suite *s = suite_create("contact");
+    TCase *agree_tc = tcase_create("brute force");
+    tcase_add_test(agree_tc, test_random_clouds);
+    tcase_add_test(agree_tc, test_lattice_ties);
+    tcase_add_test(agree_tc, test_smooth_curves);
+    suite_add_tcase(s, agree_tc);
+    TCase *shapes = tcase_create("analytic shapes");
+    tcase_add_test(shapes, test_hairpin);
+    tcase_add_test(shapes, test_accordion);
+    tcase_add_test(shapes, test_circle_closure);
+    suite_add_tcase(s, shapes);
+    TCase *rules = tcase_create("rules and input");
+    tcase_add_test(rules, test_exclusion_boundary);
+    tcase_add_test(rules, test_bad_input);
+    tcase_add_test(rules, test_few_stations);
+    tcase_add_test(rules, test_one_point);
+    tcase_add_test(rules, test_huge_box);
+    tcase_add_test(rules, test_workspace_reuse);
+    suite_add_tcase(s, rules);
+    return s;
+}
