@@ -1,0 +1,240 @@
+/* cat.h: the public API of the analysis library (prefix cat_): shape
+ * descriptors and the classifier of a filament's centreline, synthetic
+ * archetypes of each class, and the HDF5 shape catalogue of a sweep.
+ *
+ * The library knows nothing of the solver: it reads positions as plain arrays
+ * (x[i], y[i]) of stations ordered by arc length. Criteria: docs/shapes.md;
+ * the file format: docs/catalogue.md.
+ *
+ * Conventions: functions return CAT_OK (0) or an error code and fill a
+ * cat_error (when not NULL) with one line naming the field and the value;
+ * nothing here prints or exits. No globals. */
+#ifndef CAT_H
+#define CAT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* ---------------------------------------------------------------- errors */
+
+enum cat_code {
+    CAT_OK = 0,
+    CAT_EINVAL = 2,    /* bad input: an argument, a field or an input file */
+    CAT_ENOMEM = 3,    /* allocation failed */
+    CAT_EIO = 4,       /* a file could not be written */
+    CAT_EFORMAT = 5,   /* not a catalogue, another schema, truncated or corrupt */
+    CAT_ENOTFOUND = 6, /* no such run in the catalogue */
+};
+
+typedef struct cat_error {
+    int code;
+    char msg[512];
+} cat_error;
+
+/* Fills `err` (when not NULL) and returns `code`; printf-style message. */
+int cat_error_set(cat_error *err, int code, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+/* The code's version string (git describe at build time). */
+const char *cat_version(void);
+
+/* ------------------------------------------------- shape analysis (shape.c) */
+
+enum cat_class {
+    CAT_STRAIGHT,
+    CAT_ARC,
+    CAT_WAVY,
+    CAT_HAIRPIN,
+    CAT_NEEDLE,
+    CAT_RACQUET,
+    CAT_LOOP,
+    CAT_ACCORDION,
+    CAT_OTHER,
+    CAT_NCLASSES
+};
+
+/* "straight", "arc", ...; NULL outside the enum. */
+const char *cat_class_name(enum cat_class c);
+/* The class called `name`, or -1. */
+int cat_class_from_name(const char *name);
+
+/* Thresholds of the analysis, in units of the filament length (angles in
+ * radians). cat_shape_defaults derives them from the filament radius
+ * epsilon; docs/shapes.md says why each default is what it is. */
+typedef struct cat_shape_opts {
+    double contact;   /* two stations touch when closer than this (3 epsilon) */
+    double exclude;   /* ... and more than this apart in arc length (2 contact) */
+    double min_band;  /* shorter contact bands are ignored (contact / 2) */
+    double eye_max;   /* an antiparallel band closes a loop when the arc it
+                         encloses is longer than this (4 contact) */
+    double bend_min;  /* the tangent must turn back by this to end a bend (0.25) */
+    double fold_turn; /* a bend turning at least this is a fold (3 pi / 4) */
+} cat_shape_opts;
+
+void cat_shape_defaults(cat_shape_opts *opts, double epsilon);
+
+/* A contact band: a connected run of contact pairs (s_a, s_b), s_a < s_b.
+ * Side a spans [a0, a1] and side b [b0, b1] in arc length. */
+typedef struct cat_band {
+    int parallel;     /* 1: the strands run the same way, 0: opposite ways */
+    double a0, a1, b0, b1;
+    double length;    /* mean of the two sides' extents */
+    double eye;       /* arc length enclosed by the band's closest pair */
+    double gap;       /* mean distance between the strands */
+    double alignment; /* mean tangent dot product, in [-1, 1] */
+    int loop;         /* 1 when the band closes a loop (see docs/shapes.md) */
+} cat_band;
+
+typedef struct cat_shape {
+    enum cat_class cls;
+    int loops, folds, contacts;   /* contacts: number of bands */
+    int bends, inflections, crossings;
+    double length, end_to_end, gyration_radius;
+    double aspect;                /* minor / major principal axis, in [0, 1] */
+    double turning;               /* total signed turning angle of the tangent */
+    double total_curvature;       /* integral of |kappa| ds */
+    double max_curvature;         /* max |kappa| over the stations */
+    double tail0, tail1;          /* arc length from each end to the first contact */
+    size_t n;
+    double *curvature;            /* n signed values at the stations (malloc'ed) */
+    size_t nbands;
+    cat_band *bands;              /* malloc'ed, ordered by a0 */
+} cat_shape;
+
+/* Analyses the n >= 3 stations (x[i], y[i]) (finite, ordered by arc length,
+ * any spacing) and classifies the shape. `opts` NULL means the defaults for
+ * epsilon = 0.01. The result does not depend on position, orientation,
+ * direction of parameterisation or resolution. Free with cat_shape_free. */
+int cat_classify(const double *x, const double *y, size_t n, const cat_shape_opts *opts,
+                 cat_shape *out, cat_error *err);
+void cat_shape_free(cat_shape *shape);
+
+/* Signed curvature at each station: the Menger curvature of the station and
+ * its neighbours (exact on a circle), the ends copy their neighbour. */
+int cat_curvature(const double *x, const double *y, size_t n, double *kappa, cat_error *err);
+
+/* --------------------------------------------- archetypes (archetype.c) */
+
+/* n >= 3 stations, uniform in arc length over total length 1, of the class's
+ * archetype for filament radius epsilon = 0.01 (the shapes of docs/shapes.md;
+ * CAT_OTHER has none). x and y are malloc'ed. */
+int cat_archetype(enum cat_class c, size_t n, double **x, double **y, cat_error *err);
+
+/* -------------------------------------------- positions (positions.c) */
+
+/* Reads stations from a CSV of x,y lines (an optional header line, blank
+ * lines and #-comments allowed) or from an H5MD run file, where it takes the
+ * last snapshot of /particles/filament/position/value (snapshots, N, 2) and,
+ * when `time` is not NULL, its time (NAN when absent). x, y malloc'ed. */
+int cat_read_positions(const char *path, double **x, double **y, size_t *n, double *time,
+                       cat_error *err);
+
+/* ------------------------------------------- the table of runs (table.c) */
+
+#define CAT_SCHEMA_VERSION 1
+
+/* One row of /runs. Strings are NUL-terminated; the file stores them as
+ * fixed strings of the array size minus one. */
+typedef struct cat_row {
+    char run_id[17];      /* 16 lowercase hex digits */
+    double omega, force, delta;
+    char shape[24];       /* initial shape name */
+    int32_t mode;
+    double k, amplitude;
+    int64_t seed;
+    char preset[16];
+    int32_t M;
+    char status[16];      /* ok, equilibrium, diverged, time_limit, step_limit, failed */
+    char class_name[16];  /* a class name, or "" when there is no final shape */
+    int32_t loops, folds, contacts;
+    double energy_initial, energy_final, energy_bending, energy_capillary, t_final;
+    int64_t steps;
+    double wall_s, max_stretch;
+} cat_row;
+
+enum cat_col_type { CAT_COL_STRING, CAT_COL_INT, CAT_COL_INT64, CAT_COL_DOUBLE };
+
+/* The columns of /runs in file order: the one description of the table that
+ * the writer, the reader, the queries and the exports share. */
+typedef struct cat_column {
+    const char *name;
+    enum cat_col_type type;
+    size_t offset, size;  /* of the field in cat_row */
+    const char *units;    /* "" when dimensionless or not a quantity */
+    const char *doc;
+} cat_column;
+
+const cat_column *cat_columns(size_t *count);
+/* The column called `name`, or NULL. */
+const cat_column *cat_column_find(const char *name);
+/* A numeric column's value as a double (int64 beyond 2^53 loses digits). */
+double cat_row_number(const cat_row *row, const cat_column *col);
+/* A string column's value. */
+const char *cat_row_string(const cat_row *row, const cat_column *col);
+/* Checks run_id, status and class_name (CAT_EINVAL naming the field). */
+int cat_row_check(const cat_row *row, cat_error *err);
+
+/* --------------------------------------------- the catalogue (store.c) */
+
+/* One run's record: the row plus its arrays. For cat_append the caller owns
+ * every pointer; cat_read_run fills malloc'ed arrays freed by cat_run_free. */
+typedef struct cat_run {
+    cat_row row;
+    size_t n;               /* stations of the final shape (0: none) */
+    double *x, *y;          /* final shape, n each */
+    double *curvature;      /* n, or NULL */
+    size_t nbands;
+    cat_band *bands;
+    size_t nenergy;
+    double *energy_time, *energy;  /* the energy trace, nenergy each */
+    size_t nsnap;
+    double *snap_time;      /* nsnap */
+    double *snap_xy;        /* nsnap x n x 2: x, y of station i of snapshot k
+                               at [2 (k n + i)], the layout of the dataset */
+} cat_run;
+
+/* Copies the classification into run->row (class, loops, folds, contacts)
+ * and points run->curvature and run->bands at shape's arrays. */
+void cat_run_attach_shape(cat_run *run, const cat_shape *shape);
+void cat_run_free(cat_run *run);
+
+typedef struct cat_catalogue cat_catalogue;
+
+/* Creates a catalogue at `path` (refused when it exists unless overwrite)
+ * with the provenance root attributes code_version and config (either may
+ * be NULL: stored as ""). */
+int cat_create(const char *path, const char *code_version, const char *config, int overwrite,
+               cat_catalogue **out, cat_error *err);
+/* Opens an existing catalogue, for appending when `writable`. Anything that
+ * is not a readable catalogue of CAT_SCHEMA_VERSION is CAT_EFORMAT. Only one
+ * process may have a catalogue open for writing. */
+int cat_open(const char *path, int writable, cat_catalogue **out, cat_error *err);
+/* Adds one run (its run_id must be new). The run's group is written first and
+ * the row last, then the file is flushed: an interrupted append leaves a
+ * group without a row, which the next append of that run_id replaces. */
+int cat_append(cat_catalogue *cat, const cat_run *run, cat_error *err);
+/* Closes and frees (also on error). */
+int cat_close(cat_catalogue *cat, cat_error *err);
+
+size_t cat_count(const cat_catalogue *cat);
+/* Provenance: pointers valid until cat_close. */
+const char *cat_code_version(const cat_catalogue *cat);
+const char *cat_config(const cat_catalogue *cat);
+/* Every row, in file order (malloc'ed, *rows NULL when empty). */
+int cat_read_table(cat_catalogue *cat, cat_row **rows, size_t *n, cat_error *err);
+/* One run's row and arrays (CAT_ENOTFOUND when no row has that run_id). */
+int cat_read_run(cat_catalogue *cat, const char *run_id, cat_run *out, cat_error *err);
+
+/* ------------------------------------------ row filters (where.c) */
+
+/* A --where expression over the columns: comparisons (== != < <= > >=)
+ * between columns, numbers and double-quoted strings, combined with && || !
+ * and parentheses. Errors name the unknown column or give the 1-based
+ * position of the syntax error. */
+typedef struct cat_where cat_where;
+
+int cat_where_parse(const char *text, cat_where **out, cat_error *err);
+int cat_where_match(const cat_where *where, const cat_row *row);
+void cat_where_free(cat_where *where);
+
+#endif

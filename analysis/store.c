@@ -1,0 +1,684 @@
+/* The HDF5 shape catalogue (the schema is docs/catalogue.md): a compound
+ * table /runs with one row per run, and a group /run/<run_id> of arrays per
+ * run. Every dataset is chunked with Fletcher-32 checksums, so a damaged
+ * file fails to read instead of returning wrong numbers. */
+#include "cat.h"
+
+#include <errno.h>
+#include <hdf5.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#define KIND "filament shape catalogue"
+#define TABLE_CHUNK 128    /* rows per chunk of /runs: ~25 kB */
+#define MAX_ATTR_TEXT 60000 /* attributes live in the object header (64 kB) */
+
+struct cat_catalogue {
+    hid_t file, runs, group, row_mem, row_file;
+    int writable;
+    size_t nrows;
+    char *code_version, *config;
+    /* run_ids of the rows as 64-bit keys, open addressing (0 = empty slot
+     * since key 0 is stored as 1 ^ top bit, see id_key) */
+    uint64_t *ids;
+    size_t ids_cap;
+    char path[];
+};
+
+/* Errors come back as cat_error; HDF5 must not print its own stack. */
+static void quiet(void) { H5Eset_auto2(H5E_DEFAULT, NULL, NULL); }
+
+/* ------------------------------------------------------------- types */
+
+static hid_t string_type(size_t size, H5T_str_t pad)
+{
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, size);
+    H5Tset_strpad(t, pad);
+    return t;
+}
+
+/* The memory layout is cat_row; the file layout is packed little-endian with
+ * strings one byte shorter (NUL-padded, not NUL-terminated: run_id is 16
+ * characters). HDF5 converts between the two on read and write. */
+static hid_t row_type(int in_file)
+{
+    size_t ncol, off = 0;
+    const cat_column *col = cat_columns(&ncol);
+    size_t total = 0;
+    for (size_t i = 0; i < ncol; i++)
+        total += col[i].type == CAT_COL_STRING ? col[i].size - 1 : col[i].size;
+    hid_t t = H5Tcreate(H5T_COMPOUND, in_file ? total : sizeof(cat_row));
+    for (size_t i = 0; i < ncol; i++) {
+        hid_t m;
+        switch (col[i].type) {
+        case CAT_COL_STRING:
+            m = in_file ? string_type(col[i].size - 1, H5T_STR_NULLPAD)
+                        : string_type(col[i].size, H5T_STR_NULLTERM);
+            break;
+        case CAT_COL_INT: m = H5Tcopy(in_file ? H5T_STD_I32LE : H5T_NATIVE_INT32); break;
+        case CAT_COL_INT64: m = H5Tcopy(in_file ? H5T_STD_I64LE : H5T_NATIVE_INT64); break;
+        default: m = H5Tcopy(in_file ? H5T_IEEE_F64LE : H5T_NATIVE_DOUBLE); break;
+        }
+        H5Tinsert(t, col[i].name, in_file ? off : col[i].offset, m);
+        off += H5Tget_size(m);
+        H5Tclose(m);
+    }
+    return t;
+}
+
+static const struct {
+    const char *name;
+    size_t offset;
+    int is_int;
+    const char *doc;
+} band_fields[] = {
+    {"parallel", offsetof(cat_band, parallel), 1, "1: strands run the same way, 0: opposite"},
+    {"a0", offsetof(cat_band, a0), 0, "start of side a (arc length, L)"},
+    {"a1", offsetof(cat_band, a1), 0, "end of side a (L)"},
+    {"b0", offsetof(cat_band, b0), 0, "start of side b (L)"},
+    {"b1", offsetof(cat_band, b1), 0, "end of side b (L)"},
+    {"length", offsetof(cat_band, length), 0, "mean extent of the two sides (L)"},
+    {"eye", offsetof(cat_band, eye), 0, "arc length enclosed by the closest pair (L)"},
+    {"gap", offsetof(cat_band, gap), 0, "mean distance between the strands (L)"},
+    {"alignment", offsetof(cat_band, alignment), 0, "mean tangent dot product"},
+    {"loop", offsetof(cat_band, loop), 1, "1 when the band closes a loop"},
+};
+#define NBAND_FIELDS (sizeof band_fields / sizeof band_fields[0])
+
+static hid_t band_type(int in_file)
+{
+    size_t total = 0;
+    for (size_t i = 0; i < NBAND_FIELDS; i++) total += band_fields[i].is_int ? 4 : 8;
+    hid_t t = H5Tcreate(H5T_COMPOUND, in_file ? total : sizeof(cat_band));
+    size_t off = 0;
+    for (size_t i = 0; i < NBAND_FIELDS; i++) {
+        hid_t m = band_fields[i].is_int ? (in_file ? H5T_STD_I32LE : H5T_NATIVE_INT)
+                                        : (in_file ? H5T_IEEE_F64LE : H5T_NATIVE_DOUBLE);
+        H5Tinsert(t, band_fields[i].name, in_file ? off : band_fields[i].offset, m);
+        off += band_fields[i].is_int ? 4 : 8;
+    }
+    return t;
+}
+
+/* -------------------------------------------------------- attributes */
+
+static int put_string_attr(hid_t loc, const char *name, const char *text)
+{
+    size_t len = strlen(text);
+    hid_t t = string_type(len ? len : 1, H5T_STR_NULLPAD), sp = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(loc, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
+    herr_t st = a < 0 ? -1 : H5Awrite(a, t, len ? text : "");
+    if (a >= 0) H5Aclose(a);
+    H5Sclose(sp);
+    H5Tclose(t);
+    return st < 0 ? -1 : 0;
+}
+
+static int put_int_attr(hid_t loc, const char *name, int value)
+{
+    hid_t sp = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(loc, name, H5T_STD_I32LE, sp, H5P_DEFAULT, H5P_DEFAULT);
+    herr_t st = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_INT, &value);
+    if (a >= 0) H5Aclose(a);
+    H5Sclose(sp);
+    return st < 0 ? -1 : 0;
+}
+
+/* A string attribute (fixed or variable length) as a malloc'ed C string, or
+ * NULL when absent or not a string. */
+static char *get_string_attr(hid_t loc, const char *name)
+{
+    if (H5Aexists(loc, name) <= 0) return NULL;
+    hid_t a = H5Aopen(loc, name, H5P_DEFAULT), t = H5Aget_type(a);
+    char *out = NULL;
+    if (H5Tget_class(t) == H5T_STRING) {
+        if (H5Tis_variable_str(t) > 0) {
+            char *v = NULL;
+            hid_t mt = H5Tcopy(H5T_C_S1);
+            H5Tset_size(mt, H5T_VARIABLE);
+            if (H5Aread(a, mt, &v) >= 0 && v) out = strdup(v);
+            H5free_memory(v);
+            H5Tclose(mt);
+        } else {
+            size_t n = H5Tget_size(t);
+            hid_t mt = string_type(n + 1, H5T_STR_NULLTERM);
+            out = calloc(n + 2, 1);
+            if (out && H5Aread(a, mt, out) < 0) {
+                free(out);
+                out = NULL;
+            }
+            H5Tclose(mt);
+        }
+    }
+    H5Tclose(t);
+    H5Aclose(a);
+    return out;
+}
+
+/* -------------------------------------------------------------- arrays */
+
+/* A chunked, checksummed dataset of `rank` dims (dim 0 may be 0) written
+ * from `data`, with units and a description as attributes. */
+static int put_array(hid_t loc, const char *name, hid_t ftype, hid_t mtype, int rank,
+                     const hsize_t *dims, const void *data, const char *units, const char *doc)
+{
+    hsize_t maxdims[3], chunk[3];
+    for (int i = 0; i < rank; i++) {
+        maxdims[i] = dims[i];
+        chunk[i] = dims[i] ? dims[i] : 1;
+    }
+    /* An empty dataset still needs a chunk; it gets an extendable first axis. */
+    if (!dims[0]) maxdims[0] = H5S_UNLIMITED;
+    /* One snapshot (or 65536 rows) per chunk keeps chunks well under 4 GB. */
+    chunk[0] = rank == 3 ? 1 : (chunk[0] > 65536 ? 65536 : chunk[0]);
+    hid_t sp = H5Screate_simple(rank, dims, maxdims), dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, rank, chunk);
+    H5Pset_fletcher32(dcpl);
+    hid_t d = H5Dcreate2(loc, name, ftype, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    int rc = d < 0 ? -1 : 0;
+    if (!rc && dims[0] && H5Dwrite(d, mtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) rc = -1;
+    if (!rc && units) rc = put_string_attr(d, "units", units);
+    if (!rc) rc = put_string_attr(d, "description", doc);
+    if (d >= 0) H5Dclose(d);
+    H5Pclose(dcpl);
+    H5Sclose(sp);
+    return rc;
+}
+
+/* Reads a dataset of the given rank into a malloc'ed buffer of `type`
+ * elements (elem bytes each); dims out. Absent: *data NULL, dims zero. */
+static int get_array(hid_t loc, const char *name, hid_t type, size_t elem, int rank,
+                     hsize_t *dims, void **data)
+{
+    *data = NULL;
+    for (int i = 0; i < rank; i++) dims[i] = 0;
+    if (H5Lexists(loc, name, H5P_DEFAULT) <= 0) return 0;
+    hid_t d = H5Dopen2(loc, name, H5P_DEFAULT), sp = d < 0 ? -1 : H5Dget_space(d);
+    int rc = sp < 0 || H5Sget_simple_extent_ndims(sp) != rank ? -1 : 0;
+    size_t count = 1;
+    if (!rc) {
+        H5Sget_simple_extent_dims(sp, dims, NULL);
+        for (int i = 0; i < rank; i++) count *= (size_t)dims[i];
+        *data = malloc(count * elem + 1);
+        if (!*data || (count && H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, *data) < 0))
+            rc = -1;
+    }
+    if (rc) {
+        free(*data);
+        *data = NULL;
+    }
+    if (sp >= 0) H5Sclose(sp);
+    if (d >= 0) H5Dclose(d);
+    return rc;
+}
+
+/* ------------------------------------------------------------ run ids */
+
+static uint64_t id_key(const char *run_id)
+{
+    uint64_t k = strtoull(run_id, NULL, 16);
+    return k ? k : UINT64_C(1) << 63 | 1; /* 0 marks an empty slot */
+}
+
+static int ids_add(cat_catalogue *c, const char *run_id)
+{
+    if (2 * (c->nrows + 1) > c->ids_cap) {
+        size_t cap = c->ids_cap ? 2 * c->ids_cap : 1024;
+        uint64_t *t = calloc(cap, sizeof *t), *old = c->ids;
+        if (!t) return -1;
+        size_t oldcap = c->ids_cap;
+        c->ids = t;
+        c->ids_cap = cap;
+        for (size_t i = 0; i < oldcap; i++) {
+            if (!old[i]) continue;
+            size_t h = (size_t)(old[i] * UINT64_C(0x9E3779B97F4A7C15) >> 20) % cap;
+            while (t[h]) h = (h + 1) % cap;
+            t[h] = old[i];
+        }
+        free(old);
+    }
+    uint64_t k = id_key(run_id);
+    size_t h = (size_t)(k * UINT64_C(0x9E3779B97F4A7C15) >> 20) % c->ids_cap;
+    while (c->ids[h] && c->ids[h] != k) h = (h + 1) % c->ids_cap;
+    c->ids[h] = k;
+    return 0;
+}
+
+static int ids_has(const cat_catalogue *c, const char *run_id)
+{
+    if (!c->ids_cap) return 0;
+    uint64_t k = id_key(run_id);
+    size_t h = (size_t)(k * UINT64_C(0x9E3779B97F4A7C15) >> 20) % c->ids_cap;
+    while (c->ids[h]) {
+        if (c->ids[h] == k) return 1;
+        h = (h + 1) % c->ids_cap;
+    }
+    return 0;
+}
+
+/* ---------------------------------------------------- open and create */
+
+static cat_catalogue *alloc_catalogue(const char *path)
+{
+    cat_catalogue *c = calloc(1, sizeof *c + strlen(path) + 1);
+    if (!c) return NULL;
+    strcpy(c->path, path);
+    c->file = c->runs = c->group = c->row_mem = c->row_file = -1;
+    return c;
+}
+
+static void release(cat_catalogue *c)
+{
+    if (c->row_file >= 0) H5Tclose(c->row_file);
+    if (c->row_mem >= 0) H5Tclose(c->row_mem);
+    if (c->group >= 0) H5Gclose(c->group);
+    if (c->runs >= 0) H5Dclose(c->runs);
+    if (c->file >= 0) H5Fclose(c->file);
+    free(c->code_version);
+    free(c->config);
+    free(c->ids);
+    free(c);
+}
+
+int cat_close(cat_catalogue *cat, cat_error *err)
+{
+    if (!cat) return CAT_OK;
+    int rc = CAT_OK;
+    if (cat->writable && H5Fflush(cat->file, H5F_SCOPE_GLOBAL) < 0)
+        rc = cat_error_set(err, CAT_EIO, "%s: flush failed", cat->path);
+    release(cat);
+    return rc;
+}
+
+static int put_column_docs(hid_t runs)
+{
+    size_t ncol;
+    const cat_column *col = cat_columns(&ncol);
+    char name[96];
+    for (size_t i = 0; i < ncol; i++) {
+        snprintf(name, sizeof name, "%s.description", col[i].name);
+        if (put_string_attr(runs, name, col[i].doc)) return -1;
+        if (col[i].type == CAT_COL_STRING) continue;
+        snprintf(name, sizeof name, "%s.units", col[i].name);
+        if (put_string_attr(runs, name, col[i].units[0] ? col[i].units : "1")) return -1;
+    }
+    return put_string_attr(runs, "description",
+                           "one row per run: parameters, outcome, final shape class, energies");
+}
+
+int cat_create(const char *path, const char *code_version, const char *config, int overwrite,
+               cat_catalogue **out, cat_error *err)
+{
+    quiet();
+    *out = NULL;
+    code_version = code_version ? code_version : "";
+    config = config ? config : "";
+    if (strlen(config) > MAX_ATTR_TEXT || strlen(code_version) > MAX_ATTR_TEXT)
+        return cat_error_set(err, CAT_EINVAL, "config: %zu bytes, at most %d fit an attribute",
+                             strlen(config), MAX_ATTR_TEXT);
+    if (!overwrite && access(path, F_OK) == 0)
+        return cat_error_set(err, CAT_EINVAL, "%s: exists (not overwritten)", path);
+    cat_catalogue *c = alloc_catalogue(path);
+    if (!c) return cat_error_set(err, CAT_ENOMEM, "out of memory");
+    c->writable = 1;
+    c->file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (c->file < 0) {
+        release(c);
+        return cat_error_set(err, CAT_EIO, "%s: cannot create (%s)", path, strerror(errno));
+    }
+    char stamp[32];
+    time_t now = time(NULL);
+    strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", gmtime(&now));
+    c->row_mem = row_type(0);
+    c->row_file = row_type(1);
+    hsize_t zero = 0, unlimited = H5S_UNLIMITED, chunk = TABLE_CHUNK;
+    hid_t sp = H5Screate_simple(1, &zero, &unlimited), dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, 1, &chunk);
+    H5Pset_fletcher32(dcpl);
+    c->runs = H5Dcreate2(c->file, "runs", c->row_file, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    H5Pclose(dcpl);
+    H5Sclose(sp);
+    c->group = H5Gcreate2(c->file, "run", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    c->code_version = strdup(code_version);
+    c->config = strdup(config);
+    if (c->runs < 0 || c->group < 0 || !c->code_version || !c->config ||
+        put_int_attr(c->file, "schema_version", CAT_SCHEMA_VERSION) ||
+        put_string_attr(c->file, "kind", KIND) ||
+        put_string_attr(c->file, "code_version", code_version) ||
+        put_string_attr(c->file, "config", config) || put_string_attr(c->file, "created", stamp) ||
+        put_column_docs(c->runs) ||
+        put_string_attr(c->group, "description", "one group of arrays per run, named by run_id") ||
+        H5Fflush(c->file, H5F_SCOPE_GLOBAL) < 0) {
+        release(c);
+        return cat_error_set(err, CAT_EIO, "%s: cannot write the catalogue's structure", path);
+    }
+    *out = c;
+    return CAT_OK;
+}
+
+/* The file's /runs must hold every column of this schema with the right
+ * kind of type; extra columns are tolerated (h5py readers do the same). */
+static int check_table_type(const cat_catalogue *c, cat_error *err)
+{
+    hid_t t = H5Dget_type(c->runs);
+    int rc = CAT_OK;
+    if (H5Tget_class(t) != H5T_COMPOUND)
+        rc = cat_error_set(err, CAT_EFORMAT, "%s: /runs is not a table of runs", c->path);
+    size_t ncol;
+    const cat_column *col = cat_columns(&ncol);
+    for (size_t i = 0; !rc && i < ncol; i++) {
+        int k = H5Tget_member_index(t, col[i].name);
+        H5T_class_t want = col[i].type == CAT_COL_STRING   ? H5T_STRING
+                           : col[i].type == CAT_COL_DOUBLE ? H5T_FLOAT
+                                                            : H5T_INTEGER;
+        if (k < 0 || H5Tget_member_class(t, (unsigned)k) != want)
+            rc = cat_error_set(err, CAT_EFORMAT, "%s: /runs has no %s column '%s' (schema %d)",
+                               c->path, want == H5T_STRING ? "string" : "numeric", col[i].name,
+                               CAT_SCHEMA_VERSION);
+    }
+    H5Tclose(t);
+    return rc;
+}
+
+static int load_ids(cat_catalogue *c, cat_error *err)
+{
+    cat_row *rows;
+    size_t n;
+    int rc = cat_read_table(c, &rows, &n, err);
+    if (rc) return rc;
+    c->nrows = 0;
+    for (size_t i = 0; i < n && !rc; i++) {
+        if (ids_add(c, rows[i].run_id)) rc = cat_error_set(err, CAT_ENOMEM, "out of memory");
+        c->nrows++;
+    }
+    free(rows);
+    return rc;
+}
+
+int cat_open(const char *path, int writable, cat_catalogue **out, cat_error *err)
+{
+    quiet();
+    *out = NULL;
+    if (access(path, F_OK) != 0)
+        return cat_error_set(err, CAT_EINVAL, "%s: cannot open (%s)", path, strerror(errno));
+    if (H5Fis_hdf5(path) <= 0)
+        return cat_error_set(err, CAT_EFORMAT, "%s: not an HDF5 file (not a catalogue)", path);
+    cat_catalogue *c = alloc_catalogue(path);
+    if (!c) return cat_error_set(err, CAT_ENOMEM, "out of memory");
+    c->writable = writable;
+    c->file = H5Fopen(path, writable ? H5F_ACC_RDWR : H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (c->file < 0) {
+        release(c);
+        return cat_error_set(err, CAT_EFORMAT,
+                             "%s: cannot open as HDF5 (truncated, corrupt or locked by a writer)",
+                             path);
+    }
+    int rc = CAT_OK, version = -1;
+    if (H5Aexists(c->file, "schema_version") <= 0) {
+        rc = cat_error_set(err, CAT_EFORMAT, "%s: not a shape catalogue (no schema_version)", path);
+    } else {
+        hid_t a = H5Aopen(c->file, "schema_version", H5P_DEFAULT);
+        if (a < 0 || H5Aread(a, H5T_NATIVE_INT, &version) < 0) version = -1;
+        if (a >= 0) H5Aclose(a);
+        if (version != CAT_SCHEMA_VERSION)
+            rc = cat_error_set(err, CAT_EFORMAT,
+                               "%s: schema_version %d, this reader understands %d", path, version,
+                               CAT_SCHEMA_VERSION);
+    }
+    if (!rc && (H5Lexists(c->file, "runs", H5P_DEFAULT) <= 0 ||
+                H5Lexists(c->file, "run", H5P_DEFAULT) <= 0 ||
+                (c->runs = H5Dopen2(c->file, "runs", H5P_DEFAULT)) < 0 ||
+                (c->group = H5Gopen2(c->file, "run", H5P_DEFAULT)) < 0))
+        rc = cat_error_set(err, CAT_EFORMAT, "%s: catalogue without /runs or /run", path);
+    if (!rc) rc = check_table_type(c, err);
+    if (!rc) {
+        c->row_mem = row_type(0);
+        c->row_file = row_type(1);
+        c->code_version = get_string_attr(c->file, "code_version");
+        c->config = get_string_attr(c->file, "config");
+        if (!c->code_version) c->code_version = strdup("");
+        if (!c->config) c->config = strdup("");
+        rc = load_ids(c, err);
+    }
+    if (rc) {
+        release(c);
+        return rc;
+    }
+    *out = c;
+    return CAT_OK;
+}
+
+/* -------------------------------------------------------------- rows */
+
+size_t cat_count(const cat_catalogue *cat) { return cat->nrows; }
+const char *cat_code_version(const cat_catalogue *cat) { return cat->code_version; }
+const char *cat_config(const cat_catalogue *cat) { return cat->config; }
+
+int cat_read_table(cat_catalogue *cat, cat_row **rows, size_t *n, cat_error *err)
+{
+    *rows = NULL;
+    *n = 0;
+    hid_t sp = H5Dget_space(cat->runs);
+    hsize_t dims = 0;
+    if (sp < 0 || H5Sget_simple_extent_ndims(sp) != 1) {
+        if (sp >= 0) H5Sclose(sp);
+        return cat_error_set(err, CAT_EFORMAT, "%s: /runs is not one-dimensional", cat->path);
+    }
+    H5Sget_simple_extent_dims(sp, &dims, NULL);
+    H5Sclose(sp);
+    if (!dims) return CAT_OK;
+    cat_row *r = calloc((size_t)dims, sizeof *r);
+    if (!r) return cat_error_set(err, CAT_ENOMEM, "out of memory (%llu rows)",
+                                 (unsigned long long)dims);
+    if (H5Dread(cat->runs, cat->row_mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, r) < 0) {
+        free(r);
+        return cat_error_set(err, CAT_EFORMAT,
+                             "%s: /runs is corrupt (checksum mismatch or unreadable data)",
+                             cat->path);
+    }
+    *rows = r;
+    *n = (size_t)dims;
+    return CAT_OK;
+}
+
+void cat_run_attach_shape(cat_run *run, const cat_shape *shape)
+{
+    snprintf(run->row.class_name, sizeof run->row.class_name, "%s", cat_class_name(shape->cls));
+    run->row.loops = shape->loops;
+    run->row.folds = shape->folds;
+    run->row.contacts = shape->contacts;
+    run->curvature = shape->curvature;
+    run->nbands = shape->nbands;
+    run->bands = shape->bands;
+}
+
+void cat_run_free(cat_run *run)
+{
+    free(run->x);
+    free(run->y);
+    free(run->curvature);
+    free(run->bands);
+    free(run->energy_time);
+    free(run->energy);
+    free(run->snap_time);
+    free(run->snap_xy);
+    memset(run, 0, sizeof *run);
+}
+
+/* Compound members cannot carry attributes: the dataset has one per field. */
+static int put_band_docs(hid_t g)
+{
+    hid_t d = H5Dopen2(g, "bands", H5P_DEFAULT);
+    char name[64];
+    int rc = d < 0 ? -1 : 0;
+    for (size_t i = 0; !rc && i < NBAND_FIELDS; i++) {
+        snprintf(name, sizeof name, "%s.description", band_fields[i].name);
+        rc = put_string_attr(d, name, band_fields[i].doc);
+    }
+    if (d >= 0) H5Dclose(d);
+    return rc;
+}
+
+static int write_group(hid_t g, const cat_run *run, const double *kappa)
+{
+    size_t n = run->n;
+    double *xy = malloc(2 * n * sizeof *xy + 1);
+    if (!xy) return -1;
+    for (size_t i = 0; i < n; i++) {
+        xy[2 * i] = run->x[i];
+        xy[2 * i + 1] = run->y[i];
+    }
+    hsize_t d2[2] = {n, 2}, d1 = n, nb = run->nbands, ne = run->nenergy, ns = run->nsnap;
+    hsize_t d3[3] = {run->nsnap, n, 2};
+    hid_t bf = band_type(1), bm = band_type(0);
+    hid_t eg = H5Gcreate2(g, "energy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t sg = H5Gcreate2(g, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    int rc = eg < 0 || sg < 0 ? -1 : 0;
+    if (!rc) rc = put_array(g, "shape", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 2, d2, xy, "L",
+                            "final centreline: x, y of each station");
+    if (!rc) rc = put_array(g, "curvature", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, &d1, kappa,
+                            "1/L", "signed curvature of the final shape at each station");
+    if (!rc) rc = put_array(g, "bands", bf, bm, 1, &nb, run->bands, NULL,
+                            "contact bands of the final shape (docs/shapes.md); arc lengths in L");
+    if (!rc) rc = put_band_docs(g);
+    if (!rc) rc = put_array(eg, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, &ne,
+                            run->energy_time, "zeta L^4/B", "times of the energy trace");
+    if (!rc) rc = put_array(eg, "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, &ne, run->energy,
+                            "B/L", "total energy (eq. Energy plus the work of the end forces)");
+    if (!rc) rc = put_array(sg, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, &ns,
+                            run->snap_time, "zeta L^4/B", "times of the snapshots");
+    if (!rc) rc = put_array(sg, "position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, d3,
+                            run->snap_xy, "L", "centreline at each snapshot: (snapshot, station, xy)");
+    if (sg >= 0) H5Gclose(sg);
+    if (eg >= 0) H5Gclose(eg);
+    H5Tclose(bf);
+    H5Tclose(bm);
+    free(xy);
+    return rc;
+}
+
+static int check_run(const cat_run *run, cat_error *err)
+{
+    int rc = cat_row_check(&run->row, err);
+    if (rc) return rc;
+    if (run->n && (!run->x || !run->y))
+        return cat_error_set(err, CAT_EINVAL, "run %s: n = %zu but no x or y", run->row.run_id,
+                             run->n);
+    if ((run->nbands && !run->bands) || (run->nenergy && (!run->energy_time || !run->energy)) ||
+        (run->nsnap && (!run->snap_time || !run->snap_xy)))
+        return cat_error_set(err, CAT_EINVAL, "run %s: an array has a size but no data",
+                             run->row.run_id);
+    if (run->nsnap && !run->n)
+        return cat_error_set(err, CAT_EINVAL, "run %s: snapshots need n stations",
+                             run->row.run_id);
+    return CAT_OK;
+}
+
+int cat_append(cat_catalogue *cat, const cat_run *run, cat_error *err)
+{
+    if (!cat->writable)
+        return cat_error_set(err, CAT_EINVAL, "%s: opened read-only", cat->path);
+    int rc = check_run(run, err);
+    if (rc) return rc;
+    const char *id = run->row.run_id;
+    if (ids_has(cat, id))
+        return cat_error_set(err, CAT_EINVAL, "run_id: %s is already in %s", id, cat->path);
+    double *kappa = NULL;
+    if (run->n && !run->curvature) { /* a run nobody classified still gets its curvature */
+        if (!(kappa = malloc(run->n * sizeof *kappa)))
+            return cat_error_set(err, CAT_ENOMEM, "out of memory");
+        if (run->n >= 3) rc = cat_curvature(run->x, run->y, run->n, kappa, err);
+        else memset(kappa, 0, run->n * sizeof *kappa);
+        if (rc) {
+            free(kappa);
+            return rc;
+        }
+    }
+    /* A group without a row is what an interrupted append leaves: replace it. */
+    if (H5Lexists(cat->group, id, H5P_DEFAULT) > 0) H5Ldelete(cat->group, id, H5P_DEFAULT);
+    hid_t g = H5Gcreate2(cat->group, id, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    rc = g < 0 || write_group(g, run, kappa ? kappa : run->curvature) ? -1 : 0;
+    if (g >= 0) H5Gclose(g);
+    free(kappa);
+    if (rc) return cat_error_set(err, CAT_EIO, "%s: cannot write /run/%s", cat->path, id);
+
+    hsize_t size = cat->nrows + 1, start = cat->nrows, one = 1;
+    hid_t fs = -1, ms = H5Screate_simple(1, &one, NULL);
+    rc = H5Dset_extent(cat->runs, &size) < 0 || (fs = H5Dget_space(cat->runs)) < 0 ||
+                 H5Sselect_hyperslab(fs, H5S_SELECT_SET, &start, NULL, &one, NULL) < 0 ||
+                 H5Dwrite(cat->runs, cat->row_mem, ms, fs, H5P_DEFAULT, &run->row) < 0 ||
+                 H5Fflush(cat->file, H5F_SCOPE_GLOBAL) < 0
+             ? -1 : 0;
+    if (fs >= 0) H5Sclose(fs);
+    H5Sclose(ms);
+    if (rc) return cat_error_set(err, CAT_EIO, "%s: cannot append the row of %s", cat->path, id);
+    cat->nrows++;
+    if (ids_add(cat, id)) return cat_error_set(err, CAT_ENOMEM, "out of memory");
+    return CAT_OK;
+}
+
+int cat_read_run(cat_catalogue *cat, const char *run_id, cat_run *out, cat_error *err)
+{
+    memset(out, 0, sizeof *out);
+    cat_row *rows;
+    size_t n;
+    int rc = cat_read_table(cat, &rows, &n, err);
+    if (rc) return rc;
+    size_t i = 0;
+    while (i < n && strcmp(rows[i].run_id, run_id)) i++;
+    if (i == n) {
+        free(rows);
+        return cat_error_set(err, CAT_ENOTFOUND, "run_id: no run '%s' in %s", run_id, cat->path);
+    }
+    out->row = rows[i];
+    free(rows);
+    hid_t g = H5Lexists(cat->group, run_id, H5P_DEFAULT) > 0
+                  ? H5Gopen2(cat->group, run_id, H5P_DEFAULT) : -1;
+    if (g < 0)
+        return cat_error_set(err, CAT_EFORMAT, "%s: run %s has a row but no group /run/%s",
+                             cat->path, run_id, run_id);
+    hsize_t d2[2], d1[1], d3[3], db[1], de[1], ds[1];
+    double *xy = NULL;
+    hid_t bm = band_type(0);
+    rc = get_array(g, "shape", H5T_NATIVE_DOUBLE, sizeof(double), 2, d2, (void **)&xy) ||
+         get_array(g, "curvature", H5T_NATIVE_DOUBLE, sizeof(double), 1, d1,
+                   (void **)&out->curvature) ||
+         get_array(g, "bands", bm, sizeof(cat_band), 1, db, (void **)&out->bands);
+    if (!rc)
+        rc = get_array(g, "energy/time", H5T_NATIVE_DOUBLE, sizeof(double), 1, de,
+                       (void **)&out->energy_time) ||
+             get_array(g, "energy/value", H5T_NATIVE_DOUBLE, sizeof(double), 1, de,
+                       (void **)&out->energy) ||
+             get_array(g, "snapshots/position", H5T_NATIVE_DOUBLE, sizeof(double), 3, d3,
+                       (void **)&out->snap_xy) ||
+             get_array(g, "snapshots/time", H5T_NATIVE_DOUBLE, sizeof(double), 1, ds,
+                       (void **)&out->snap_time);
+    H5Tclose(bm);
+    H5Gclose(g);
+    out->n = (size_t)d2[0];
+    out->nbands = (size_t)db[0];
+    out->nenergy = (size_t)de[0];
+    out->nsnap = (size_t)ds[0];
+    if (!rc && out->n) {
+        out->x = malloc(out->n * sizeof *out->x);
+        out->y = malloc(out->n * sizeof *out->y);
+        if (out->x && out->y)
+            for (size_t k = 0; k < out->n; k++) {
+                out->x[k] = xy[2 * k];
+                out->y[k] = xy[2 * k + 1];
+            }
+        else
+            rc = -1;
+    }
+    free(xy);
+    if (rc) {
+        cat_run_free(out);
+        return cat_error_set(err, CAT_EFORMAT, "%s: the arrays of run %s are corrupt or missing",
+                             cat->path, run_id);
+    }
+    return CAT_OK;
+}

@@ -1,0 +1,101 @@
+/* The columns of /runs: one table drives the HDF5 compound type, the --where
+ * filters, the JSON and the CSV, so a new column is one line here. */
+#include "cat.h"
+
+#include <stddef.h>
+#include <string.h>
+
+#define STR(f, u, d) {#f, CAT_COL_STRING, offsetof(cat_row, f), sizeof(((cat_row *)0)->f), u, d}
+#define NUM(f, t, u, d) {#f, t, offsetof(cat_row, f), sizeof(((cat_row *)0)->f), u, d}
+
+static const cat_column columns[] = {
+    STR(run_id, "", "16 hex digits identifying the run (hash of its parameters)"),
+    NUM(omega, CAT_COL_DOUBLE, "", "elastocapillary number Omega"),
+    NUM(force, CAT_COL_DOUBLE, "", "end pulling force F (F0 = -F e, F1 = F e)"),
+    NUM(delta, CAT_COL_DOUBLE, "L", "capillary cut-off delta = a/L"),
+    STR(shape, "", "name of the initial shape"),
+    NUM(mode, CAT_COL_INT, "", "mode number of the initial shape"),
+    NUM(k, CAT_COL_DOUBLE, "1/L", "wavenumber of the initial shape"),
+    NUM(amplitude, CAT_COL_DOUBLE, "L", "amplitude of the initial shape"),
+    NUM(seed, CAT_COL_INT64, "", "random seed of the initial noise"),
+    STR(preset, "", "resolution preset"),
+    NUM(M, CAT_COL_INT, "", "grid intervals (M + 1 stations)"),
+    STR(status, "", "ok, equilibrium, diverged, time_limit, step_limit or failed"),
+    {"class", CAT_COL_STRING, offsetof(cat_row, class_name), sizeof(((cat_row *)0)->class_name),
+     "", "shape class of the final shape (docs/shapes.md), empty without one"},
+    NUM(loops, CAT_COL_INT, "", "closed loops of the final shape"),
+    NUM(folds, CAT_COL_INT, "", "folds (hairpin turns) of the final shape"),
+    NUM(contacts, CAT_COL_INT, "", "contact bands of the final shape"),
+    NUM(energy_initial, CAT_COL_DOUBLE, "B/L", "total energy at t = 0"),
+    NUM(energy_final, CAT_COL_DOUBLE, "B/L", "total energy at t_final"),
+    NUM(energy_bending, CAT_COL_DOUBLE, "B/L", "bending part of energy_final"),
+    NUM(energy_capillary, CAT_COL_DOUBLE, "B/L", "capillary part of energy_final"),
+    NUM(t_final, CAT_COL_DOUBLE, "zeta L^4/B", "time at the end of the run"),
+    NUM(steps, CAT_COL_INT64, "", "time steps taken"),
+    NUM(wall_s, CAT_COL_DOUBLE, "s", "wall-clock time of the run"),
+    NUM(max_stretch, CAT_COL_DOUBLE, "", "max |1 - |x_s|| over the run"),
+};
+
+const cat_column *cat_columns(size_t *count)
+{
+    *count = sizeof columns / sizeof columns[0];
+    return columns;
+}
+
+const cat_column *cat_column_find(const char *name)
+{
+    for (size_t i = 0; i < sizeof columns / sizeof columns[0]; i++)
+        if (!strcmp(columns[i].name, name)) return &columns[i];
+    return NULL;
+}
+
+double cat_row_number(const cat_row *row, const cat_column *col)
+{
+    const char *p = (const char *)row + col->offset;
+    int32_t i32;
+    int64_t i64;
+    double d;
+    switch (col->type) {
+    case CAT_COL_INT: memcpy(&i32, p, sizeof i32); return i32;
+    case CAT_COL_INT64: memcpy(&i64, p, sizeof i64); return (double)i64;
+    case CAT_COL_DOUBLE: memcpy(&d, p, sizeof d); return d;
+    case CAT_COL_STRING: break;
+    }
+    return 0.0;
+}
+
+const char *cat_row_string(const cat_row *row, const cat_column *col)
+{
+    return (const char *)row + col->offset;
+}
+
+static const char *const statuses[] = {"ok",         "equilibrium", "diverged",
+                                       "time_limit", "step_limit",  "failed"};
+
+int cat_row_check(const cat_row *row, cat_error *err)
+{
+    size_t n = strnlen(row->run_id, sizeof row->run_id);
+    if (n != 16 || strspn(row->run_id, "0123456789abcdef") != 16)
+        return cat_error_set(err, CAT_EINVAL, "run_id: '%.*s' is not 16 lowercase hex digits",
+                             (int)n, row->run_id);
+    size_t ncol;
+    const cat_column *cols = cat_columns(&ncol);
+    for (size_t i = 0; i < ncol; i++) {
+        if (cols[i].type != CAT_COL_STRING) continue;
+        if (!memchr((const char *)row + cols[i].offset, '\0', cols[i].size))
+            return cat_error_set(err, CAT_EINVAL, "%s: longer than %zu characters", cols[i].name,
+                                 cols[i].size - 1);
+    }
+    int known = 0;
+    for (size_t i = 0; i < sizeof statuses / sizeof statuses[0]; i++)
+        known |= !strcmp(row->status, statuses[i]);
+    if (!known)
+        return cat_error_set(err, CAT_EINVAL,
+                             "status: '%s' is not one of ok, equilibrium, diverged, time_limit, "
+                             "step_limit, failed",
+                             row->status);
+    if (row->class_name[0] && cat_class_from_name(row->class_name) < 0)
+        return cat_error_set(err, CAT_EINVAL, "class: '%s' is not a shape class",
+                             row->class_name);
+    return CAT_OK;
+}
