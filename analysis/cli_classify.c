@@ -1,0 +1,142 @@
+/* catalogue classify FILE | catalogue archetype CLASS: the shape verbs. */
+#define _GNU_SOURCE
+#include "cat_cli.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char classify_usage[] =
+    "usage: catalogue classify FILE [--epsilon E] [--contact D] [--curvature]\n"
+    "\n"
+    "Classifies one filament shape (docs/shapes.md). FILE is a CSV of x,y per\n"
+    "station in arc-length order (an optional header line; blank lines and\n"
+    "#-comments are skipped) or an H5MD run file, whose last snapshot of\n"
+    "/particles/filament/position/value (snapshots, N, 2) is used.\n"
+    "\n"
+    "  --epsilon E    filament radius; the thresholds scale with it (default 0.01)\n"
+    "  --contact D    contact distance (default 3 epsilon)\n"
+    "  --curvature    include the curvature at every station\n"
+    "  -h, --help     this text\n"
+    "\n"
+    "Prints one JSON object: class, loops, folds, contacts, the descriptors\n"
+    "(length, end_to_end, radius_of_gyration, aspect_ratio, turning_angle,\n"
+    "total_curvature, max_curvature, bends, inflections, crossings, free_tails),\n"
+    "the contact bands, and time (the snapshot's time, H5MD input only).\n";
+
+static json_t *shape_json(const cat_shape *s, int with_curvature, double time)
+{
+    json_t *bands = json_array();
+    for (size_t i = 0; i < s->nbands; i++) json_array_append_new(bands, cli_band_json(&s->bands[i]));
+    json_t *o = json_pack(
+        "{s:s s:i s:i s:i s:I s:o s:o s:o s:o s:o s:o s:o s:i s:i s:i s:[o,o] s:o}", "class",
+        cat_class_name(s->cls), "loops", s->loops, "folds", s->folds, "contacts", s->contacts,
+        "n", (json_int_t)s->n, "length", cli_real(s->length), "end_to_end",
+        cli_real(s->end_to_end), "radius_of_gyration", cli_real(s->gyration_radius),
+        "aspect_ratio", cli_real(s->aspect), "turning_angle", cli_real(s->turning),
+        "total_curvature", cli_real(s->total_curvature), "max_curvature",
+        cli_real(s->max_curvature), "bends", s->bends, "inflections", s->inflections,
+        "crossings", s->crossings, "free_tails", cli_real(s->tail0), cli_real(s->tail1), "bands",
+        bands);
+    if (!isnan(time)) json_object_set_new(o, "time", cli_real(time));
+    if (with_curvature) {
+        json_t *k = json_array();
+        for (size_t i = 0; i < s->n; i++) json_array_append_new(k, cli_real(s->curvature[i]));
+        json_object_set_new(o, "curvature", k);
+    }
+    return o;
+}
+
+int cli_classify(int argc, char **argv)
+{
+    static const struct option opts[] = {{"epsilon", required_argument, 0, 'e'},
+                                         {"contact", required_argument, 0, 'c'},
+                                         {"curvature", no_argument, 0, 'k'},
+                                         {"help", no_argument, 0, 'h'},
+                                         {0, 0, 0, 0}};
+    double epsilon = 0.01, contact = NAN;
+    int with_curvature = 0, c;
+    opterr = 0;
+    optind = 1;
+    while ((c = getopt_long(argc, argv, ":h", opts, NULL)) != -1) {
+        switch (c) {
+        case 'e':
+            if (cli_number("classify", "--epsilon", optarg, 1e-6, 1, &epsilon)) return 2;
+            break;
+        case 'c':
+            if (cli_number("classify", "--contact", optarg, 1e-6, 1, &contact)) return 2;
+            break;
+        case 'k': with_curvature = 1; break;
+        case 'h': fputs(classify_usage, stdout); return 0;
+        default: return cli_bad_option("classify", c, argv);
+        }
+    }
+    if (optind != argc - 1) return cli_fail("classify", 2, "expected one FILE (try --help)");
+    cat_shape_opts o;
+    cat_shape_defaults(&o, epsilon);
+    if (!isnan(contact)) { /* the other lengths follow the contact distance */
+        double scale = contact / o.contact;
+        o.contact = contact;
+        o.exclude *= scale;
+        o.min_band *= scale;
+        o.eye_max *= scale;
+    }
+    double *x, *y, time;
+    size_t n;
+    cat_error err = {0};
+    int rc = cat_read_positions(argv[optind], &x, &y, &n, &time, &err);
+    if (rc) return cli_fail("classify", cli_exit_code(rc), "%s", err.msg);
+    cat_shape s;
+    rc = cat_classify(x, y, n, &o, &s, &err);
+    free(x);
+    free(y);
+    if (rc) return cli_fail("classify", cli_exit_code(rc), "%s: %s", argv[optind], err.msg);
+    rc = cli_print_json(shape_json(&s, with_curvature, time));
+    cat_shape_free(&s);
+    return rc;
+}
+
+static const char archetype_usage[] =
+    "usage: catalogue archetype CLASS [-n N]\n"
+    "\n"
+    "Prints the synthetic archetype of a shape class (docs/shapes.md) as a CSV\n"
+    "of x,y with a header line: N stations (default 400) uniform in arc length,\n"
+    "total length 1, filament radius 0.01. CLASS is one of straight, arc, wavy,\n"
+    "hairpin, needle, racquet, loop, accordion.\n"
+    "\n"
+    "  -n N        stations, 3..100000\n"
+    "  -h, --help  this text\n";
+
+int cli_archetype(int argc, char **argv)
+{
+    static const struct option opts[] = {{"help", no_argument, 0, 'h'}, {0, 0, 0, 0}};
+    double n = 400;
+    int c;
+    opterr = 0;
+    optind = 1;
+    while ((c = getopt_long(argc, argv, ":hn:", opts, NULL)) != -1) {
+        switch (c) {
+        case 'n':
+            if (cli_number("archetype", "-n", optarg, 3, 100000, &n)) return 2;
+            break;
+        case 'h': fputs(archetype_usage, stdout); return 0;
+        default: return cli_bad_option("archetype", c, argv);
+        }
+    }
+    if (optind != argc - 1) return cli_fail("archetype", 2, "expected one CLASS (try --help)");
+    int cls = cat_class_from_name(argv[optind]);
+    if (cls < 0 || cls == CAT_OTHER)
+        return cli_fail("archetype", 2, "CLASS: '%s' is not a class with an archetype",
+                        argv[optind]);
+    double *x, *y;
+    cat_error err = {0};
+    int rc = cat_archetype((enum cat_class)cls, (size_t)n, &x, &y, &err);
+    if (rc) return cli_fail("archetype", cli_exit_code(rc), "%s", err.msg);
+    puts("x,y");
+    for (size_t i = 0; i < (size_t)n; i++) printf("%.17g,%.17g\n", x[i], y[i]);
+    free(x);
+    free(y);
+    return fflush(stdout) ? 1 : 0;
+}
