@@ -90,6 +90,10 @@ typedef struct fil_sim {
     double *ab;
     int *ipiv;
     double a0_factored;
+    /* near contact (appendix A): partner station and distance of each station */
+    struct fil_contact *contact_ws;
+    int *partner;
+    double *partner_dist;
     /* diagnostics of the last force evaluation */
     int contact_active;          /* stations whose normal force was regularised */
     double min_gap;              /* smallest distance between non-neighbours seen (or INFINITY) */

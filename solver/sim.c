@@ -31,10 +31,17 @@ int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const d
     sim->block = block;
     sim->ab = calloc(10 * n, sizeof(double));
     sim->ipiv = calloc(n, sizeof(int));
-    if (!block || !sim->ab || !sim->ipiv) {
+    sim->partner = calloc(n, sizeof(int));
+    sim->partner_dist = calloc(n, sizeof(double));
+    sim->contact_ws = fil_contact_new(n);
+    if (!block || !sim->ab || !sim->ipiv || !sim->partner || !sim->partner_dist ||
+        !sim->contact_ws) {
         free(block);
         free(sim->ab);
         free(sim->ipiv);
+        free(sim->partner);
+        free(sim->partner_dist);
+        fil_contact_free(sim->contact_ws);
         return fil_error_set(err, FIL_ENOMEM, "solver: out of memory at M = %zu", M);
     }
     double **arrays[] = {&sim->x,    &sim->y,     &sim->xo,    &sim->yo,   &sim->Nx,
@@ -69,6 +76,9 @@ void fil_sim_free(fil_sim *sim)
     free(sim->block);
     free(sim->ab);
     free(sim->ipiv);
+    free(sim->partner);
+    free(sim->partner_dist);
+    fil_contact_free(sim->contact_ws);
     fil_kernel_free(&sim->kernel);
     memset(sim, 0, sizeof *sim);
 }
@@ -92,6 +102,58 @@ static void solve_tension(fil_sim *sim, double S0, double SM)
     LAPACKE_dgtsv(LAPACK_COL_MAJOR, (lapack_int)m, 1, sub, mid, sup, b, (lapack_int)m);
     sim->S[0] = S0;
     sim->S[M] = SM;
+}
+
+/* Appendix A: for each station with a partner s* (the nearest station at least
+ * 4 epsilon away in arc length), the component of the non-bending force along
+ * nu = (x(s*) - x(s))/|x(s*) - x(s)| becomes min(G.nu, G.nu [1 - (2 eps/d)^p]):
+ * closing forces fade to zero at d = 2 eps and reverse inside it, separating
+ * forces pass. Beyond 4 eps the factor differs from 1 by < 2^-p: no work. */
+static void near_contact(fil_sim *sim, const double *x, const double *y, double *Nx, double *Ny)
+{
+    const size_t n = sim->M + 1;
+    const double eps = sim->epsilon;
+    double min_d = INFINITY;
+    if (fil_contact_find(sim->contact_ws, x, y, n, sim->h, 4.0 * eps, 4.0 * eps, sim->partner,
+                         sim->partner_dist, &min_d, NULL) != FIL_OK) {
+        sim->min_gap = NAN; /* non-finite positions: the run loop declares divergence */
+        return;
+    }
+    sim->min_gap = min_d;
+    sim->contact_active = 0;
+    if (!isfinite(min_d)) return;
+    for (size_t i = 0; i < n; i++) {
+        int j = sim->partner[i];
+        if (j < 0) continue;
+        double d = sim->partner_dist[i];
+        double nx = (x[j] - x[i]) / d, ny = (y[j] - y[i]) / d;
+        double g = Nx[i] * nx + Ny[i] * ny;
+        double scaled = g * (1.0 - pow(2.0 * eps / d, sim->p));
+        double gn = scaled < g ? scaled : g;
+        Nx[i] += (gn - g) * nx;
+        Ny[i] += (gn - g) * ny;
+        sim->contact_active++;
+    }
+}
+
+/* S from sim->rhs and sim->diag, then N = (S x_s)_s - Omega C x_ss + Omega K. */
+static void tension_forces(fil_sim *sim, double S0, double SM, double *Nx, double *Ny)
+{
+    const size_t n = sim->M + 1;
+    const double omega = sim->omega, *C = sim->kernel.C;
+    solve_tension(sim, S0, SM);
+    double *Ss = sim->rhs; /* reused: S_s */
+    fil_fd_apply(&sim->fd, 1, sim->S, Ss);
+    for (size_t i = 0; i < n; i++) {
+        double a = sim->S[i] - omega * C[i];
+        sim->T[i] = a;
+        Nx[i] = Ss[i] * sim->xs[i] + a * sim->xss[i];
+        Ny[i] = Ss[i] * sim->ys[i] + a * sim->yss[i];
+        if (omega != 0.0) {
+            Nx[i] += omega * sim->Kx[i];
+            Ny[i] += omega * sim->Ky[i];
+        }
+    }
 }
 
 void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, double *Nx,
@@ -132,19 +194,8 @@ void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, do
     double F = fil_force_at(&sim->force, t);
     double T0 = F * (sim->e[0] * sim->xs[0] + sim->e[1] * sim->ys[0]);
     double T1 = F * (sim->e[0] * sim->xs[M] + sim->e[1] * sim->ys[M]);
-    solve_tension(sim, T0 + omega * C[0], T1 + omega * C[M]);
-    double *Ss = sim->rhs; /* reused: S_s */
-    fil_fd_apply(fd, 1, sim->S, Ss);
-    for (size_t i = 0; i < n; i++) {
-        sim->T[i] = sim->S[i] - omega * C[i];
-        double a = sim->S[i] - omega * C[i];
-        Nx[i] = Ss[i] * sim->xs[i] + a * sim->xss[i];
-        Ny[i] = Ss[i] * sim->ys[i] + a * sim->yss[i];
-        if (omega != 0.0) {
-            Nx[i] += omega * sim->Kx[i];
-            Ny[i] += omega * sim->Ky[i];
-        }
-    }
+    tension_forces(sim, T0 + omega * C[0], T1 + omega * C[M], Nx, Ny);
+    if (sim->contact) near_contact(sim, x, y, Nx, Ny);
 }
 
 double fil_sim_stretch(fil_sim *sim)
