@@ -105,13 +105,15 @@ static void turning(const double *x, const double *y, size_t n, double *signed_t
 }
 
 /* Second moments of the polyline as a uniform line density (exact on each
- * segment), so a straight filament has R_g = L / sqrt(12) at any N. */
+ * segment), so a straight filament has R_g = L / sqrt(12) at any N. They are
+ * taken about the first station, which keeps the cancellation in
+ * <x^2> - <x>^2 small wherever the filament lies. */
 static void moments(const double *x, const double *y, size_t n, cat_shape *out)
 {
     double L = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
     for (size_t i = 0; i + 1 < n; i++) {
         double l = hypot(x[i + 1] - x[i], y[i + 1] - y[i]);
-        double px = x[i], py = y[i], qx = x[i + 1], qy = y[i + 1];
+        double px = x[i] - x[0], py = y[i] - y[0], qx = x[i + 1] - x[0], qy = y[i + 1] - y[0];
         L += l;
         sx += l * (px + qx) / 2;
         sy += l * (py + qy) / 2;
