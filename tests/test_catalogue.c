@@ -1,0 +1,678 @@
+/* The HDF5 catalogue: round trip, append, interrupted appends, h5dump,
+ * damaged and foreign files, --where filters, and the query, stats, show and
+ * export commands, including the examples of docs/catalogue.md. */
+#define _GNU_SOURCE /* memmem */
+#include "cat.h"
+#include "testutil.h"
+
+#include <check.h>
+#include <hdf5.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#define NRUNS 6
+
+/* Run i of a small fake sweep: omega 1000 * (i + 1), force 0 or 100, the
+ * final shape the archetype of class i % 8, classified for real. */
+typedef struct fake {
+    cat_run run;
+    cat_shape shape;
+    double t[5], e[5], st[2], *sxy;
+} fake;
+
+static void fake_run(int i, fake *f)
+{
+    static const enum cat_class shapes[] = {CAT_ACCORDION, CAT_RACQUET, CAT_LOOP, CAT_NEEDLE,
+                                            CAT_ACCORDION, CAT_WAVY,    CAT_STRAIGHT, CAT_ARC};
+    memset(f, 0, sizeof *f);
+    cat_row *r = &f->run.row;
+    snprintf(r->run_id, sizeof r->run_id, "%016llx", 0xabc0000000000000ull + (unsigned)i);
+    r->omega = 1000.0 * (i + 1);
+    r->force = i % 2 ? 100 : 0;
+    r->delta = 0.01;
+    snprintf(r->shape, sizeof r->shape, "sine");
+    r->mode = i + 1;
+    r->k = 3.14159 * (i + 1);
+    r->amplitude = 0.05;
+    r->seed = 1234567890123ll + i;
+    snprintf(r->preset, sizeof r->preset, "draft");
+    r->M = 200;
+    snprintf(r->status, sizeof r->status, "%s", i == 5 ? "diverged" : "ok");
+    r->energy_initial = -10.0 * i;
+    r->energy_final = i == 5 ? NAN : -100.0 * (i + 1);
+    r->energy_bending = 5;
+    r->energy_capillary = -105;
+    r->t_final = 1e-4 * (i + 1);
+    r->steps = 10000 + i;
+    r->wall_s = 1.5;
+    r->max_stretch = 1e-3;
+    size_t n = 150 + 10 * (size_t)i;
+    ck_assert_int_eq(cat_archetype(shapes[i % 8], n, &f->run.x, &f->run.y, NULL), CAT_OK);
+    f->run.n = n;
+    ck_assert_int_eq(cat_classify(f->run.x, f->run.y, n, NULL, &f->shape, NULL), CAT_OK);
+    cat_run_attach_shape(&f->run, &f->shape);
+    for (int k = 0; k < 5; k++) {
+        f->t[k] = 1e-5 * k;
+        f->e[k] = -10.0 * k * (i + 1);
+    }
+    f->run.nenergy = 5;
+    f->run.energy_time = f->t;
+    f->run.energy = f->e;
+    f->st[0] = 0;
+    f->st[1] = r->t_final;
+    f->sxy = malloc(2 * 2 * n * sizeof *f->sxy);
+    for (size_t k = 0; k < 2 * n; k++) {
+        f->sxy[2 * k] = k < n ? (double)k / (double)(n - 1) : f->run.x[k - n];
+        f->sxy[2 * k + 1] = k < n ? 0 : f->run.y[k - n];
+    }
+    f->run.nsnap = 2;
+    f->run.snap_time = f->st;
+    f->run.snap_xy = f->sxy;
+}
+
+static void fake_free(fake *f)
+{
+    free(f->run.x);
+    free(f->run.y);
+    free(f->sxy);
+    cat_shape_free(&f->shape);
+}
+
+static const char config_text[] = "{\"omega\": [1000, 2000], \"force\": [0, 100]}";
+
+/* A catalogue of NRUNS fake runs in a fresh directory; the path is malloc'ed. */
+static char *make_catalogue(char **dir_out)
+{
+    char *dir = tu_tmpdir(), *path = malloc(4096);
+    snprintf(path, 4096, "%s/cat.h5", dir);
+    cat_catalogue *cat;
+    cat_error err = {0};
+    ck_assert_msg(cat_create(path, "v-test", config_text, 0, &cat, &err) == CAT_OK, "%s", err.msg);
+    for (int i = 0; i < NRUNS; i++) {
+        fake f;
+        fake_run(i, &f);
+        ck_assert_msg(cat_append(cat, &f.run, &err) == CAT_OK, "%s", err.msg);
+        fake_free(&f);
+    }
+    ck_assert_int_eq(cat_close(cat, &err), CAT_OK);
+    if (dir_out) *dir_out = dir;
+    else free(dir);
+    return path;
+}
+
+static int count_lines(const char *s)
+{
+    int n = 0;
+    for (; *s; s++) n += *s == '\n';
+    return n;
+}
+
+/* Runs `catalogue ARGS`; returns the exit code, fills out and err. */
+static int catalogue(const char *args, char **out, char **err)
+{
+    char cmd[16384];
+    snprintf(cmd, sizeof cmd, "%s %s", tu_bin("catalogue"), args);
+    return tu_run(cmd, out, err);
+}
+
+/* ------------------------------------------------------------ library */
+
+START_TEST(test_round_trip)
+{
+    char *path = make_catalogue(NULL);
+    cat_catalogue *cat;
+    cat_error err = {0};
+    ck_assert_msg(cat_open(path, 0, &cat, &err) == CAT_OK, "%s", err.msg);
+    ck_assert_int_eq(cat_count(cat), NRUNS);
+    ck_assert_str_eq(cat_code_version(cat), "v-test");
+    ck_assert_str_eq(cat_config(cat), config_text);
+    cat_row *rows;
+    size_t n;
+    ck_assert_int_eq(cat_read_table(cat, &rows, &n, &err), CAT_OK);
+    ck_assert_int_eq(n, NRUNS);
+    for (int i = 0; i < NRUNS; i++) {
+        fake f;
+        fake_run(i, &f);
+        const cat_row *a = &f.run.row, *b = &rows[i];
+        ck_assert_str_eq(a->run_id, b->run_id);
+        ck_assert_str_eq(b->class_name, cat_class_name(f.shape.cls));
+        ck_assert_str_eq(a->status, b->status);
+        ck_assert_str_eq(a->preset, b->preset);
+        ck_assert_str_eq(a->shape, b->shape);
+        ck_assert(a->omega == b->omega && a->force == b->force && a->k == b->k);
+        ck_assert(a->seed == b->seed && a->steps == b->steps && a->M == b->M);
+        ck_assert(a->mode == b->mode && a->loops == b->loops && a->folds == b->folds);
+        ck_assert(a->contacts == b->contacts && a->t_final == b->t_final);
+        ck_assert(isnan(a->energy_final) ? isnan(b->energy_final)
+                                         : a->energy_final == b->energy_final);
+        cat_run r;
+        ck_assert_msg(cat_read_run(cat, a->run_id, &r, &err) == CAT_OK, "%s", err.msg);
+        ck_assert_int_eq(r.n, f.run.n);
+        ck_assert_int_eq(r.nbands, f.shape.nbands);
+        ck_assert_int_eq(r.nenergy, 5);
+        ck_assert_int_eq(r.nsnap, 2);
+        for (size_t k = 0; k < r.n; k++) {
+            ck_assert(r.x[k] == f.run.x[k] && r.y[k] == f.run.y[k]);
+            ck_assert(r.curvature[k] == f.shape.curvature[k]);
+        }
+        for (size_t k = 0; k < r.nbands; k++) { /* field by field: the struct has padding */
+            const cat_band *p = &r.bands[k], *q = &f.shape.bands[k];
+            ck_assert(p->parallel == q->parallel && p->loop == q->loop && p->a0 == q->a0);
+            ck_assert(p->a1 == q->a1 && p->b0 == q->b0 && p->b1 == q->b1 && p->eye == q->eye);
+            ck_assert(p->length == q->length && p->gap == q->gap && p->alignment == q->alignment);
+        }
+        for (size_t k = 0; k < 4 * r.n; k++) ck_assert(r.snap_xy[k] == f.sxy[k]);
+        ck_assert(r.energy[4] == f.e[4] && r.energy_time[3] == f.t[3] && r.snap_time[1] == f.st[1]);
+        cat_run_free(&r);
+        fake_free(&f);
+    }
+    free(rows);
+    cat_run r;
+    ck_assert_int_eq(cat_read_run(cat, "0000000000000000", &r, &err), CAT_ENOTFOUND);
+    ck_assert_int_eq(cat_close(cat, &err), CAT_OK);
+    /* Creating over an existing catalogue is refused unless asked. */
+    ck_assert_int_eq(cat_create(path, NULL, NULL, 0, &cat, &err), CAT_EINVAL);
+    ck_assert_ptr_nonnull(strstr(err.msg, "exists"));
+    free(path);
+}
+END_TEST
+
+START_TEST(test_append_checks)
+{
+    char *path = make_catalogue(NULL);
+    cat_catalogue *cat;
+    cat_error err = {0};
+    ck_assert_int_eq(cat_open(path, 1, &cat, &err), CAT_OK);
+    fake f;
+    fake_run(2, &f); /* already there */
+    ck_assert_int_eq(cat_append(cat, &f.run, &err), CAT_EINVAL);
+    ck_assert_ptr_nonnull(strstr(err.msg, "already"));
+    snprintf(f.run.row.run_id, sizeof f.run.row.run_id, "ABC");
+    ck_assert_int_eq(cat_append(cat, &f.run, &err), CAT_EINVAL);
+    ck_assert_ptr_nonnull(strstr(err.msg, "run_id"));
+    snprintf(f.run.row.run_id, sizeof f.run.row.run_id, "00000000000000ff");
+    snprintf(f.run.row.status, sizeof f.run.row.status, "finished");
+    ck_assert_int_eq(cat_append(cat, &f.run, &err), CAT_EINVAL);
+    ck_assert_ptr_nonnull(strstr(err.msg, "status: 'finished'"));
+    snprintf(f.run.row.status, sizeof f.run.row.status, "ok");
+    snprintf(f.run.row.class_name, sizeof f.run.row.class_name, "spiral");
+    ck_assert_int_eq(cat_append(cat, &f.run, &err), CAT_EINVAL);
+    ck_assert_ptr_nonnull(strstr(err.msg, "class: 'spiral'"));
+    /* A failed run: no shape, no class, no arrays. */
+    cat_run bare = {0};
+    bare.row = f.run.row;
+    bare.row.class_name[0] = '\0';
+    snprintf(bare.row.status, sizeof bare.row.status, "failed");
+    ck_assert_msg(cat_append(cat, &bare, &err) == CAT_OK, "%s", err.msg);
+    /* A run without curvature gets it computed. */
+    f.run.curvature = NULL;
+    snprintf(f.run.row.run_id, sizeof f.run.row.run_id, "00000000000000fe");
+    snprintf(f.run.row.class_name, sizeof f.run.row.class_name, "loop");
+    ck_assert_msg(cat_append(cat, &f.run, &err) == CAT_OK, "%s", err.msg);
+    ck_assert_int_eq(cat_count(cat), NRUNS + 2);
+    ck_assert_int_eq(cat_close(cat, &err), CAT_OK);
+
+    ck_assert_int_eq(cat_open(path, 0, &cat, &err), CAT_OK);
+    ck_assert_int_eq(cat_count(cat), NRUNS + 2);
+    cat_run r;
+    ck_assert_int_eq(cat_read_run(cat, "00000000000000ff", &r, &err), CAT_OK);
+    ck_assert_int_eq(r.n, 0);
+    ck_assert_str_eq(r.row.status, "failed");
+    cat_run_free(&r);
+    ck_assert_int_eq(cat_read_run(cat, "00000000000000fe", &r, &err), CAT_OK);
+    ck_assert_double_eq_tol(r.curvature[10], f.shape.curvature[10], 1e-12);
+    cat_run_free(&r);
+    ck_assert_int_eq(cat_append(cat, &f.run, &err), CAT_EINVAL); /* read-only */
+    cat_close(cat, NULL);
+    fake_free(&f);
+    free(path);
+}
+END_TEST
+
+/* What an append interrupted between the group and the row leaves behind is
+ * replaced by the next append of that run. */
+START_TEST(test_interrupted_append)
+{
+    char *path = make_catalogue(NULL);
+    hid_t file = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+    ck_assert_int_ge(file, 0);
+    hid_t g = H5Gcreate2(file, "/run/00000000000000aa", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    ck_assert_int_ge(g, 0);
+    H5Gclose(g);
+    H5Fclose(file);
+    cat_catalogue *cat;
+    cat_error err = {0};
+    ck_assert_int_eq(cat_open(path, 1, &cat, &err), CAT_OK);
+    ck_assert_int_eq(cat_count(cat), NRUNS);
+    fake f;
+    fake_run(0, &f);
+    snprintf(f.run.row.run_id, sizeof f.run.row.run_id, "00000000000000aa");
+    ck_assert_msg(cat_append(cat, &f.run, &err) == CAT_OK, "%s", err.msg);
+    cat_run r;
+    ck_assert_int_eq(cat_read_run(cat, "00000000000000aa", &r, &err), CAT_OK);
+    ck_assert_int_eq(r.n, f.run.n);
+    cat_run_free(&r);
+    cat_close(cat, NULL);
+    fake_free(&f);
+    free(path);
+}
+END_TEST
+
+START_TEST(test_where)
+{
+    fake f;
+    fake_run(0, &f); /* omega 1000, force 0, accordion, status ok */
+    static const struct { const char *expr; int match; } cases[] = {
+        {"omega == 1000", 1},
+        {"omega >= 2000 || class == \"accordion\"", 1},
+        {"omega >= 2000 && class == \"accordion\"", 0},
+        {"!(omega > 500) || force != 0", 0},
+        {"!(omega > 500 && force == 0)", 0},
+        {"omega < 1e4 && M <= 200 && seed > 1234567890122", 1},
+        {"status != \"ok\" || loops == 0 && folds > 1", 1},
+        {"(status != \"ok\" || loops == 0) && folds > 100", 0},
+        {"class < \"b\"", 1},
+        {"energy_final != energy_final", 0},
+        {"-1 < force", 1},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        cat_where *w;
+        cat_error err = {0};
+        ck_assert_msg(cat_where_parse(cases[i].expr, &w, &err) == CAT_OK, "%s: %s",
+                      cases[i].expr, err.msg);
+        ck_assert_msg(cat_where_match(w, &f.run.row) == cases[i].match, "%s", cases[i].expr);
+        cat_where_free(w);
+    }
+    f.run.row.energy_final = NAN; /* NaN satisfies only != */
+    cat_where *w;
+    ck_assert_int_eq(cat_where_parse("energy_final < 0 || energy_final >= 0", &w, NULL), CAT_OK);
+    ck_assert_int_eq(cat_where_match(w, &f.run.row), 0);
+    cat_where_free(w);
+    static const struct { const char *expr, *msg; } bad[] = {
+        {"omgea > 1", "unknown column 'omgea' at position 1"},
+        {"omega >", "position 8"},
+        {"omega 5", "position 7: expected a comparison"},
+        {"(omega > 1", "expected ')'"},
+        {"omega > 1 &&", "position 13"},
+        {"class == accordion", "unknown column 'accordion'"},
+        {"class == 3", "type mismatch"},
+        {"class == \"loop", "unterminated string"},
+        {"omega > 1 force", "unexpected text"},
+        {"", "position 1"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        cat_error err = {0};
+        ck_assert_int_eq(cat_where_parse(bad[i].expr, &w, &err), CAT_EINVAL);
+        ck_assert_msg(strstr(err.msg, bad[i].msg), "'%s': got '%s'", bad[i].expr, err.msg);
+    }
+    fake_free(&f);
+}
+END_TEST
+
+/* ----------------------------------------------------- files and tools */
+
+START_TEST(test_h5dump)
+{
+    char *path = make_catalogue(NULL), cmd[8192], *out;
+    snprintf(cmd, sizeof cmd, "h5dump -H -p %s", path);
+    ck_assert_int_eq(tu_run(cmd, &out, NULL), 0);
+    const char *want[] = {"DATASET \"runs\"", "H5T_COMPOUND", "\"run_id\"", "STRSIZE 16",
+                          "H5T_STR_NULLPAD", "\"energy_final\"", "FLETCHER32",
+                          "ATTRIBUTE \"schema_version\"", "ATTRIBUTE \"config\"",
+                          "DATASET \"curvature\"", "DATASET \"position\"", "H5S_UNLIMITED"};
+    for (size_t i = 0; i < sizeof want / sizeof want[0]; i++)
+        ck_assert_msg(strstr(out, want[i]), "h5dump -H has no %s", want[i]);
+    free(out);
+    /* The table itself, as any HDF5 tool sees it. */
+    snprintf(cmd, sizeof cmd, "h5dump -d /runs -A 0 %s", path);
+    ck_assert_int_eq(tu_run(cmd, &out, NULL), 0);
+    ck_assert_ptr_nonnull(strstr(out, "\"abc0000000000003\""));
+    free(out);
+    free(path);
+}
+END_TEST
+
+/* Expects exit 2 and exactly one line on stderr containing `msg`. */
+static void expect_bad_file(const char *path, const char *msg)
+{
+    char args[8192], *out, *err;
+    const char *verbs[] = {"query %s", "stats %s", "show %s abc0000000000001", "export %s --csv"};
+    for (size_t v = 0; v < 4; v++) {
+        snprintf(args, sizeof args, verbs[v], path);
+        ck_assert_int_eq(catalogue(args, &out, &err), 2);
+        ck_assert_msg(strstr(err, msg), "%s: expected '%s', got '%s'", args, msg, err);
+        ck_assert_msg(count_lines(err) == 1, "%s: not one line: '%s'", args, err);
+        free(out);
+        free(err);
+    }
+}
+
+static void copy_file(const char *from, const char *to)
+{
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "cp %s %s", from, to);
+    ck_assert_int_eq(tu_run(cmd, NULL, NULL), 0);
+}
+
+START_TEST(test_damaged_files)
+{
+    char *dir, *path = make_catalogue(&dir), other[4096];
+
+    snprintf(other, sizeof other, "%s/text.h5", dir);
+    tu_write(other, "run_id,omega\n");
+    expect_bad_file(other, "not an HDF5 file");
+
+    snprintf(other, sizeof other, "%s/missing.h5", dir);
+    expect_bad_file(other, "No such file");
+
+    snprintf(other, sizeof other, "%s/truncated.h5", dir);
+    copy_file(path, other);
+    FILE *f = fopen(other, "rb+");
+    fseek(f, 0, SEEK_END);
+    long size = ftell(f);
+    fclose(f);
+    ck_assert_int_eq(truncate(other, size / 2), 0);
+    expect_bad_file(other, "truncated");
+
+    /* One flipped byte inside the table's data: the checksum catches it. */
+    snprintf(other, sizeof other, "%s/corrupt.h5", dir);
+    copy_file(path, other);
+    f = fopen(other, "rb+");
+    char *bytes = malloc((size_t)size);
+    ck_assert_int_eq(fread(bytes, 1, (size_t)size, f), (size_t)size);
+    double omega = 3000.0; /* run 2's omega, stored only in /runs */
+    char *hit = memmem(bytes, (size_t)size, &omega, sizeof omega);
+    ck_assert_ptr_nonnull(hit);
+    fseek(f, (long)(hit - bytes) + 3, SEEK_SET);
+    fputc(hit[3] ^ 0x5a, f);
+    fclose(f);
+    free(bytes);
+    expect_bad_file(other, "corrupt");
+
+    snprintf(other, sizeof other, "%s/plain.h5", dir);
+    H5Fclose(H5Fcreate(other, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+    expect_bad_file(other, "not a shape catalogue");
+
+    snprintf(other, sizeof other, "%s/schema2.h5", dir);
+    copy_file(path, other);
+    hid_t file = H5Fopen(other, H5F_ACC_RDWR, H5P_DEFAULT);
+    hid_t a = H5Aopen(file, "schema_version", H5P_DEFAULT);
+    int two = 2;
+    H5Awrite(a, H5T_NATIVE_INT, &two);
+    H5Aclose(a);
+    H5Fclose(file);
+    expect_bad_file(other, "schema_version 2");
+
+    /* A catalogue-looking file whose table lacks a column. */
+    snprintf(other, sizeof other, "%s/nocolumn.h5", dir);
+    file = H5Fcreate(other, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t sp = H5Screate(H5S_SCALAR), t = H5Tcreate(H5T_COMPOUND, 8);
+    H5Tinsert(t, "omega", 0, H5T_NATIVE_DOUBLE);
+    a = H5Acreate2(file, "schema_version", H5T_NATIVE_INT, sp, H5P_DEFAULT, H5P_DEFAULT);
+    int one = 1;
+    H5Awrite(a, H5T_NATIVE_INT, &one);
+    H5Aclose(a);
+    hsize_t zero = 0;
+    hid_t sp1 = H5Screate_simple(1, &zero, NULL);
+    H5Dclose(H5Dcreate2(file, "runs", t, sp1, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    H5Gclose(H5Gcreate2(file, "run", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    H5Sclose(sp1), H5Sclose(sp), H5Tclose(t), H5Fclose(file);
+    expect_bad_file(other, "no string column 'run_id'");
+    free(path);
+    free(dir);
+}
+END_TEST
+
+/* --------------------------------------------------------- the command */
+
+START_TEST(test_cli_query)
+{
+    char *path = make_catalogue(NULL), args[8192], *out, *err;
+    snprintf(args, sizeof args, "query %s", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    ck_assert_int_eq(count_lines(out), NRUNS);
+    json_t *first = tu_json(strtok(out, "\n"));
+    size_t ncol;
+    cat_columns(&ncol);
+    ck_assert_int_eq(json_object_size(first), ncol);
+    ck_assert_str_eq(json_string_value(json_object_get(first, "run_id")), "abc0000000000000");
+    ck_assert_int_eq(json_integer_value(json_object_get(first, "seed")), 1234567890123ll);
+    json_decref(first);
+    free(out), free(err);
+
+    snprintf(args, sizeof args, "query %s --where 'omega >= 2000 && class == \"accordion\"'", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    ck_assert_int_eq(count_lines(out), 1); /* run 4 (omega 5000) */
+    json_t *j = tu_json(out);
+    ck_assert_str_eq(json_string_value(json_object_get(j, "run_id")), "abc0000000000004");
+    json_decref(j);
+    free(out), free(err);
+
+    /* Run 5 diverged: its NaN energy is null in JSON. */
+    snprintf(args, sizeof args, "query %s --where 'status == \"diverged\"'", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    j = tu_json(out);
+    ck_assert(json_is_null(json_object_get(j, "energy_final")));
+    json_decref(j);
+    free(out), free(err);
+
+    snprintf(args, sizeof args, "query %s --where 'omgea > 1'", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 2);
+    ck_assert_ptr_nonnull(strstr(err, "unknown column 'omgea'"));
+    ck_assert_str_eq(out, "");
+    free(out), free(err);
+    snprintf(args, sizeof args, "query %s --where 'omega >= && force == 0'", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 2);
+    ck_assert_ptr_nonnull(strstr(err, "syntax error at position 10"));
+    free(out), free(err);
+    ck_assert_int_eq(catalogue("query --help", &out, NULL), 0);
+    ck_assert_ptr_nonnull(strstr(out, "usage: catalogue query"));
+    free(out);
+    snprintf(args, sizeof args, "query %s --bogus", path);
+    ck_assert_int_eq(catalogue(args, NULL, NULL), 2);
+    free(path);
+}
+END_TEST
+
+START_TEST(test_cli_stats)
+{
+    char *path = make_catalogue(NULL), args[8192], *out, *err;
+    snprintf(args, sizeof args, "stats %s --by force --json", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    json_t *j = tu_json(out), *groups = json_object_get(j, "groups"), *g;
+    ck_assert_int_eq(json_integer_value(json_object_get(j, "runs")), NRUNS);
+    ck_assert_int_eq(json_array_size(groups), 2);
+    json_int_t sum = 0;
+    size_t i;
+    json_array_foreach(groups, i, g) {
+        json_int_t runs = json_integer_value(json_object_get(g, "runs")), classes = 0, loops = 0;
+        sum += runs;
+        const char *k;
+        json_t *v;
+        json_object_foreach(json_object_get(g, "classes"), k, v) classes += json_integer_value(v);
+        json_object_foreach(json_object_get(g, "loops"), k, v) loops += json_integer_value(v);
+        ck_assert_int_eq(classes, runs);
+        ck_assert_int_eq(loops, runs);
+    }
+    ck_assert_int_eq(sum, NRUNS);
+    /* force 0: runs 0, 2, 4 with energies -100, -300, -500. */
+    json_t *e = json_object_get(json_array_get(groups, 0), "energy_final");
+    json_t *key = json_object_get(json_array_get(groups, 0), "key");
+    ck_assert(json_real_value(json_object_get(key, "force")) == 0);
+    ck_assert_double_eq_tol(json_real_value(json_object_get(e, "mean")), -300, 1e-9);
+    ck_assert_double_eq_tol(json_real_value(json_object_get(e, "std")), 200, 1e-9);
+    ck_assert_double_eq_tol(json_real_value(json_object_get(e, "min")), -500, 1e-9);
+    /* force 100 holds the diverged run: 2 finite energies out of 3 runs. */
+    e = json_object_get(json_array_get(groups, 1), "energy_final");
+    ck_assert_int_eq(json_integer_value(json_object_get(e, "n")), 2);
+    json_decref(j);
+    free(out), free(err);
+
+    snprintf(args, sizeof args, "stats %s --by omega,force --json", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    j = tu_json(out);
+    ck_assert_int_eq(json_array_size(json_object_get(j, "groups")), NRUNS);
+    json_decref(j);
+    free(out), free(err);
+
+    snprintf(args, sizeof args, "stats %s --by force", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    ck_assert_ptr_nonnull(strstr(out, "force=0 runs 3"));
+    ck_assert_ptr_nonnull(strstr(out, "energy_final"));
+    free(out), free(err);
+
+    snprintf(args, sizeof args, "stats %s --by omega,forse", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 2);
+    ck_assert_ptr_nonnull(strstr(err, "unknown column 'forse'"));
+    free(out), free(err);
+    free(path);
+}
+END_TEST
+
+START_TEST(test_cli_show_export)
+{
+    char *dir, *path = make_catalogue(&dir), args[8192], csv[4096], *out, *err;
+    snprintf(args, sizeof args, "show %s abc0000000000001", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    json_t *j = tu_json(out), *arrays = json_object_get(j, "arrays");
+    ck_assert_str_eq(json_string_value(json_object_get(j, "class")), "racquet");
+    ck_assert_int_eq(json_integer_value(json_array_get(json_object_get(arrays, "shape"), 0)), 160);
+    ck_assert_int_eq(json_integer_value(json_array_get(json_object_get(arrays, "snapshots"), 0)), 2);
+    ck_assert_int_eq(json_integer_value(json_array_get(json_object_get(arrays, "energy"), 0)), 5);
+    ck_assert_int_eq(json_array_size(json_object_get(j, "bands")), 1);
+    json_decref(j);
+    free(out), free(err);
+    snprintf(args, sizeof args, "show %s 0123456789abcdef", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 2);
+    ck_assert_ptr_nonnull(strstr(err, "no run '0123456789abcdef'"));
+    free(out), free(err);
+
+    snprintf(args, sizeof args, "export %s --csv", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    ck_assert_int_eq(count_lines(out), NRUNS + 1);
+    ck_assert_int_eq(strncmp(out, "run_id,omega,force,delta,shape,mode,", 36), 0);
+    ck_assert_ptr_nonnull(strstr(out, "abc0000000000005,6000,100,"));
+    free(out), free(err);
+    snprintf(csv, sizeof csv, "%s/runs.csv", dir);
+    snprintf(args, sizeof args, "export %s --csv -o %s --where 'force == 0'", path, csv);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    free(out), free(err);
+    ck_assert_int_eq(catalogue(args, &out, &err), 2); /* exists */
+    ck_assert_ptr_nonnull(strstr(err, "exists"));
+    free(out), free(err);
+    snprintf(args, sizeof args, "export %s --csv -o %s --force", path, csv);
+    ck_assert_int_eq(catalogue(args, NULL, NULL), 0);
+    FILE *f = fopen(csv, "r");
+    char line[4096];
+    int lines = 0;
+    while (fgets(line, sizeof line, f)) lines++;
+    fclose(f);
+    ck_assert_int_eq(lines, NRUNS + 1);
+    snprintf(args, sizeof args, "export %s", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 2);
+    ck_assert_ptr_nonnull(strstr(err, "--csv"));
+    free(out), free(err);
+    const char *verbs[] = {"show", "export", "stats", "archetype", "classify", "query"};
+    for (size_t v = 0; v < 6; v++) {
+        snprintf(args, sizeof args, "%s --help", verbs[v]);
+        ck_assert_int_eq(catalogue(args, &out, NULL), 0);
+        ck_assert_ptr_nonnull(strstr(out, "usage: catalogue"));
+        free(out);
+    }
+    ck_assert_int_eq(catalogue("frobnicate", NULL, NULL), 2);
+    free(path);
+    free(dir);
+}
+END_TEST
+
+/* Every `catalogue ...` line in the ```sh blocks of docs/catalogue.md runs
+ * against a test catalogue (standing in for runs/catalogue.h5), exits 0 and
+ * prints something; the ```python block runs when h5py is installed. */
+static char *replace_all(const char *s, const char *from, const char *to)
+{
+    size_t n = 0, lf = strlen(from), lt = strlen(to);
+    for (const char *p = strstr(s, from); p; p = strstr(p + lf, from)) n++;
+    char *out = malloc(strlen(s) + n * (lt > lf ? lt - lf : 0) + 1), *o = out;
+    for (const char *p; (p = strstr(s, from)); s = p + lf) {
+        memcpy(o, s, (size_t)(p - s));
+        o += p - s;
+        memcpy(o, to, lt);
+        o += lt;
+    }
+    strcpy(o, s);
+    return out;
+}
+
+START_TEST(test_docs_examples)
+{
+    char *dir, *path = make_catalogue(&dir), *out, *err, line[4096];
+    FILE *doc = fopen("docs/catalogue.md", "r");
+    ck_assert_msg(doc != NULL, "docs/catalogue.md not found (run from the repository root)");
+    char bin[4096], script[4096];
+    snprintf(bin, sizeof bin, "%s ", tu_bin("catalogue"));
+    snprintf(script, sizeof script, "%s/snippet.py", dir);
+    FILE *py = fopen(script, "w");
+    int in_sh = 0, in_py = 0, ran = 0;
+    while (fgets(line, sizeof line, doc)) {
+        if (!strncmp(line, "```", 3)) {
+            in_sh = !in_sh && !in_py && !strncmp(line, "```sh", 5);
+            in_py = !in_py && !in_sh && !strncmp(line, "```python", 9);
+            continue;
+        }
+        if (in_py) fputs(line, py);
+        if (!in_sh || strncmp(line, "catalogue ", 10)) continue;
+        char *a = replace_all(line, "runs/catalogue.h5", path), *cmd = replace_all(a, "catalogue ", bin);
+        /* the binary's own path contains no "catalogue " with a space, the verbs do not either */
+        int rc = tu_run(cmd, &out, &err);
+        ck_assert_msg(rc == 0 && *out, "docs example failed (%d): %s%s", rc, line, err);
+        free(out), free(err), free(a), free(cmd);
+        ran++;
+    }
+    fclose(doc);
+    fclose(py);
+    ck_assert_int_ge(ran, 4);
+    const char *pythons[] = {"python3", "/usr/bin/python3"};
+    for (size_t i = 0; i < 2; i++) {
+        char cmd[8192];
+        snprintf(cmd, sizeof cmd, "%s -c 'import h5py' 2>/dev/null", pythons[i]);
+        if (tu_run(cmd, NULL, NULL) != 0) continue;
+        char *text = NULL;
+        snprintf(cmd, sizeof cmd, "cat %s", script);
+        tu_run(cmd, &text, NULL);
+        char *fixed = replace_all(text, "runs/catalogue.h5", path);
+        tu_write(script, fixed);
+        snprintf(cmd, sizeof cmd, "%s %s", pythons[i], script);
+        int rc = tu_run(cmd, &out, &err);
+        ck_assert_msg(rc == 0 && strstr(out, "abc0000000000000"), "python snippet: %s%s", out, err);
+        free(out), free(err), free(text), free(fixed);
+        break;
+    }
+    free(path);
+    free(dir);
+}
+END_TEST
+
+Suite *catalogue_suite(void)
+{
+    Suite *s = suite_create("catalogue");
+    TCase *lib = tcase_create("library");
+    tcase_add_test(lib, test_round_trip);
+    tcase_add_test(lib, test_append_checks);
+    tcase_add_test(lib, test_interrupted_append);
+    tcase_add_test(lib, test_where);
+    suite_add_tcase(s, lib);
+    TCase *files = tcase_create("files");
+    tcase_add_test(files, test_h5dump);
+    tcase_add_test(files, test_damaged_files);
+    suite_add_tcase(s, files);
+    TCase *cli = tcase_create("command");
+    tcase_add_test(cli, test_cli_query);
+    tcase_add_test(cli, test_cli_stats);
+    tcase_add_test(cli, test_cli_show_export);
+    tcase_add_test(cli, test_docs_examples);
+    suite_add_tcase(s, cli);
+    return s;
+}
