@@ -1,0 +1,325 @@
+/* The MPI work farm: the only file of the project that talks MPI.
+ *
+ * Rank 0 is the master and a worker at once. It keeps the queue of unfinished
+ * runs, largest expected cost first (the long runs start early, so the sweep
+ * does not end on one long run), hands out one run index per request, and
+ * writes the records the other ranks send back. Between its own runs, and
+ * during them from fil_run's progress callback (called ~1000 times a run),
+ * it polls for messages: a worker waits at most a few milliseconds for its
+ * next run, so N ranks keep N cores busy.
+ *
+ * Messages: worker -> 0: REQUEST (empty, the first time) or RESULT (a
+ * record's byte image, which also asks for the next run); 0 -> worker: WORK
+ * (a run index, or -1: stop). */
+#include "sweep.h"
+
+#include <limits.h>
+#include <mpi.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { TAG_REQUEST = 1, TAG_RESULT = 2, TAG_WORK = 3 };
+
+/* A catalogue rebuild may take this share of the time at most, whatever the
+ * checkpoint interval asks: with many parts a rebuild takes seconds. */
+#define BUILD_SHARE 20.0
+
+int swp_mpi_init(int *argc, char ***argv, int *rank, int *size, swp_error *err)
+{
+    if (MPI_Init(argc, argv) != MPI_SUCCESS)
+        return swp_error_set(err, SWP_EFAIL, "MPI_Init failed");
+    MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_RETURN);
+    MPI_Comm_rank(MPI_COMM_WORLD, rank);
+    MPI_Comm_size(MPI_COMM_WORLD, size);
+    return SWP_OK;
+}
+
+void swp_mpi_finalize(void) { MPI_Finalize(); }
+
+int swp_mpi_share(int *code, char **text, swp_error *err)
+{
+    int rank;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    long long head[2] = {*code, rank == 0 && *text ? (long long)strlen(*text) : 0};
+    if (MPI_Bcast(head, 2, MPI_LONG_LONG, 0, MPI_COMM_WORLD) != MPI_SUCCESS)
+        return swp_error_set(err, SWP_EFAIL, "MPI_Bcast of the config failed");
+    *code = (int)head[0];
+    if (head[1] > INT_MAX - 1)
+        return swp_error_set(err, SWP_EINVAL, "config: %lld bytes, too long", head[1]);
+    if (rank != 0) {
+        *text = malloc((size_t)head[1] + 1);
+        if (!*text) return swp_error_set(err, SWP_ENOMEM, "out of memory for the config");
+        (*text)[head[1]] = '\0';
+    }
+    if (head[1] > 0 &&
+        MPI_Bcast(*text, (int)head[1], MPI_CHAR, 0, MPI_COMM_WORLD) != MPI_SUCCESS)
+        return swp_error_set(err, SWP_EFAIL, "MPI_Bcast of the config failed");
+    return SWP_OK;
+}
+
+/* --------------------------------------------------------------- master */
+
+struct master {
+    const swp_config *cfg;
+    swp_store *st;
+    const swp_farm_opts *opts;
+    size_t *order, norder, next;   /* the queue: order[next..norder) */
+    long long *assigned;           /* per rank: the run it has, or -1 */
+    int size, active;              /* ranks > 0 not yet told to stop */
+    int local;                     /* 1 while rank 0 runs one itself */
+    int fatal;                     /* set: hand out nothing more */
+    swp_error ferr;
+    double t0, done_cost, left_cost;
+    double last_build, build_s;
+    size_t fresh;                  /* parts since the last rebuild */
+    swp_progress prog;
+};
+
+static void fail(struct master *m, const swp_error *e)
+{
+    if (!m->fatal) m->ferr = *e;
+    m->fatal = 1;
+}
+
+static void refresh_running(struct master *m)
+{
+    size_t busy = (size_t)m->local;
+    for (int r = 1; r < m->size; r++) busy += m->assigned[r] >= 0;
+    m->prog.running = busy;
+}
+
+/* Run i's record is in: store it, count it, tell the caller. */
+static void finished(struct master *m, size_t i, int rank, const swp_record *rec)
+{
+    swp_error e = {0};
+    if (!m->fatal && swp_store_put(m->st, i, rec, &e)) fail(m, &e);
+    m->fresh++;
+    m->done_cost += m->cfg->runs[i].cost;
+    m->left_cost -= m->cfg->runs[i].cost;
+    swp_progress *p = &m->prog;
+    p->finished++;
+    if (!strcmp(rec->run.row.status, "failed")) p->failed++;
+    if (!strcmp(rec->run.row.status, "diverged")) p->diverged++;
+    p->elapsed_s = MPI_Wtime() - m->t0;
+    p->eta_s = m->done_cost > 0 ? p->elapsed_s * (m->left_cost > 0 ? m->left_cost : 0) / m->done_cost
+                                : -1;
+    p->index = i;
+    p->rank = rank;
+    p->rec = rec;
+    refresh_running(m);
+    if (m->opts->report) m->opts->report(p, m->opts->ctx);
+}
+
+static void hand_out(struct master *m, int rank)
+{
+    long long next = -1;
+    if (!m->fatal && m->next < m->norder) next = (long long)m->order[m->next++];
+    m->assigned[rank] = next;
+    if (next < 0) m->active--;
+    if (MPI_Send(&next, 1, MPI_LONG_LONG, rank, TAG_WORK, MPI_COMM_WORLD) != MPI_SUCCESS) {
+        swp_error e;
+        swp_error_set(&e, SWP_EFAIL, "MPI_Send to rank %d failed", rank);
+        fail(m, &e);
+    }
+}
+
+static void receive_result(struct master *m, const MPI_Status *s)
+{
+    int len = 0, rank = s->MPI_SOURCE;
+    MPI_Get_count(s, MPI_BYTE, &len);
+    char *buf = malloc((size_t)len + 1);
+    swp_error e = {0};
+    if (!buf) {
+        swp_error_set(&e, SWP_ENOMEM, "out of memory for the record of rank %d", rank);
+        fail(m, &e);
+        MPI_Recv(NULL, 0, MPI_BYTE, rank, TAG_RESULT, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        return;
+    }
+    MPI_Recv(buf, len, MPI_BYTE, rank, TAG_RESULT, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    swp_record rec;
+    long long i = m->assigned[rank];
+    if (i < 0) {
+        swp_error_set(&e, SWP_EFAIL, "rank %d sent a record it was not asked for", rank);
+        fail(m, &e);
+    } else if (swp_record_unpack(buf, (size_t)len, &rec, &e)) {
+        fail(m, &e);
+    } else {
+        m->assigned[rank] = -1;
+        finished(m, (size_t)i, rank, &rec);
+        swp_record_free(&rec);
+    }
+    free(buf);
+}
+
+static void checkpoint(struct master *m)
+{
+    double now = MPI_Wtime(), every = m->opts->checkpoint_s;
+    if (every <= 0 || m->fresh == 0 || m->fatal) return;
+    if (every < BUILD_SHARE * m->build_s) every = BUILD_SHARE * m->build_s;
+    if (now - m->last_build < every) return;
+    swp_error e = {0};
+    if (swp_store_build(m->st, NULL, NULL, NULL, &e)) fail(m, &e);
+    m->last_build = MPI_Wtime();
+    m->build_s = m->last_build - now;
+    m->fresh = 0;
+}
+
+/* Answers every message waiting (after waiting for one when `block`). */
+static void service(struct master *m, int block)
+{
+    for (;;) {
+        MPI_Status s;
+        int flag = 0;
+        if (block) {
+            flag = MPI_Probe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &s) == MPI_SUCCESS;
+            block = 0;
+        } else if (MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &s) != MPI_SUCCESS) {
+            flag = 0;
+        }
+        if (!flag) break;
+        if (s.MPI_TAG == TAG_RESULT) receive_result(m, &s);
+        else MPI_Recv(NULL, 0, MPI_BYTE, s.MPI_SOURCE, s.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        hand_out(m, s.MPI_SOURCE);
+    }
+    checkpoint(m);
+}
+
+static void poll(double t, double t_end, void *ctx)
+{
+    (void)t;
+    (void)t_end;
+    service(ctx, 0);
+}
+
+/* A run without a record (out of memory) still gets one, its parameters
+ * gone: the master must hear back about every run it handed out. */
+static void failed_record(const swp_run *run, const swp_error *why, swp_record *rec)
+{
+    memset(rec, 0, sizeof *rec);
+    snprintf(rec->run.row.run_id, sizeof rec->run.row.run_id, "%s", run->id);
+    snprintf(rec->run.row.status, sizeof rec->run.row.status, "failed");
+    snprintf(rec->reason, sizeof rec->reason, "%.500s", why->msg);
+}
+
+static void run_local(struct master *m)
+{
+    size_t i = m->order[m->next++];
+    m->local = 1;
+    swp_record rec;
+    swp_error e = {0};
+    if (swp_record_make(&m->cfg->runs[i], m->size > 1 ? poll : NULL, m, &rec, &e))
+        failed_record(&m->cfg->runs[i], &e, &rec);
+    m->local = 0;
+    finished(m, i, 0, &rec);
+    swp_record_free(&rec);
+}
+
+/* Unfinished runs, largest expected cost first, ties in config order. */
+struct queued {
+    double cost;
+    size_t i;
+};
+
+static int by_cost(const void *a, const void *b)
+{
+    const struct queued *x = a, *y = b;
+    if (x->cost != y->cost) return x->cost < y->cost ? 1 : -1;
+    return (x->i > y->i) - (x->i < y->i);
+}
+
+static int make_queue(struct master *m, swp_error *err)
+{
+    const swp_config *cfg = m->cfg;
+    struct queued *q = malloc((cfg->n + 1) * sizeof *q);
+    m->order = malloc((cfg->n + 1) * sizeof *m->order);
+    if (!q || !m->order) {
+        free(q);
+        return swp_error_set(err, SWP_ENOMEM, "out of memory");
+    }
+    for (size_t i = 0; i < cfg->n; i++) {
+        if (swp_store_has(m->st, i)) continue;
+        q[m->norder++] = (struct queued){cfg->runs[i].cost, i};
+        m->left_cost += cfg->runs[i].cost;
+    }
+    qsort(q, m->norder, sizeof *q, by_cost);
+    for (size_t k = 0; k < m->norder; k++) m->order[k] = q[k].i;
+    free(q);
+    return SWP_OK;
+}
+
+static int master(const swp_config *cfg, swp_store *st, const swp_farm_opts *opts, int size,
+                  swp_error *err)
+{
+    struct master m;
+    memset(&m, 0, sizeof m);
+    m.cfg = cfg;
+    m.st = st;
+    m.opts = opts;
+    m.size = size;
+    m.active = size - 1;
+    m.t0 = m.last_build = MPI_Wtime();
+    m.prog.total = cfg->n;
+    m.prog.finished = m.prog.resumed = swp_store_count(st);
+    m.assigned = malloc((size_t)size * sizeof *m.assigned);
+    /* without it no worker can be told to stop: nothing orderly is left */
+    if (!m.assigned) MPI_Abort(MPI_COMM_WORLD, SWP_ENOMEM);
+    for (int r = 0; r < size; r++) m.assigned[r] = -1;
+    int rc = make_queue(&m, err);
+    /* without a queue the workers still need their stop */
+    if (rc) m.fatal = 1;
+    for (;;) {
+        service(&m, 0);
+        if (!m.fatal && m.next < m.norder) run_local(&m);
+        else if (m.active > 0) service(&m, 1);
+        else break;
+    }
+    free(m.order);
+    free(m.assigned);
+    if (!rc && m.fatal) {
+        *err = m.ferr;
+        rc = m.ferr.code ? m.ferr.code : SWP_EFAIL;
+    }
+    return rc;
+}
+
+/* --------------------------------------------------------------- worker */
+
+static int worker(const swp_config *cfg)
+{
+    MPI_Send(NULL, 0, MPI_BYTE, 0, TAG_REQUEST, MPI_COMM_WORLD);
+    for (;;) {
+        long long i;
+        if (MPI_Recv(&i, 1, MPI_LONG_LONG, 0, TAG_WORK, MPI_COMM_WORLD, MPI_STATUS_IGNORE) !=
+            MPI_SUCCESS)
+            return SWP_EFAIL;
+        if (i < 0 || (size_t)i >= cfg->n) return SWP_OK;
+        swp_record rec;
+        swp_error e = {0};
+        char *buf = NULL;
+        size_t len = 0;
+        int rc = swp_record_make(&cfg->runs[i], NULL, NULL, &rec, &e);
+        if (!rc && (rc = swp_record_pack(&rec, &buf, &len, &e)) == SWP_OK && len > INT_MAX)
+            rc = swp_error_set(&e, SWP_ENOMEM, "run %s: record over 2 GB", cfg->runs[i].id);
+        if (!rc) swp_record_free(&rec);
+        if (rc) {
+            free(buf);
+            swp_record_free(&rec);
+            failed_record(&cfg->runs[i], &e, &rec);
+            if (swp_record_pack(&rec, &buf, &len, &e)) MPI_Abort(MPI_COMM_WORLD, SWP_ENOMEM);
+        }
+        rc = MPI_Send(buf, (int)len, MPI_BYTE, 0, TAG_RESULT, MPI_COMM_WORLD);
+        free(buf);
+        if (rc != MPI_SUCCESS) return SWP_EFAIL;
+    }
+}
+
+int swp_farm_run(const swp_config *cfg, swp_store *st, const swp_farm_opts *opts, swp_error *err)
+{
+    int rank, size;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    if (rank == 0) return master(cfg, st, opts, size, err);
+    int rc = worker(cfg);
+    return rc ? swp_error_set(err, rc, "rank %d: MPI communication with rank 0 failed", rank) : rc;
+}

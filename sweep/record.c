@@ -1,0 +1,242 @@
+/* One run's record: fil_run, the classifier on the final shape, the
+ * catalogue row; and the record as a flat byte image for the farm. */
+#include "sweep.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+void swp_record_free(swp_record *rec)
+{
+    /* every array is malloc'ed, the layout cat_run_free expects */
+    cat_run_free(&rec->run);
+    memset(rec, 0, sizeof *rec);
+}
+
+static double *copy(const double *src, size_t n)
+{
+    double *d = malloc(n * sizeof *d + 1);
+    if (d && n) memcpy(d, src, n * sizeof *d);
+    return d;
+}
+
+/* The row's parameters, from the validated scene and its JSON. */
+static void fill_params(const swp_run *run, const fil_scene *sc, cat_row *row)
+{
+    snprintf(row->run_id, sizeof row->run_id, "%s", run->id);
+    row->omega = sc->omega;
+    row->force = fil_force_at(&sc->force, 0.0);
+    row->delta = sc->delta;
+    const json_t *shape = json_object_get(json_object_get(run->scene, "initial"), "shape");
+    snprintf(row->shape, sizeof row->shape, "%s", json_string_value(shape));
+    int moded = sc->initial.shape == FIL_SHAPE_SINE || sc->initial.shape == FIL_SHAPE_BEAM_MODE;
+    row->mode = moded ? sc->initial.mode : 0;
+    row->k = sc->initial.k;
+    row->amplitude = sc->initial.amplitude;
+    row->seed = sc->seed;
+    snprintf(row->preset, sizeof row->preset, "%.15s", sc->preset);
+    row->M = sc->M;
+    row->energy_initial = row->energy_final = row->energy_bending = row->energy_capillary = NAN;
+    row->t_final = row->max_stretch = NAN;
+}
+
+static void set_failed(swp_record *rec, const char *why)
+{
+    snprintf(rec->run.row.status, sizeof rec->run.row.status, "failed");
+    snprintf(rec->reason, sizeof rec->reason, "%s", why);
+}
+
+/* The final state, its traces and its class (none for a diverged run: the
+ * last finite state is kept to look at, but it is not a shape of the model). */
+static int fill_result(swp_record *rec, const fil_scene *sc, const fil_result *res)
+{
+    cat_run *r = &rec->run;
+    cat_row *row = &r->row;
+    snprintf(row->status, sizeof row->status, "%s", fil_status_name(res->status));
+    snprintf(rec->reason, sizeof rec->reason, "%s", res->reason);
+    row->energy_initial = res->energy_initial;
+    row->energy_final = res->energy;
+    row->energy_bending = res->energy_bending;
+    row->energy_capillary = res->energy_capillary;
+    row->t_final = res->t;
+    row->steps = res->steps;
+    row->wall_s = res->wall_s;
+    row->max_stretch = res->max_stretch;
+
+    const size_t n = res->M + 1;
+    r->nenergy = res->n_trace;
+    r->nsnap = res->n_snap;
+    r->energy_time = copy(res->trace_t, res->n_trace);
+    r->energy = copy(res->trace_energy, res->n_trace);
+    r->snap_time = copy(res->snap_t, res->n_snap);
+    r->snap_xy = copy(res->snap_xy, 2 * n * res->n_snap);
+    r->x = malloc(n * sizeof *r->x);
+    r->y = malloc(n * sizeof *r->y);
+    if (!r->energy_time || !r->energy || !r->snap_time || !r->snap_xy || !r->x || !r->y)
+        return SWP_ENOMEM;
+    if (res->n_snap == 0) { /* nothing finite was ever recorded */
+        r->n = r->nsnap = 0;
+        return SWP_OK;
+    }
+    r->n = n;
+    const double *last = res->snap_xy + 2 * n * (res->n_snap - 1);
+    for (size_t i = 0; i < n; i++) {
+        r->x[i] = last[2 * i];
+        r->y[i] = last[2 * i + 1];
+    }
+    if (res->status == FIL_RUN_DIVERGED) return SWP_OK;
+    cat_shape_opts opts;
+    cat_shape_defaults(&opts, sc->epsilon);
+    cat_shape shape;
+    cat_error cerr = {0};
+    int rc = cat_classify(r->x, r->y, n, &opts, &shape, &cerr);
+    if (rc == CAT_ENOMEM) return SWP_ENOMEM;
+    if (rc) {
+        /* the run itself is fine: keep its status, say why it has no class */
+        snprintf(rec->reason, sizeof rec->reason, "classifier: %.480s", cerr.msg);
+        return SWP_OK;
+    }
+    cat_run_attach_shape(r, &shape); /* the record now owns curvature and bands */
+    return SWP_OK;
+}
+
+int swp_record_make(const swp_run *run, fil_progress_fn progress, void *ctx, swp_record *rec,
+                    swp_error *err)
+{
+    memset(rec, 0, sizeof *rec);
+    fil_scene sc;
+    fil_error ferr = {0};
+    /* the config validated this scene; parsing it again is cheap and keeps
+     * swp_run free of solver structs */
+    if (fil_scene_from_json(run->scene, &sc, &ferr)) {
+        snprintf(rec->run.row.run_id, sizeof rec->run.row.run_id, "%s", run->id);
+        set_failed(rec, ferr.msg);
+        return SWP_OK;
+    }
+    fill_params(run, &sc, &rec->run.row);
+    fil_result res;
+    if (fil_run(&sc, &res, progress, ctx, &ferr)) {
+        set_failed(rec, ferr.msg);
+        return SWP_OK;
+    }
+    int rc = fill_result(rec, &sc, &res);
+    fil_result_free(&res);
+    if (rc) {
+        swp_record_free(rec);
+        return swp_error_set(err, SWP_ENOMEM, "run %s: out of memory for its record", run->id);
+    }
+    return SWP_OK;
+}
+
+/* ------------------------------------------------------- byte image */
+
+/* Layout: header, then x, y, curvature (n each), bands, energy time and
+ * value, snapshot times, snapshot positions, reason. Both ends are ranks of
+ * one build on one kind of machine, so native layout is the format. */
+struct image_header {
+    uint64_t magic;
+    cat_row row;
+    uint64_t n, has_curvature, nbands, nenergy, nsnap, reason_len;
+};
+
+#define IMAGE_MAGIC 0x31646365723a7773u /* "sw:recd1" */
+
+struct span {
+    void *p;
+    size_t bytes;
+};
+
+static size_t spans(const cat_run *r, struct span s[8])
+{
+    size_t k = 0;
+    s[k++] = (struct span){r->x, r->n * sizeof(double)};
+    s[k++] = (struct span){r->y, r->n * sizeof(double)};
+    s[k++] = (struct span){r->curvature, r->curvature ? r->n * sizeof(double) : 0};
+    s[k++] = (struct span){r->bands, r->nbands * sizeof(cat_band)};
+    s[k++] = (struct span){r->energy_time, r->nenergy * sizeof(double)};
+    s[k++] = (struct span){r->energy, r->nenergy * sizeof(double)};
+    s[k++] = (struct span){r->snap_time, r->nsnap * sizeof(double)};
+    s[k++] = (struct span){r->snap_xy, 2 * r->nsnap * r->n * sizeof(double)};
+    return k;
+}
+
+int swp_record_pack(const swp_record *rec, char **buf, size_t *len, swp_error *err)
+{
+    const cat_run *r = &rec->run;
+    struct image_header h;
+    memset(&h, 0, sizeof h);
+    h.magic = IMAGE_MAGIC;
+    h.row = r->row;
+    h.n = r->n;
+    h.has_curvature = r->curvature != NULL;
+    h.nbands = r->nbands;
+    h.nenergy = r->nenergy;
+    h.nsnap = r->nsnap;
+    h.reason_len = strlen(rec->reason);
+    struct span s[8];
+    size_t ns = spans(r, s), total = sizeof h + h.reason_len;
+    for (size_t k = 0; k < ns; k++) total += s[k].bytes;
+    char *b = malloc(total);
+    if (!b) return swp_error_set(err, SWP_ENOMEM, "run %s: out of memory packing its record",
+                                 r->row.run_id);
+    size_t at = 0;
+    memcpy(b, &h, sizeof h);
+    at += sizeof h;
+    for (size_t k = 0; k < ns; k++) {
+        if (s[k].bytes) memcpy(b + at, s[k].p, s[k].bytes);
+        at += s[k].bytes;
+    }
+    memcpy(b + at, rec->reason, h.reason_len);
+    *buf = b;
+    *len = total;
+    return SWP_OK;
+}
+
+int swp_record_unpack(const char *buf, size_t len, swp_record *rec, swp_error *err)
+{
+    memset(rec, 0, sizeof *rec);
+    struct image_header h;
+    if (len < sizeof h) return swp_error_set(err, SWP_EFAIL, "record image: %zu bytes, too short", len);
+    memcpy(&h, buf, sizeof h);
+    const uint64_t big = (uint64_t)1 << 40;
+    if (h.magic != IMAGE_MAGIC || h.n > big || h.nbands > big || h.nenergy > big ||
+        h.nsnap > big || h.reason_len >= sizeof rec->reason)
+        return swp_error_set(err, SWP_EFAIL, "record image: bad header");
+    cat_run *r = &rec->run;
+    r->row = h.row;
+    r->n = h.n;
+    r->nbands = h.nbands;
+    r->nenergy = h.nenergy;
+    r->nsnap = h.nsnap;
+    r->x = malloc(r->n * sizeof(double) + 1);
+    r->y = malloc(r->n * sizeof(double) + 1);
+    r->curvature = h.has_curvature ? malloc(r->n * sizeof(double) + 1) : NULL;
+    r->bands = malloc(r->nbands * sizeof(cat_band) + 1);
+    r->energy_time = malloc(r->nenergy * sizeof(double) + 1);
+    r->energy = malloc(r->nenergy * sizeof(double) + 1);
+    r->snap_time = malloc(r->nsnap * sizeof(double) + 1);
+    r->snap_xy = malloc(2 * r->nsnap * r->n * sizeof(double) + 1);
+    if (!r->x || !r->y || (h.has_curvature && !r->curvature) || !r->bands || !r->energy_time ||
+        !r->energy || !r->snap_time || !r->snap_xy) {
+        swp_record_free(rec);
+        return swp_error_set(err, SWP_ENOMEM, "record image: out of memory");
+    }
+    struct span s[8];
+    size_t ns = spans(r, s), total = sizeof h + h.reason_len;
+    for (size_t k = 0; k < ns; k++) total += s[k].bytes;
+    if (total != len) {
+        swp_record_free(rec);
+        return swp_error_set(err, SWP_EFAIL, "record image: %zu bytes, the header says %zu", len,
+                             total);
+    }
+    size_t at = sizeof h;
+    for (size_t k = 0; k < ns; k++) {
+        if (s[k].bytes) memcpy(s[k].p, buf + at, s[k].bytes);
+        at += s[k].bytes;
+    }
+    memcpy(rec->reason, buf + at, h.reason_len);
+    rec->reason[h.reason_len] = '\0';
+    return SWP_OK;
+}

@@ -1,0 +1,364 @@
+/* The store of finished runs: the directory <output>.parts holds one small
+ * catalogue per finished run, <run_id>.h5, each written under a temporary
+ * name and renamed, and sweep.json, the config the runs belong to. The
+ * catalogue <output> is only ever built from the parts, under a temporary name
+ * renamed over it, in config order: killing the sweep at any moment loses at
+ * most the runs in flight, and the catalogue's records do not depend on how
+ * many ranks ran them or in what order. */
+#include "sweep.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#define PATH_LEN (FIL_PATH_MAX + 64)
+#define STAMP "sweep.json"
+
+struct swp_store {
+    const swp_config *cfg;
+    char dir[FIL_PATH_MAX - 8]; /* the config keeps output 17 shorter than FIL_PATH_MAX */
+    unsigned char *have;
+    size_t count;
+};
+
+static const char *const status_names[] = {"ok",         "equilibrium", "diverged",
+                                           "time_limit", "step_limit",  "failed"};
+
+int swp_status_index(const char *status)
+{
+    for (int i = 0; i < 6; i++)
+        if (!strcmp(status, status_names[i])) return i;
+    return -1;
+}
+
+const char *swp_status_name(int index) { return index >= 0 && index < 6 ? status_names[index] : "?"; }
+
+int swp_store_has(const swp_store *st, size_t i) { return st->have[i]; }
+size_t swp_store_count(const swp_store *st) { return st->count; }
+
+static void part_path(const swp_store *st, size_t i, const char *suffix, char *out)
+{
+    snprintf(out, PATH_LEN, "%s/%s.h5%s", st->dir, st->cfg->runs[i].id, suffix);
+}
+
+/* mkdir -p of the directories above `path` (the catalogue's folder). */
+static int make_parents(const char *path, swp_error *err)
+{
+    char buf[PATH_LEN];
+    snprintf(buf, sizeof buf, "%s", path);
+    for (char *p = buf + 1; (p = strchr(p, '/')); p++) {
+        *p = '\0';
+        if (mkdir(buf, 0777) && errno != EEXIST)
+            return swp_error_set(err, SWP_EIO, "%s: cannot create (%s)", buf, strerror(errno));
+        *p = '/';
+    }
+    return SWP_OK;
+}
+
+/* ------------------------------------------------------------ stamp */
+
+static int write_stamp(const swp_store *st, swp_error *err)
+{
+    char path[PATH_LEN], tmp[PATH_LEN + 8];
+    snprintf(path, sizeof path, "%s/%s", st->dir, STAMP);
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    json_t *o = json_pack("{ss ss}", "config", st->cfg->text, "code_version", fil_version());
+    int bad = !o || json_dump_file(o, tmp, JSON_INDENT(1)) || rename(tmp, path);
+    json_decref(o);
+    if (bad) return swp_error_set(err, SWP_EIO, "%s: cannot write (%s)", path, strerror(errno));
+    return SWP_OK;
+}
+
+/* The stamped config text (malloc'ed), or NULL when there is none. */
+static char *read_stamp(const swp_store *st)
+{
+    char path[PATH_LEN];
+    snprintf(path, sizeof path, "%s/%s", st->dir, STAMP);
+    json_t *o = json_load_file(path, 0, NULL);
+    const char *text = json_string_value(json_object_get(o, "config"));
+    char *copy = text ? strdup(text) : NULL;
+    json_decref(o);
+    return copy;
+}
+
+/* Calls fn on each entry of the parts directory. */
+static int each_entry(const swp_store *st, void (*fn)(const swp_store *, const char *, size_t *),
+                      size_t *acc, swp_error *err)
+{
+    DIR *d = opendir(st->dir);
+    if (!d) return swp_error_set(err, SWP_EIO, "%s: cannot read (%s)", st->dir, strerror(errno));
+    struct dirent *e;
+    while ((e = readdir(d))) fn(st, e->d_name, acc);
+    closedir(d);
+    return SWP_OK;
+}
+
+static int ends_with(const char *s, const char *tail)
+{
+    size_t n = strlen(s), m = strlen(tail);
+    return n > m && !strcmp(s + n - m, tail);
+}
+
+static void count_one(const swp_store *st, const char *name, size_t *acc)
+{
+    (void)st;
+    *acc += ends_with(name, ".h5");
+}
+
+static void remove_one(const swp_store *st, const char *name, size_t *acc)
+{
+    if (!ends_with(name, ".tmp")) return;
+    char path[PATH_LEN + 256];
+    snprintf(path, sizeof path, "%s/%s", st->dir, name);
+    *acc += remove(path) == 0;
+}
+
+static int count_parts(const swp_store *st, size_t *parts, swp_error *err)
+{
+    *parts = 0;
+    return each_entry(st, count_one, parts, err);
+}
+
+/* What a killed sweep left half-written. */
+static int remove_partial(const swp_store *st, swp_error *err)
+{
+    size_t removed = 0;
+    return each_entry(st, remove_one, &removed, err);
+}
+
+/* ------------------------------------------------------------- parts */
+
+int swp_store_put(swp_store *st, size_t i, const swp_record *rec, swp_error *err)
+{
+    const swp_run *run = &st->cfg->runs[i];
+    if (strcmp(rec->run.row.run_id, run->id))
+        return swp_error_set(err, SWP_EFAIL, "run %zu: record of run_id %s, expected %s", i,
+                             rec->run.row.run_id, run->id);
+    char tmp[PATH_LEN], path[PATH_LEN];
+    part_path(st, i, ".tmp", tmp);
+    part_path(st, i, "", path);
+    /* the part's provenance is its own scene, and why it stopped: the table
+     * of runs has no column for the reason */
+    json_t *info = json_pack("{sI ss ss sO}", "index", (json_int_t)i, "label", run->label,
+                             "reason", rec->reason, "scene", run->scene);
+    char *text = info ? json_dumps(info, JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17))
+                      : NULL;
+    json_decref(info);
+    if (!text) return swp_error_set(err, SWP_ENOMEM, "run %zu: out of memory", i);
+    cat_catalogue *cat = NULL;
+    cat_error cerr = {0};
+    int rc = cat_create(tmp, fil_version(), text, 1, &cat, &cerr);
+    free(text);
+    if (!rc) rc = cat_append(cat, &rec->run, &cerr);
+    if (cat && cat_close(cat, rc ? NULL : &cerr) && !rc) rc = cerr.code ? cerr.code : CAT_EIO;
+    if (rc) {
+        remove(tmp);
+        return swp_error_set(err, SWP_EIO, "run %zu: cannot write its part: %s", i, cerr.msg);
+    }
+    if (rename(tmp, path))
+        return swp_error_set(err, SWP_EIO, "%s: cannot rename to %s (%s)", tmp, path,
+                             strerror(errno));
+    if (!st->have[i]) st->count++;
+    st->have[i] = 1;
+    return SWP_OK;
+}
+
+/* Run index by run id, for adopting a catalogue's records. */
+struct by_id {
+    const char *id;
+    size_t i;
+};
+
+static int cmp_id(const void *a, const void *b)
+{
+    return strcmp(((const struct by_id *)a)->id, ((const struct by_id *)b)->id);
+}
+
+/* Records of `cat` that belong to runs of this config and have no part become
+ * parts: the catalogue of a finished sweep whose parts were deleted resumes
+ * without running anything again. */
+static int adopt(swp_store *st, cat_catalogue *cat, swp_error *err)
+{
+    const swp_config *cfg = st->cfg;
+    cat_row *rows = NULL;
+    size_t nrows = 0;
+    cat_error cerr = {0};
+    if (cat_read_table(cat, &rows, &nrows, &cerr))
+        return swp_error_set(err, SWP_EIO, "%s: %s", cfg->output, cerr.msg);
+    struct by_id *ids = malloc((cfg->n + 1) * sizeof *ids);
+    int rc = ids ? SWP_OK : swp_error_set(err, SWP_ENOMEM, "out of memory");
+    for (size_t i = 0; ids && i < cfg->n; i++) ids[i] = (struct by_id){cfg->runs[i].id, i};
+    if (ids) qsort(ids, cfg->n, sizeof *ids, cmp_id);
+    for (size_t k = 0; !rc && k < nrows; k++) {
+        struct by_id key = {rows[k].run_id, 0};
+        const struct by_id *hit = bsearch(&key, ids, cfg->n, sizeof *ids, cmp_id);
+        if (!hit || st->have[hit->i]) continue;
+        swp_record rec;
+        memset(&rec, 0, sizeof rec);
+        if (cat_read_run(cat, rows[k].run_id, &rec.run, &cerr)) {
+            rc = swp_error_set(err, SWP_EIO, "%s: %s", cfg->output, cerr.msg);
+            break;
+        }
+        rc = swp_store_put(st, hit->i, &rec, err);
+        swp_record_free(&rec);
+    }
+    free(ids);
+    free(rows);
+    return rc;
+}
+
+/* The existing catalogue at cfg->output, when there is one: ours (the same
+ * config: *adoptable is left open for adopt) or another's or not a catalogue
+ * at all (both refused unless force). */
+static int check_output(const swp_store *st, int force, cat_catalogue **adoptable,
+                        swp_error *err)
+{
+    const char *out = st->cfg->output;
+    *adoptable = NULL;
+    if (access(out, F_OK)) return SWP_OK;
+    cat_catalogue *cat = NULL;
+    cat_error cerr = {0};
+    if (cat_open(out, 0, &cat, &cerr)) {
+        if (force) return SWP_OK;
+        return swp_error_set(err, SWP_EINVAL,
+                             "%s: exists and is not a readable catalogue (%s); --force replaces it",
+                             out, cerr.msg);
+    }
+    if (strcmp(cat_config(cat), st->cfg->text) && !force) {
+        cat_close(cat, NULL);
+        return swp_error_set(err, SWP_EINVAL,
+                             "%s: a catalogue of a different config; --force replaces it, keeping "
+                             "the runs the two configs share", out);
+    }
+    /* run ids name complete scenes, so a shared id is the same run */
+    *adoptable = cat;
+    return SWP_OK;
+}
+
+/* A parts directory stamped with another config, or parts without a stamp. */
+static int check_dir(const swp_store *st, int force, int *exists, swp_error *err)
+{
+    struct stat sb;
+    *exists = stat(st->dir, &sb) == 0;
+    if (!*exists) return SWP_OK;
+    if (!S_ISDIR(sb.st_mode))
+        return swp_error_set(err, SWP_EINVAL, "%s: exists and is not a directory", st->dir);
+    char *stamped = read_stamp(st);
+    size_t parts = 0;
+    int rc = stamped ? SWP_OK : count_parts(st, &parts, err);
+    int other = stamped ? strcmp(stamped, st->cfg->text) != 0 : parts > 0;
+    free(stamped);
+    if (!rc && other && !force)
+        rc = swp_error_set(err, SWP_EINVAL,
+                           "%s: holds the runs of a different config (see its %s); --force "
+                           "reuses the runs the two configs share",
+                           st->dir, STAMP);
+    return rc;
+}
+
+int swp_store_open(const swp_config *cfg, int force, swp_store **out, swp_error *err)
+{
+    *out = NULL;
+    swp_store *st = calloc(1, sizeof *st);
+    if (!st || !(st->have = calloc(cfg->n + 1, 1))) {
+        free(st);
+        return swp_error_set(err, SWP_ENOMEM, "out of memory");
+    }
+    st->cfg = cfg;
+    snprintf(st->dir, sizeof st->dir, "%.1000s.parts", cfg->output);
+    /* every refusal comes before the first write */
+    int exists = 0;
+    cat_catalogue *old = NULL;
+    int rc = check_dir(st, force, &exists, err);
+    if (!rc) rc = check_output(st, force, &old, err);
+    if (!rc && !exists && !(rc = make_parents(st->dir, err)) && mkdir(st->dir, 0777))
+        rc = swp_error_set(err, SWP_EIO, "%s: cannot create (%s)", st->dir, strerror(errno));
+    if (!rc) rc = write_stamp(st, err);
+    if (!rc) rc = remove_partial(st, err);
+    for (size_t i = 0; !rc && i < cfg->n; i++) {
+        char path[PATH_LEN];
+        part_path(st, i, "", path);
+        st->have[i] = access(path, F_OK) == 0;
+        st->count += st->have[i];
+    }
+    if (!rc && old) rc = adopt(st, old, err);
+    cat_close(old, NULL);
+    if (rc) {
+        swp_store_close(st);
+        return rc;
+    }
+    *out = st;
+    return SWP_OK;
+}
+
+void swp_store_close(swp_store *st)
+{
+    if (!st) return;
+    free(st->have);
+    free(st);
+}
+
+/* ----------------------------------------------------------- catalogue */
+
+/* Copies part i into `cat`, counts it, and reports a failure's reason. */
+static int copy_part(const swp_store *st, size_t i, cat_catalogue *cat, swp_summary *sum,
+                     void (*note)(size_t, const char *, const char *, void *), void *ctx,
+                     swp_error *err)
+{
+    char path[PATH_LEN];
+    part_path(st, i, "", path);
+    cat_catalogue *part = NULL;
+    cat_error cerr = {0};
+    cat_run run;
+    memset(&run, 0, sizeof run);
+    int rc = cat_open(path, 0, &part, &cerr);
+    if (!rc) rc = cat_read_run(part, st->cfg->runs[i].id, &run, &cerr);
+    if (!rc) rc = cat_append(cat, &run, &cerr);
+    if (!rc) {
+        int s = swp_status_index(run.row.status), c = cat_class_from_name(run.row.class_name);
+        sum->status[s < 0 ? 5 : s]++;
+        sum->cls[c < 0 ? CAT_NCLASSES : c]++;
+        sum->finished++;
+        if (note && (s == 2 || s == 5 || s < 0)) {
+            json_t *info = json_loads(cat_config(part), 0, NULL);
+            const char *why = json_string_value(json_object_get(info, "reason"));
+            note(i, run.row.status, why ? why : "", ctx);
+            json_decref(info);
+        }
+    }
+    cat_run_free(&run);
+    cat_close(part, NULL);
+    if (rc) return swp_error_set(err, SWP_EIO, "run %zu: %s", i, cerr.msg);
+    return SWP_OK;
+}
+
+int swp_store_build(swp_store *st, swp_summary *sum,
+                    void (*note)(size_t i, const char *status, const char *reason, void *ctx),
+                    void *ctx, swp_error *err)
+{
+    const swp_config *cfg = st->cfg;
+    swp_summary local;
+    if (!sum) sum = &local;
+    memset(sum, 0, sizeof *sum);
+    sum->total = cfg->n;
+    char tmp[PATH_LEN];
+    snprintf(tmp, sizeof tmp, "%s.tmp", cfg->output);
+    cat_catalogue *cat = NULL;
+    cat_error cerr = {0};
+    if (cat_create(tmp, fil_version(), cfg->text, 1, &cat, &cerr))
+        return swp_error_set(err, cerr.code == CAT_EINVAL ? SWP_EINVAL : SWP_EIO, "%s: %s",
+                             cfg->output, cerr.msg);
+    int rc = SWP_OK;
+    for (size_t i = 0; !rc && i < cfg->n; i++)
+        if (st->have[i]) rc = copy_part(st, i, cat, sum, note, ctx, err);
+    if (cat_close(cat, &cerr) && !rc) rc = swp_error_set(err, SWP_EIO, "%s", cerr.msg);
+    if (!rc && rename(tmp, cfg->output))
+        rc = swp_error_set(err, SWP_EIO, "%s: cannot rename to %s (%s)", tmp, cfg->output,
+                           strerror(errno));
+    if (rc) remove(tmp);
+    return rc;
+}

@@ -1,0 +1,154 @@
+/* sweep.h: the public API of the sweep library (prefix swp_): expansion of a
+ * sweep config into scenes, one run's record, the resumable store of finished
+ * runs and the catalogue built from it, and the MPI work farm.
+ *
+ * Data flow: config text -> swp_config (every scene validated, each with its
+ * run id) -> swp_farm_run (fil_run + cat_classify on every rank) ->
+ * swp_record -> swp_store (one part file per run) -> the catalogue (cat_*),
+ * rebuilt from the parts in config order. docs/sweep.md is the user's view.
+ *
+ * Conventions: functions return SWP_OK (0) or an error code and fill a
+ * swp_error with one line naming the field and its value; nothing here prints
+ * or exits. Only farm.c knows about MPI. */
+#ifndef SWEEP_H
+#define SWEEP_H
+
+#include <jansson.h>
+#include <stddef.h>
+
+#include "cat.h"
+#include "fil.h"
+
+/* ---------------------------------------------------------------- errors */
+
+enum swp_code {
+    SWP_OK = 0,
+    SWP_EFAIL = 1,  /* anything that is not the input's fault (MPI, a run's part) */
+    SWP_EINVAL = 2, /* bad input: the config, an option, or a store of another config */
+    SWP_ENOMEM = 3,
+    SWP_EIO = 4,    /* a file could not be read or written */
+};
+
+typedef struct swp_error {
+    int code;
+    char msg[1024];
+} swp_error;
+
+int swp_error_set(swp_error *err, int code, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+/* --------------------------------------------------- configs (config.c) */
+
+/* 64-bit FNV-1a of `text`, as 16 lowercase hex digits. */
+void swp_hash(const char *text, char out[17]);
+
+typedef struct swp_run {
+    json_t *scene;      /* the complete scene (owned) */
+    char *text;         /* its canonical JSON: sorted keys, compact, 17 digits */
+    char id[17];        /* swp_hash(text) */
+    double cost;        /* expected cost: steps x (M+1)^2, for scheduling only */
+    char label[192];    /* "omega=500 initial.mode=7" (grid) or "runs[2]" */
+} swp_run;
+
+typedef struct swp_config {
+    char *text;                 /* canonical config without "output": its identity */
+    char output[FIL_PATH_MAX];  /* the catalogue's path */
+    size_t n;
+    swp_run *runs;              /* grid runs in product order, then "runs" */
+} swp_config;
+
+/* Parses and expands a sweep config (docs/sweep.md) given as text; `name`
+ * (the file's name) prefixes JSON syntax errors. Every scene is validated with
+ * fil_scene_from_json; rejections name the JSON path, or the run index and the
+ * field. On error nothing is left to free. */
+int swp_config_parse(const char *text, const char *name, swp_config *cfg, swp_error *err);
+void swp_config_free(swp_config *cfg);
+
+/* ------------------------------------------------- one run (record.c) */
+
+/* A run's catalogue record plus why it stopped (fil_result.reason or the
+ * error of a failed run). Every array is malloc'ed and owned. */
+typedef struct swp_record {
+    cat_run run;
+    char reason[512];
+} swp_record;
+
+/* Runs scene `run` with fil_run, classifies its final shape and fills `rec`.
+ * A fil_run error is a record with status "failed" and the error as reason;
+ * a shape the classifier rejects keeps the run's status, no class, and the
+ * classifier's message as reason. The only error is running out of memory.
+ * `progress` as for fil_run. */
+int swp_record_make(const swp_run *run, fil_progress_fn progress, void *ctx, swp_record *rec,
+                    swp_error *err);
+void swp_record_free(swp_record *rec);
+
+/* Flat byte image of a record (for MPI between ranks of one machine type),
+ * and back. */
+int swp_record_pack(const swp_record *rec, char **buf, size_t *len, swp_error *err);
+int swp_record_unpack(const char *buf, size_t len, swp_record *rec, swp_error *err);
+
+/* --------------------------------------- the store of finished runs (store.c) */
+
+typedef struct swp_store swp_store;
+
+/* Opens (creating) the parts directory `<output>.parts` of cfg: refuses
+ * (SWP_EINVAL) a directory or catalogue of a different config unless `force`,
+ * adopts the records of a complete catalogue of the same config whose parts
+ * are gone, and notes which runs are already finished. */
+int swp_store_open(const swp_config *cfg, int force, swp_store **out, swp_error *err);
+/* 1 when run i of the config has its part. */
+int swp_store_has(const swp_store *st, size_t i);
+size_t swp_store_count(const swp_store *st);
+/* Writes run i's record as its part (temporary name, then rename). */
+int swp_store_put(swp_store *st, size_t i, const swp_record *rec, swp_error *err);
+
+typedef struct swp_summary {
+    size_t total, finished;          /* runs in the config, of them in the catalogue */
+    size_t status[6];                /* by swp_status_index */
+    size_t cls[CAT_NCLASSES + 1];    /* by class; the last: no class */
+} swp_summary;
+
+/* The row's status as an index into swp_summary.status, and its name. */
+int swp_status_index(const char *status);
+const char *swp_status_name(int index);
+
+/* Rebuilds the catalogue from every part, in config order, under a temporary
+ * name renamed over the output; fills `sum` when not NULL. For each run that
+ * is failed or diverged, calls `note` with its index, status and reason. */
+int swp_store_build(swp_store *st, swp_summary *sum,
+                    void (*note)(size_t i, const char *status, const char *reason, void *ctx),
+                    void *ctx, swp_error *err);
+void swp_store_close(swp_store *st);
+
+/* ------------------------------------------------- the farm (farm.c, MPI) */
+
+int swp_mpi_init(int *argc, char ***argv, int *rank, int *size, swp_error *err);
+void swp_mpi_finalize(void);
+/* Rank 0's `*code` and `*text` (NUL-terminated) to every rank; `*text` is
+ * malloc'ed on the others. */
+int swp_mpi_share(int *code, char **text, swp_error *err);
+
+typedef struct swp_progress {
+    size_t total, finished;   /* finished includes the resumed */
+    size_t resumed;           /* parts found at the start */
+    size_t running, failed, diverged;
+    double elapsed_s, eta_s;  /* eta_s < 0: no estimate yet */
+    size_t index;             /* the run that just finished */
+    int rank;                 /* where it ran */
+    const swp_record *rec;
+} swp_progress;
+
+typedef struct swp_farm_opts {
+    double checkpoint_s;   /* rebuild the catalogue this often (0: only at the end) */
+    void (*report)(const swp_progress *p, void *ctx);   /* each finished run (rank 0) */
+    void *ctx;
+} swp_farm_opts;
+
+/* Runs every unfinished run of cfg across the ranks of MPI_COMM_WORLD: rank 0
+ * (which passes its store; the others pass NULL) hands out run indices one at
+ * a time, largest expected cost first, writes the records the others send
+ * back, and runs simulations itself, answering requests between and during
+ * them. Rank 0 rebuilds the catalogue at the end. */
+int swp_farm_run(const swp_config *cfg, swp_store *st, const swp_farm_opts *opts, swp_error *err);
+
+#endif
