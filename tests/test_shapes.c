@@ -106,7 +106,7 @@ static void coil(size_t n, double *x, double *y)
 static void stacked(int folds, double gap, double h, size_t n, double *x, double *y)
 {
     size_t per = DENSE / (size_t)(2 * folds + 1), m = 0;
-    double *px = malloc(DENSE * sizeof *px), *py = malloc(DENSE * sizeof *py);
+    double *px = malloc((DENSE + 1) * sizeof *px), *py = malloc((DENSE + 1) * sizeof *py);
     for (int k = 0; k <= folds; k++) {
         int up = k % 2 == 0;
         for (size_t j = 0; j < per; j++) { /* strand k */
