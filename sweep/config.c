@@ -24,10 +24,11 @@ void swp_hash(const char *text, char out[17])
     snprintf(out, 17, "%016llx", (unsigned long long)h);
 }
 
-/* The value as short text for messages and labels. */
+/* The value as short text for messages and labels (exact values are in the
+ * scene; 12 digits read better than 0.050000000000000003). */
 static void describe(const json_t *v, char *buf, size_t n)
 {
-    char *text = json_dumps(v, JSON_ENCODE_ANY | JSON_COMPACT | JSON_REAL_PRECISION(17));
+    char *text = json_dumps(v, JSON_ENCODE_ANY | JSON_COMPACT | JSON_REAL_PRECISION(12));
     snprintf(buf, n, "%.60s", text ? text : "?");
     free(text);
 }

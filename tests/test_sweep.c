@@ -1,0 +1,380 @@
+/* The MPI sweep (sweep/, docs/sweep.md): grid expansion and run ids; the same
+ * records with 1, 2 and 3 ranks; kill -9 at a random moment and resume; bad
+ * configs and foreign catalogues refused with exit 2, nothing touched;
+ * diverging and failing runs recorded while the sweep completes. */
+#include "sweep.h"
+#include "testutil.h"
+
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+/* Six draft runs of ~0.1-0.5 s: two Omegas, a sine and a hairpin, then a
+ * pulled one and a scene whose huge step diverges. */
+static const char tiny_grid[] =
+    "{\"base\": {\"omega\": 500, \"resolution\": \"draft\", \"t_end\": %g,\n"
+    "          \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05, \"skew\": 0.01}},\n"
+    " \"grid\": {\"omega\": [500, 2500],\n"
+    "          \"initial\": [{\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05, \"skew\": 0.01},\n"
+    "                      {\"shape\": \"hairpin\"}]},\n"
+    " \"runs\": [{\"force\": 300},\n"
+    "          {\"resolution\": {\"M\": 100, \"dt\": 2e-5}}],\n"
+    " \"output\": \"cat.h5\"}\n";
+
+static char *write_config(const char *dir, const char *name, const char *text)
+{
+    char *path = malloc(4096);
+    snprintf(path, 4096, "%s/%s", dir, name);
+    tu_write(path, text);
+    return path;
+}
+
+static char *tiny_config(const char *dir, double t_end)
+{
+    char text[2048];
+    snprintf(text, sizeof text, tiny_grid, t_end);
+    return write_config(dir, "grid.json", text);
+}
+
+/* Runs `mpirun -np N sweep ARGS` in dir; returns the exit code. */
+static int sweep(const char *dir, int np, const char *args, char **out, char **err)
+{
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "cd %s && mpirun --oversubscribe -np %d %s %s", dir, np,
+             tu_bin("sweep"), args);
+    return tu_run(cmd, out, err);
+}
+
+static cat_catalogue *open_cat(const char *dir, const char *name)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    cat_catalogue *cat = NULL;
+    cat_error err = {0};
+    ck_assert_msg(cat_open(path, 0, &cat, &err) == CAT_OK, "%s: %s", path, err.msg);
+    return cat;
+}
+
+static int same_doubles(const double *a, const double *b, size_t n)
+{
+    return n == 0 || memcmp(a, b, n * sizeof *a) == 0;
+}
+
+/* Field by field: the struct has padding. */
+static int same_band(const cat_band *a, const cat_band *b)
+{
+    return a->parallel == b->parallel && a->loop == b->loop && a->a0 == b->a0 && a->a1 == b->a1 &&
+           a->b0 == b->b0 && a->b1 == b->b1 && a->length == b->length && a->eye == b->eye &&
+           a->gap == b->gap && a->alignment == b->alignment;
+}
+
+/* Every column but wall_s and every array of every run, bit for bit. */
+static void assert_same_records(const char *dir, const char *a, const char *b)
+{
+    cat_catalogue *ca = open_cat(dir, a), *cb = open_cat(dir, b);
+    cat_row *ra, *rb;
+    size_t na, nb, ncol;
+    cat_error err = {0};
+    ck_assert_int_eq(cat_read_table(ca, &ra, &na, &err), CAT_OK);
+    ck_assert_int_eq(cat_read_table(cb, &rb, &nb, &err), CAT_OK);
+    ck_assert_msg(na == nb, "%s has %zu runs, %s %zu", a, na, b, nb);
+    const cat_column *col = cat_columns(&ncol);
+    for (size_t i = 0; i < na; i++) {
+        for (size_t c = 0; c < ncol; c++) {
+            if (!strcmp(col[c].name, "wall_s")) continue; /* the one nondeterministic field */
+            const char *pa = (const char *)&ra[i] + col[c].offset;
+            const char *pb = (const char *)&rb[i] + col[c].offset;
+            int same = col[c].type == CAT_COL_STRING ? !strcmp(pa, pb)
+                                                     : !memcmp(pa, pb, col[c].size);
+            ck_assert_msg(same, "row %zu column %s differs between %s and %s", i, col[c].name, a, b);
+        }
+        cat_run xa, xb;
+        ck_assert_int_eq(cat_read_run(ca, ra[i].run_id, &xa, &err), CAT_OK);
+        ck_assert_int_eq(cat_read_run(cb, ra[i].run_id, &xb, &err), CAT_OK);
+        ck_assert(xa.n == xb.n && xa.nbands == xb.nbands && xa.nenergy == xb.nenergy &&
+                  xa.nsnap == xb.nsnap);
+        ck_assert(same_doubles(xa.x, xb.x, xa.n) && same_doubles(xa.y, xb.y, xa.n));
+        ck_assert(same_doubles(xa.energy, xb.energy, xa.nenergy));
+        ck_assert(same_doubles(xa.snap_xy, xb.snap_xy, 2 * xa.n * xa.nsnap));
+        for (size_t k = 0; k < xa.nbands; k++) ck_assert(same_band(&xa.bands[k], &xb.bands[k]));
+        cat_run_free(&xa);
+        cat_run_free(&xb);
+    }
+    free(ra);
+    free(rb);
+    cat_close(ca, NULL);
+    cat_close(cb, NULL);
+}
+
+static char *slurp_file(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    ck_assert_ptr_nonnull(f);
+    fseek(f, 0, SEEK_END);
+    *len = (size_t)ftell(f);
+    rewind(f);
+    char *buf = malloc(*len + 1);
+    ck_assert_uint_eq(fread(buf, 1, *len, f), *len);
+    fclose(f);
+    return buf;
+}
+
+/* ---------------------------------------------------------------- tests */
+
+START_TEST(grid_expansion_and_ids)
+{
+    char *dir = tu_tmpdir();
+    char *cfg = write_config(dir, "g.json",
+        "{\"base\": {\"omega\": 1, \"t_end\": 1e-6, \"initial\": {\"shape\": \"straight\"}},"
+        " \"grid\": {\"omega\": {\"from\": 100, \"to\": 10000, \"count\": 3, \"log\": true},"
+        "          \"seed\": {\"from\": 0, \"to\": 4, \"count\": 3}},"
+        " \"runs\": [{\"initial\": {\"shape\": \"sine\", \"mode\": 3, \"amplitude\": 0.1}}],"
+        " \"limits\": {\"steps\": 7}, \"output\": \"g.h5\"}");
+    char cmd[8192], *out;
+    snprintf(cmd, sizeof cmd, "%s --list %s", tu_bin("sweep"), cfg);
+    ck_assert_int_eq(tu_run(cmd, &out, NULL), 0);
+    const double omega[] = {100, 1000, 10000};
+    char *line = out;
+    for (int i = 0; i < 10; i++) {
+        char *nl = strchr(line, '\n');
+        ck_assert_ptr_nonnull(nl);
+        *nl = '\0';
+        json_t *o = tu_json(line);
+        ck_assert_int_eq(json_integer_value(json_object_get(o, "index")), i);
+        json_t *sc = json_object_get(o, "scene");
+        ck_assert_int_eq(json_integer_value(json_object_get(json_object_get(sc, "limits"), "steps")), 7);
+        if (i < 9) { /* omega slowest, seed fastest; integer ranges stay integers */
+            ck_assert(fabs(json_number_value(json_object_get(sc, "omega")) - omega[i / 3]) <
+                      1e-9 * omega[i / 3]);
+            ck_assert(json_is_integer(json_object_get(sc, "seed")));
+            ck_assert_int_eq(json_integer_value(json_object_get(sc, "seed")), 2 * (i % 3));
+        } else { /* the explicit run is merged onto the base */
+            ck_assert_int_eq(json_integer_value(json_object_get(json_object_get(sc, "initial"), "mode")), 3);
+            ck_assert_str_eq(json_string_value(json_object_get(o, "label")), "runs[0]");
+        }
+        /* the id is FNV-1a of the canonical scene */
+        char *canon = json_dumps(sc, JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17));
+        char id[17];
+        swp_hash(canon, id);
+        ck_assert_str_eq(json_string_value(json_object_get(o, "run_id")), id);
+        free(canon);
+        json_decref(o);
+        line = nl + 1;
+    }
+    ck_assert_str_eq(line, "");
+    free(out);
+    free(cfg);
+    free(dir);
+}
+END_TEST
+
+START_TEST(ranks_give_identical_records)
+{
+    char *dir = tu_tmpdir();
+    char *cfg = tiny_config(dir, 1e-4);
+    char args[4096], *out, *err;
+    for (int np = 1; np <= 3; np++) {
+        snprintf(args, sizeof args, "-q %s -o np%d.h5", cfg, np);
+        int rc = sweep(dir, np, args, &out, &err);
+        ck_assert_msg(rc == 0, "np %d: exit %d: %s", np, rc, err);
+        json_t *sum = tu_json(out);
+        ck_assert_int_eq(json_integer_value(json_object_get(sum, "runs")), 6);
+        ck_assert_int_eq(json_integer_value(json_object_get(sum, "finished")), 6);
+        ck_assert_int_eq(json_integer_value(json_object_get(sum, "ranks")), np);
+        json_decref(sum);
+        free(out);
+        free(err);
+    }
+    assert_same_records(dir, "np1.h5", "np2.h5");
+    assert_same_records(dir, "np1.h5", "np3.h5");
+    /* the table is in config order, whatever ran first */
+    cat_catalogue *cat = open_cat(dir, "np3.h5");
+    cat_row *rows;
+    size_t n;
+    ck_assert_int_eq(cat_read_table(cat, &rows, &n, NULL), CAT_OK);
+    ck_assert_str_eq(rows[1].shape, "hairpin");
+    ck_assert(rows[2].omega == 2500 && rows[4].force == 300);
+    free(rows);
+    cat_close(cat, NULL);
+    free(cfg);
+    free(dir);
+}
+END_TEST
+
+/* Kills every process of the sweep's session (mpirun gives each rank its own
+ * process group, so killing mpirun's group would leave the ranks running);
+ * then no live process of it may remain (the dead ones may stay zombies
+ * where init does not reap). */
+static void run_and_kill(const char *dir, const char *cfg, double delay)
+{
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd,
+             "cd %s && { setsid mpirun -np 2 %s -q --checkpoint 0.2 %s >/dev/null 2>&1 & pid=$!; "
+             "sleep %.3f; for k in 1 2; do ps -o pid= -s $pid | xargs -r kill -9; done; "
+             "wait $pid; ps -o stat= -s $pid | grep -vc '^Z'; }",
+             dir, tu_bin("sweep"), cfg, delay);
+    char *out;
+    tu_run(cmd, &out, NULL);
+    ck_assert_msg(atoi(out) == 0, "processes of the killed sweep left: %s", out);
+    free(out);
+}
+
+START_TEST(kill_and_resume)
+{
+    char *dir = tu_tmpdir();
+    char *cfg = tiny_config(dir, 3e-4);
+    char args[4096], *out, *err;
+    snprintf(args, sizeof args, "-q %s -o whole.h5", cfg);
+    ck_assert_int_eq(sweep(dir, 2, args, NULL, NULL), 0);
+    srand((unsigned)time(NULL) ^ (unsigned)getpid());
+    for (int round = 0; round < 2; round++) {
+        double delay = 0.05 + 2.0 * rand() / RAND_MAX;
+        run_and_kill(dir, cfg, delay);
+        /* whatever the moment, a catalogue that exists is readable */
+        char path[4096];
+        snprintf(path, sizeof path, "%s/cat.h5", dir);
+        if (access(path, F_OK) == 0) cat_close(open_cat(dir, "cat.h5"), NULL);
+        fprintf(stderr, "kill_and_resume: killed after %.3f s\n", delay);
+    }
+    snprintf(args, sizeof args, "-q %s", cfg);
+    int rc = sweep(dir, 2, args, &out, &err);
+    ck_assert_msg(rc == 0, "resume: exit %d: %s", rc, err);
+    json_t *sum = tu_json(out);
+    ck_assert_int_eq(json_integer_value(json_object_get(sum, "finished")), 6);
+    ck_assert_int_eq(json_integer_value(json_object_get(sum, "resumed")) +
+                         json_integer_value(json_object_get(sum, "ran")), 6);
+    json_decref(sum);
+    free(out);
+    free(err);
+    assert_same_records(dir, "whole.h5", "cat.h5");
+    /* a finished sweep run again runs nothing */
+    ck_assert_int_eq(sweep(dir, 1, args, &out, NULL), 0);
+    sum = tu_json(out);
+    ck_assert_int_eq(json_integer_value(json_object_get(sum, "ran")), 0);
+    json_decref(sum);
+    free(out);
+    free(cfg);
+    free(dir);
+}
+END_TEST
+
+/* Each bad config: exit 2, the message names the field, cat.h5 untouched. */
+START_TEST(bad_configs_touch_nothing)
+{
+    char *dir = tu_tmpdir();
+    char *cfg = tiny_config(dir, 2e-5);
+    char args[4096], *err;
+    snprintf(args, sizeof args, "-q %s", cfg);
+    ck_assert_int_eq(sweep(dir, 1, args, NULL, NULL), 0);
+    char path[4096];
+    snprintf(path, sizeof path, "%s/cat.h5", dir);
+    size_t len0, len1;
+    char *before = slurp_file(path, &len0);
+    static const struct {
+        const char *grid, *runs, *extra, *expect;
+    } cases[] = {
+        {"\"omega\": [500]", "[]", ", \"grdi\": {}", "grdi: unknown field"},
+        {"\"omega\": {\"from\": 1, \"to\": 2, \"count\": 0}", "[]", "", "grid.omega.count"},
+        {"\"omega\": {\"from\": 1, \"to\": 2, \"count\": 3, \"step\": 1}", "[]", "", "grid.omega.step: unknown field"},
+        {"\"omega\": {\"from\": -1, \"to\": 2, \"count\": 3, \"log\": true}", "[]", "", "grid.omega.log"},
+        {"\"omega\": \"many\"", "[]", "", "grid.omega"},
+        {"\"omega\": []", "[]", "", "grid.omega: empty"},
+        {"\"initial.mode\": [1, 0]", "[]", "", "run 1 (initial.mode=0): initial.mode"},
+        {"\"omega\": [500]", "[{\"resolution\": \"rough\"}]", "", "run 1 (runs[0]): resolution"},
+        {"\"omega\": [500]", "[{\"omega\": 500}]", "", "run 1 (runs[0]): the same scene as run 0"},
+        {"\"omega\": [500]", "[]", ", \"limits\": {\"wall_s\": -1}", "limits.wall_s"},
+        {"\"resolution.M\": [50]", "[]", "", "grid.resolution.M: base.resolution is not an object"},
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        char text[2048];
+        snprintf(text, sizeof text,
+                 "{\"base\": {\"omega\": 500, \"resolution\": \"draft\", \"t_end\": 2e-5,"
+                 " \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05}},"
+                 " \"grid\": {%s}, \"runs\": %s, \"output\": \"cat.h5\"%s}",
+                 cases[k].grid, cases[k].runs, cases[k].extra);
+        char *bad = write_config(dir, "bad.json", text);
+        snprintf(args, sizeof args, "%s", bad);
+        int rc = sweep(dir, 1, args, NULL, &err);
+        ck_assert_msg(rc == 2, "case %zu: exit %d, stderr %s", k, rc, err);
+        ck_assert_msg(strstr(err, cases[k].expect), "case %zu: stderr lacks '%s': %s", k,
+                      cases[k].expect, err);
+        free(err);
+        free(bad);
+    }
+    /* a valid config of another sweep is refused as well */
+    char *other = tiny_config(dir, 3e-5);
+    snprintf(args, sizeof args, "%s", other);
+    ck_assert_int_eq(sweep(dir, 1, args, NULL, &err), 2);
+    ck_assert_msg(strstr(err, "different config"), "%s", err);
+    free(err);
+    char *after = slurp_file(path, &len1);
+    ck_assert(len0 == len1 && !memcmp(before, after, len0));
+    free(before);
+    free(after);
+    free(other);
+    free(cfg);
+    free(dir);
+}
+END_TEST
+
+START_TEST(diverged_and_failed_runs_are_records)
+{
+    char *dir = tu_tmpdir();
+    char *cfg = write_config(dir, "d.json",
+        "{\"base\": {\"omega\": 500, \"resolution\": \"draft\", \"t_end\": 2e-4,"
+        " \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05}},"
+        " \"runs\": [{}, {\"resolution\": {\"M\": 100, \"dt\": 1e-4}, \"t_end\": 2e-3},"
+        "          {\"initial\": {\"shape\": \"file\", \"path\": \"no/such/shape.csv\","
+        "                       \"mode\": null, \"amplitude\": null}}],"
+        " \"output\": \"d.h5\"}");
+    char args[4096], *out, *err;
+    snprintf(args, sizeof args, "%s", cfg);
+    int rc = sweep(dir, 2, args, &out, &err);
+    ck_assert_msg(rc == 0, "exit %d: %s", rc, err);
+    json_t *sum = tu_json(out);
+    json_t *st = json_object_get(sum, "status");
+    ck_assert_int_eq(json_integer_value(json_object_get(sum, "finished")), 3);
+    ck_assert_int_eq(json_integer_value(json_object_get(st, "diverged")), 1);
+    ck_assert_int_eq(json_integer_value(json_object_get(st, "failed")), 1);
+    json_t *fails = json_object_get(sum, "failures");
+    ck_assert_uint_eq(json_array_size(fails), 2);
+    json_t *f = json_array_get(fails, 1);
+    ck_assert_str_eq(json_string_value(json_object_get(f, "status")), "failed");
+    ck_assert_msg(strstr(json_string_value(json_object_get(f, "reason")), "no/such/shape.csv"),
+                  "%s", json_string_value(json_object_get(f, "reason")));
+    json_decref(sum);
+    cat_catalogue *cat = open_cat(dir, "d.h5");
+    cat_row *rows;
+    size_t n;
+    ck_assert_int_eq(cat_read_table(cat, &rows, &n, NULL), CAT_OK);
+    ck_assert_uint_eq(n, 3);
+    ck_assert_str_eq(rows[1].status, "diverged");
+    ck_assert_str_eq(rows[1].class_name, "");
+    ck_assert_str_eq(rows[2].status, "failed");
+    free(rows);
+    cat_close(cat, NULL);
+    free(out);
+    free(err);
+    free(cfg);
+    free(dir);
+}
+END_TEST
+
+Suite *sweep_suite(void)
+{
+    Suite *s = suite_create("sweep");
+    TCase *t = tcase_create("sweep");
+    tcase_set_timeout(t, 300);
+    tcase_add_test(t, grid_expansion_and_ids);
+    tcase_add_test(t, ranks_give_identical_records);
+    tcase_add_test(t, kill_and_resume);
+    tcase_add_test(t, bad_configs_touch_nothing);
+    tcase_add_test(t, diverged_and_failed_runs_are_records);
+    suite_add_tcase(s, t);
+    return s;
+}
