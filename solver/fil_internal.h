@@ -50,6 +50,10 @@ typedef struct fil_kernel {
     double *C;  /* C(s_i), C' = c */
     double *L;  /* int' log|s'-s| ds' at s_i (singular part of the energy) */
     double q_s[FIL_KERNEL_NQ], q_w[FIL_KERNEL_NQ]; /* Gauss rule on [-delta, 0] */
+    /* fil_kernel_apply's workspace (kernel.c): padded, aligned arrays of np
+     * entries, np = M + 1 rounded up to the vector width */
+    size_t np;
+    double *work;
 } fil_kernel;
 
 int fil_kernel_init(fil_kernel *k, size_t M, double delta, enum fil_kernel_domain domain,
@@ -57,10 +61,16 @@ int fil_kernel_init(fil_kernel *k, size_t M, double delta, enum fil_kernel_domai
 void fil_kernel_free(fil_kernel *k);
 double fil_kernel_c(double s, double delta);
 double fil_kernel_C(double s, double delta);
-/* K at every node from positions and their first two derivatives. */
+/* K at every node from positions and their first two derivatives. Writes
+ * k's workspace: one call at a time per kernel. */
 void fil_kernel_apply(const fil_kernel *k, const double *x, const double *y, const double *xs,
                       const double *ys, const double *xss, const double *yss, double *Kx,
                       double *Ky);
+/* The same by the plain O(M^2) loop, the benchmark's oracle: agreement with
+ * fil_kernel_apply to about 1e-15 relative (docs/performance.md). */
+void fil_kernel_apply_direct(const fil_kernel *k, const double *x, const double *y,
+                             const double *xs, const double *ys, const double *xss,
+                             const double *yss, double *Kx, double *Ky);
 /* int_0^1 int' log R(s,s') ds' ds (the capillary energy without Omega/2). */
 double fil_kernel_log_energy(const fil_kernel *k, const double *x, const double *y,
                              const double *xs, const double *ys);
@@ -97,6 +107,7 @@ typedef struct fil_sim {
     /* diagnostics of the last force evaluation */
     int contact_active;          /* stations whose normal force was regularised */
     double min_gap;              /* smallest distance between non-neighbours seen (or INFINITY) */
+    double contact_rate;         /* stiffness of the regularised contact force, 1/time */
 } fil_sim;
 
 int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const double *y0,

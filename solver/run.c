@@ -107,6 +107,33 @@ void fil_result_free(fil_result *r)
     memset(r, 0, sizeof *r);
 }
 
+static int add_event(fil_result *r, double t, double dt, long M)
+{
+    void **arrays[] = {(void **)&r->event_t, (void **)&r->event_dt, (void **)&r->event_M};
+    const size_t sizes[] = {sizeof(double), sizeof(double), sizeof(long)};
+    if (grow(arrays, sizes, 3, &r->cap_events, r->n_events + 1)) return FIL_ENOMEM;
+    r->event_t[r->n_events] = t;
+    r->event_dt[r->n_events] = dt;
+    r->event_M[r->n_events] = M;
+    r->n_events++;
+    return FIL_OK;
+}
+
+/* The step near contact (appendix A: "the timestep size is decreased"): the
+ * regularised contact force is explicit and stiff, rate r = sim->contact_rate,
+ * so dt <= CONTACT_SAFETY / r; away from contact the scene's dt. Growth is
+ * limited to a factor 1.2 per step, well inside the zero-stability bound
+ * 1 + sqrt(2) of variable-step BDF2. */
+#define CONTACT_SAFETY 0.25
+static double next_step(const fil_sim *sim, double h_prev, double dt_base)
+{
+    double h = dt_base;
+    if (sim->contact_rate > 0 && CONTACT_SAFETY / sim->contact_rate < h)
+        h = CONTACT_SAFETY / sim->contact_rate;
+    if (sim->step > 0 && h > 1.2 * h_prev) h = 1.2 * h_prev;
+    return h;
+}
+
 static int finite_state(const fil_sim *sim)
 {
     double acc = 0.0;
@@ -140,23 +167,36 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     if (rc) return rc;
     r->M = M;
 
-    const double dt = sc->dt;
-    const long total_steps = (long)ceil(sc->t_end / dt - 1e-9);
-    long trace_every = total_steps / TRACE_POINTS;
-    if (trace_every < 1) trace_every = 1;
-    long snap_every = sc->output_every > 0 ? (long)llround(sc->output_every / dt) : total_steps;
-    if (snap_every < 1) snap_every = 1;
+    /* Output is scheduled in time, since the step adapts near contact. */
+    const double dt_base = sc->dt, dt_min = 1e-6 * sc->dt;
+    const double trace_dt = sc->t_end / TRACE_POINTS;
+    const double snap_dt = sc->output_every > 0 ? sc->output_every : 2.0 * sc->t_end;
+    const double t_tol = 1e-9 * dt_base;
+    double next_trace = trace_dt, next_snap = snap_dt, dt_logged = dt_base;
 
     double stretch = fil_sim_stretch(&sim);
     r->max_stretch = stretch;
-    if (add_snapshot(r, &sim) || add_trace(r, &sim, stretch, dt)) goto nomem;
+    if (add_snapshot(r, &sim) || add_trace(r, &sim, stretch, dt_base)) goto nomem;
     r->energy_initial = r->energy;
     r->status = FIL_RUN_OK;
 
-    while (sim.step < total_steps) {
-        double h = dt;
-        if (sim.step == total_steps - 1) h = sc->t_end - sim.t; /* land on t_end */
-        if (h <= 0.0) break;
+    double h = dt_base;
+    while (sim.t < sc->t_end - t_tol) {
+        h = next_step(&sim, h, dt_base);
+        if (h < dt_min) {
+            r->status = FIL_RUN_DIVERGED;
+            snprintf(r->reason, sizeof r->reason,
+                     "near-contact step %.3g fell below %.3g at t = %.6g (step %ld)", h, dt_min,
+                     sim.t, sim.step);
+            break;
+        }
+        if (sim.t + h > sc->t_end - t_tol) h = sc->t_end - sim.t; /* land on t_end */
+        if (fabs(h / dt_logged - 1.0) > 0.5 && sim.t + h < sc->t_end - t_tol) {
+            if (add_event(r, sim.t, h, (long)sim.M)) goto nomem;
+            dt_logged = h;
+        }
+        /* a shorter step keeps beta h, the penalty's relaxation per step */
+        sim.beta = sc->beta * dt_base / h;
         rc = fil_sim_step(&sim, h, err);
         if (rc) goto fail;
         stretch = fil_sim_stretch(&sim);
@@ -168,8 +208,9 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
                      sim.t, sim.step);
             break;
         }
-        int last = sim.step >= total_steps;
-        if (sim.step % trace_every == 0 || last) {
+        int last = sim.t >= sc->t_end - t_tol;
+        if (sim.t >= next_trace - t_tol || last) {
+            while (next_trace <= sim.t + t_tol) next_trace += trace_dt;
             if (add_trace(r, &sim, stretch, h)) goto nomem;
             if (sc->equilibrium_tol > 0 && sim.step > 2 && max_speed(&sim, h) < sc->equilibrium_tol) {
                 r->status = FIL_RUN_EQUILIBRIUM;
@@ -179,7 +220,10 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
             }
             if (progress) progress(sim.t, sc->t_end, ctx);
         }
-        if (!last && sim.step % snap_every == 0 && add_snapshot(r, &sim)) goto nomem;
+        if (!last && sim.t >= next_snap - t_tol) {
+            while (next_snap <= sim.t + t_tol) next_snap += snap_dt;
+            if (add_snapshot(r, &sim)) goto nomem;
+        }
         if (sc->max_steps > 0 && sim.step >= sc->max_steps && !last) {
             r->status = FIL_RUN_STEP_LIMIT;
             snprintf(r->reason, sizeof r->reason, "limits.steps = %ld reached at t = %.6g",
@@ -194,7 +238,7 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
         }
     }
     if (r->status != FIL_RUN_DIVERGED) {
-        if (r->trace_step[r->n_trace - 1] != sim.step && add_trace(r, &sim, stretch, dt)) goto nomem;
+        if (r->trace_step[r->n_trace - 1] != sim.step && add_trace(r, &sim, stretch, h)) goto nomem;
     }
     /* a diverged state is not a shape: the last snapshot stays the last finite one */
     if (finite_state(&sim) && add_snapshot(r, &sim)) goto nomem;

@@ -22,7 +22,6 @@ void fil_scene_defaults(fil_scene *sc)
     sc->delta = 0.01;
     sc->epsilon = -1.0; /* = delta, resolved after parsing */
     sc->p = 12.0;
-    sc->beta = -1.0;    /* from the resolution */
     sc->kernel_domain = FIL_KERNEL_TANGENT;
     sc->initial.noise_modes = 8;
     sc->initial.gap = 0.1;
@@ -31,16 +30,19 @@ void fil_scene_defaults(fil_scene *sc)
     fil_preset("standard", sc, NULL);
 }
 
-/* Presets: M, dt, and beta with beta dt = 0.05 (the explicit penalty needs
- * beta dt < 0.5; the paper's 5e6 at 1e-8). Their accuracy: docs/tradeoff.md. */
+/* Presets: M, dt and the arc-length penalty beta. The explicit penalty needs
+ * beta dt < 0.5; draft and standard use beta dt = 0.25 (the stiffest
+ * constraint that is safely stable), paper the paper's 5e6 at 1e-8. Their
+ * accuracy: docs/tradeoff.md. */
+#define BETA_DT 0.25
 static const struct preset {
     const char *name;
     int M;
-    double dt;
+    double dt, beta;
 } presets[] = {
-    {"draft", 100, 5e-8},
-    {"standard", 200, 2e-8},
-    {"paper", 600, 1e-8},
+    {"draft", 100, 5e-8, BETA_DT / 5e-8},
+    {"standard", 200, 2e-8, BETA_DT / 2e-8},
+    {"paper", 600, 1e-8, 5e6},
 };
 
 int fil_preset(const char *name, fil_scene *sc, fil_error *err)
@@ -50,6 +52,7 @@ int fil_preset(const char *name, fil_scene *sc, fil_error *err)
         snprintf(sc->preset, sizeof sc->preset, "%s", name);
         sc->M = presets[i].M;
         sc->dt = presets[i].dt;
+        sc->beta = presets[i].beta;
         return FIL_OK;
     }
     return fil_error_set(err, FIL_EINVAL,
@@ -247,6 +250,7 @@ static int parse_resolution(const json_t *v, fil_scene *sc, fil_error *err)
     TRY(get_int(v, "resolution", "M", 1, 16, 20000, &M, err));
     TRY(get_number(v, "resolution", "dt", 1, 0.0, 1e-3, 1, &sc->dt, err));
     sc->M = (int)M;
+    sc->beta = BETA_DT / sc->dt;
     snprintf(sc->preset, sizeof sc->preset, "custom");
     return FIL_OK;
 }
@@ -308,7 +312,6 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
         TRY(get_number(eq, "equilibrium", "tol", 0, 0.0, 1e6, 0, &sc->equilibrium_tol, err));
     }
     if (sc->epsilon < 0.0) sc->epsilon = sc->delta;
-    if (sc->beta < 0.0) sc->beta = 0.05 / sc->dt < 5e6 ? 0.05 / sc->dt : 5e6;
     if (sc->beta * sc->dt > 0.5)
         return fil_error_set(err, FIL_EINVAL,
                              "beta: %g with dt %g exceeds the explicit penalty's limit beta dt <= 0.5",

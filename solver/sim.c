@@ -108,30 +108,40 @@ static void solve_tension(fil_sim *sim, double S0, double SM)
  * 4 epsilon away in arc length), the component of the non-bending force along
  * nu = (x(s*) - x(s))/|x(s*) - x(s)| becomes min(G.nu, G.nu [1 - (2 eps/d)^p]):
  * closing forces fade to zero at d = 2 eps and reverse inside it, separating
- * forces pass. Beyond 4 eps the factor differs from 1 by < 2^-p: no work. */
+ * forces pass. Beyond 4 eps the factor differs from 1 by < 2^-p: no work.
+ * The regularised force is explicit, so it limits the step: its rate of change
+ * with the gap, |G.nu| p (2 eps/d)^p / d, is kept in sim->contact_rate. */
 static void near_contact(fil_sim *sim, const double *x, const double *y, double *Nx, double *Ny)
 {
     const size_t n = sim->M + 1;
     const double eps = sim->epsilon;
     double min_d = INFINITY;
+    sim->contact_active = 0;
+    sim->contact_rate = 0.0;
     if (fil_contact_find(sim->contact_ws, x, y, n, sim->h, 4.0 * eps, 4.0 * eps, sim->partner,
                          sim->partner_dist, &min_d, NULL) != FIL_OK) {
         sim->min_gap = NAN; /* non-finite positions: the run loop declares divergence */
         return;
     }
     sim->min_gap = min_d;
-    sim->contact_active = 0;
     if (!isfinite(min_d)) return;
-    for (size_t i = 0; i < n; i++) {
+    /* Stations 0, 1, M-1, M are placed by the end conditions, not moved by
+     * forces: they can neither take a contact force nor give one (the others
+     * would push against a tip that does not yield, and the step collapses). */
+    const int last = (int)sim->M - 2;
+    for (size_t i = 2; i + 2 <= sim->M; i++) {
         int j = sim->partner[i];
-        if (j < 0) continue;
+        if (j < 2 || j > last) continue;
         double d = sim->partner_dist[i];
         double nx = (x[j] - x[i]) / d, ny = (y[j] - y[i]) / d;
         double g = Nx[i] * nx + Ny[i] * ny;
-        double scaled = g * (1.0 - pow(2.0 * eps / d, sim->p));
-        double gn = scaled < g ? scaled : g;
-        Nx[i] += (gn - g) * nx;
-        Ny[i] += (gn - g) * ny;
+        double q = pow(2.0 * eps / d, sim->p);
+        double scaled = g * (1.0 - q);
+        if (scaled >= g) continue; /* separating: unchanged */
+        Nx[i] += (scaled - g) * nx;
+        Ny[i] += (scaled - g) * ny;
+        double rate = fabs(g) * sim->p * q / d;
+        if (rate > sim->contact_rate) sim->contact_rate = rate;
         sim->contact_active++;
     }
 }
