@@ -12,6 +12,8 @@
 /* A bound on the product, so a typo such as count 1e9 fails fast instead of
  * exhausting memory. */
 #define MAX_RUNS 1000000
+/* The catalogue keeps the config in an attribute (docs/catalogue.md). */
+#define MAX_TEXT 60000
 #define CANON (JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17))
 
 void swp_hash(const char *text, char out[17])
@@ -248,6 +250,7 @@ void swp_config_free(swp_config *cfg)
         free(cfg->runs[i].text);
     }
     free(cfg->runs);
+    free(cfg->raw);
     free(cfg->text);
     memset(cfg, 0, sizeof *cfg);
 }
@@ -395,21 +398,36 @@ static int parse_root(const json_t *root, swp_config *cfg, swp_error *err)
     return rc;
 }
 
+/* Sorted keys, no "output": the output path names where the catalogue goes,
+ * not what is in it. */
+static char *identity(json_t *root)
+{
+    json_object_del(root, "output");
+    return json_dumps(root, CANON);
+}
+
+char *swp_config_identity(const char *text)
+{
+    json_t *root = json_loads(text, JSON_REJECT_DUPLICATES, NULL);
+    char *id = json_is_object(root) ? identity(root) : NULL;
+    json_decref(root);
+    return id;
+}
+
 int swp_config_parse(const char *text, const char *name, swp_config *cfg, swp_error *err)
 {
     memset(cfg, 0, sizeof *cfg);
+    if (strlen(text) > MAX_TEXT)
+        return swp_error_set(err, SWP_EINVAL, "%s: %zu bytes, the catalogue keeps at most %d",
+                             name, strlen(text), MAX_TEXT);
     json_error_t jerr;
     json_t *root = json_loads(text, JSON_REJECT_DUPLICATES, &jerr);
     if (!root)
         return swp_error_set(err, SWP_EINVAL, "%s:%d:%d: %s", name, jerr.line, jerr.column,
                              jerr.text);
     int rc = parse_root(root, cfg, err);
-    if (!rc) {
-        /* the output path names where the catalogue goes, not what is in it */
-        json_object_del(root, "output");
-        if (!(cfg->text = json_dumps(root, CANON)))
-            rc = swp_error_set(err, SWP_ENOMEM, "out of memory");
-    }
+    if (!rc && (!(cfg->text = identity(root)) || !(cfg->raw = strdup(text))))
+        rc = swp_error_set(err, SWP_ENOMEM, "out of memory");
     json_decref(root);
     if (rc) swp_config_free(cfg);
     return rc;

@@ -70,7 +70,7 @@ struct master {
     int local;                     /* 1 while rank 0 runs one itself */
     int fatal;                     /* set: hand out nothing more */
     swp_error ferr;
-    double t0, done_cost, left_cost;
+    double t0, done_cost, left_cost; /* in steps x (M+1)^2 */
     double last_build, build_s;
     size_t fresh;                  /* parts since the last rebuild */
     swp_progress prog;
@@ -95,7 +95,10 @@ static void finished(struct master *m, size_t i, int rank, const swp_record *rec
     swp_error e = {0};
     if (!m->fatal && swp_store_put(m->st, i, rec, &e)) fail(m, &e);
     m->fresh++;
-    m->done_cost += m->cfg->runs[i].cost;
+    /* the rate from the work actually done (a diverged run stops early),
+     * the work left from the expectation */
+    const cat_row *row = &rec->run.row;
+    m->done_cost += (double)row->steps * (row->M + 1.0) * (row->M + 1.0);
     m->left_cost -= m->cfg->runs[i].cost;
     swp_progress *p = &m->prog;
     p->finished++;

@@ -20,6 +20,7 @@
 
 struct swp_store {
     const swp_config *cfg;
+    char started_by[128];       /* code version that wrote the stamp */
     char dir[FIL_PATH_MAX - 8]; /* the config keeps output 17 shorter than FIL_PATH_MAX */
     unsigned char *have;
     size_t count;
@@ -38,6 +39,7 @@ int swp_status_index(const char *status)
 const char *swp_status_name(int index) { return index >= 0 && index < 6 ? status_names[index] : "?"; }
 
 int swp_store_has(const swp_store *st, size_t i) { return st->have[i]; }
+const char *swp_store_started_by(const swp_store *st) { return st->started_by; }
 size_t swp_store_count(const swp_store *st) { return st->count; }
 
 static void part_path(const swp_store *st, size_t i, const char *suffix, char *out)
@@ -66,23 +68,26 @@ static int write_stamp(const swp_store *st, swp_error *err)
     char path[PATH_LEN], tmp[PATH_LEN + 8];
     snprintf(path, sizeof path, "%s/%s", st->dir, STAMP);
     snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    json_t *o = json_pack("{ss ss}", "config", st->cfg->text, "code_version", fil_version());
+    json_t *o = json_pack("{ss ss}", "config", st->cfg->raw, "code_version", fil_version());
     int bad = !o || json_dump_file(o, tmp, JSON_INDENT(1)) || rename(tmp, path);
     json_decref(o);
     if (bad) return swp_error_set(err, SWP_EIO, "%s: cannot write (%s)", path, strerror(errno));
     return SWP_OK;
 }
 
-/* The stamped config text (malloc'ed), or NULL when there is none. */
-static char *read_stamp(const swp_store *st)
+/* The identity of the stamped config (malloc'ed), or NULL when there is
+ * none; notes the code version that started the sweep. */
+static char *read_stamp(swp_store *st)
 {
     char path[PATH_LEN];
     snprintf(path, sizeof path, "%s/%s", st->dir, STAMP);
     json_t *o = json_load_file(path, 0, NULL);
     const char *text = json_string_value(json_object_get(o, "config"));
-    char *copy = text ? strdup(text) : NULL;
+    const char *version = json_string_value(json_object_get(o, "code_version"));
+    char *id = text ? swp_config_identity(text) : NULL;
+    snprintf(st->started_by, sizeof st->started_by, "%s", version ? version : "");
     json_decref(o);
-    return copy;
+    return id;
 }
 
 /* Calls fn on each entry of the parts directory. */
@@ -228,7 +233,10 @@ static int check_output(const swp_store *st, int force, cat_catalogue **adoptabl
                              "%s: exists and is not a readable catalogue (%s); --force replaces it",
                              out, cerr.msg);
     }
-    if (strcmp(cat_config(cat), st->cfg->text) && !force) {
+    char *id = swp_config_identity(cat_config(cat));
+    int other = !id || strcmp(id, st->cfg->text);
+    free(id);
+    if (other && !force) {
         cat_close(cat, NULL);
         return swp_error_set(err, SWP_EINVAL,
                              "%s: a catalogue of a different config; --force replaces it, keeping "
@@ -239,9 +247,11 @@ static int check_output(const swp_store *st, int force, cat_catalogue **adoptabl
     return SWP_OK;
 }
 
-/* A parts directory stamped with another config, or parts without a stamp. */
-static int check_dir(const swp_store *st, int force, int *exists, swp_error *err)
+/* A parts directory stamped with another config, or parts without a stamp;
+ * *stamp_ok when the stamp is this config's and may stay. */
+static int check_dir(swp_store *st, int force, int *exists, int *stamp_ok, swp_error *err)
 {
+    *stamp_ok = 0;
     struct stat sb;
     *exists = stat(st->dir, &sb) == 0;
     if (!*exists) return SWP_OK;
@@ -251,6 +261,7 @@ static int check_dir(const swp_store *st, int force, int *exists, swp_error *err
     size_t parts = 0;
     int rc = stamped ? SWP_OK : count_parts(st, &parts, err);
     int other = stamped ? strcmp(stamped, st->cfg->text) != 0 : parts > 0;
+    *stamp_ok = stamped && !other;
     free(stamped);
     if (!rc && other && !force)
         rc = swp_error_set(err, SWP_EINVAL,
@@ -271,13 +282,16 @@ int swp_store_open(const swp_config *cfg, int force, swp_store **out, swp_error 
     st->cfg = cfg;
     snprintf(st->dir, sizeof st->dir, "%.1000s.parts", cfg->output);
     /* every refusal comes before the first write */
-    int exists = 0;
+    int exists = 0, stamp_ok = 0;
     cat_catalogue *old = NULL;
-    int rc = check_dir(st, force, &exists, err);
+    int rc = check_dir(st, force, &exists, &stamp_ok, err);
     if (!rc) rc = check_output(st, force, &old, err);
     if (!rc && !exists && !(rc = make_parents(st->dir, err)) && mkdir(st->dir, 0777))
         rc = swp_error_set(err, SWP_EIO, "%s: cannot create (%s)", st->dir, strerror(errno));
-    if (!rc) rc = write_stamp(st, err);
+    if (!rc && !stamp_ok) {
+        rc = write_stamp(st, err);
+        snprintf(st->started_by, sizeof st->started_by, "%s", fil_version());
+    }
     if (!rc) rc = remove_partial(st, err);
     for (size_t i = 0; !rc && i < cfg->n; i++) {
         char path[PATH_LEN];
@@ -349,7 +363,7 @@ int swp_store_build(swp_store *st, swp_summary *sum,
     snprintf(tmp, sizeof tmp, "%s.tmp", cfg->output);
     cat_catalogue *cat = NULL;
     cat_error cerr = {0};
-    if (cat_create(tmp, fil_version(), cfg->text, 1, &cat, &cerr))
+    if (cat_create(tmp, fil_version(), cfg->raw, 1, &cat, &cerr))
         return swp_error_set(err, cerr.code == CAT_EINVAL ? SWP_EINVAL : SWP_EIO, "%s: %s",
                              cfg->output, cerr.msg);
     int rc = SWP_OK;

@@ -233,10 +233,17 @@ static int prepare(const struct cli *c, char **text, swp_config *cfg, swp_store 
     if (!(*text = read_file(c->config, &err))) return fail(c, err.code, "%s", err.msg);
     if (swp_config_parse(*text, c->config, cfg, &err))
         return fail(c, err.code == SWP_EINVAL ? 2 : 1, "%s: %s", c->config, err.msg);
+    if (c->output && strlen(c->output) >= sizeof cfg->output - 16)
+        return fail(c, 2, "-o: longer than %zu characters", sizeof cfg->output - 17);
     if (c->output) snprintf(cfg->output, sizeof cfg->output, "%s", c->output);
     if (c->list) return list_runs(cfg);
     if (swp_store_open(cfg, c->force, st, &err))
         return fail(c, err.code == SWP_EINVAL ? 2 : 1, "%s", err.msg);
+    if (swp_store_count(*st) && strcmp(swp_store_started_by(*st), fil_version()))
+        fprintf(stderr,
+                "sweep: warning: this sweep was started by code %s, this is %s: the "
+                "catalogue will mix the records of both\n",
+                swp_store_started_by(*st), fil_version());
     return -1;
 }
 

@@ -51,6 +51,7 @@ typedef struct swp_run {
 } swp_run;
 
 typedef struct swp_config {
+    char *raw;                  /* the config text as given (the catalogue keeps it) */
     char *text;                 /* canonical config without "output": its identity */
     char output[FIL_PATH_MAX];  /* the catalogue's path */
     size_t n;
@@ -63,6 +64,9 @@ typedef struct swp_config {
  * field. On error nothing is left to free. */
 int swp_config_parse(const char *text, const char *name, swp_config *cfg, swp_error *err);
 void swp_config_free(swp_config *cfg);
+/* The identity (swp_config.text) of a config text, malloc'ed; NULL when the
+ * text is not a JSON object. */
+char *swp_config_identity(const char *text);
 
 /* ------------------------------------------------- one run (record.c) */
 
@@ -99,6 +103,8 @@ int swp_store_open(const swp_config *cfg, int force, swp_store **out, swp_error 
 /* 1 when run i of the config has its part. */
 int swp_store_has(const swp_store *st, size_t i);
 size_t swp_store_count(const swp_store *st);
+/* The code version (fil_version) that started the sweep in this directory. */
+const char *swp_store_started_by(const swp_store *st);
 /* Writes run i's record as its part (temporary name, then rename). */
 int swp_store_put(swp_store *st, size_t i, const swp_record *rec, swp_error *err);
 

@@ -15,14 +15,14 @@
 #include <unistd.h>
 
 /* Six draft runs of ~0.1-0.5 s: two Omegas, a sine and a hairpin, then a
- * pulled one and a scene whose huge step diverges. */
+ * pulled one and one with a large step (the %s: more runs before those). */
 static const char tiny_grid[] =
     "{\"base\": {\"omega\": 500, \"resolution\": \"draft\", \"t_end\": %g,\n"
     "          \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05, \"skew\": 0.01}},\n"
     " \"grid\": {\"omega\": [500, 2500],\n"
     "          \"initial\": [{\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05, \"skew\": 0.01},\n"
     "                      {\"shape\": \"hairpin\"}]},\n"
-    " \"runs\": [{\"force\": 300},\n"
+    " \"runs\": [%s{\"force\": 300},\n"
     "          {\"resolution\": {\"M\": 100, \"dt\": 2e-5}}],\n"
     " \"output\": \"cat.h5\"}\n";
 
@@ -37,7 +37,7 @@ static char *write_config(const char *dir, const char *name, const char *text)
 static char *tiny_config(const char *dir, double t_end)
 {
     char text[2048];
-    snprintf(text, sizeof text, tiny_grid, t_end);
+    snprintf(text, sizeof text, tiny_grid, t_end, "");
     return write_config(dir, "grid.json", text);
 }
 
@@ -48,6 +48,23 @@ static int sweep(const char *dir, int np, const char *args, char **out, char **e
     snprintf(cmd, sizeof cmd, "cd %s && mpirun --oversubscribe -np %d %s %s", dir, np,
              tu_bin("sweep"), args);
     return tu_run(cmd, out, err);
+}
+
+/* A sweep that must succeed; its stdout summary. */
+static json_t *sweep_ok(const char *dir, int np, const char *args)
+{
+    char *out, *err;
+    int rc = sweep(dir, np, args, &out, &err);
+    ck_assert_msg(rc == 0, "np %d %s: exit %d: %s", np, args, rc, err);
+    json_t *sum = tu_json(out);
+    free(out);
+    free(err);
+    return sum;
+}
+
+static long long field(const json_t *o, const char *key)
+{
+    return (long long)json_integer_value(json_object_get(o, key));
 }
 
 static cat_catalogue *open_cat(const char *dir, const char *name)
@@ -177,18 +194,14 @@ START_TEST(ranks_give_identical_records)
 {
     char *dir = tu_tmpdir();
     char *cfg = tiny_config(dir, 1e-4);
-    char args[4096], *out, *err;
+    char args[4096];
     for (int np = 1; np <= 3; np++) {
         snprintf(args, sizeof args, "-q %s -o np%d.h5", cfg, np);
-        int rc = sweep(dir, np, args, &out, &err);
-        ck_assert_msg(rc == 0, "np %d: exit %d: %s", np, rc, err);
-        json_t *sum = tu_json(out);
-        ck_assert_int_eq(json_integer_value(json_object_get(sum, "runs")), 6);
-        ck_assert_int_eq(json_integer_value(json_object_get(sum, "finished")), 6);
-        ck_assert_int_eq(json_integer_value(json_object_get(sum, "ranks")), np);
+        json_t *sum = sweep_ok(dir, np, args);
+        ck_assert_int_eq(field(sum, "runs"), 6);
+        ck_assert_int_eq(field(sum, "finished"), 6);
+        ck_assert_int_eq(field(sum, "ranks"), np);
         json_decref(sum);
-        free(out);
-        free(err);
     }
     assert_same_records(dir, "np1.h5", "np2.h5");
     assert_same_records(dir, "np1.h5", "np3.h5");
@@ -228,7 +241,7 @@ START_TEST(kill_and_resume)
 {
     char *dir = tu_tmpdir();
     char *cfg = tiny_config(dir, 3e-4);
-    char args[4096], *out, *err;
+    char args[4096];
     snprintf(args, sizeof args, "-q %s -o whole.h5", cfg);
     ck_assert_int_eq(sweep(dir, 2, args, NULL, NULL), 0);
     srand((unsigned)time(NULL) ^ (unsigned)getpid());
@@ -242,22 +255,15 @@ START_TEST(kill_and_resume)
         fprintf(stderr, "kill_and_resume: killed after %.3f s\n", delay);
     }
     snprintf(args, sizeof args, "-q %s", cfg);
-    int rc = sweep(dir, 2, args, &out, &err);
-    ck_assert_msg(rc == 0, "resume: exit %d: %s", rc, err);
-    json_t *sum = tu_json(out);
-    ck_assert_int_eq(json_integer_value(json_object_get(sum, "finished")), 6);
-    ck_assert_int_eq(json_integer_value(json_object_get(sum, "resumed")) +
-                         json_integer_value(json_object_get(sum, "ran")), 6);
+    json_t *sum = sweep_ok(dir, 2, args);
+    ck_assert_int_eq(field(sum, "finished"), 6);
+    ck_assert_int_eq(field(sum, "resumed") + field(sum, "ran"), 6);
     json_decref(sum);
-    free(out);
-    free(err);
     assert_same_records(dir, "whole.h5", "cat.h5");
     /* a finished sweep run again runs nothing */
-    ck_assert_int_eq(sweep(dir, 1, args, &out, NULL), 0);
-    sum = tu_json(out);
-    ck_assert_int_eq(json_integer_value(json_object_get(sum, "ran")), 0);
+    sum = sweep_ok(dir, 1, args);
+    ck_assert_int_eq(field(sum, "ran"), 0);
     json_decref(sum);
-    free(out);
     free(cfg);
     free(dir);
 }
@@ -332,15 +338,11 @@ START_TEST(diverged_and_failed_runs_are_records)
         "          {\"initial\": {\"shape\": \"file\", \"path\": \"no/such/shape.csv\","
         "                       \"mode\": null, \"amplitude\": null}}],"
         " \"output\": \"d.h5\"}");
-    char args[4096], *out, *err;
-    snprintf(args, sizeof args, "%s", cfg);
-    int rc = sweep(dir, 2, args, &out, &err);
-    ck_assert_msg(rc == 0, "exit %d: %s", rc, err);
-    json_t *sum = tu_json(out);
+    json_t *sum = sweep_ok(dir, 2, cfg);
     json_t *st = json_object_get(sum, "status");
-    ck_assert_int_eq(json_integer_value(json_object_get(sum, "finished")), 3);
-    ck_assert_int_eq(json_integer_value(json_object_get(st, "diverged")), 1);
-    ck_assert_int_eq(json_integer_value(json_object_get(st, "failed")), 1);
+    ck_assert_int_eq(field(sum, "finished"), 3);
+    ck_assert_int_eq(field(st, "diverged"), 1);
+    ck_assert_int_eq(field(st, "failed"), 1);
     json_t *fails = json_object_get(sum, "failures");
     ck_assert_uint_eq(json_array_size(fails), 2);
     json_t *f = json_array_get(fails, 1);
@@ -358,8 +360,45 @@ START_TEST(diverged_and_failed_runs_are_records)
     ck_assert_str_eq(rows[2].status, "failed");
     free(rows);
     cat_close(cat, NULL);
-    free(out);
-    free(err);
+    free(cfg);
+    free(dir);
+}
+END_TEST
+
+/* --force keeps the runs two configs share; a catalogue whose parts are gone
+ * is adopted instead of rerun. */
+START_TEST(force_and_adoption_reuse_runs)
+{
+    char *dir = tu_tmpdir();
+    char *cfg = tiny_config(dir, 2e-5);
+    char args[4096];
+    snprintf(args, sizeof args, "-q %s -o first.h5", cfg);
+    json_decref(sweep_ok(dir, 1, args));
+    char text[2048];
+    snprintf(text, sizeof text, tiny_grid, 2e-5, "{\"force\": 100, \"seed\": 1}, ");
+    char *grown = write_config(dir, "grown.json", text);
+    snprintf(args, sizeof args, "-q %s", grown);
+    ck_assert_int_eq(sweep(dir, 1, args, NULL, NULL), 0); /* cat.h5: its own output */
+    snprintf(args, sizeof args, "-q %s -o first.h5", grown);
+    ck_assert_int_eq(sweep(dir, 1, args, NULL, NULL), 2);
+    snprintf(args, sizeof args, "-q --force %s -o first.h5", grown);
+    json_t *sum = sweep_ok(dir, 2, args);
+    ck_assert_int_eq(field(sum, "runs"), 7);
+    ck_assert_int_eq(field(sum, "resumed"), 6);
+    ck_assert_int_eq(field(sum, "ran"), 1);
+    json_decref(sum);
+    assert_same_records(dir, "first.h5", "cat.h5");
+    /* the parts deleted, the catalogue alone is enough */
+    char cmd[4096];
+    snprintf(cmd, sizeof cmd, "rm -r %s/cat.h5.parts && cp %s/cat.h5 %s/kept.h5", dir, dir, dir);
+    ck_assert_int_eq(tu_run(cmd, NULL, NULL), 0);
+    snprintf(args, sizeof args, "-q %s", grown);
+    sum = sweep_ok(dir, 1, args);
+    ck_assert_int_eq(field(sum, "ran"), 0);
+    ck_assert_int_eq(field(sum, "resumed"), 7);
+    json_decref(sum);
+    assert_same_records(dir, "kept.h5", "cat.h5");
+    free(grown);
     free(cfg);
     free(dir);
 }
@@ -375,6 +414,7 @@ Suite *sweep_suite(void)
     tcase_add_test(t, kill_and_resume);
     tcase_add_test(t, bad_configs_touch_nothing);
     tcase_add_test(t, diverged_and_failed_runs_are_records);
+    tcase_add_test(t, force_and_adoption_reuse_runs);
     suite_add_tcase(s, t);
     return s;
 }
