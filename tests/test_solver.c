@@ -361,6 +361,62 @@ START_TEST(divergence_is_a_status)
 }
 END_TEST
 
+/* segments (a,b) and (c,d) cross (proper intersection) */
+static int segments_cross(const double *a, const double *b, const double *c, const double *d)
+{
+    double d1 = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+    double d2 = (b[0] - a[0]) * (d[1] - a[1]) - (b[1] - a[1]) * (d[0] - a[0]);
+    double d3 = (d[0] - c[0]) * (a[1] - c[1]) - (d[1] - c[1]) * (a[0] - c[0]);
+    double d4 = (d[0] - c[0]) * (b[1] - c[1]) - (d[1] - c[1]) * (b[0] - c[0]);
+    return d1 * d2 < 0 && d3 * d4 < 0;
+}
+
+START_TEST(folding_never_crosses_itself)
+{
+    /* Fig. 5a's first folding at draft resolution, past first contact
+     * (t ~ 8e-5) into the accordion: every snapshot is free of crossings, and
+     * non-neighbouring stations (more than 4 epsilon apart in arc length)
+     * keep their centrelines at least 1.5 epsilon apart (the regularisation
+     * aims at 2 epsilon; a quarter of that is the stated tolerance). The two
+     * end stations of each end, placed by the end conditions and not by the
+     * contact forces, must stay one filament radius (epsilon) away. */
+    fil_scene sc;
+    fil_scene_defaults(&sc);
+    fil_preset("draft", &sc, NULL);
+    sc.omega = 2500;
+    sc.epsilon = sc.delta;
+    sc.t_end = 2.5e-4;
+    sc.output_every = 5e-6;
+    sc.initial.shape = FIL_SHAPE_SINE;
+    sc.initial.mode = 1;
+    sc.initial.amplitude = 0.05;
+    fil_result r;
+    fil_error err;
+    ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
+    ck_assert_msg(r.status == FIL_RUN_OK, "status %s: %s", fil_status_name(r.status), r.reason);
+    const size_t n = r.M + 1;
+    const int gap = (int)ceil(4 * sc.epsilon * r.M);
+    double closest = INFINITY, closest_end = INFINITY;
+    for (size_t k = 0; k < r.n_snap; k++) {
+        const double *p = r.snap_xy + 2 * n * k;
+        for (size_t i = 0; i + 1 < n; i++)
+            for (size_t j = i + 2; j + 1 < n; j++) {
+                ck_assert_msg(!segments_cross(p + 2 * i, p + 2 * i + 2, p + 2 * j, p + 2 * j + 2),
+                              "segments %zu and %zu cross at t = %g", i, j, r.snap_t[k]);
+                if ((int)(j - i) <= gap) continue;
+                double d = hypot(p[2 * i] - p[2 * j], p[2 * i + 1] - p[2 * j + 1]);
+                if (i < 2 || j + 2 > r.M) closest_end = fmin(closest_end, d);
+                else closest = fmin(closest, d);
+            }
+    }
+    ck_assert_msg(closest >= 1.5 * sc.epsilon, "closest approach %g epsilon", closest / sc.epsilon);
+    ck_assert_msg(closest_end >= sc.epsilon, "ends came within %g epsilon", closest_end / sc.epsilon);
+    ck_assert(closest < 3 * sc.epsilon); /* it did come into contact */
+    ck_assert(r.energy < -2700);          /* and folded */
+    fil_result_free(&r);
+}
+END_TEST
+
 Suite *solver_suite(void)
 {
     Suite *s = suite_create("solver");
@@ -379,6 +435,7 @@ Suite *solver_suite(void)
     tcase_add_test(phys, mirror_symmetric_shape_stays_symmetric);
     tcase_add_test(phys, rigid_motion_commutes_with_dynamics);
     tcase_add_test(phys, divergence_is_a_status);
+    tcase_add_test(phys, folding_never_crosses_itself);
     suite_add_tcase(s, phys);
     return s;
 }
