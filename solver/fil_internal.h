@@ -66,8 +66,8 @@ double fil_kernel_C(double s, double delta);
 void fil_kernel_apply(const fil_kernel *k, const double *x, const double *y, const double *xs,
                       const double *ys, const double *xss, const double *yss, double *Kx,
                       double *Ky);
-/* The same by the plain O(M^2) loop, the benchmark's oracle: agreement with
- * fil_kernel_apply to about 1e-15 relative (docs/performance.md). */
+/* The same by the plain O(M^2) loop, the benchmark's oracle: fil_kernel_apply
+ * agrees with it within 1e-12 of max |K| (measured: docs/performance.md). */
 void fil_kernel_apply_direct(const fil_kernel *k, const double *x, const double *y,
                              const double *xs, const double *ys, const double *xss,
                              const double *yss, double *Kx, double *Ky);
