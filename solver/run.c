@@ -10,6 +10,10 @@
 /* A run is declared diverged when the stretch |1 - |x_s|| passes this: the
  * penalty keeps it near 1e-4 in healthy runs, so 0.2 means the scheme lost it. */
 #define DIVERGED_STRETCH 0.2
+/* The time over which equilibrium is judged: long enough to average out the
+ * chatter of zipped contacts (about 1e-4 in length per step), short beside
+ * a folding (about 1e-4 in time at Omega = 2500). */
+#define EQUILIBRIUM_WINDOW 1e-5
 /* Trace points per run when output.every does not ask for more. */
 #define TRACE_POINTS 1000
 
@@ -141,15 +145,39 @@ static int finite_state(const fil_sim *sim)
     return acc == 0.0; /* NaN or Inf anywhere makes acc NaN */
 }
 
-/* max_i |x^{n} - x^{n-1}| / dt: the speed of the fastest station. */
-static double max_speed(const fil_sim *sim, double dt)
+/* The shape's rate of change between two trace points, blind to rigid
+ * motion: the RMS distance between the stations of (px, py) and of the
+ * current state after the best rigid superposition (2D Procrustes), over the
+ * time between them. Per-step velocities are no measure of rest: zipped
+ * contacts chatter from step to step, and the regularisation, which has no
+ * action-reaction pairing, lets a folded filament drift and turn slowly. */
+static double shape_rate(const fil_sim *sim, const double *px, const double *py, double dt)
 {
-    double v = 0.0;
-    for (size_t i = 0; i <= sim->M; i++) {
-        double s = hypot(sim->x[i] - sim->xo[i], sim->y[i] - sim->yo[i]);
-        if (s > v) v = s;
+    const size_t n = sim->M + 1;
+    double ax = 0, ay = 0, bx = 0, by = 0;
+    for (size_t i = 0; i < n; i++) {
+        ax += px[i];
+        ay += py[i];
+        bx += sim->x[i];
+        by += sim->y[i];
     }
-    return v / dt;
+    ax /= n;
+    ay /= n;
+    bx /= n;
+    by /= n;
+    double dot = 0, cross = 0;
+    for (size_t i = 0; i < n; i++) {
+        double u = px[i] - ax, v = py[i] - ay, p = sim->x[i] - bx, q = sim->y[i] - by;
+        dot += u * p + v * q;
+        cross += u * q - v * p;
+    }
+    double th = atan2(cross, dot), c = cos(th), s = sin(th), acc = 0;
+    for (size_t i = 0; i < n; i++) {
+        double u = px[i] - ax, v = py[i] - ay;
+        double ex = c * u - s * v - (sim->x[i] - bx), ey = s * u + c * v - (sim->y[i] - by);
+        acc += ex * ex + ey * ey;
+    }
+    return sqrt(acc / n) / dt;
 }
 
 int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *ctx,
@@ -166,6 +194,7 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     free(x0);
     if (rc) return rc;
     r->M = M;
+    double *rest_x = NULL; /* the shape at the start of the equilibrium window */
 
     /* Output is scheduled in time, since the step adapts near contact. */
     const double dt_base = sc->dt, dt_min = 1e-6 * sc->dt;
@@ -180,6 +209,12 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     r->energy_initial = r->energy;
     r->status = FIL_RUN_OK;
 
+    /* equilibrium is judged over windows of EQUILIBRIUM_WINDOW in time */
+    rest_x = malloc(2 * n * sizeof(double));
+    if (!rest_x) goto nomem;
+    double *rest_y = rest_x + n, rest_t = 0.0;
+    memcpy(rest_x, sim.x, n * sizeof(double));
+    memcpy(rest_y, sim.y, n * sizeof(double));
     double h = dt_base;
     while (sim.t < sc->t_end - t_tol) {
         h = next_step(&sim, h, dt_base);
@@ -212,11 +247,18 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
         if (sim.t >= next_trace - t_tol || last) {
             while (next_trace <= sim.t + t_tol) next_trace += trace_dt;
             if (add_trace(r, &sim, stretch, h)) goto nomem;
-            if (sc->equilibrium_tol > 0 && sim.step > 2 && max_speed(&sim, h) < sc->equilibrium_tol) {
-                r->status = FIL_RUN_EQUILIBRIUM;
-                snprintf(r->reason, sizeof r->reason,
-                         "max |x_t| below %g at t = %.6g", sc->equilibrium_tol, sim.t);
-                break;
+            if (sc->equilibrium_tol > 0 && sim.t - rest_t >= EQUILIBRIUM_WINDOW - t_tol) {
+                double rate = shape_rate(&sim, rest_x, rest_y, sim.t - rest_t);
+                if (rate < sc->equilibrium_tol) {
+                    r->status = FIL_RUN_EQUILIBRIUM;
+                    snprintf(r->reason, sizeof r->reason,
+                             "shape rate %.3g below %g at t = %.6g", rate, sc->equilibrium_tol,
+                             sim.t);
+                    break;
+                }
+                memcpy(rest_x, sim.x, n * sizeof(double));
+                memcpy(rest_y, sim.y, n * sizeof(double));
+                rest_t = sim.t;
             }
             if (progress) progress(sim.t, sc->t_end, ctx);
         }
@@ -246,11 +288,13 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     r->steps = sim.step;
     r->wall_s = now_s() - t0;
     fil_sim_free(&sim);
+    free(rest_x);
     return FIL_OK;
 nomem:
     rc = fil_error_set(err, FIL_ENOMEM, "run: out of memory for the output");
 fail:
     fil_sim_free(&sim);
+    free(rest_x);
     fil_result_free(r);
     return rc;
 }
