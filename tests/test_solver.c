@@ -417,6 +417,44 @@ START_TEST(folding_never_crosses_itself)
 }
 END_TEST
 
+START_TEST(folded_accordion_reaches_equilibrium)
+{
+    /* the accordion of Fig. 5a stops changing shape soon after it zips
+     * (the reference saw its energy level off near t = 1.3e-4) */
+    fil_scene sc;
+    fil_scene_defaults(&sc);
+    fil_preset("draft", &sc, NULL);
+    sc.omega = 2500;
+    sc.epsilon = sc.delta;
+    sc.t_end = 1e-3;
+    sc.equilibrium_tol = 10;
+    sc.initial.shape = FIL_SHAPE_SINE;
+    sc.initial.mode = 1;
+    sc.initial.amplitude = 0.05;
+    fil_result r;
+    fil_error err;
+    ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
+    ck_assert_msg(r.status == FIL_RUN_EQUILIBRIUM, "status %s", fil_status_name(r.status));
+    ck_assert_msg(r.t > 1.1e-4 && r.t < 3e-4, "equilibrium at t = %g", r.t);
+    ck_assert(r.energy < -2700);
+    fil_result_free(&r);
+    /* and a stable filament (Omega = 0) relaxes to straight and stops */
+    fil_scene_defaults(&sc);
+    sc.omega = 0;
+    sc.t_end = 1.0;
+    sc.equilibrium_tol = 1e-3;
+    sc.initial.shape = FIL_SHAPE_SINE;
+    sc.initial.mode = 1;
+    sc.initial.amplitude = 0.05;
+    sc.dt = 1e-6;
+    sc.beta = 0.25 / sc.dt;
+    ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
+    ck_assert_int_eq(r.status, FIL_RUN_EQUILIBRIUM);
+    ck_assert(r.t < 0.1);
+    fil_result_free(&r);
+}
+END_TEST
+
 Suite *solver_suite(void)
 {
     Suite *s = suite_create("solver");
@@ -436,6 +474,7 @@ Suite *solver_suite(void)
     tcase_add_test(phys, rigid_motion_commutes_with_dynamics);
     tcase_add_test(phys, divergence_is_a_status);
     tcase_add_test(phys, folding_never_crosses_itself);
+    tcase_add_test(phys, folded_accordion_reaches_equilibrium);
     suite_add_tcase(s, phys);
     return s;
 }
