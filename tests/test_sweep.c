@@ -14,7 +14,7 @@
 #include <time.h>
 #include <unistd.h>
 
-/* Six draft runs of ~0.1-0.5 s: two Omegas, a sine and a hairpin, then a
+/* Six draft runs of at most ~1 s at t_end = 1e-4: two Omegas, a sine and a hairpin, then a
  * pulled one and one with a large step (the %s: more runs before those). */
 static const char tiny_grid[] =
     "{\"base\": {\"omega\": 500, \"resolution\": \"draft\", \"t_end\": %g,\n"
@@ -240,19 +240,30 @@ static void run_and_kill(const char *dir, const char *cfg, double delay)
 START_TEST(kill_and_resume)
 {
     char *dir = tu_tmpdir();
-    char *cfg = tiny_config(dir, 3e-4);
+    char *cfg = tiny_config(dir, 1e-4);
     char args[4096];
     snprintf(args, sizeof args, "-q %s -o whole.h5", cfg);
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
     ck_assert_int_eq(sweep(dir, 2, args, NULL, NULL), 0);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    double whole = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
     srand((unsigned)time(NULL) ^ (unsigned)getpid());
     for (int round = 0; round < 2; round++) {
-        double delay = 0.05 + 2.0 * rand() / RAND_MAX;
+        /* anywhere in the sweep, start-up and the final build included; the
+         * second round resumes the first, so it has less left to do */
+        double delay = 0.05 + (round ? 0.5 : 1.0) * whole * rand() / RAND_MAX;
         run_and_kill(dir, cfg, delay);
         /* whatever the moment, a catalogue that exists is readable */
         char path[4096];
         snprintf(path, sizeof path, "%s/cat.h5", dir);
         if (access(path, F_OK) == 0) cat_close(open_cat(dir, "cat.h5"), NULL);
-        fprintf(stderr, "kill_and_resume: killed after %.3f s\n", delay);
+        char cmd[4096], *parts;
+        snprintf(cmd, sizeof cmd, "ls %s/cat.h5.parts 2>/dev/null | grep -c '[.]h5$'", dir);
+        tu_run(cmd, &parts, NULL);
+        fprintf(stderr, "kill_and_resume: killed after %.3f s, %d of 6 runs finished\n", delay,
+                atoi(parts));
+        free(parts);
     }
     snprintf(args, sizeof args, "-q %s", cfg);
     json_t *sum = sweep_ok(dir, 2, args);
