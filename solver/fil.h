@@ -136,6 +136,8 @@ typedef struct fil_scene {
     double max_wall_s;          /* 0: no limit */
     long max_steps;             /* 0: no limit */
     int contact;                /* near-contact regularisation on (default 1) */
+    int tension_implicit;       /* (S x_s)_s implicit with S extrapolated (1), or explicit as
+                                   in the paper (0); default: the preset's */
     double equilibrium_tol;     /* stop when max |x_t| < tol (0: never); default 0 */
 } fil_scene;
 

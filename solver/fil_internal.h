@@ -83,12 +83,14 @@ typedef struct fil_sim {
     double e[2];                 /* pulling direction: initial end-to-end unit vector */
     fil_force_schedule force;
     int contact;
+    int tension_implicit;        /* the tension force is in the implicit operator */
     /* state: x^n, x^{n-1} and the explicit forces N^n, N^{n-1} */
     double t, dt_prev;
     long step;
     double *x, *y, *xo, *yo;
     double *Nx, *Ny, *Nxo, *Nyo;
     double *T;                   /* tension at x^n */
+    double *So;                  /* S at x^{n-1} (implicit tension: extrapolation) */
     /* workspace, allocated once in `block` (the pointers above rotate in it) */
     double *block;
     double *xs, *ys, *xss, *yss, *xsss, *ysss, *xssss, *yssss;

@@ -151,6 +151,7 @@ int fil_growth_measure(fil_growth *g, fil_error *err)
     sc.M = g->M;
     sc.dt = g->dt;
     sc.beta = 5e6 * g->dt <= 0.05 ? 5e6 : 0.05 / g->dt; /* the paper's penalty */
+    sc.tension_implicit = 0;                             /* and its explicit tension */
     sc.initial.shape = FIL_SHAPE_WAVENUMBER;
     sc.initial.k = g->k;
     sc.initial.amplitude = g->amplitude;

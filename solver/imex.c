@@ -35,16 +35,26 @@ static void boundary_row(fil_sim *sim, size_t row, int m, size_t at, double a0)
     for (size_t k = 0; k < npts; k++) put(sim->ab, row, first + k, w[k] * scale);
 }
 
-static int factorise(fil_sim *sim, double a0, fil_error *err)
+/* a0 I + D^4, minus the tension operator x -> (S x_s)_s - Omega C x_ss =
+ * S_s x_s + (S - Omega C) x_ss when S (extrapolated) is given */
+static int factorise(fil_sim *sim, double a0, const double *S, fil_error *err)
 {
     const size_t M = sim->M, n = M + 1;
-    const double ih4 = 1.0 / pow(sim->h, 4);
+    const double h = sim->h, ih4 = 1.0 / pow(h, 4);
     memset(sim->ab, 0, LDAB * n * sizeof(double));
     for (size_t i = 2; i + 2 <= M; i++) {
+        double lo = 0.0, mid = 0.0, hi = 0.0;
+        if (S) {
+            double Ss = (S[i + 1] - S[i - 1]) / (2.0 * h);
+            double a = (S[i] - sim->omega * sim->kernel.C[i]) / (h * h);
+            lo = -Ss / (2.0 * h) + a;
+            mid = -2.0 * a;
+            hi = Ss / (2.0 * h) + a;
+        }
         put(sim->ab, i, i - 2, ih4);
-        put(sim->ab, i, i - 1, -4.0 * ih4);
-        put(sim->ab, i, i, a0 + 6.0 * ih4);
-        put(sim->ab, i, i + 1, -4.0 * ih4);
+        put(sim->ab, i, i - 1, -4.0 * ih4 - lo);
+        put(sim->ab, i, i, a0 + 6.0 * ih4 - mid);
+        put(sim->ab, i, i + 1, -4.0 * ih4 - hi);
         put(sim->ab, i, i + 2, ih4);
     }
     boundary_row(sim, 0, 2, 0, a0);
@@ -89,8 +99,16 @@ int fil_sim_step(fil_sim *sim, double dt, fil_error *err)
         n1 = 1.0 + w;
         n2 = -w;
     }
-    if (a0 != sim->a0_factored) {
-        int rc = factorise(sim, a0, err);
+    if (sim->tension_implicit) {
+        /* S* = (1+w) S^n - w S^{n-1}: a new operator every step, O(M) */
+        double w = sim->step == 0 ? 0.0 : dt / sim->dt_prev;
+        double *Sx = sim->by; /* free until the right-hand side is built */
+        for (size_t i = 0; i < n; i++) Sx[i] = (1.0 + w) * sim->S[i] - w * sim->So[i];
+        int rc = factorise(sim, a0, Sx, err);
+        if (rc) return rc;
+        sim->a0_factored = NAN;
+    } else if (a0 != sim->a0_factored) {
+        int rc = factorise(sim, a0, NULL, err);
         if (rc) return rc;
     }
     double *bx = sim->bx, *by = sim->by;
@@ -137,6 +155,7 @@ int fil_sim_step(fil_sim *sim, double dt, fil_error *err)
     memcpy(sim->y, by, n * sizeof(double));
     t = sim->Nxo; sim->Nxo = sim->Nx; sim->Nx = t;
     t = sim->Nyo; sim->Nyo = sim->Ny; sim->Ny = t;
+    t = sim->So; sim->So = sim->S; sim->S = t;
     sim->t += dt;
     sim->dt_prev = dt;
     sim->step++;

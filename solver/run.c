@@ -138,6 +138,26 @@ static double next_step(const fil_sim *sim, double h_prev, double dt_base)
     return h;
 }
 
+/* The scene's step, capped at a fifth of the fastest physical time: the
+ * growth time 1/sigma* of the most unstable mode (eq. dispersion at F = 0,
+ * the worst case) and the end-force time 1/F^2 (the boundary layer of width
+ * F^-1/2 at a pulled end turns on the bending time of its width, F^-2). The
+ * tension and the end conditions are explicit in time: a step longer than
+ * these tore the filament (F = 1e4 at dt = 2e-8, Omega = 1e5 at 2e-8). */
+#define PHYSICAL_STEP_FRACTION 0.2
+static double physical_step(const fil_scene *sc)
+{
+    double rate = 0.0, Fmax = 0.0;
+    fil_linear lin;
+    if (sc->omega > 0 && fil_linear_analyse(sc->omega, 0.0, &lin, NULL) == FIL_OK && lin.unstable)
+        rate = lin.sigma_star;
+    for (int i = 0; i < sc->force.n; i++)
+        if (sc->force.force[i] > Fmax) Fmax = sc->force.force[i];
+    if (Fmax * Fmax > rate) rate = Fmax * Fmax;
+    double cap = rate > 0 ? PHYSICAL_STEP_FRACTION / rate : INFINITY;
+    return sc->dt < cap ? sc->dt : cap;
+}
+
 static int finite_state(const fil_sim *sim)
 {
     double acc = 0.0;
@@ -197,7 +217,7 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     double *rest_x = NULL; /* the shape at the start of the equilibrium window */
 
     /* Output is scheduled in time, since the step adapts near contact. */
-    const double dt_base = sc->dt, dt_min = 1e-6 * sc->dt;
+    const double dt_base = physical_step(sc), dt_min = 1e-6 * dt_base;
     const double trace_dt = sc->t_end / TRACE_POINTS;
     const double snap_dt = sc->output_every > 0 ? sc->output_every : 2.0 * sc->t_end;
     const double t_tol = 1e-9 * dt_base;
@@ -208,6 +228,7 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     if (add_snapshot(r, &sim) || add_trace(r, &sim, stretch, dt_base)) goto nomem;
     r->energy_initial = r->energy;
     r->status = FIL_RUN_OK;
+    if (dt_base < sc->dt && add_event(r, 0.0, dt_base, (long)M)) goto nomem;
 
     /* equilibrium is judged over windows of EQUILIBRIUM_WINDOW in time */
     rest_x = malloc(2 * n * sizeof(double));
@@ -231,7 +252,7 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
             dt_logged = h;
         }
         /* a shorter step keeps beta h, the penalty's relaxation per step */
-        sim.beta = sc->beta * dt_base / h;
+        sim.beta = sc->beta * sc->dt / h;
         rc = fil_sim_step(&sim, h, err);
         if (rc) goto fail;
         stretch = fil_sim_stretch(&sim);

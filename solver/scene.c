@@ -39,10 +39,11 @@ static const struct preset {
     const char *name;
     int M;
     double dt, beta;
+    int tension_implicit;
 } presets[] = {
-    {"draft", 100, 5e-8, BETA_DT / 5e-8},
-    {"standard", 200, 2e-8, BETA_DT / 2e-8},
-    {"paper", 600, 1e-8, 5e6},
+    {"draft", 100, 5e-8, BETA_DT / 5e-8, 1},
+    {"standard", 200, 2e-8, BETA_DT / 2e-8, 1},
+    {"paper", 600, 1e-8, 5e6, 0},
 };
 
 int fil_preset(const char *name, fil_scene *sc, fil_error *err)
@@ -53,6 +54,7 @@ int fil_preset(const char *name, fil_scene *sc, fil_error *err)
         sc->M = presets[i].M;
         sc->dt = presets[i].dt;
         sc->beta = presets[i].beta;
+        sc->tension_implicit = presets[i].tension_implicit;
         return FIL_OK;
     }
     return fil_error_set(err, FIL_EINVAL,
@@ -251,7 +253,33 @@ static int parse_resolution(const json_t *v, fil_scene *sc, fil_error *err)
     TRY(get_number(v, "resolution", "dt", 1, 0.0, 1e-3, 1, &sc->dt, err));
     sc->M = (int)M;
     sc->beta = BETA_DT / sc->dt;
+    sc->tension_implicit = 1;
     snprintf(sc->preset, sizeof sc->preset, "custom");
+    return FIL_OK;
+}
+
+/* Refuses grids that cannot hold what the scene will do: the unstable band of
+ * eq. dispersion (k up to k_hi; at least 16 stations per shortest unstable
+ * wavelength, M >= 2.5 k_hi) and, when the filament will fold (Omega above
+ * Omega_c at F = 0) with contact on, the contact radius (h <= epsilon).
+ * Coarser grids tore the filament at first contact (M = 50 at Omega = 2500)
+ * or before it (M = 200 at Omega = 1e5). */
+static int check_resolution(const fil_scene *sc, fil_error *err)
+{
+    fil_linear lin;
+    if (sc->omega <= 0 || fil_linear_analyse(sc->omega, 0.0, &lin, NULL) != FIL_OK || !lin.unstable)
+        return FIL_OK;
+    double need = ceil(2.5 * lin.k_hi);
+    if (sc->M < need)
+        return fil_error_set(err, FIL_EINVAL,
+                             "resolution.M: %d cannot resolve the unstable band of omega = %g "
+                             "(k up to %.4g): M >= %.0f needed",
+                             sc->M, sc->omega, lin.k_hi, need);
+    if (sc->contact && 1.0 / sc->M > sc->epsilon * (1 + 1e-12))
+        return fil_error_set(err, FIL_EINVAL,
+                             "resolution.M: %d is coarser than the contact radius epsilon = %g "
+                             "(h = %g): M >= %.0f needed",
+                             sc->M, sc->epsilon, 1.0 / sc->M, ceil(1.0 / sc->epsilon));
     return FIL_OK;
 }
 
@@ -263,7 +291,7 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
     static const char *const keys[] = {"omega",  "force",  "delta",      "epsilon", "p",
                                        "beta",   "kernel_domain", "initial", "resolution",
                                        "t_end",  "output", "seed",       "limits",  "contact",
-                                       "equilibrium", "comment", NULL};
+                                       "equilibrium", "tension", "comment", NULL};
     TRY(check_keys(root, "", keys, err));
     TRY(get_number(root, "", "omega", 1, 0.0, 1e6, 0, &sc->omega, err));
     json_t *f = json_object_get(root, "force");
@@ -284,6 +312,13 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
     json_t *res = json_object_get(root, "resolution");
     if (res) TRY(parse_resolution(res, sc, err));
     TRY(get_number(root, "", "beta", 0, 0.0, 1e12, 0, &sc->beta, err));
+    json_t *ten = json_object_get(root, "tension");
+    if (ten) {
+        const char *s = json_is_string(ten) ? json_string_value(ten) : "";
+        if (!strcmp(s, "implicit")) sc->tension_implicit = 1;
+        else if (!strcmp(s, "explicit")) sc->tension_implicit = 0;
+        else return fil_error_set(err, FIL_EINVAL, "tension: must be \"implicit\" or \"explicit\"");
+    }
     TRY(get_number(root, "", "t_end", 1, 0.0, 1e3, 1, &sc->t_end, err));
     json_t *out, *lim, *eq;
     TRY(get_object(root, "output", &out, err));
@@ -312,6 +347,7 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
         TRY(get_number(eq, "equilibrium", "tol", 0, 0.0, 1e6, 0, &sc->equilibrium_tol, err));
     }
     if (sc->epsilon < 0.0) sc->epsilon = sc->delta;
+    TRY(check_resolution(sc, err));
     if (sc->beta * sc->dt > 0.5)
         return fil_error_set(err, FIL_EINVAL,
                              "beta: %g with dt %g exceeds the explicit penalty's limit beta dt <= 0.5",

@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { N_ARRAYS = 30 };
+enum { N_ARRAYS = 31 };
 
 int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const double *y0,
                  size_t M, fil_error *err)
@@ -25,6 +25,7 @@ int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const d
     sim->beta = scene->beta;
     sim->force = scene->force;
     sim->contact = scene->contact;
+    sim->tension_implicit = scene->tension_implicit;
     sim->min_gap = INFINITY;
     const size_t n = M + 1;
     double *block = calloc(N_ARRAYS * n, sizeof(double));
@@ -49,7 +50,7 @@ int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const d
                          &sim->ys,   &sim->xss,   &sim->yss,   &sim->xsss, &sim->ysss,
                          &sim->xssss, &sim->yssss, &sim->Kx,   &sim->Ky,   &sim->Kxs,
                          &sim->Kys,  &sim->S,     &sim->rhs,   &sim->diag, &sim->bx,
-                         &sim->by,   &sim->tri};
+                         &sim->by,   &sim->So,    &sim->tri};
     size_t na = sizeof arrays / sizeof arrays[0];
     for (size_t a = 0; a < na; a++) *arrays[a] = block + a * n;
     /* tri needs 3 arrays (sub, main, super diagonals): it is last, with room */
@@ -68,6 +69,7 @@ int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const d
     sim->e[0] = len > 0 ? ex / len : 1.0;
     sim->e[1] = len > 0 ? ey / len : 0.0;
     fil_sim_forces(sim, sim->x, sim->y, 0.0, sim->Nx, sim->Ny);
+    memcpy(sim->So, sim->S, n * sizeof(double));
     return FIL_OK;
 }
 
@@ -146,7 +148,8 @@ static void near_contact(fil_sim *sim, const double *x, const double *y, double 
     }
 }
 
-/* S from sim->rhs and sim->diag, then N = (S x_s)_s - Omega C x_ss + Omega K. */
+/* S from sim->rhs and sim->diag, then N = (S x_s)_s - Omega C x_ss + Omega K;
+ * sim->rhs is left holding S_s. */
 static void tension_forces(fil_sim *sim, double S0, double SM, double *Nx, double *Ny)
 {
     const size_t n = sim->M + 1;
@@ -205,7 +208,15 @@ void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, do
     double T0 = F * (sim->e[0] * sim->xs[0] + sim->e[1] * sim->ys[0]);
     double T1 = F * (sim->e[0] * sim->xs[M] + sim->e[1] * sim->ys[M]);
     tension_forces(sim, T0 + omega * C[0], T1 + omega * C[M], Nx, Ny);
+    /* the contact rule sees the whole non-bending force ... */
     if (sim->contact) near_contact(sim, x, y, Nx, Ny);
+    if (!sim->tension_implicit) return;
+    /* ... but an implicit tension force is the time step's, not N's */
+    const double *Ss = sim->rhs;
+    for (size_t i = 0; i < n; i++) {
+        Nx[i] -= Ss[i] * sim->xs[i] + sim->T[i] * sim->xss[i];
+        Ny[i] -= Ss[i] * sim->ys[i] + sim->T[i] * sim->yss[i];
+    }
 }
 
 double fil_sim_stretch(fil_sim *sim)

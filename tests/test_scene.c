@@ -12,7 +12,7 @@
 
 static const char good[] =
     "{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05},"
-    " \"resolution\": {\"M\": 64, \"dt\": 2e-8}, \"t_end\": 2e-6, \"output\": {\"every\": 1e-6}}";
+    " \"resolution\": {\"M\": 100, \"dt\": 2e-8}, \"t_end\": 2e-6, \"output\": {\"every\": 1e-6}}";
 
 static int run_scene(const char *dir, const char *text, char **out, char **err)
 {
@@ -41,6 +41,9 @@ START_TEST(bad_scenes_name_the_field)
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"output\": {\"every\": true}}", "output.every: true is not a number"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"file\", \"path\": \"/nonexistent/x.csv\"}, \"t_end\": 1}", "/nonexistent/x.csv"},
         {"{\"omega\": 1,", "scene.json:"},
+        {"{\"omega\": 1e5, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"resolution\": \"standard\"}", "resolution.M: 200 cannot resolve"},
+        {"{\"omega\": 2500, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"epsilon\": 0.005, \"resolution\": \"draft\"}", "coarser than the contact radius"},
+        {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"tension\": \"lazy\"}", "tension: must be"},
     };
     char *dir = tu_tmpdir();
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
@@ -89,7 +92,7 @@ START_TEST(run_writes_h5md_and_never_overwrites)
     ck_assert_int_eq(H5Sget_simple_extent_ndims(sp), 3);
     H5Sget_simple_extent_dims(sp, dims, NULL);
     ck_assert_int_eq(dims[0], 3); /* t = 0, 1e-6 and the final 2e-6 */
-    ck_assert_int_eq(dims[1], 65);
+    ck_assert_int_eq(dims[1], 101);
     ck_assert_int_eq(dims[2], 2);
     H5Sclose(sp);
     H5Dclose(ds);
@@ -123,7 +126,7 @@ START_TEST(file_shape_reads_a_run_file)
     free(err);
     snprintf(text, sizeof text,
              "{\"omega\": 2500, \"initial\": {\"shape\": \"file\", \"path\": \"%s/run.h5\"},"
-             " \"resolution\": {\"M\": 64, \"dt\": 2e-8}, \"t_end\": 2e-7}", dir);
+             " \"resolution\": {\"M\": 100, \"dt\": 2e-8}, \"t_end\": 2e-7}", dir);
     char scene[4200], cmd[9000];
     snprintf(scene, sizeof scene, "%s/next.json", dir);
     tu_write(scene, text);
