@@ -128,6 +128,11 @@ int cat_archetype(enum cat_class c, size_t n, double **x, double **y, cat_error 
  * when `time` is not NULL, its time (NAN when absent). x, y malloc'ed. */
 int cat_read_positions(const char *path, double **x, double **y, size_t *n, double *time,
                        cat_error *err);
+/* The same for snapshot `snapshot` of a run file (negative: from the end, -1
+ * the last); *count, when not NULL, gets the number of snapshots (1 for CSV,
+ * whose one shape any index names). */
+int cat_read_snapshot(const char *path, long snapshot, double **x, double **y, size_t *n,
+                      double *time, size_t *count, cat_error *err);
 
 /* ------------------------------------------- the table of runs (table.c) */
 

@@ -10,6 +10,7 @@
 
 static const char classify_usage[] =
     "usage: catalogue classify FILE [--epsilon E] [--contact D] [--curvature]\n"
+    "                          [--snapshot K | --all]\n"
     "\n"
     "Classifies one filament shape (docs/shapes.md). FILE is a CSV of x,y per\n"
     "station in arc-length order (an optional header line; blank lines and\n"
@@ -19,6 +20,9 @@ static const char classify_usage[] =
     "  --epsilon E    filament radius; the thresholds scale with it (default 0.01)\n"
     "  --contact D    contact distance (default 3 epsilon)\n"
     "  --curvature    include the curvature at every station\n"
+    "  --snapshot K   classify snapshot K of a run file instead of the last\n"
+    "                 (0 the first, negative counts from the end)\n"
+    "  --all          every snapshot of a run file, one JSON object per line\n"
     "  -h, --help     this text\n"
     "\n"
     "Prints one JSON object: class, loops, folds, contacts, the descriptors\n"
@@ -54,10 +58,13 @@ int cli_classify(int argc, char **argv)
     static const struct option opts[] = {{"epsilon", required_argument, 0, 'e'},
                                          {"contact", required_argument, 0, 'c'},
                                          {"curvature", no_argument, 0, 'k'},
+                                         {"snapshot", required_argument, 0, 's'},
+                                         {"all", no_argument, 0, 'a'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     double epsilon = 0.01, contact = NAN;
-    int with_curvature = 0, c;
+    int with_curvature = 0, all = 0, c;
+    double snapshot = -1;
     opterr = 0;
     optind = 1;
     while ((c = getopt_long(argc, argv, ":h", opts, NULL)) != -1) {
@@ -69,6 +76,10 @@ int cli_classify(int argc, char **argv)
             if (cli_number("classify", "--contact", optarg, 1e-6, 1, &contact)) return 2;
             break;
         case 'k': with_curvature = 1; break;
+        case 's':
+            if (cli_number("classify", "--snapshot", optarg, -1e9, 1e9, &snapshot)) return 2;
+            break;
+        case 'a': all = 1; break;
         case 'h': fputs(classify_usage, stdout); return 0;
         default: return cli_bad_option("classify", c, argv);
         }
@@ -83,19 +94,24 @@ int cli_classify(int argc, char **argv)
         o.min_band *= scale;
         o.eye_max *= scale;
     }
-    double *x, *y, time;
-    size_t n;
-    cat_error err = {0};
-    int rc = cat_read_positions(argv[optind], &x, &y, &n, &time, &err);
-    if (rc) return cli_fail("classify", cli_exit_code(rc), "%s", err.msg);
-    cat_shape s;
-    rc = cat_classify(x, y, n, &o, &s, &err);
-    free(x);
-    free(y);
-    if (rc) return cli_fail("classify", cli_exit_code(rc), "%s: %s", argv[optind], err.msg);
-    rc = cli_print_json(shape_json(&s, with_curvature, time));
-    cat_shape_free(&s);
-    return rc;
+    const char *path = argv[optind];
+    size_t count = 1;
+    for (long k = all ? 0 : (long)snapshot; all ? k < (long)count : k == (long)snapshot; k++) {
+        double *x, *y, time;
+        size_t n;
+        cat_error err = {0};
+        int rc = cat_read_snapshot(path, k, &x, &y, &n, &time, &count, &err);
+        if (rc) return cli_fail("classify", cli_exit_code(rc), "%s", err.msg);
+        cat_shape s;
+        rc = cat_classify(x, y, n, &o, &s, &err);
+        free(x);
+        free(y);
+        if (rc) return cli_fail("classify", cli_exit_code(rc), "%s: %s", path, err.msg);
+        rc = cli_print_json(shape_json(&s, with_curvature, time));
+        cat_shape_free(&s);
+        if (rc) return rc;
+    }
+    return 0;
 }
 
 static const char archetype_usage[] =

@@ -73,7 +73,8 @@ static int read_csv(const char *path, points *p, cat_error *err)
     return rc;
 }
 
-static int read_h5md(const char *path, points *p, double *time, cat_error *err)
+static int read_h5md(const char *path, long snapshot, points *p, double *time, size_t *count,
+                     cat_error *err)
 {
     int rc = CAT_OK;
     hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT), set = -1, space = -1, mem = -1;
@@ -89,17 +90,24 @@ static int read_h5md(const char *path, points *p, double *time, cat_error *err)
                            H5MD_POSITION);
         goto done;
     }
+    if (count) *count = (size_t)dims[0];
+    long nsnap = (long)dims[0], k = snapshot < 0 ? nsnap + snapshot : snapshot;
+    if (k < 0 || k >= nsnap) {
+        rc = cat_error_set(err, CAT_EINVAL, "--snapshot: %ld is outside the %ld snapshots of %s",
+                           snapshot, nsnap, path);
+        goto done;
+    }
     size_t n = (size_t)dims[1];
     double *xy = malloc(2 * n * sizeof *xy + 1);
     if (!xy) {
         rc = cat_error_set(err, CAT_ENOMEM, "%s: out of memory", path);
         goto done;
     }
-    hsize_t start[3] = {dims[0] - 1, 0, 0}, count[3] = {1, dims[1], 2};
-    mem = H5Screate_simple(3, count, NULL);
-    if (H5Sselect_hyperslab(space, H5S_SELECT_SET, start, NULL, count, NULL) < 0 ||
+    hsize_t start[3] = {(hsize_t)k, 0, 0}, block[3] = {1, dims[1], 2};
+    mem = H5Screate_simple(3, block, NULL);
+    if (H5Sselect_hyperslab(space, H5S_SELECT_SET, start, NULL, block, NULL) < 0 ||
         H5Dread(set, H5T_NATIVE_DOUBLE, mem, space, H5P_DEFAULT, xy) < 0)
-        rc = cat_error_set(err, CAT_EINVAL, "%s: cannot read the last snapshot of %s", path,
+        rc = cat_error_set(err, CAT_EINVAL, "%s: cannot read snapshot %ld of %s", path, k,
                            H5MD_POSITION);
     for (size_t i = 0; !rc && i < n; i++)
         if (push(p, xy[2 * i], xy[2 * i + 1])) rc = cat_error_set(err, CAT_ENOMEM, "out of memory");
@@ -112,7 +120,7 @@ static int read_h5md(const char *path, points *p, double *time, cat_error *err)
         hsize_t nt;
         if (tsp >= 0 && H5Sget_simple_extent_ndims(tsp) == 1 &&
             H5Sget_simple_extent_dims(tsp, &nt, NULL) == 1 && nt == dims[0]) {
-            hsize_t last = nt - 1, one = 1;
+            hsize_t last = (hsize_t)k, one = 1;
             hid_t m1 = H5Screate_simple(1, &one, NULL);
             H5Sselect_hyperslab(tsp, H5S_SELECT_SET, &last, NULL, &one, NULL);
             if (H5Dread(ts, H5T_NATIVE_DOUBLE, m1, tsp, H5P_DEFAULT, time) < 0) *time = NAN;
@@ -132,6 +140,12 @@ done:
 int cat_read_positions(const char *path, double **x, double **y, size_t *n, double *time,
                        cat_error *err)
 {
+    return cat_read_snapshot(path, -1, x, y, n, time, NULL, err);
+}
+
+int cat_read_snapshot(const char *path, long snapshot, double **x, double **y, size_t *n,
+                      double *time, size_t *count, cat_error *err)
+{
     points p = {0};
     /* Errors come back as cat_error; HDF5 must not print its own stack. */
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
@@ -139,7 +153,9 @@ int cat_read_positions(const char *path, double **x, double **y, size_t *n, doub
     if (!probe) return cat_error_set(err, CAT_EINVAL, "%s: cannot open (%s)", path, strerror(errno));
     fclose(probe);
     if (time) *time = NAN;
-    int rc = H5Fis_hdf5(path) > 0 ? read_h5md(path, &p, time, err) : read_csv(path, &p, err);
+    if (count) *count = 1;
+    int rc = H5Fis_hdf5(path) > 0 ? read_h5md(path, snapshot, &p, time, count, err)
+                                  : read_csv(path, &p, err);
     if (!rc && p.n < 3)
         rc = cat_error_set(err, CAT_EINVAL, "%s: %zu stations, at least 3 needed", path, p.n);
     if (rc) {

@@ -5,6 +5,7 @@
 
 #include <check.h>
 #include <hdf5.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -141,6 +142,45 @@ START_TEST(file_shape_reads_a_run_file)
 }
 END_TEST
 
+START_TEST(classify_every_snapshot_of_a_run)
+{
+    char *dir = tu_tmpdir(), *out, *err, cmd[8192];
+    ck_assert_int_eq(run_scene(dir, good, &out, &err), 0);
+    free(out);
+    free(err);
+    snprintf(cmd, sizeof cmd, "%s classify %s/run.h5 --all", tu_bin("catalogue"), dir);
+    ck_assert_int_eq(tu_run(cmd, &out, &err), 0);
+    double last = -1;
+    int lines = 0;
+    for (char *line = strtok(out, "\n"); line; line = strtok(NULL, "\n")) {
+        json_t *o = tu_json(line);
+        double t = json_real_value(json_object_get(o, "time"));
+        ck_assert(t > last);
+        ck_assert_ptr_nonnull(json_string_value(json_object_get(o, "class")));
+        last = t;
+        lines++;
+        json_decref(o);
+    }
+    ck_assert_int_eq(lines, 3);
+    ck_assert(fabs(last - 2e-6) < 1e-12);
+    free(out);
+    free(err);
+    snprintf(cmd, sizeof cmd, "%s classify %s/run.h5 --snapshot 0", tu_bin("catalogue"), dir);
+    ck_assert_int_eq(tu_run(cmd, &out, &err), 0);
+    json_t *first = tu_json(out);
+    ck_assert(json_real_value(json_object_get(first, "time")) == 0.0);
+    json_decref(first);
+    free(out);
+    free(err);
+    snprintf(cmd, sizeof cmd, "%s classify %s/run.h5 --snapshot 3", tu_bin("catalogue"), dir);
+    ck_assert_int_eq(tu_run(cmd, &out, &err), 2);
+    ck_assert(strstr(err, "--snapshot: 3") != NULL);
+    free(out);
+    free(err);
+    free(dir);
+}
+END_TEST
+
 START_TEST(cli_bad_options_exit_2)
 {
     static const struct { const char *args, *needle; } cases[] = {
@@ -176,6 +216,7 @@ Suite *scene_suite(void)
     tcase_add_test(tc, run_writes_h5md_and_never_overwrites);
     tcase_add_test(tc, file_shape_reads_a_run_file);
     tcase_add_test(tc, cli_bad_options_exit_2);
+    tcase_add_test(tc, classify_every_snapshot_of_a_run);
     suite_add_tcase(s, tc);
     return s;
 }
