@@ -1,0 +1,55 @@
+# Sourced by tools/figures and the helpers in tools/figures.d, after they set
+# ROOT (the checkout): the paths, the number of parallel jobs and small shared
+# functions. POSIX sh. The environment may set
+#   BIN          where the commands are (default: bin of the checkout)
+#   FIGURES      output folder (default: figures of the checkout)
+#   FIG_JOBS     parallel jobs for xargs -P (default 2)
+
+BIN=${BIN:-$ROOT/bin}
+FIGURES=${FIGURES:-$ROOT/figures}
+FIG_JOBS=${FIG_JOBS:-2}
+FIGD=$ROOT/tools/figures.d
+export BIN FIGURES FIG_JOBS
+
+log() { echo "figures: $*" >&2; }
+
+# pi_multiples N: the wavenumbers n pi, n = 1..N, one per line
+pi_multiples() {
+    awk -v n="$1" 'BEGIN { for (i = 1; i <= n; i++) printf "%.17g\n", i * atan2(0, -1) }'
+}
+
+# grid A B STEP: A, A+STEP, ... <= B (to rounding), one per line
+grid() {
+    awk -v a="$1" -v b="$2" -v h="$3" 'BEGIN { for (i = 0; a + i * h <= b + 1e-9 * h; i++) printf "%.10g\n", a + i * h }'
+}
+
+# sorted CMD ARGS...: runs CMD ARGS LINE for each line of stdin (the words of
+# the line as separate arguments), FIG_JOBS at a time, and prints the output
+# sorted numerically; exits if any job failed. Keep it last in a pipeline, so
+# that set -e sees its status.
+sorted() {
+    _out=$(mktemp)
+    if ! xargs -P "$FIG_JOBS" -L 1 "$@" > "$_out"; then
+        rm -f "$_out"
+        log "a job of $1 failed"
+        exit 1
+    fi
+    sort -g "$_out"
+    rm -f "$_out"
+}
+
+# around PRE [POST]: each line of stdin as "PRE line POST" (argument lines for
+# sorted; no trailing blank, which xargs -L would read as a continued line)
+around() {
+    awk -v pre="$1" -v post="${2:-}" '{ print pre " " $0 (post == "" ? "" : " " post) }'
+}
+
+# linear OMEGA FORCE FILTER [K...]: `filament linear` (with --k K for each K),
+# its JSON through jq -r FILTER; exits if the command fails
+linear() {
+    _w=$1 _f=$2 _filter=$3
+    shift 3
+    for _k in "$@"; do set -- "$@" --k "$_k"; shift; done
+    _json=$("$BIN/filament" linear --omega "$_w" --force "$_f" "$@")
+    printf '%s\n' "$_json" | jq -r "$_filter"
+}
