@@ -2,15 +2,18 @@
  *
  * Rank 0 is the master and a worker at once. It keeps the queue of unfinished
  * runs, largest expected cost first (the long runs start early, so the sweep
- * does not end on one long run), hands out one run index per request, and
- * writes the records the other ranks send back. Between its own runs, and
- * during them from fil_run's progress callback (called ~1000 times a run),
- * it polls for messages: a worker waits at most a few milliseconds for its
- * next run, so N ranks keep N cores busy.
+ * does not end on one long run), hands out run indices, and writes the records
+ * the other ranks send back. Between its own runs, and during them from
+ * fil_run's progress callback (1000 times a run), it polls for messages.
+ * While more runs are queued than there are ranks, each worker holds one run
+ * ahead: it starts the next the moment it sends a record, whatever the delay
+ * until rank 0 polls again (a run with many short near-contact steps can poll
+ * rarely). So N ranks keep N cores busy.
  *
- * Messages: worker -> 0: REQUEST (empty, the first time) or RESULT (a
- * record's byte image, which also asks for the next run); 0 -> worker: WORK
- * (a run index, or -1: stop). */
+ * Messages: worker -> 0: REQUEST (empty, once) and RESULT (the run index, then
+ * the record's byte image); 0 -> worker: WORK (a run index, or -1: no more).
+ * Rank 0 answers a REQUEST with one or two WORKs and a RESULT with one WORK,
+ * or nothing while the worker still holds a run. */
 #include "sweep.h"
 
 #include <limits.h>
@@ -60,12 +63,19 @@ int swp_mpi_share(int *code, char **text, swp_error *err)
 
 /* --------------------------------------------------------------- master */
 
+#define AHEAD 2 /* runs a worker holds: the one it runs and the next */
+
+struct rank_state {
+    long long held[AHEAD]; /* handed out, no record yet; -1: free slot */
+    int stopped;           /* told -1 */
+};
+
 struct master {
     const swp_config *cfg;
     swp_store *st;
     const swp_farm_opts *opts;
     size_t *order, norder, next;   /* the queue: order[next..norder) */
-    long long *assigned;           /* per rank: the run it has, or -1 */
+    struct rank_state *ranks;
     int size, active;              /* ranks > 0 not yet told to stop */
     int local;                     /* 1 while rank 0 runs one itself */
     int fatal;                     /* set: hand out nothing more */
@@ -82,10 +92,17 @@ static void fail(struct master *m, const swp_error *e)
     m->fatal = 1;
 }
 
+static int holding(const struct rank_state *r)
+{
+    int n = 0;
+    for (int k = 0; k < AHEAD; k++) n += r->held[k] >= 0;
+    return n;
+}
+
 static void refresh_running(struct master *m)
 {
     size_t busy = (size_t)m->local;
-    for (int r = 1; r < m->size; r++) busy += m->assigned[r] >= 0;
+    for (int r = 1; r < m->size; r++) busy += holding(&m->ranks[r]) > 0;
     m->prog.running = busy;
 }
 
@@ -114,16 +131,33 @@ static void finished(struct master *m, size_t i, int rank, const swp_record *rec
     if (m->opts->report) m->opts->report(p, m->opts->ctx);
 }
 
-static void hand_out(struct master *m, int rank)
+static void send_work(struct master *m, int rank, long long i)
 {
-    long long next = -1;
-    if (!m->fatal && m->next < m->norder) next = (long long)m->order[m->next++];
-    m->assigned[rank] = next;
-    if (next < 0) m->active--;
-    if (MPI_Send(&next, 1, MPI_LONG_LONG, rank, TAG_WORK, MPI_COMM_WORLD) != MPI_SUCCESS) {
+    if (MPI_Send(&i, 1, MPI_LONG_LONG, rank, TAG_WORK, MPI_COMM_WORLD) != MPI_SUCCESS) {
         swp_error e;
         swp_error_set(&e, SWP_EFAIL, "MPI_Send to rank %d failed", rank);
         fail(m, &e);
+    }
+}
+
+/* Tops `rank` up: to one run, or to AHEAD while the queue holds more runs
+ * than there are ranks (near the end a held run would wait while another
+ * rank idles). A rank with nothing left to run and nothing held is stopped. */
+static void hand_out(struct master *m, int rank)
+{
+    struct rank_state *r = &m->ranks[rank];
+    if (r->stopped) return;
+    for (int k = 0; k < AHEAD && !m->fatal && m->next < m->norder; k++) {
+        int n = holding(r);
+        if (n >= AHEAD || (n >= 1 && m->norder - m->next <= (size_t)m->size)) break;
+        if (r->held[k] >= 0) continue;
+        r->held[k] = (long long)m->order[m->next++];
+        send_work(m, rank, r->held[k]);
+    }
+    if (holding(r) == 0) {
+        r->stopped = 1;
+        m->active--;
+        send_work(m, rank, -1);
     }
 }
 
@@ -140,15 +174,20 @@ static void receive_result(struct master *m, const MPI_Status *s)
         return;
     }
     MPI_Recv(buf, len, MPI_BYTE, rank, TAG_RESULT, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    long long i = -1;
+    if ((size_t)len >= sizeof i) memcpy(&i, buf, sizeof i);
+    struct rank_state *r = &m->ranks[rank];
+    int slot = -1;
+    for (int k = 0; k < AHEAD; k++)
+        if (i >= 0 && r->held[k] == i) slot = k;
     swp_record rec;
-    long long i = m->assigned[rank];
-    if (i < 0) {
-        swp_error_set(&e, SWP_EFAIL, "rank %d sent a record it was not asked for", rank);
+    if (slot < 0) {
+        swp_error_set(&e, SWP_EFAIL, "rank %d sent a record of run %lld it does not hold", rank, i);
         fail(m, &e);
-    } else if (swp_record_unpack(buf, (size_t)len, &rec, &e)) {
+    } else if (swp_record_unpack(buf + sizeof i, (size_t)len - sizeof i, &rec, &e)) {
         fail(m, &e);
     } else {
-        m->assigned[rank] = -1;
+        r->held[slot] = -1;
         finished(m, (size_t)i, rank, &rec);
         swp_record_free(&rec);
     }
@@ -264,10 +303,13 @@ static int master(const swp_config *cfg, swp_store *st, const swp_farm_opts *opt
     m.t0 = m.last_build = MPI_Wtime();
     m.prog.total = cfg->n;
     m.prog.finished = m.prog.resumed = swp_store_count(st);
-    m.assigned = malloc((size_t)size * sizeof *m.assigned);
+    m.ranks = malloc((size_t)size * sizeof *m.ranks);
     /* without it no worker can be told to stop: nothing orderly is left */
-    if (!m.assigned) MPI_Abort(MPI_COMM_WORLD, SWP_ENOMEM);
-    for (int r = 0; r < size; r++) m.assigned[r] = -1;
+    if (!m.ranks) MPI_Abort(MPI_COMM_WORLD, SWP_ENOMEM);
+    for (int r = 0; r < size; r++) {
+        m.ranks[r].stopped = 0;
+        for (int k = 0; k < AHEAD; k++) m.ranks[r].held[k] = -1;
+    }
     int rc = make_queue(&m, err);
     /* without a queue the workers still need their stop */
     if (rc) m.fatal = 1;
@@ -278,7 +320,7 @@ static int master(const swp_config *cfg, swp_store *st, const swp_farm_opts *opt
         else break;
     }
     free(m.order);
-    free(m.assigned);
+    free(m.ranks);
     if (!rc && m.fatal) {
         *err = m.ferr;
         rc = m.ferr.code ? m.ferr.code : SWP_EFAIL;
@@ -288,21 +330,39 @@ static int master(const swp_config *cfg, swp_store *st, const swp_farm_opts *opt
 
 /* --------------------------------------------------------------- worker */
 
-static int worker(const swp_config *cfg)
+/* Takes the WORKs that have arrived, waiting for one only when it holds
+ * nothing; returns 0 when told to stop with nothing held. */
+static int collect(long long *held, int *nheld, int *stop)
 {
-    MPI_Send(NULL, 0, MPI_BYTE, 0, TAG_REQUEST, MPI_COMM_WORLD);
     for (;;) {
+        int flag = 0;
+        if (*nheld == 0 && !*stop) flag = 1;
+        else if (*stop || MPI_Iprobe(0, TAG_WORK, MPI_COMM_WORLD, &flag, MPI_STATUS_IGNORE) != MPI_SUCCESS)
+            flag = 0;
+        if (!flag) return *nheld > 0;
         long long i;
         if (MPI_Recv(&i, 1, MPI_LONG_LONG, 0, TAG_WORK, MPI_COMM_WORLD, MPI_STATUS_IGNORE) !=
             MPI_SUCCESS)
-            return SWP_EFAIL;
-        if (i < 0 || (size_t)i >= cfg->n) return SWP_OK;
+            return -1;
+        if (i < 0) *stop = 1;
+        else if (*nheld < AHEAD) held[(*nheld)++] = i;
+    }
+}
+
+static int worker(const swp_config *cfg)
+{
+    long long held[AHEAD];
+    int nheld = 0, stop = 0, got;
+    MPI_Send(NULL, 0, MPI_BYTE, 0, TAG_REQUEST, MPI_COMM_WORLD);
+    while ((got = collect(held, &nheld, &stop)) > 0) {
+        long long i = held[0];
+        memmove(held, held + 1, (size_t)--nheld * sizeof *held);
         swp_record rec;
         swp_error e = {0};
         char *buf = NULL;
         size_t len = 0;
         int rc = swp_record_make(&cfg->runs[i], NULL, NULL, &rec, &e);
-        if (!rc && (rc = swp_record_pack(&rec, &buf, &len, &e)) == SWP_OK && len > INT_MAX)
+        if (!rc && (rc = swp_record_pack(&rec, &buf, &len, &e)) == SWP_OK && len > INT_MAX - 8)
             rc = swp_error_set(&e, SWP_ENOMEM, "run %s: record over 2 GB", cfg->runs[i].id);
         if (!rc) swp_record_free(&rec);
         if (rc) {
@@ -311,10 +371,17 @@ static int worker(const swp_config *cfg)
             failed_record(&cfg->runs[i], &e, &rec);
             if (swp_record_pack(&rec, &buf, &len, &e)) MPI_Abort(MPI_COMM_WORLD, SWP_ENOMEM);
         }
-        rc = MPI_Send(buf, (int)len, MPI_BYTE, 0, TAG_RESULT, MPI_COMM_WORLD);
+        /* the index first: rank 0 may hold two of ours */
+        char *msg = malloc(len + sizeof i);
+        if (!msg) MPI_Abort(MPI_COMM_WORLD, SWP_ENOMEM);
+        memcpy(msg, &i, sizeof i);
+        memcpy(msg + sizeof i, buf, len);
         free(buf);
+        rc = MPI_Send(msg, (int)(len + sizeof i), MPI_BYTE, 0, TAG_RESULT, MPI_COMM_WORLD);
+        free(msg);
         if (rc != MPI_SUCCESS) return SWP_EFAIL;
     }
+    return got < 0 ? SWP_EFAIL : SWP_OK;
 }
 
 int swp_farm_run(const swp_config *cfg, swp_store *st, const swp_farm_opts *opts, swp_error *err)

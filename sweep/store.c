@@ -9,6 +9,7 @@
 
 #include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,6 +22,7 @@
 struct swp_store {
     const swp_config *cfg;
     char started_by[128];       /* code version that wrote the stamp */
+    int lock_fd;                /* holds the directory's lock while open */
     char dir[FIL_PATH_MAX - 8]; /* the config keeps output 17 shorter than FIL_PATH_MAX */
     unsigned char *have;
     size_t count;
@@ -247,6 +249,23 @@ static int check_output(const swp_store *st, int force, cat_catalogue **adoptabl
     return SWP_OK;
 }
 
+/* One sweep at a time per directory: a second would run the same runs again
+ * and both would rename over the catalogue. The kernel drops the lock when
+ * the process dies, kill -9 included. */
+static int take_lock(swp_store *st, swp_error *err)
+{
+    char path[PATH_LEN];
+    snprintf(path, sizeof path, "%s/lock", st->dir);
+    st->lock_fd = open(path, O_RDWR | O_CREAT, 0666);
+    if (st->lock_fd < 0)
+        return swp_error_set(err, SWP_EIO, "%s: cannot open (%s)", path, strerror(errno));
+    struct flock fl = {.l_type = F_WRLCK, .l_whence = SEEK_SET};
+    if (fcntl(st->lock_fd, F_SETLK, &fl) == 0) return SWP_OK;
+    if (errno == EACCES || errno == EAGAIN)
+        return swp_error_set(err, SWP_EINVAL, "%s: another sweep is running on it", st->dir);
+    return swp_error_set(err, SWP_EIO, "%s: cannot lock (%s)", path, strerror(errno));
+}
+
 /* A parts directory stamped with another config, or parts without a stamp;
  * *stamp_ok when the stamp is this config's and may stay. */
 static int check_dir(swp_store *st, int force, int *exists, int *stamp_ok, swp_error *err)
@@ -280,14 +299,17 @@ int swp_store_open(const swp_config *cfg, int force, swp_store **out, swp_error 
         return swp_error_set(err, SWP_ENOMEM, "out of memory");
     }
     st->cfg = cfg;
+    st->lock_fd = -1;
     snprintf(st->dir, sizeof st->dir, "%.1000s.parts", cfg->output);
     /* every refusal comes before the first write */
     int exists = 0, stamp_ok = 0;
     cat_catalogue *old = NULL;
     int rc = check_dir(st, force, &exists, &stamp_ok, err);
     if (!rc) rc = check_output(st, force, &old, err);
-    if (!rc && !exists && !(rc = make_parents(st->dir, err)) && mkdir(st->dir, 0777))
+    if (!rc && !exists && !(rc = make_parents(st->dir, err)) && mkdir(st->dir, 0777) &&
+        errno != EEXIST)
         rc = swp_error_set(err, SWP_EIO, "%s: cannot create (%s)", st->dir, strerror(errno));
+    if (!rc) rc = take_lock(st, err);
     if (!rc && !stamp_ok) {
         rc = write_stamp(st, err);
         snprintf(st->started_by, sizeof st->started_by, "%s", fil_version());
@@ -312,6 +334,7 @@ int swp_store_open(const swp_config *cfg, int force, swp_store **out, swp_error 
 void swp_store_close(swp_store *st)
 {
     if (!st) return;
+    if (st->lock_fd >= 0) close(st->lock_fd);
     free(st->have);
     free(st);
 }
