@@ -14,7 +14,7 @@
  * chatter of zipped contacts (about 1e-4 in length per step), short beside
  * a folding (about 1e-4 in time at Omega = 2500). */
 #define EQUILIBRIUM_WINDOW 1e-5
-/* Trace points per run when output.every does not ask for more. */
+/* Trace points per run at the least. */
 #define TRACE_POINTS 1000
 
 const char *fil_status_name(int status)
@@ -123,6 +123,14 @@ static int add_event(fil_result *r, double t, double dt, long M)
     return FIL_OK;
 }
 
+/* The start of the first force phase after t, or INFINITY. */
+static double force_change_after(const fil_force_schedule *f, double t)
+{
+    for (int i = 0; i < f->n; i++)
+        if (f->t_start[i] > t) return f->t_start[i];
+    return INFINITY;
+}
+
 /* The step near contact (appendix A: "the timestep size is decreased"): the
  * regularised contact force is explicit and stiff, rate r = sim->contact_rate,
  * so dt <= CONTACT_SAFETY / r; away from contact the scene's dt. Growth is
@@ -218,7 +226,10 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
 
     /* Output is scheduled in time, since the step adapts near contact. */
     const double dt_base = physical_step(sc), dt_min = 1e-6 * dt_base;
-    const double trace_dt = sc->t_end / TRACE_POINTS;
+    /* ten trace points per snapshot interval, and at least TRACE_POINTS */
+    const double trace_dt = sc->output_every > 0 && sc->output_every / 10 < sc->t_end / TRACE_POINTS
+                                ? sc->output_every / 10
+                                : sc->t_end / TRACE_POINTS;
     const double snap_dt = sc->output_every > 0 ? sc->output_every : 2.0 * sc->t_end;
     const double t_tol = 1e-9 * dt_base;
     double next_trace = trace_dt, next_snap = snap_dt, dt_logged = dt_base;
@@ -270,7 +281,16 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
             if (add_trace(r, &sim, stretch, h)) goto nomem;
             if (sc->equilibrium_tol > 0 && sim.t - rest_t >= EQUILIBRIUM_WINDOW - t_tol) {
                 double rate = shape_rate(&sim, rest_x, rest_y, sim.t - rest_t);
-                if (rate < sc->equilibrium_tol) {
+                double next_phase = force_change_after(&sc->force, sim.t);
+                if (rate < sc->equilibrium_tol && next_phase < sc->t_end) {
+                    /* at rest until the end force changes: nothing happens in
+                     * between, so go there (logged as an event) */
+                    if (snap_dt < sc->t_end && add_snapshot(r, &sim)) goto nomem;
+                    sim.t = next_phase;
+                    if (add_event(r, sim.t, h, (long)sim.M)) goto nomem;
+                    while (next_trace <= sim.t + t_tol) next_trace += trace_dt;
+                    while (next_snap <= sim.t + t_tol) next_snap += snap_dt;
+                } else if (rate < sc->equilibrium_tol) {
                     r->status = FIL_RUN_EQUILIBRIUM;
                     snprintf(r->reason, sizeof r->reason,
                              "shape rate %.3g below %g at t = %.6g", rate, sc->equilibrium_tol,
