@@ -99,24 +99,20 @@ static int expand_range(const json_t *r, const char *path, json_t **out, swp_err
     if (log_scale && !(from > 0 && to > 0))
         return swp_error_set(err, SWP_EINVAL, "%s.log: needs from > 0 and to > 0 (from %g, to %g)",
                              path, from, to);
-    int integers = !log_scale && json_is_integer(json_object_get(r, "from")) &&
-                   json_is_integer(json_object_get(r, "to")) &&
-                   (count == 1 || (json_integer_value(json_object_get(r, "to")) -
-                                   json_integer_value(json_object_get(r, "from"))) %
-                                          (count - 1) == 0);
+    const json_t *jf = json_object_get(r, "from"), *jt = json_object_get(r, "to");
+    json_int_t a = json_integer_value(jf), step = 0;
+    int integers = !log_scale && json_is_integer(jf) && json_is_integer(jt);
+    if (integers && count > 1) {
+        json_int_t span = json_integer_value(jt) - a;
+        integers = span % (count - 1) == 0;
+        step = span / (count - 1);
+    }
     json_t *list = json_array();
     for (long i = 0; list && i < count; i++) {
         double f = count > 1 ? (double)i / (double)(count - 1) : 0.0;
         double v = log_scale ? from * pow(to / from, f) : from + f * (to - from);
         if (i == count - 1) v = to; /* the end is exact, whatever the rounding */
-        json_t *x;
-        if (integers) {
-            json_int_t a = json_integer_value(json_object_get(r, "from"));
-            json_int_t b = json_integer_value(json_object_get(r, "to"));
-            x = json_integer(count > 1 ? a + (b - a) / (count - 1) * i : a);
-        } else {
-            x = json_real(v);
-        }
+        json_t *x = integers ? json_integer(a + step * i) : json_real(v);
         if (!x || json_array_append_new(list, x)) {
             json_decref(list);
             list = NULL;
@@ -270,7 +266,8 @@ static int finish_run(swp_config *cfg, size_t i, const json_t *limits, swp_error
     swp_hash(r->text, r->id);
     double steps = ceil(sc.t_end / sc.dt);
     if (sc.max_steps > 0 && (double)sc.max_steps < steps) steps = (double)sc.max_steps;
-    r->cost = steps * (sc.M + 1.0) * (sc.M + 1.0);
+    r->cost = steps * (sc.M + 1.0) * (sc.M + 1.0) * (1.0 + pow(sc.omega / 500.0, 1.5));
+    r->t_end = sc.t_end;
     return SWP_OK;
 }
 

@@ -80,7 +80,7 @@ struct master {
     int local;                     /* 1 while rank 0 runs one itself */
     int fatal;                     /* set: hand out nothing more */
     swp_error ferr;
-    double t0, done_cost, left_cost; /* in steps x (M+1)^2 */
+    double t0, done_cost, left_cost; /* in swp_run.cost units */
     double last_build, build_s;
     size_t fresh;                  /* parts since the last rebuild */
     swp_progress prog;
@@ -112,11 +112,11 @@ static void finished(struct master *m, size_t i, int rank, const swp_record *rec
     swp_error e = {0};
     if (!m->fatal && swp_store_put(m->st, i, rec, &e)) fail(m, &e);
     m->fresh++;
-    /* the rate from the work actually done (a diverged run stops early),
-     * the work left from the expectation */
-    const cat_row *row = &rec->run.row;
-    m->done_cost += (double)row->steps * (row->M + 1.0) * (row->M + 1.0);
-    m->left_cost -= m->cfg->runs[i].cost;
+    /* a run that stopped early (diverged, failed) did that part of its work */
+    const swp_run *run = &m->cfg->runs[i];
+    double reached = rec->run.row.t_final / run->t_end;
+    m->done_cost += run->cost * (reached >= 0 && reached < 1 ? reached : reached >= 1 ? 1 : 0);
+    m->left_cost -= run->cost;
     swp_progress *p = &m->prog;
     p->finished++;
     if (!strcmp(rec->run.row.status, "failed")) p->failed++;
@@ -213,12 +213,19 @@ static void service(struct master *m, int block)
     for (;;) {
         MPI_Status s;
         int flag = 0;
-        if (block) {
-            flag = MPI_Probe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &s) == MPI_SUCCESS;
-            block = 0;
-        } else if (MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &s) != MPI_SUCCESS) {
-            flag = 0;
+        int rc = block ? MPI_Probe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &s)
+                       : MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &s);
+        if (rc != MPI_SUCCESS) {
+            /* no word from the workers can come any more: give up on them
+             * (mpirun ends them when rank 0 exits with an error) */
+            swp_error e;
+            swp_error_set(&e, SWP_EFAIL, "MPI_Probe failed: the workers are out of reach");
+            fail(m, &e);
+            m->active = 0;
+            break;
         }
+        if (block) flag = 1;
+        block = 0;
         if (!flag) break;
         if (s.MPI_TAG == TAG_RESULT) receive_result(m, &s);
         else MPI_Recv(NULL, 0, MPI_BYTE, s.MPI_SOURCE, s.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
@@ -227,7 +234,7 @@ static void service(struct master *m, int block)
     checkpoint(m);
 }
 
-static void poll(double t, double t_end, void *ctx)
+static void poll_messages(double t, double t_end, void *ctx)
 {
     (void)t;
     (void)t_end;
@@ -250,7 +257,7 @@ static void run_local(struct master *m)
     m->local = 1;
     swp_record rec;
     swp_error e = {0};
-    if (swp_record_make(&m->cfg->runs[i], m->size > 1 ? poll : NULL, m, &rec, &e))
+    if (swp_record_make(&m->cfg->runs[i], m->size > 1 ? poll_messages : NULL, m, &rec, &e))
         failed_record(&m->cfg->runs[i], &e, &rec);
     m->local = 0;
     finished(m, i, 0, &rec);

@@ -28,17 +28,18 @@ struct swp_store {
     size_t count;
 };
 
-static const char *const status_names[] = {"ok",         "equilibrium", "diverged",
-                                           "time_limit", "step_limit",  "failed"};
-
 int swp_status_index(const char *status)
 {
-    for (int i = 0; i < 6; i++)
-        if (!strcmp(status, status_names[i])) return i;
+    for (int i = 0; i < SWP_NSTATUS; i++)
+        if (!strcmp(status, swp_status_name(i))) return i;
     return -1;
 }
 
-const char *swp_status_name(int index) { return index >= 0 && index < 6 ? status_names[index] : "?"; }
+const char *swp_status_name(int index)
+{
+    if (index == SWP_FAILED) return "failed";
+    return index >= 0 && index < SWP_FAILED ? fil_status_name(index) : "?";
+}
 
 int swp_store_has(const swp_store *st, size_t i) { return st->have[i]; }
 const char *swp_store_started_by(const swp_store *st) { return st->started_by; }
@@ -357,10 +358,10 @@ static int copy_part(const swp_store *st, size_t i, cat_catalogue *cat, swp_summ
     if (!rc) rc = cat_append(cat, &run, &cerr);
     if (!rc) {
         int s = swp_status_index(run.row.status), c = cat_class_from_name(run.row.class_name);
-        sum->status[s < 0 ? 5 : s]++;
+        sum->status[s < 0 ? SWP_FAILED : s]++;
         sum->cls[c < 0 ? CAT_NCLASSES : c]++;
         sum->finished++;
-        if (note && (s == 2 || s == 5 || s < 0)) {
+        if (note && (s == FIL_RUN_DIVERGED || s == SWP_FAILED || s < 0)) {
             json_t *info = json_loads(cat_config(part), 0, NULL);
             const char *why = json_string_value(json_object_get(info, "reason"));
             note(i, run.row.status, why ? why : "", ctx);

@@ -196,7 +196,7 @@ static int summarise(const struct cli *c, const swp_config *cfg, const swp_summa
             c->size == 1 ? "" : "s");
     json_t *status = json_object(), *cls = json_object();
     fputs("sweep: status:", stderr);
-    for (int s = 0; s < 6; s++) {
+    for (int s = 0; s < SWP_NSTATUS; s++) {
         json_object_set_new(status, swp_status_name(s), json_integer((json_int_t)sum->status[s]));
         if (sum->status[s]) fprintf(stderr, " %s %zu", swp_status_name(s), sum->status[s]);
     }

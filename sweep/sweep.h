@@ -46,7 +46,10 @@ typedef struct swp_run {
     json_t *scene;      /* the complete scene (owned) */
     char *text;         /* its canonical JSON: sorted keys, compact, 17 digits */
     char id[17];        /* swp_hash(text) */
-    double cost;        /* expected cost: steps x (M+1)^2, for scheduling only */
+    double cost;        /* expected cost, for scheduling only: steps x (M+1)^2 x
+                           (1 + (Omega/500)^1.5), the last for the short steps of
+                           folded shapes in contact (measured, docs/sweep.md) */
+    double t_end;
     char label[192];    /* "omega=500 initial.mode=7" (grid) or "runs[2]" */
 } swp_run;
 
@@ -108,9 +111,13 @@ const char *swp_store_started_by(const swp_store *st);
 /* Writes run i's record as its part (temporary name, then rename). */
 int swp_store_put(swp_store *st, size_t i, const swp_record *rec, swp_error *err);
 
+/* ok, equilibrium, diverged, time_limit, step_limit (as enum fil_status), failed */
+#define SWP_NSTATUS 6
+#define SWP_FAILED 5
+
 typedef struct swp_summary {
     size_t total, finished;          /* runs in the config, of them in the catalogue */
-    size_t status[6];                /* by swp_status_index */
+    size_t status[SWP_NSTATUS];      /* by swp_status_index */
     size_t cls[CAT_NCLASSES + 1];    /* by class; the last: no class */
 } swp_summary;
 

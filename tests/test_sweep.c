@@ -220,16 +220,18 @@ START_TEST(ranks_give_identical_records)
 END_TEST
 
 /* Kills every process of the sweep's session (mpirun gives each rank its own
- * process group, so killing mpirun's group would leave the ranks running);
- * then no live process of it may remain (the dead ones may stay zombies
- * where init does not reap). */
+ * process group, so killing mpirun's group would leave the ranks running),
+ * again until none is alive (the dead may stay zombies where init does not
+ * reap). */
 static void run_and_kill(const char *dir, const char *cfg, double delay)
 {
     char cmd[8192];
     snprintf(cmd, sizeof cmd,
              "cd %s && { setsid mpirun -np 2 %s -q --checkpoint 0.2 %s >/dev/null 2>&1 & pid=$!; "
-             "sleep %.3f; for k in 1 2; do ps -o pid= -s $pid | xargs -r kill -9; done; "
-             "wait $pid; ps -o stat= -s $pid | grep -vc '^Z'; }",
+             "sleep %.3f; live() { ps -o stat= -s $pid | grep -vc '^Z'; }; "
+             /* a rank forked between ps and kill escapes one round */
+             "for k in $(seq 50); do ps -o pid= -s $pid | xargs -r kill -9; "
+             "[ $(live) = 0 ] && break; sleep 0.1; done; wait $pid; live; }",
              dir, tu_bin("sweep"), cfg, delay);
     char *out;
     tu_run(cmd, &out, NULL);
