@@ -1,0 +1,165 @@
+/* A full time step and its parts at M = 200, 600, 2000 on the buckling sine
+ * (Omega = 2500, y = 0.05 sin(pi s), F = 0), each part timed from the outside
+ * on the simulation's own state, so the solver's hot path carries no timers:
+ *   step      fil_sim_step (implicit solve, then the forces at the new state)
+ *   forces    fil_sim_forces, split into
+ *     kernel    fil_kernel_apply
+ *     contact   fil_contact_find with the radii sim.c uses
+ *     tension   the remainder: derivatives, the tension equation, assembly;
+ *               dgtsv, its tridiagonal solve, is shown on its own
+ *   implicit  dgbtrs on the step's band LU (factorised only when dt changes)
+ *   rest      step - forces - implicit: right-hand sides, end rows, history
+ * Plain text on stdout. */
+#include "fil_internal.h"
+
+#include <lapacke.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+enum { KL = 3, KU = 3, LDAB = 2 * KL + KU + 1 }; /* imex.c's band storage */
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static void die(const char *what, const fil_error *err)
+{
+    fprintf(stderr, "bench_step: %s%s%s\n", what, err ? ": " : "", err ? err->msg : "");
+    exit(1);
+}
+
+typedef struct parts {
+    fil_sim *sim;
+    double dt;
+    double *Nx, *Ny, *b, *sub, *mid, *sup, *rhs, *dist;
+    int *partner;
+    fil_contact *contact;
+} parts;
+
+enum part { STEP, FORCES, KERNEL, CONTACT, DGTSV, IMPLICIT, NPARTS };
+
+static void call(parts *p, enum part which)
+{
+    fil_sim *sim = p->sim;
+    const size_t M = sim->M, n = M + 1;
+    fil_error err;
+    switch (which) {
+    case STEP:
+        if (fil_sim_step(sim, p->dt, &err)) die("step", &err);
+        break;
+    case FORCES: fil_sim_forces(sim, sim->x, sim->y, sim->t, p->Nx, p->Ny); break;
+    case KERNEL:
+        fil_kernel_apply(&sim->kernel, sim->x, sim->y, sim->xs, sim->ys, sim->xss, sim->yss,
+                         p->Nx, p->Ny);
+        break;
+    case CONTACT: {
+        double min_d;
+        if (fil_contact_find(p->contact, sim->x, sim->y, n, sim->h, 4 * sim->epsilon,
+                             4 * sim->epsilon, p->partner, p->dist, &min_d, &err))
+            die("contact", &err);
+        break;
+    }
+    case DGTSV: {
+        /* the tension equation's system: S_ss - |x_ss|^2 S on the interior */
+        const size_t m = M - 1;
+        const double ih2 = 1.0 / (sim->h * sim->h);
+        for (size_t k = 0; k < m; k++) {
+            p->mid[k] = -2 * ih2 - sim->diag[k + 1];
+            p->sub[k] = p->sup[k] = ih2;
+            p->rhs[k] = sim->S[k + 1];
+        }
+        LAPACKE_dgtsv(LAPACK_COL_MAJOR, (lapack_int)m, 1, p->sub, p->mid, p->sup, p->rhs,
+                      (lapack_int)m);
+        break;
+    }
+    case IMPLICIT:
+        memcpy(p->b, sim->x, n * sizeof(double));
+        memcpy(p->b + n, sim->y, n * sizeof(double));
+        if (LAPACKE_dgbtrs(LAPACK_COL_MAJOR, 'N', (lapack_int)n, KL, KU, 2, sim->ab, LDAB,
+                           sim->ipiv, p->b, (lapack_int)n))
+            die("dgbtrs failed", NULL);
+        break;
+    case NPARTS: break;
+    }
+}
+
+/* Seconds per call: the best of five batches of at least 50 ms. */
+static double time_part(parts *p, enum part which)
+{
+    double best = INFINITY;
+    for (int batch = 0; batch < 5; batch++) {
+        long reps = 0;
+        double t0 = now(), t;
+        do {
+            call(p, which);
+            reps++;
+        } while ((t = now() - t0) < 0.05);
+        if (t / (double)reps < best) best = t / (double)reps;
+    }
+    return best;
+}
+
+int main(void)
+{
+    const size_t Ms[] = {200, 600, 2000};
+    const double dts[] = {1e-8, 1e-8, 1e-9}; /* the paper's step; the growth protocol's at 2000 */
+    printf("time per step, buckling sine: Omega = 2500, F = 0, y = 0.05 sin(pi s), "
+           "delta = epsilon = 0.01\n");
+    printf("microseconds per call (%% of the step); tension = forces - kernel - contact,\n"
+           "of which dgtsv; rest = step - forces - implicit\n");
+    printf("%6s %7s %8s %15s %15s %15s %8s %15s %15s %8s\n", "M", "dt", "step", "kernel",
+           "contact", "tension", "dgtsv", "implicit", "rest", "steps/s");
+    for (size_t m = 0; m < sizeof Ms / sizeof Ms[0]; m++) {
+        const size_t M = Ms[m], n = M + 1;
+        fil_scene sc;
+        fil_error err;
+        fil_scene_defaults(&sc);
+        sc.omega = 2500;
+        sc.initial.shape = FIL_SHAPE_SINE;
+        sc.initial.mode = 1;
+        sc.initial.amplitude = 0.05;
+        sc.M = (int)M;
+        sc.dt = dts[m];
+        sc.beta = fmin(5e6, 0.05 / sc.dt);
+        sc.epsilon = sc.delta;
+        double *xy = malloc(2 * n * sizeof(double));
+        if (!xy) die("out of memory", NULL);
+        if (fil_initial_shape(&sc.initial, sc.seed, M, xy, xy + n, &err)) die("shape", &err);
+        fil_sim sim;
+        if (fil_sim_init(&sim, &sc, xy, xy + n, M, &err)) die("init", &err);
+        parts p = {.sim = &sim, .dt = sc.dt};
+        double **arrays[] = {&p.Nx, &p.Ny, &p.sub, &p.mid, &p.sup, &p.rhs, &p.dist};
+        for (size_t a = 0; a < sizeof arrays / sizeof arrays[0]; a++)
+            if (!(*arrays[a] = malloc(n * sizeof(double)))) die("out of memory", NULL);
+        p.b = malloc(2 * n * sizeof(double));
+        p.partner = malloc(n * sizeof(int));
+        p.contact = fil_contact_new(n);
+        if (!p.b || !p.partner || !p.contact) die("out of memory", NULL);
+        /* past the first two steps, whose changing BDF coefficients refactorise */
+        for (int k = 0; k < 3; k++) call(&p, STEP);
+        double t[NPARTS];
+        for (int k = 0; k < NPARTS; k++) t[k] = time_part(&p, (enum part)k);
+        if (!isfinite(sim.x[M / 2] + sim.y[M / 2])) die("the scene diverged", NULL);
+        double step = t[STEP], tension = t[FORCES] - t[KERNEL] - t[CONTACT];
+        double rest = step - t[FORCES] - t[IMPLICIT];
+        const double shown[] = {t[KERNEL], t[CONTACT], tension};
+        printf("%6zu %7.0e %8.1f", M, sc.dt, 1e6 * step);
+        for (int k = 0; k < 3; k++) printf(" %8.1f (%4.1f%%)", 1e6 * shown[k], 100 * shown[k] / step);
+        printf(" %8.1f %8.1f (%4.1f%%) %8.1f (%4.1f%%) %8.0f\n", 1e6 * t[DGTSV],
+               1e6 * t[IMPLICIT], 100 * t[IMPLICIT] / step, 1e6 * rest, 100 * rest / step,
+               1 / step);
+        fil_contact_free(p.contact);
+        for (size_t a = 0; a < sizeof arrays / sizeof arrays[0]; a++) free(*arrays[a]);
+        free(p.b);
+        free(p.partner);
+        fil_sim_free(&sim);
+        free(xy);
+    }
+    return 0;
+}
