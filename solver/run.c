@@ -148,10 +148,11 @@ static double next_step(const fil_sim *sim, double h_prev, double dt_base)
 
 /* The scene's step, capped at a fifth of the fastest physical time: the
  * growth time 1/sigma* of the most unstable mode (eq. dispersion at F = 0,
- * the worst case) and the end-force time 1/F^2 (the boundary layer of width
- * F^-1/2 at a pulled end turns on the bending time of its width, F^-2). The
- * tension and the end conditions are explicit in time: a step longer than
- * these tore the filament (F = 1e4 at dt = 2e-8, Omega = 1e5 at 2e-8). */
+ * the worst case) and the tension time 1/|T|^2 with |T| <= F + Omega/2 (a
+ * boundary layer of width |T|^-1/2 turns on the bending time of its width,
+ * |T|^-2). The tension and the end conditions are explicit in time: a step
+ * longer than these tore the filament (F = 1e4 at dt = 2e-8, Omega = 2e4 at
+ * 1e-8). */
 #define PHYSICAL_STEP_FRACTION 0.2
 static double physical_step(const fil_scene *sc)
 {
@@ -161,7 +162,8 @@ static double physical_step(const fil_scene *sc)
         rate = lin.sigma_star;
     for (int i = 0; i < sc->force.n; i++)
         if (sc->force.force[i] > Fmax) Fmax = sc->force.force[i];
-    if (Fmax * Fmax > rate) rate = Fmax * Fmax;
+    double T = Fmax + 0.5 * sc->omega;
+    if (T * T > rate) rate = T * T;
     double cap = rate > 0 ? PHYSICAL_STEP_FRACTION / rate : INFINITY;
     return sc->dt < cap ? sc->dt : cap;
 }

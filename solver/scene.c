@@ -258,7 +258,10 @@ static int parse_resolution(const json_t *v, fil_scene *sc, fil_error *err)
     return FIL_OK;
 }
 
-/* Refuses grids that cannot hold what the scene will do: the unstable band of
+/* Refuses scenes outside the model: a fastest wavelength 2 pi/k* shorter than
+ * four filament diameters (k* epsilon > pi/4), where the lobes would be
+ * thinner than the filament (Omega = 1e5 at epsilon = 0.01 tore at first
+ * contact). Refuses grids that cannot hold what the scene will do: the unstable band of
  * eq. dispersion (k up to k_hi; at least 16 stations per shortest unstable
  * wavelength, M >= 2.5 k_hi) and, when the filament will fold (Omega above
  * Omega_c at F = 0) with contact on, the contact radius (h <= epsilon).
@@ -269,6 +272,12 @@ static int check_resolution(const fil_scene *sc, fil_error *err)
     fil_linear lin;
     if (sc->omega <= 0 || fil_linear_analyse(sc->omega, 0.0, &lin, NULL) != FIL_OK || !lin.unstable)
         return FIL_OK;
+    if (lin.k_star * sc->epsilon > M_PI / 4)
+        return fil_error_set(err, FIL_EINVAL,
+                             "omega: %g folds at wavelength 2 pi/k* = %.3g, within 4 filament "
+                             "diameters (epsilon = %g): outside the slender-filament model; "
+                             "lower omega or epsilon",
+                             sc->omega, 2 * M_PI / lin.k_star, sc->epsilon);
     double need = ceil(2.5 * lin.k_hi);
     if (sc->M < need)
         return fil_error_set(err, FIL_EINVAL,
