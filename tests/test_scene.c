@@ -42,7 +42,8 @@ START_TEST(bad_scenes_name_the_field)
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"output\": {\"every\": true}}", "output.every: true is not a number"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"file\", \"path\": \"/nonexistent/x.csv\"}, \"t_end\": 1}", "/nonexistent/x.csv"},
         {"{\"omega\": 1,", "scene.json:"},
-        {"{\"omega\": 1e5, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"resolution\": \"standard\"}", "resolution.M: 200 cannot resolve"},
+        {"{\"omega\": 2e4, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"resolution\": \"draft\"}", "resolution.M: 100 cannot resolve"},
+        {"{\"omega\": 1e5, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"resolution\": \"paper\"}", "omega: 100000 folds at wavelength"},
         {"{\"omega\": 2500, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"epsilon\": 0.005, \"resolution\": \"draft\"}", "coarser than the contact radius"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"tension\": \"lazy\"}", "tension: must be"},
     };
