@@ -106,9 +106,10 @@ typedef struct fil_sim {
     struct fil_contact *contact_ws;
     int *partner;
     double *partner_dist;
+    double *x_searched, *y_searched; /* positions at the last search */
+    double contact_margin;       /* how much closer a pair may come before the next search */
     /* diagnostics of the last force evaluation */
     int contact_active;          /* stations whose normal force was regularised */
-    double min_gap;              /* smallest distance between non-neighbours seen (or INFINITY) */
     double contact_rate;         /* stiffness of the regularised contact force, 1/time */
 } fil_sim;
 

@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { N_ARRAYS = 31 };
+enum { N_ARRAYS = 33 };
 
 int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const double *y0,
                  size_t M, fil_error *err)
@@ -26,7 +26,6 @@ int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const d
     sim->force = scene->force;
     sim->contact = scene->contact;
     sim->tension_implicit = scene->tension_implicit;
-    sim->min_gap = INFINITY;
     const size_t n = M + 1;
     double *block = calloc(N_ARRAYS * n, sizeof(double));
     sim->block = block;
@@ -50,7 +49,8 @@ int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const d
                          &sim->ys,   &sim->xss,   &sim->yss,   &sim->xsss, &sim->ysss,
                          &sim->xssss, &sim->yssss, &sim->Kx,   &sim->Ky,   &sim->Kxs,
                          &sim->Kys,  &sim->S,     &sim->rhs,   &sim->diag, &sim->bx,
-                         &sim->by,   &sim->So,    &sim->tri};
+                         &sim->by,   &sim->So,    &sim->x_searched, &sim->y_searched,
+                         &sim->tri};
     size_t na = sizeof arrays / sizeof arrays[0];
     for (size_t a = 0; a < na; a++) *arrays[a] = block + a * n;
     /* tri needs 3 arrays (sub, main, super diagonals): it is last, with room */
@@ -113,27 +113,47 @@ static void solve_tension(fil_sim *sim, double S0, double SM)
  * forces pass. Beyond 4 eps the factor differs from 1 by < 2^-p: no work.
  * The regularised force is explicit, so it limits the step: its rate of change
  * with the gap, |G.nu| p (2 eps/d)^p / d, is kept in sim->contact_rate. */
+/* The search costs O(M log M) a step, so it is skipped while the filament is
+ * far from itself: it looks CONTACT_REACH epsilon wide, and until a station
+ * has moved half the margin between the nearest pair found (or the reach) and
+ * the 4 epsilon of the rule, no pair can have come within it. */
+#define CONTACT_REACH 8.0
+static int contact_possible(const fil_sim *sim, const double *x, const double *y)
+{
+    if (sim->contact_margin <= 0.0) return 1;
+    double moved2 = 0.0;
+    for (size_t i = 0; i <= sim->M; i++) {
+        double dx = x[i] - sim->x_searched[i], dy = y[i] - sim->y_searched[i];
+        double d2 = dx * dx + dy * dy;
+        if (!(d2 <= moved2)) moved2 = d2; /* NaN: search, which reports it */
+    }
+    return !(2.0 * sqrt(moved2) < sim->contact_margin);
+}
+
 static void near_contact(fil_sim *sim, const double *x, const double *y, double *Nx, double *Ny)
 {
     const size_t n = sim->M + 1;
-    const double eps = sim->epsilon;
+    const double eps = sim->epsilon, reach = 4.0 * eps;
     double min_d = INFINITY;
     sim->contact_active = 0;
     sim->contact_rate = 0.0;
-    if (fil_contact_find(sim->contact_ws, x, y, n, sim->h, 4.0 * eps, 4.0 * eps, sim->partner,
-                         sim->partner_dist, &min_d, NULL) != FIL_OK) {
-        sim->min_gap = NAN; /* non-finite positions: the run loop declares divergence */
+    if (!contact_possible(sim, x, y)) return;
+    if (fil_contact_find(sim->contact_ws, x, y, n, sim->h, reach, CONTACT_REACH * eps,
+                         sim->partner, sim->partner_dist, &min_d, NULL) != FIL_OK) {
+        sim->contact_margin = 0.0; /* non-finite positions: the run loop declares divergence */
         return;
     }
-    sim->min_gap = min_d;
-    if (!isfinite(min_d)) return;
+    sim->contact_margin = (isfinite(min_d) ? min_d : CONTACT_REACH * eps) - reach;
+    memcpy(sim->x_searched, x, n * sizeof(double));
+    memcpy(sim->y_searched, y, n * sizeof(double));
+    if (!(min_d < reach)) return;
     /* Stations 0, 1, M-1, M are placed by the end conditions, not moved by
      * forces: they can neither take a contact force nor give one (the others
      * would push against a tip that does not yield, and the step collapses). */
     const int last = (int)sim->M - 2;
     for (size_t i = 2; i + 2 <= sim->M; i++) {
         int j = sim->partner[i];
-        if (j < 2 || j > last) continue;
+        if (j < 2 || j > last || !(sim->partner_dist[i] < reach)) continue;
         double d = sim->partner_dist[i];
         double nx = (x[j] - x[i]) / d, ny = (y[j] - y[i]) / d;
         double g = Nx[i] * nx + Ny[i] * ny;
