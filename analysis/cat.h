@@ -242,4 +242,41 @@ int cat_where_parse(const char *text, cat_where **out, cat_error *err);
 int cat_where_match(const cat_where *where, const cat_row *row);
 void cat_where_free(cat_where *where);
 
+/* ------------------------------------ ensemble statistics (stats.c) */
+
+/* An estimated probability k/n with its Wilson score interval [lo, hi]:
+ * always inside [0, 1] and around p, also at k = 0 and k = n. With n = 0,
+ * p is NaN and the interval [0, 1]. */
+typedef struct cat_proportion {
+    size_t k, n;
+    double p, lo, hi;
+} cat_proportion;
+
+/* The Wilson score interval of k successes in n trials at a two-sided
+ * `confidence` in (0, 1) (0.95: z = 1.95996). */
+int cat_wilson(size_t k, size_t n, double confidence, cat_proportion *out, cat_error *err);
+
+#define CAT_ENSEMBLE_INPUTS 9
+
+/* The outcomes of a group of runs that should differ only in their noise
+ * seed: the probability of each final class over all the runs (the last,
+ * classes[CAT_NCLASSES], is "no final shape": diverged or failed), so they
+ * sum to one, and of each loop count over the runs that have a final shape
+ * (`shaped`; a run without one has no loop count). `varies` names the input
+ * columns (omega, force, delta, shape, mode, k, amplitude, preset, M) that
+ * are not constant across the group: when there is any, the group is not an
+ * ensemble of seeds and the probabilities mix set-ups. */
+typedef struct cat_ensemble {
+    size_t runs, shaped;
+    cat_proportion classes[CAT_NCLASSES + 1];
+    int loops_min, nloops;   /* loops[v]: loops_min + v loops */
+    cat_proportion *loops;   /* malloc'ed, nloops entries */
+    size_t nvaries;
+    const cat_column *varies[CAT_ENSEMBLE_INPUTS];
+} cat_ensemble;
+
+int cat_ensemble_stats(const cat_row *const *rows, size_t n, double confidence,
+                       cat_ensemble *out, cat_error *err);
+void cat_ensemble_free(cat_ensemble *e);
+
 #endif

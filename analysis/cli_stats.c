@@ -1,8 +1,7 @@
 /* catalogue stats: per-group summaries of the table. Each summary is a
  * reducer (rows of one group -> fields of its JSON object); the text table
- * renders whatever fields the reducers produced, so a new summary (ensemble
- * probabilities with confidence intervals, say) is one function and one line
- * in `reducers`. */
+ * renders whatever fields the reducers produced, so a new summary is one
+ * function and one line in `reducers`. */
 #define _GNU_SOURCE
 #include "cat_cli.h"
 
@@ -13,18 +12,36 @@
 #include <string.h>
 
 static const char usage[] =
-    "usage: catalogue stats CAT.h5 [--by COL[,COL...]] [--where EXPR] [--json]\n"
+    "usage: catalogue stats CAT.h5 [--by COL[,COL...]] [--where EXPR]\n"
+    "                       [--confidence C] [--json]\n"
     "\n"
     "Groups the runs by the values of the --by columns (one group when none)\n"
     "and prints per group: the number of runs, the count of each shape class,\n"
-    "the histogram of loop counts, and the mean, standard deviation (n - 1),\n"
-    "min and max of energy_final over its finite values.\n"
+    "the histogram of loop counts, the mean, standard deviation (n - 1), min\n"
+    "and max of energy_final over its finite values, and the probability of\n"
+    "each final class and of each loop count with its Wilson score interval.\n"
     "\n"
-    "  --by COLS     comma-separated column names, e.g. omega,force\n"
-    "  --where EXPR  only the rows for which EXPR holds (see query --help)\n"
-    "  --json        one JSON object {\"by\", \"runs\", \"groups\": [{\"key\", \"runs\",\n"
-    "                \"classes\", \"loops\", \"energy_final\"}]} instead of a table\n"
-    "  -h, --help    this text\n";
+    "The probabilities are those of an ensemble: runs that differ only in the\n"
+    "seed of their initial noise (configs/ensemble.json, grouped --by\n"
+    "omega,force). Class probabilities are over all the group's runs, the\n"
+    "\"unclassified\" outcome (diverged or failed, no final shape) included, so\n"
+    "they sum to one; loop probabilities are over the runs with a final shape.\n"
+    "A group whose runs differ in another input column (omega, force, delta,\n"
+    "shape, mode, k, amplitude, preset, M) lists them under \"varies\": its\n"
+    "probabilities mix set-ups.\n"
+    "\n"
+    "  --by COLS       comma-separated column names, e.g. omega,force\n"
+    "  --where EXPR    only the rows for which EXPR holds (see query --help)\n"
+    "  --confidence C  two-sided confidence level of the intervals, in (0, 1)\n"
+    "                  (default 0.95)\n"
+    "  --json          one JSON object {\"by\", \"confidence\", \"runs\", \"groups\":\n"
+    "                  [{\"key\", \"runs\", \"classes\", \"loops\", \"energy_final\",\n"
+    "                  \"varies\", \"class_probability\", \"loops_probability\"}]}\n"
+    "                  instead of a table; each probability is {\"k\", \"n\", \"p\",\n"
+    "                  \"lo\", \"hi\"} (k of n runs, p = k/n, interval [lo, hi]),\n"
+    "                  class_probability has every class and \"unclassified\",\n"
+    "                  loops_probability every count from the least to the most\n"
+    "  -h, --help      this text\n";
 
 #define MAX_KEYS 8
 
@@ -33,10 +50,19 @@ typedef struct group {
     size_t n, cap;
 } group;
 
-typedef void (*reducer)(const cat_row *const *rows, size_t n, json_t *out);
+/* What every reducer may need besides its rows. */
+typedef struct stats_opts {
+    double confidence;
+} stats_opts;
 
-static void reduce_classes(const cat_row *const *rows, size_t n, json_t *out)
+/* Adds the reducer's fields to `out`; 0, or the exit code of a failure. */
+typedef int (*reducer)(const cat_row *const *rows, size_t n, const stats_opts *opts,
+                       json_t *out);
+
+static int reduce_classes(const cat_row *const *rows, size_t n, const stats_opts *opts,
+                          json_t *out)
 {
+    (void)opts;
     size_t count[CAT_NCLASSES + 1] = {0};
     for (size_t i = 0; i < n; i++) {
         int c = cat_class_from_name(rows[i]->class_name);
@@ -48,10 +74,13 @@ static void reduce_classes(const cat_row *const *rows, size_t n, json_t *out)
             json_object_set_new(o, c < CAT_NCLASSES ? cat_class_name(c) : "unclassified",
                                 json_integer((json_int_t)count[c]));
     json_object_set_new(out, "classes", o);
+    return 0;
 }
 
-static void reduce_loops(const cat_row *const *rows, size_t n, json_t *out)
+static int reduce_loops(const cat_row *const *rows, size_t n, const stats_opts *opts,
+                        json_t *out)
 {
+    (void)opts;
     int lo = 0, hi = -1;
     for (size_t i = 0; i < n; i++) {
         if (hi < lo || rows[i]->loops < lo) lo = rows[i]->loops;
@@ -66,10 +95,13 @@ static void reduce_loops(const cat_row *const *rows, size_t n, json_t *out)
         if (k) json_object_set_new(o, key, json_integer((json_int_t)k));
     }
     json_object_set_new(out, "loops", o);
+    return 0;
 }
 
-static void reduce_energy(const cat_row *const *rows, size_t n, json_t *out)
+static int reduce_energy(const cat_row *const *rows, size_t n, const stats_opts *opts,
+                         json_t *out)
 {
+    (void)opts;
     size_t m = 0;
     double sum = 0, lo = INFINITY, hi = -INFINITY;
     for (size_t i = 0; i < n; i++) {
@@ -89,9 +121,43 @@ static void reduce_energy(const cat_row *const *rows, size_t n, json_t *out)
                                   cli_real(mean), "std",
                                   cli_real(m > 1 ? sqrt(ss / (double)(m - 1)) : NAN), "min",
                                   cli_real(lo), "max", cli_real(hi)));
+    return 0;
 }
 
-static const reducer reducers[] = {reduce_classes, reduce_loops, reduce_energy};
+static json_t *proportion_json(const cat_proportion *p)
+{
+    return json_pack("{s:I s:I s:o s:o s:o}", "k", (json_int_t)p->k, "n", (json_int_t)p->n, "p",
+                     cli_real(p->p), "lo", cli_real(p->lo), "hi", cli_real(p->hi));
+}
+
+/* The ensemble's outcome probabilities (cat_ensemble_stats). */
+static int reduce_probabilities(const cat_row *const *rows, size_t n, const stats_opts *opts,
+                                json_t *out)
+{
+    cat_ensemble e;
+    cat_error err = {0};
+    if (cat_ensemble_stats(rows, n, opts->confidence, &e, &err))
+        return cli_fail("stats", cli_exit_code(err.code), "%s", err.msg);
+    json_t *varies = json_array(), *classes = json_object(), *loops = json_object();
+    for (size_t v = 0; v < e.nvaries; v++)
+        json_array_append_new(varies, json_string(e.varies[v]->name));
+    for (int c = 0; c <= CAT_NCLASSES; c++)
+        json_object_set_new(classes, c < CAT_NCLASSES ? cat_class_name(c) : "unclassified",
+                            proportion_json(&e.classes[c]));
+    char key[16];
+    for (int v = 0; v < e.nloops; v++) {
+        snprintf(key, sizeof key, "%d", e.loops_min + v);
+        json_object_set_new(loops, key, proportion_json(&e.loops[v]));
+    }
+    cat_ensemble_free(&e);
+    json_object_set_new(out, "varies", varies);
+    json_object_set_new(out, "class_probability", classes);
+    json_object_set_new(out, "loops_probability", loops);
+    return 0;
+}
+
+static const reducer reducers[] = {reduce_classes, reduce_loops, reduce_energy,
+                                   reduce_probabilities};
 
 /* Orders rows by the key columns: numbers numerically (NaN last), strings
  * by bytes. */
@@ -165,8 +231,34 @@ static void print_value(const json_t *v)
     else fputs("-", stdout);
 }
 
-/* "key: name value, name value" per field of a group, whatever the reducers made. */
-static void print_group(const json_t *g)
+/* Members of a probability field (reduce_probabilities) as rows "name k/n p
+ * [lo, hi]"; the outcomes never seen share one row, as their intervals are
+ * all the same. */
+static void print_proportions(const char *name, const json_t *v, double confidence)
+{
+    printf("  %s (runs, p, %g%% Wilson score interval)\n", name, 100 * confidence);
+    const char *field;
+    json_t *f, *unseen = NULL;
+    json_object_foreach((json_t *)v, field, f) {
+        if (!json_integer_value(json_object_get(f, "k"))) {
+            unseen = f;
+            continue;
+        }
+        printf("    %-14s%5lld/%-5lld %6.3f  [%.3f, %.3f]\n", field,
+               (long long)json_integer_value(json_object_get(f, "k")),
+               (long long)json_integer_value(json_object_get(f, "n")),
+               json_real_value(json_object_get(f, "p")), json_real_value(json_object_get(f, "lo")),
+               json_real_value(json_object_get(f, "hi")));
+    }
+    if (unseen && json_integer_value(json_object_get(unseen, "n")))
+        printf("    %-14s%5d/%-5lld %6.3f  [%.3f, %.3f]\n", "(any other)", 0,
+               (long long)json_integer_value(json_object_get(unseen, "n")), 0.0, 0.0,
+               json_real_value(json_object_get(unseen, "hi")));
+}
+
+/* "key: name value, name value" per field of a group, whatever the reducers
+ * made; probability fields as tables, a non-empty "varies" as a warning. */
+static void print_group(const json_t *g, double confidence)
 {
     const char *name;
     json_t *v;
@@ -177,7 +269,19 @@ static void print_group(const json_t *g)
     }
     printf("runs %lld\n", (long long)json_integer_value(json_object_get(g, "runs")));
     json_object_foreach((json_t *)g, name, v) {
+        if (json_is_array(v) && json_array_size(v)) {
+            printf("  %-14s", name);
+            size_t i;
+            json_t *f;
+            json_array_foreach(v, i, f) printf("%s%s", i ? ", " : "", json_string_value(f));
+            fputs(" (not an ensemble of seeds: the probabilities mix set-ups)\n", stdout);
+        }
         if (!json_is_object(v) || !strcmp(name, "key")) continue;
+        json_t *first_member = json_object_iter_value(json_object_iter(v));
+        if (json_is_object(first_member)) {
+            print_proportions(name, v, confidence);
+            continue;
+        }
         printf("  %-14s", name);
         const char *field;
         json_t *f;
@@ -209,12 +313,14 @@ int cli_stats(int argc, char **argv)
 {
     static const struct option opts[] = {{"by", required_argument, 0, 'b'},
                                          {"where", required_argument, 0, 'w'},
+                                         {"confidence", required_argument, 0, 'c'},
                                          {"json", no_argument, 0, 'j'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     const char *where = NULL;
     const cat_column *keys[MAX_KEYS];
     size_t nkeys = 0;
+    stats_opts sopts = {.confidence = 0.95};
     int json = 0, c;
     opterr = 0;
     optind = 1;
@@ -224,6 +330,12 @@ int cli_stats(int argc, char **argv)
             if (parse_keys(optarg, keys, &nkeys)) return 2;
             break;
         case 'w': where = optarg; break;
+        case 'c':
+            if (cli_number("stats", "--confidence", optarg, 0, 1, &sopts.confidence)) return 2;
+            if (sopts.confidence == 0 || sopts.confidence == 1)
+                return cli_fail("stats", 2, "--confidence: %s is not strictly between 0 and 1",
+                                optarg);
+            break;
         case 'j': json = 1; break;
         case 'h': fputs(usage, stdout); return 0;
         default: return cli_bad_option("stats", c, argv);
@@ -243,11 +355,12 @@ int cli_stats(int argc, char **argv)
     for (size_t g = 0; g < ngroups && !rc; g++) {
         json_t *o = json_pack("{s:o s:I}", "key", key_json(groups[g].rows[0], keys, nkeys),
                               "runs", (json_int_t)groups[g].n);
-        for (size_t r = 0; r < sizeof reducers / sizeof reducers[0]; r++)
-            reducers[r](groups[g].rows, groups[g].n, o);
         json_array_append_new(out_groups, o);
+        for (size_t r = 0; r < sizeof reducers / sizeof reducers[0] && !rc; r++)
+            rc = reducers[r](groups[g].rows, groups[g].n, &sopts, o);
     }
-    json_t *result = json_pack("{s:o s:I s:o}", "by", by, "runs", (json_int_t)n, "groups",
+    json_t *result = json_pack("{s:o s:o s:I s:o}", "by", by, "confidence",
+                               json_real(sopts.confidence), "runs", (json_int_t)n, "groups",
                                out_groups);
     for (size_t g = 0; g < ngroups; g++) free(groups[g].rows);
     free(groups);
@@ -259,7 +372,7 @@ int cli_stats(int argc, char **argv)
     if (json) return cli_print_json(result);
     size_t i;
     json_t *g;
-    json_array_foreach(out_groups, i, g) print_group(g);
+    json_array_foreach(out_groups, i, g) print_group(g, sopts.confidence);
     json_decref(result);
     return fflush(stdout) ? 1 : 0;
 }
