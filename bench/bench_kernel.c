@@ -12,14 +12,17 @@
 #include <time.h>
 
 static const double TOLERANCE = 1e-12; /* the brief: equal to the old loop to ~1e-12 */
+enum { ROUNDS = 10 };                  /* timing rounds; the best counts */
 /* nominal flops of one counted interaction, the division counted as one: the
  * difference (2), |d|^2 (3), 1/|d|^2 (1), the two components (2), the sum (1) */
 static const double FLOPS_PER_PAIR = 9.0;
 
+/* This thread's CPU time: the machine may be shared, and time spent
+ * descheduled is not the code's. */
 static double now(void)
 {
     struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
@@ -44,7 +47,7 @@ static double fma_lanes_per_second(void)
     for (int k = 0; k < CHAINS; k++) a[k] = (vd){0} + 1.0 + 1e-3 * k;
     b += 0.999999;
     c += 1e-7;
-    const long reps = 50000000;
+    const long reps = 5000000;
     double t0 = now();
     for (long r = 0; r < reps; r++) {
 #pragma GCC unroll 16
@@ -62,7 +65,7 @@ static double divisions_per_second(void)
     vd a[CHAINS], one = {0};
     for (int k = 0; k < CHAINS; k++) a[k] = (vd){0} + 1.0 + 1e-3 * k;
     one += 1.0;
-    const long reps = 2000000;
+    const long reps = 500000;
     double t0 = now();
     for (long r = 0; r < reps; r++) {
 #pragma GCC unroll 16
@@ -78,7 +81,7 @@ static double divisions_per_second(void)
  * since Sandy Bridge and AMD's since Zen, so 3 x their rate is the clock. */
 static double clock_estimate(void)
 {
-    const long reps = 200000000;
+    const long reps = 20000000;
     volatile unsigned long long seed = 0x9E3779B97F4A7C15ull;
     unsigned long long x = seed, m = seed | 1;
     double t0 = now();
@@ -156,20 +159,16 @@ static double disagreement(const problem *p)
     return diff / size;
 }
 
-/* Seconds per call: the best of seven batches of at least 40 ms. */
-static double time_call(kernel_fn *f, problem *p)
+/* Seconds per call over a batch of at least 20 ms. */
+static double time_batch(kernel_fn *f, problem *p)
 {
-    double best = INFINITY;
-    for (int batch = 0; batch < 7; batch++) {
-        long reps = 0;
-        double t0 = now(), t;
-        do {
-            run(f, p, p->Kx, p->Ky);
-            reps++;
-        } while ((t = now() - t0) < 0.04);
-        if (t / (double)reps < best) best = t / (double)reps;
-    }
-    return best;
+    long reps = 0;
+    double t0 = now(), t;
+    do {
+        run(f, p, p->Kx, p->Ky);
+        reps++;
+    } while ((t = now() - t0) < 0.02);
+    return t / (double)reps;
 }
 
 int main(void)
@@ -188,7 +187,12 @@ int main(void)
     };
     const size_t nshapes = sizeof shapes / sizeof shapes[0];
 
-    double fma = fma_lanes_per_second(), div = divisions_per_second(), hz = clock_estimate();
+    double fma = 0, div = 0, hz = 0;
+    for (int r = 0; r < ROUNDS; r++) {
+        fma = fmax(fma, fma_lanes_per_second());
+        div = fmax(div, divisions_per_second());
+        hz = fmax(hz, clock_estimate());
+    }
     printf("machine: clock ~%.2f GHz (dependent multiplies); %d-lane double vectors;\n"
            "  multiply-add (fused where the target has FMA) %.3g lanes/s = %.1f GFLOP/s"
            " = %.2f lanes/cycle;\n"
@@ -228,7 +232,13 @@ int main(void)
         problem p;
         problem_init(&p, Ms[m], FIL_KERNEL_TANGENT);
         problem_shape(&p, &shapes[0].init);
-        double td = time_call(fil_kernel_apply_direct, &p), tf = time_call(fil_kernel_apply, &p);
+        /* the best of ROUNDS interleaved batches: other work on the machine
+         * slows both alike, and the best batch is the one it spared */
+        double td = INFINITY, tf = INFINITY;
+        for (int r = 0; r < ROUNDS; r++) {
+            td = fmin(td, time_batch(fil_kernel_apply_direct, &p));
+            tf = fmin(tf, time_batch(fil_kernel_apply, &p));
+        }
         double pairs = (double)(Ms[m] + 1) * (double)(Ms[m] + 1), rate = pairs / tf;
         printf("%6zu %12.1f %12.1f %12.3g %12.3g %8.1f %9.1f %8.1f %11.2f\n", Ms[m], 1e6 * td,
                1e6 * tf, pairs / td, rate, td / tf, FLOPS_PER_PAIR * rate / 1e9,

@@ -1,15 +1,17 @@
 /* A full time step and its parts at M = 200, 600, 2000 on the buckling sine
  * (Omega = 2500, y = 0.05 sin(pi s), F = 0), each part timed from the outside
  * on the simulation's own state, so the solver's hot path carries no timers:
- *   step      fil_sim_step (implicit solve, then the forces at the new state)
- *   forces    fil_sim_forces, split into
- *     kernel    fil_kernel_apply
- *     contact   fil_contact_find with the radii sim.c uses
- *     tension   the remainder: derivatives, the tension equation, assembly;
- *               dgtsv, its tridiagonal solve, is shown on its own
- *   implicit  dgbtrs on the step's band LU (factorised only when dt changes)
- *   rest      step - forces - implicit: right-hand sides, end rows, history
- * Plain text on stdout. */
+ *   step      fil_sim_step (the implicit solve, then the forces at the new state)
+ *   kernel    fil_kernel_apply
+ *   tension   fil_sim_forces - kernel: derivatives, the tension equation (its
+ *             tridiagonal solve, dgtsv, also shown alone), the contact check,
+ *             assembly
+ *   implicit  dgbtrs on the step's band LU, plus dgbtrf of a band matrix of the
+ *             same shape when the scene refactorises every step (implicit
+ *             tension); otherwise the LU is made only when dt changes
+ *   rest      step - fil_sim_forces - implicit: right-hand sides, end rows,
+ *             history
+ * Times are CPU time, the best of ten interleaved rounds. Plain text on stdout. */
 #include "fil_internal.h"
 
 #include <lapacke.h>
@@ -21,10 +23,12 @@
 
 enum { KL = 3, KU = 3, LDAB = 2 * KL + KU + 1 }; /* imex.c's band storage */
 
+/* This thread's CPU time: the machine may be shared, and time spent
+ * descheduled is not the code's. */
 static double now(void)
 {
     struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
@@ -37,12 +41,11 @@ static void die(const char *what, const fil_error *err)
 typedef struct parts {
     fil_sim *sim;
     double dt;
-    double *Nx, *Ny, *b, *sub, *mid, *sup, *rhs, *dist;
-    int *partner;
-    fil_contact *contact;
+    double *Nx, *Ny, *b, *sub, *mid, *sup, *rhs, *band;
+    int *ipiv;
 } parts;
 
-enum part { STEP, FORCES, KERNEL, CONTACT, DGTSV, IMPLICIT, NPARTS };
+enum part { STEP, FORCES, KERNEL, DGTSV, DGBTRS, DGBTRF, NPARTS };
 
 static void call(parts *p, enum part which)
 {
@@ -58,13 +61,6 @@ static void call(parts *p, enum part which)
         fil_kernel_apply(&sim->kernel, sim->x, sim->y, sim->xs, sim->ys, sim->xss, sim->yss,
                          p->Nx, p->Ny);
         break;
-    case CONTACT: {
-        double min_d;
-        if (fil_contact_find(p->contact, sim->x, sim->y, n, sim->h, 4 * sim->epsilon,
-                             4 * sim->epsilon, p->partner, p->dist, &min_d, &err))
-            die("contact", &err);
-        break;
-    }
     case DGTSV: {
         /* the tension equation's system: S_ss - |x_ss|^2 S on the interior */
         const size_t m = M - 1;
@@ -78,31 +74,43 @@ static void call(parts *p, enum part which)
                       (lapack_int)m);
         break;
     }
-    case IMPLICIT:
+    case DGBTRS:
         memcpy(p->b, sim->x, n * sizeof(double));
         memcpy(p->b + n, sim->y, n * sizeof(double));
         if (LAPACKE_dgbtrs(LAPACK_COL_MAJOR, 'N', (lapack_int)n, KL, KU, 2, sim->ab, LDAB,
                            sim->ipiv, p->b, (lapack_int)n))
             die("dgbtrs failed", NULL);
         break;
+    case DGBTRF: {
+        /* 1/dt + D^4 on the interior: the step's shape, and its cost, since
+         * elimination on a band does the same work whatever the entries */
+        const double ih4 = 1.0 / pow(sim->h, 4), d[] = {ih4, -4 * ih4, 6 * ih4, -4 * ih4, ih4};
+        memset(p->band, 0, LDAB * n * sizeof(double));
+        for (size_t i = 0; i < n; i++)
+            for (int o = -2; o <= 2; o++) {
+                size_t j = i + (size_t)o;
+                if (j >= n) continue; /* wraps below 0 */
+                p->band[(KL + KU + i - j) + j * LDAB] = d[o + 2] + (o ? 0 : 1 / p->dt);
+            }
+        if (LAPACKE_dgbtrf(LAPACK_COL_MAJOR, (lapack_int)n, (lapack_int)n, KL, KU, p->band, LDAB,
+                           p->ipiv))
+            die("dgbtrf failed", NULL);
+        break;
+    }
     case NPARTS: break;
     }
 }
 
-/* Seconds per call: the best of five batches of at least 50 ms. */
-static double time_part(parts *p, enum part which)
+/* Seconds per call over a batch of at least 20 ms. */
+static double time_batch(parts *p, enum part which)
 {
-    double best = INFINITY;
-    for (int batch = 0; batch < 5; batch++) {
-        long reps = 0;
-        double t0 = now(), t;
-        do {
-            call(p, which);
-            reps++;
-        } while ((t = now() - t0) < 0.05);
-        if (t / (double)reps < best) best = t / (double)reps;
-    }
-    return best;
+    long reps = 0;
+    double t0 = now(), t;
+    do {
+        call(p, which);
+        reps++;
+    } while ((t = now() - t0) < 0.02);
+    return t / (double)reps;
 }
 
 int main(void)
@@ -111,10 +119,11 @@ int main(void)
     const double dts[] = {1e-8, 1e-8, 1e-9}; /* the paper's step; the growth protocol's at 2000 */
     printf("time per step, buckling sine: Omega = 2500, F = 0, y = 0.05 sin(pi s), "
            "delta = epsilon = 0.01\n");
-    printf("microseconds per call (%% of the step); tension = forces - kernel - contact,\n"
-           "of which dgtsv; rest = step - forces - implicit\n");
-    printf("%6s %7s %8s %15s %15s %15s %8s %15s %15s %8s\n", "M", "dt", "step", "kernel",
-           "contact", "tension", "dgtsv", "implicit", "rest", "steps/s");
+    printf("CPU microseconds per call (%% of the step); tension = forces - kernel, of which\n"
+           "dgtsv; implicit = dgbtrs (+ dgbtrf where the LU is made every step, LU = each);\n"
+           "rest = step - forces - implicit\n");
+    printf("%6s %7s %8s %15s %15s %8s %15s %4s %15s %8s\n", "M", "dt", "step", "kernel", "tension",
+           "dgtsv", "implicit", "LU", "rest", "steps/s");
     for (size_t m = 0; m < sizeof Ms / sizeof Ms[0]; m++) {
         const size_t M = Ms[m], n = M + 1;
         fil_scene sc;
@@ -134,30 +143,34 @@ int main(void)
         fil_sim sim;
         if (fil_sim_init(&sim, &sc, xy, xy + n, M, &err)) die("init", &err);
         parts p = {.sim = &sim, .dt = sc.dt};
-        double **arrays[] = {&p.Nx, &p.Ny, &p.sub, &p.mid, &p.sup, &p.rhs, &p.dist};
+        double **arrays[] = {&p.Nx, &p.Ny, &p.sub, &p.mid, &p.sup, &p.rhs};
         for (size_t a = 0; a < sizeof arrays / sizeof arrays[0]; a++)
             if (!(*arrays[a] = malloc(n * sizeof(double)))) die("out of memory", NULL);
         p.b = malloc(2 * n * sizeof(double));
-        p.partner = malloc(n * sizeof(int));
-        p.contact = fil_contact_new(n);
-        if (!p.b || !p.partner || !p.contact) die("out of memory", NULL);
+        p.band = malloc(LDAB * n * sizeof(double));
+        p.ipiv = malloc(n * sizeof(int));
+        if (!p.b || !p.band || !p.ipiv) die("out of memory", NULL);
         /* past the first two steps, whose changing BDF coefficients refactorise */
         for (int k = 0; k < 3; k++) call(&p, STEP);
+        /* the best of ten interleaved rounds, so that other work on the
+         * machine, which slows every part alike, spares the split */
         double t[NPARTS];
-        for (int k = 0; k < NPARTS; k++) t[k] = time_part(&p, (enum part)k);
+        for (int k = 0; k < NPARTS; k++) t[k] = INFINITY;
+        for (int r = 0; r < 10; r++)
+            for (int k = 0; k < NPARTS; k++) t[k] = fmin(t[k], time_batch(&p, (enum part)k));
         if (!isfinite(sim.x[M / 2] + sim.y[M / 2])) die("the scene diverged", NULL);
-        double step = t[STEP], tension = t[FORCES] - t[KERNEL] - t[CONTACT];
-        double rest = step - t[FORCES] - t[IMPLICIT];
-        const double shown[] = {t[KERNEL], t[CONTACT], tension};
-        printf("%6zu %7.0e %8.1f", M, sc.dt, 1e6 * step);
-        for (int k = 0; k < 3; k++) printf(" %8.1f (%4.1f%%)", 1e6 * shown[k], 100 * shown[k] / step);
-        printf(" %8.1f %8.1f (%4.1f%%) %8.1f (%4.1f%%) %8.0f\n", 1e6 * t[DGTSV],
-               1e6 * t[IMPLICIT], 100 * t[IMPLICIT] / step, 1e6 * rest, 100 * rest / step,
-               1 / step);
-        fil_contact_free(p.contact);
+        double step = t[STEP], tension = t[FORCES] - t[KERNEL];
+        double implicit = t[DGBTRS] + (sim.tension_implicit ? t[DGBTRF] : 0);
+        double rest = step - t[FORCES] - implicit;
+        printf("%6zu %7.0e %8.1f %8.1f (%4.1f%%) %8.1f (%4.1f%%) %8.1f %8.1f (%4.1f%%) %4s "
+               "%8.1f (%4.1f%%) %8.0f\n",
+               M, sc.dt, 1e6 * step, 1e6 * t[KERNEL], 100 * t[KERNEL] / step, 1e6 * tension,
+               100 * tension / step, 1e6 * t[DGTSV], 1e6 * implicit, 100 * implicit / step,
+               sim.tension_implicit ? "each" : "once", 1e6 * rest, 100 * rest / step, 1 / step);
         for (size_t a = 0; a < sizeof arrays / sizeof arrays[0]; a++) free(*arrays[a]);
         free(p.b);
-        free(p.partner);
+        free(p.band);
+        free(p.ipiv);
         fil_sim_free(&sim);
         free(xy);
     }
