@@ -157,11 +157,13 @@ typedef struct swp_farm_opts {
     void *ctx;
 } swp_farm_opts;
 
-/* Runs every unfinished run of cfg across the ranks of MPI_COMM_WORLD: rank 0
- * (which passes its store; the others pass NULL) hands out run indices one at
- * a time, largest expected cost first, writes the records the others send
- * back, and runs simulations itself, answering requests between and during
- * them. Rank 0 rebuilds the catalogue at the end. */
+/* Runs every unfinished run of cfg across the ranks of MPI_COMM_WORLD. Rank 0
+ * (which passes its store; the others pass NULL) hands out run indices,
+ * largest expected cost first, writes the records the others send back, runs
+ * simulations itself, answering messages between and during them, and
+ * rebuilds the catalogue every opts->checkpoint_s; the final build is the
+ * caller's (swp_store_build). Where no orderly stop is left (out of memory for
+ * the farm's own bookkeeping) it calls MPI_Abort. */
 int swp_farm_run(const swp_config *cfg, swp_store *st, const swp_farm_opts *opts, swp_error *err);
 
 #endif
