@@ -129,7 +129,9 @@ typedef struct fil_scene {
     fil_initial initial;
     char preset[32];            /* resolution preset name, or "custom" */
     int M;                      /* grid intervals: s_i = i/M */
-    double dt;                  /* time step */
+    double dt;                  /* time step; with tol, the largest step */
+    double tol;                 /* local error per step (resolution.tol; docs/scene.md); 0: the
+                                   fixed step dt */
     double t_end;
     double output_every;        /* snapshot interval in time; 0: first and last only */
     long seed;                  /* random seed of the initial noise; default 0 */
@@ -169,6 +171,7 @@ typedef struct fil_result {
     char reason[256];        /* why it stopped, for every status but ok */
     double t;                /* final time */
     long steps;
+    long steps_rejected;     /* candidates refused by the error control (resolution.tol) */
     double wall_s;
     double energy_initial;   /* eq. Energy plus the work of the end forces at t = 0 */
     double energy, energy_bending, energy_capillary, energy_work; /* at the end */

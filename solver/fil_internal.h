@@ -120,8 +120,19 @@ void fil_sim_free(fil_sim *sim);
  * -x_ssss, with T = S - Omega C) at (x, y), time t; the tension goes in sim->T. */
 void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, double *Nx,
                     double *Ny);
-/* One IMEX step of size dt: backward Euler first, then variable-step BDF2. */
+/* One IMEX step of size dt: backward Euler first, then variable-step BDF2.
+ * fil_sim_step is fil_sim_solve, which leaves the candidate x^{n+1} in
+ * sim->bx, sim->by and the state untouched, then fil_sim_commit, which makes
+ * it the state and evaluates the forces there. */
 int fil_sim_step(fil_sim *sim, double dt, fil_error *err);
+int fil_sim_solve(fil_sim *sim, double dt, fil_error *err);
+void fil_sim_commit(fil_sim *sim, double dt);
+/* The local error of the candidate of a BDF2 step of size dt (sim->step >= 2):
+ * the RMS over stations of the distance to the quadratic predictor through
+ * x^{n-2} = (x2, y2), x^{n-1}, x^n, scaled by Milne's factor; dt2 is
+ * t_{n-1} - t_{n-2}. */
+double fil_sim_local_error(const fil_sim *sim, const double *x2, const double *y2, double dt2,
+                           double dt);
 
 typedef struct fil_energy {
     double total, bending, capillary, tension, work;

@@ -6,7 +6,11 @@
  * The end nodes are not advanced by the equation of motion: rows 0, 1, M-1, M
  * of the operator are replaced by one-sided stencils of eqs. bcs0, bcs2, bcs3
  * (ghost elimination with the equation kept at the end node is first order
- * there). The band LU is recomputed only when a0 changes. */
+ * there). The band LU is recomputed only when a0 changes.
+ *
+ * A step is a candidate (fil_sim_solve) and its commit (fil_sim_commit), so
+ * that an error-controlled run can measure the candidate's local error
+ * (fil_sim_local_error) and reject it without undoing anything. */
 #include "fil_internal.h"
 
 #include <lapacke.h>
@@ -81,7 +85,7 @@ static void project_normal(double tx, double ty, const double e[2], double F, do
     out[1] = F * (e[1] - te * ty);
 }
 
-int fil_sim_step(fil_sim *sim, double dt, fil_error *err)
+int fil_sim_solve(fil_sim *sim, double dt, fil_error *err)
 {
     const size_t M = sim->M, n = M + 1;
     double a0, c1, c2, n1, n2; /* rhs = c1 x^n + c2 x^{n-1} + n1 N^n + n2 N^{n-1} */
@@ -147,12 +151,18 @@ int fil_sim_step(fil_sim *sim, double dt, fil_error *err)
     if (info != 0)
         return fil_error_set(err, FIL_ENUMERIC, "implicit solve: dgbtrs failed (info %d)",
                              (int)info);
+    return FIL_OK;
+}
+
+void fil_sim_commit(fil_sim *sim, double dt)
+{
+    const size_t n = sim->M + 1;
     /* shift the history: x^{n-1} <- x^n <- x^{n+1}, N^{n-1} <- N^n */
     double *t;
     t = sim->xo; sim->xo = sim->x; sim->x = t;
     t = sim->yo; sim->yo = sim->y; sim->y = t;
-    memcpy(sim->x, bx, n * sizeof(double));
-    memcpy(sim->y, by, n * sizeof(double));
+    memcpy(sim->x, sim->bx, n * sizeof(double));
+    memcpy(sim->y, sim->by, n * sizeof(double));
     t = sim->Nxo; sim->Nxo = sim->Nx; sim->Nx = t;
     t = sim->Nyo; sim->Nyo = sim->Ny; sim->Ny = t;
     t = sim->So; sim->So = sim->S; sim->S = t;
@@ -160,5 +170,41 @@ int fil_sim_step(fil_sim *sim, double dt, fil_error *err)
     sim->dt_prev = dt;
     sim->step++;
     fil_sim_forces(sim, sim->x, sim->y, sim->t, sim->Nx, sim->Ny);
+}
+
+int fil_sim_step(fil_sim *sim, double dt, fil_error *err)
+{
+    int rc = fil_sim_solve(sim, dt, err);
+    if (rc) return rc;
+    fil_sim_commit(sim, dt);
     return FIL_OK;
+}
+
+/* Milne's device. The quadratic through x^{n-2}, x^{n-1}, x^n, extrapolated
+ * to t_{n+1}, misses x(t_{n+1}) by x''' h (h + h1) (h + h1 + h2) / 6 (h the
+ * step, h1 and h2 the two before it); variable-step BDF2 misses it by
+ * -x''' h (h + h1) / (6 a0). The candidate minus the predictor is therefore
+ * x''' h (h + h1) [(h + h1 + h2) + 1/a0] / 6, and BDF2's own error is that
+ * times (1/a0) / (h + h1 + h2 + 1/a0), 2/11 at a constant step. The
+ * extrapolated explicit force errs by N'' h (h + h1) / 2, which moves the
+ * candidate by that over a0: it is in the difference too, so the estimate
+ * sees it, weighted by the same factor. */
+double fil_sim_local_error(const fil_sim *sim, const double *x2, const double *y2, double dt2,
+                           double dt)
+{
+    const size_t n = sim->M + 1;
+    const double h = dt, h1 = sim->dt_prev, h2 = dt2, w = h / h1;
+    /* the Lagrange weights of x^n, x^{n-1}, x^{n-2} at t_{n+1} */
+    const double l0 = (h + h1) * (h + h1 + h2) / (h1 * (h1 + h2));
+    const double l1 = -h * (h + h1 + h2) / (h1 * h2);
+    const double l2 = h * (h + h1) / ((h1 + h2) * h2);
+    const double inv_a0 = (1.0 + w) * h / (1.0 + 2.0 * w);
+    const double milne = inv_a0 / (h + h1 + h2 + inv_a0);
+    double acc = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        double ex = sim->bx[i] - (l0 * sim->x[i] + l1 * sim->xo[i] + l2 * x2[i]);
+        double ey = sim->by[i] - (l0 * sim->y[i] + l1 * sim->yo[i] + l2 * y2[i]);
+        acc += ex * ex + ey * ey;
+    }
+    return milne * sqrt(acc / (double)n);
 }

@@ -133,17 +133,58 @@ static double force_change_after(const fil_force_schedule *f, double t)
 
 /* The step near contact (appendix A: "the timestep size is decreased"): the
  * regularised contact force is explicit and stiff, rate r = sim->contact_rate,
- * so dt <= CONTACT_SAFETY / r; away from contact the scene's dt. Growth is
- * limited to a factor 1.2 per step, well inside the zero-stability bound
- * 1 + sqrt(2) of variable-step BDF2. */
+ * so dt <= CONTACT_SAFETY / r. It bounds every step, fixed or error
+ * controlled. */
 #define CONTACT_SAFETY 0.25
-static double next_step(const fil_sim *sim, double h_prev, double dt_base)
+static double contact_step(const fil_sim *sim)
 {
-    double h = dt_base;
-    if (sim->contact_rate > 0 && CONTACT_SAFETY / sim->contact_rate < h)
-        h = CONTACT_SAFETY / sim->contact_rate;
-    if (sim->step > 0 && h > 1.2 * h_prev) h = 1.2 * h_prev;
-    return h;
+    return sim->contact_rate > 0 ? CONTACT_SAFETY / sim->contact_rate : INFINITY;
+}
+
+/* Step growth per step: a fixed step recovers from the contact limit by at
+ * most FIXED_GROWTH, the error control by at most CONTROL_GROWTH; both are
+ * inside the zero-stability bound 1 + sqrt(2) of variable-step BDF2, and the
+ * smaller one keeps the fixed presets' steps as they were measured. */
+#define FIXED_GROWTH 1.2
+#define CONTROL_GROWTH 1.5
+
+/* The error controller (resolution.tol): a PI controller on E = (local
+ * error) / tol with the exponents of Gustafsson's (0.7 and 0.4 over the
+ * order of the local error, 3), a safety factor, a step cut by at most
+ * CONTROL_SHRINK on rejection, and no growth right after one. */
+#define CONTROL_SAFETY 0.9
+#define CONTROL_SHRINK 0.2
+#define CONTROL_ALPHA (0.7 / 3.0)
+#define CONTROL_BETA (0.4 / 3.0)
+/* the error control starts from this fraction of the largest step: the two
+ * first steps (backward Euler, then BDF2 without a predictor) have no
+ * estimate, and CONTROL_GROWTH reaches the largest step in 17 steps */
+#define CONTROL_FIRST 1e-3
+
+typedef struct controller {
+    double tol;
+    double E_prev;      /* E of the last accepted step */
+    int after_reject;   /* the last candidate was rejected */
+} controller;
+
+/* The step after an accepted one with normalised error E (E <= 1). */
+static double control_accept(controller *c, double h, double E)
+{
+    E = fmax(E, 1e-10); /* an exact step gives no information on the next */
+    double fac = CONTROL_SAFETY * pow(E, -CONTROL_ALPHA) * pow(c->E_prev, CONTROL_BETA);
+    fac = fmin(fmax(fac, CONTROL_SHRINK), c->after_reject ? 1.0 : CONTROL_GROWTH);
+    c->E_prev = E;
+    c->after_reject = 0;
+    return h * fac;
+}
+
+/* The step to retry after a rejected candidate with normalised error E > 1
+ * (NaN: a candidate that blew up). */
+static double control_reject(controller *c, double h, double E)
+{
+    c->after_reject = 1;
+    double fac = E > 1.0 ? CONTROL_SAFETY * pow(E, -1.0 / 3.0) : CONTROL_SHRINK;
+    return h * fmax(fac, CONTROL_SHRINK);
 }
 
 /* The scene's step, capped at a fifth of the fastest physical time: the
@@ -244,30 +285,61 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     if (dt_base < sc->dt && add_event(r, 0.0, dt_base, (long)M)) goto nomem;
 
     /* equilibrium is judged over windows of EQUILIBRIUM_WINDOW in time */
-    rest_x = malloc(2 * n * sizeof(double));
+    rest_x = malloc(4 * n * sizeof(double));
     if (!rest_x) goto nomem;
     double *rest_y = rest_x + n, rest_t = 0.0;
     memcpy(rest_x, sim.x, n * sizeof(double));
     memcpy(rest_y, sim.y, n * sizeof(double));
-    double h = dt_base;
+    /* x^{n-2} and t_{n-1} - t_{n-2}, for the error estimate's predictor */
+    double *x2 = rest_x + 2 * n, *y2 = rest_x + 3 * n, dt2 = 0.0;
+    controller ctl = {.tol = sc->tol, .E_prev = 1.0};
+    /* h_limit: the step the limits allow, the scene's step shortened near
+     * contact; the penalty follows it. h: the step taken, h_limit or, under
+     * error control, shorter. */
+    double h = dt_base, h_limit_prev = dt_base;
+    double h_want = sc->tol > 0 ? CONTROL_FIRST * dt_base : INFINITY;
     while (sim.t < sc->t_end - t_tol) {
-        h = next_step(&sim, h, dt_base);
+        double h_limit = fmin(fmin(dt_base, contact_step(&sim)), FIXED_GROWTH * h_limit_prev);
+        /* In contact the error control stands aside: the zipped strands'
+         * chatter keeps the estimate near the step's own displacement at any
+         * step, so control would only shrink the step (docs/tradeoff.md).
+         * The step the control wanted grows back from the last one taken. */
+        int controlled = sc->tol > 0 && sim.contact_active == 0;
+        h = fmin(h_want, h_limit);
         if (h < dt_min) {
             r->status = FIL_RUN_DIVERGED;
             snprintf(r->reason, sizeof r->reason,
-                     "near-contact step %.3g fell below %.3g at t = %.6g (step %ld)", h, dt_min,
-                     sim.t, sim.step);
+                     "step %.3g fell below %.3g at t = %.6g (step %ld%s)", h, dt_min, sim.t,
+                     sim.step, h == h_limit ? ", near contact" : "");
             break;
         }
-        if (sim.t + h > sc->t_end - t_tol) h = sc->t_end - sim.t; /* land on t_end */
+        /* land on t_end, without leaving a sliver of rounding for one more step */
+        if (h >= (sc->t_end - sim.t) * (1.0 - 1e-6)) h = sc->t_end - sim.t;
+        /* a step shortened near contact keeps beta h, the penalty's
+         * relaxation per step; the error control's shorter steps keep beta */
+        sim.beta = sc->beta * sc->dt / h_limit;
+        rc = fil_sim_solve(&sim, h, err);
+        if (rc) goto fail;
+        if (controlled && sim.step >= 2) {
+            double E = fil_sim_local_error(&sim, x2, y2, dt2, h) / ctl.tol;
+            if (!(E <= 1.0)) {
+                r->steps_rejected++;
+                h_want = control_reject(&ctl, h, E);
+                continue;
+            }
+            h_want = control_accept(&ctl, h, E);
+        } else if (sc->tol > 0 && sim.step >= 2) {
+            h_want = CONTROL_GROWTH * h;
+        }
         if (fabs(h / dt_logged - 1.0) > 0.5 && sim.t + h < sc->t_end - t_tol) {
             if (add_event(r, sim.t, h, (long)sim.M)) goto nomem;
             dt_logged = h;
         }
-        /* a shorter step keeps beta h, the penalty's relaxation per step */
-        sim.beta = sc->beta * sc->dt / h;
-        rc = fil_sim_step(&sim, h, err);
-        if (rc) goto fail;
+        memcpy(x2, sim.xo, n * sizeof(double));
+        memcpy(y2, sim.yo, n * sizeof(double));
+        dt2 = sim.dt_prev;
+        fil_sim_commit(&sim, h);
+        h_limit_prev = h_limit;
         stretch = fil_sim_stretch(&sim);
         if (!(stretch <= r->max_stretch)) r->max_stretch = stretch;
         if (!finite_state(&sim) || !(stretch < DIVERGED_STRETCH)) {

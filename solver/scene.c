@@ -35,6 +35,13 @@ void fil_scene_defaults(fil_scene *sc)
  * constraint that is safely stable), paper the paper's 5e6 at 1e-8. Their
  * accuracy: docs/tradeoff.md. */
 #define BETA_DT 0.25
+/* The largest step a scene admits. With an error tolerance
+ * (resolution.tol) dt is the largest step, by default DT_MAX, so that the
+ * physical and contact limits (run.c) bound the step; beta = BETA_DT/dt
+ * there as for {M, dt}. An explicit beta is refused: at the default dt it
+ * would mean nothing. */
+#define DT_MAX 1e-3
+#define TOL_M 200
 static const struct preset {
     const char *name;
     int M;
@@ -53,6 +60,7 @@ int fil_preset(const char *name, fil_scene *sc, fil_error *err)
         snprintf(sc->preset, sizeof sc->preset, "%s", name);
         sc->M = presets[i].M;
         sc->dt = presets[i].dt;
+        sc->tol = 0.0;
         sc->beta = presets[i].beta;
         sc->tension_implicit = presets[i].tension_implicit;
         return FIL_OK;
@@ -245,16 +253,28 @@ static int parse_resolution(const json_t *v, fil_scene *sc, fil_error *err)
     if (json_is_string(v)) return fil_preset(json_string_value(v), sc, err);
     if (!json_is_object(v))
         return fil_error_set(err, FIL_EINVAL,
-                             "resolution: neither a preset name nor an object {\"M\", \"dt\"}");
-    static const char *const keys[] = {"M", "dt", NULL};
-    TRY(check_keys(v, "resolution", keys, err));
-    long M = 0;
-    TRY(get_int(v, "resolution", "M", 1, 16, 20000, &M, err));
-    TRY(get_number(v, "resolution", "dt", 1, 0.0, 1e-3, 1, &sc->dt, err));
+                             "resolution: neither a preset name nor an object {\"M\", \"dt\"} "
+                             "or {\"tol\", \"M\"}");
+    long M = TOL_M;
+    if (json_object_get(v, "tol")) {
+        static const char *const keys[] = {"tol", "M", "dt", NULL};
+        TRY(check_keys(v, "resolution", keys, err));
+        TRY(get_number(v, "resolution", "tol", 1, 0.0, 1e-2, 1, &sc->tol, err));
+        TRY(get_int(v, "resolution", "M", 0, 16, 20000, &M, err));
+        sc->dt = DT_MAX;
+        TRY(get_number(v, "resolution", "dt", 0, 0.0, DT_MAX, 1, &sc->dt, err));
+        snprintf(sc->preset, sizeof sc->preset, "tol %g", sc->tol);
+    } else {
+        static const char *const keys[] = {"M", "dt", NULL};
+        TRY(check_keys(v, "resolution", keys, err));
+        TRY(get_int(v, "resolution", "M", 1, 16, 20000, &M, err));
+        TRY(get_number(v, "resolution", "dt", 1, 0.0, DT_MAX, 1, &sc->dt, err));
+        sc->tol = 0.0;
+        snprintf(sc->preset, sizeof sc->preset, "custom");
+    }
     sc->M = (int)M;
     sc->beta = BETA_DT / sc->dt;
     sc->tension_implicit = 1;
-    snprintf(sc->preset, sizeof sc->preset, "custom");
     return FIL_OK;
 }
 
@@ -320,6 +340,10 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
     TRY(parse_initial(in, &sc->initial, err));
     json_t *res = json_object_get(root, "resolution");
     if (res) TRY(parse_resolution(res, sc, err));
+    if (sc->tol > 0 && json_object_get(root, "beta"))
+        return fil_error_set(err, FIL_EINVAL,
+                             "beta: not with resolution.tol (beta = %g/dt, dt its largest step)",
+                             BETA_DT);
     TRY(get_number(root, "", "beta", 0, 0.0, 1e12, 0, &sc->beta, err));
     json_t *ten = json_object_get(root, "tension");
     if (ten) {
