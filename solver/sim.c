@@ -148,13 +148,19 @@ static void near_contact(fil_sim *sim, const double *x, const double *y, double 
     memcpy(sim->y_searched, y, n * sizeof(double));
     if (!(min_d < reach)) return;
     /* Stations 0, 1, M-1, M are placed by the end conditions, not moved by
-     * forces: they can neither take a contact force nor give one (the others
-     * would push against a tip that does not yield, and the step collapses). */
+     * forces: they take no contact force, and a station near one of them is
+     * kept off the nearest station that does move (2 or M-2), of which the
+     * tip is the straight continuation (x_ss = x_sss = 0 there). Pushing
+     * against the tip itself, which does not yield, collapsed the step when
+     * a free end met a strand or the other end. */
     const int last = (int)sim->M - 2;
     for (size_t i = 2; i + 2 <= sim->M; i++) {
         int j = sim->partner[i];
-        if (j < 2 || j > last || !(sim->partner_dist[i] < reach)) continue;
-        double d = sim->partner_dist[i];
+        if (j < 0 || !(sim->partner_dist[i] < reach)) continue;
+        if (j < 2) j = 2;
+        if (j > last) j = last;
+        double d = hypot(x[j] - x[i], y[j] - y[i]);
+        if (!(d < reach) || d == 0.0) continue;
         double nx = (x[j] - x[i]) / d, ny = (y[j] - y[i]) / d;
         double g = Nx[i] * nx + Ny[i] * ny;
         double q = pow(2.0 * eps / d, sim->p);
