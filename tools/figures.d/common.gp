@@ -3,13 +3,15 @@
 #   term   pngcairo, or png where cairo is missing
 #   out    the PNG to write
 #   data   the folder of the .dat files
-# and a script may set height (pixels, default 650) before loading this file.
+# and a script may set width and height (pixels, default 900 x 650) before
+# loading this file.
+if (!exists("width")) width = 900
 if (!exists("height")) height = 650
 set encoding utf8
 if (term eq "pngcairo") {
-    set terminal pngcairo size 900,height enhanced font "Sans,12" linewidth 1.2
+    set terminal pngcairo size width,height enhanced font "Sans,12" linewidth 1.2
 } else {
-    set terminal png size 900,height enhanced font "Sans,12"
+    set terminal png size width,height enhanced font "Sans,12"
 }
 set output out
 set grid lc rgb "#dddddd"

@@ -53,3 +53,28 @@ linear() {
     _json=$("$BIN/filament" linear --omega "$_w" --force "$_f" "$@")
     printf '%s\n' "$_json" | jq -r "$_filter"
 }
+
+# h5values FILE DATASET: the values of an HDF5 dataset (h5dump of
+# hdf5-tools), one per line in storage order (row-major), 17 digits
+h5values() {
+    _h5=$(mktemp)
+    h5dump -y -w 0 -m '%.17g' -d "$2" -o "$_h5" "$1" > /dev/null
+    awk '{ gsub(/,/, " "); for (i = 1; i <= NF; i++) print $i }' "$_h5"
+    rm -f "$_h5"
+}
+
+# h5columns FILE DATASET...: one-dimensional datasets of the same length side
+# by side, one row per element
+h5columns() {
+    _file=$1 _cols=
+    shift
+    for _d in "$@"; do
+        _c=$(mktemp)
+        h5values "$_file" "$_d" > "$_c"
+        _cols="$_cols $_c"
+    done
+    # shellcheck disable=SC2086 # one temporary file per column
+    paste -d ' ' $_cols
+    # shellcheck disable=SC2086
+    rm -f $_cols
+}
