@@ -130,6 +130,17 @@ static int contact_possible(const fil_sim *sim, const double *x, const double *y
     return !(2.0 * sqrt(moved2) < sim->contact_margin);
 }
 
+/* r^p, by repeated squaring when p is a whole number (the paper's 12): pow
+ * took a tenth of a run in contact */
+static double contact_power(double r, double p)
+{
+    if (p != floor(p) || p > 64) return pow(r, p);
+    double acc = 1.0;
+    for (unsigned k = (unsigned)p; k; k >>= 1, r *= r)
+        if (k & 1u) acc *= r;
+    return acc;
+}
+
 static void near_contact(fil_sim *sim, const double *x, const double *y, double *Nx, double *Ny)
 {
     const size_t n = sim->M + 1;
@@ -163,7 +174,7 @@ static void near_contact(fil_sim *sim, const double *x, const double *y, double 
         if (!(d < reach) || d == 0.0) continue;
         double nx = (x[j] - x[i]) / d, ny = (y[j] - y[i]) / d;
         double g = Nx[i] * nx + Ny[i] * ny;
-        double q = pow(2.0 * eps / d, sim->p);
+        double q = contact_power(2.0 * eps / d, sim->p);
         double scaled = g * (1.0 - q);
         if (scaled >= g) continue; /* separating: unchanged */
         Nx[i] += (scaled - g) * nx;
@@ -247,14 +258,17 @@ void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, do
 
 double fil_sim_stretch(fil_sim *sim)
 {
+    /* called every step: the extremes of |x_s|^2, two square roots, no hypot */
     fil_fd_apply(&sim->fd, 1, sim->x, sim->xs);
     fil_fd_apply(&sim->fd, 1, sim->y, sim->ys);
-    double worst = 0.0;
+    double lo = INFINITY, hi = 0.0;
     for (size_t i = 0; i <= sim->M; i++) {
-        double d = fabs(1.0 - hypot(sim->xs[i], sim->ys[i]));
-        if (!(d <= worst)) worst = d; /* NaN propagates */
+        double g2 = sim->xs[i] * sim->xs[i] + sim->ys[i] * sim->ys[i];
+        if (!(g2 >= lo)) lo = g2; /* NaN propagates */
+        if (!(g2 <= hi)) hi = g2;
     }
-    return worst;
+    double a = fabs(1.0 - sqrt(lo)), b = fabs(1.0 - sqrt(hi));
+    return isnan(lo) || isnan(hi) ? NAN : (a > b ? a : b);
 }
 
 void fil_sim_energy(fil_sim *sim, fil_energy *out)
