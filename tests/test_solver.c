@@ -372,6 +372,19 @@ static int segments_cross(const double *a, const double *b, const double *c, con
     return d1 * d2 < 0 && d3 * d4 < 0;
 }
 
+/* Fig. 5a at draft resolution: Omega = 2500, 0.05 sin(pi s), F = 0 */
+static void fig5a_draft(fil_scene *sc, double t_end)
+{
+    fil_scene_defaults(sc);
+    fil_preset("draft", sc, NULL);
+    sc->omega = 2500;
+    sc->epsilon = sc->delta;
+    sc->t_end = t_end;
+    sc->initial.shape = FIL_SHAPE_SINE;
+    sc->initial.mode = 1;
+    sc->initial.amplitude = 0.05;
+}
+
 START_TEST(folding_never_crosses_itself)
 {
     /* Fig. 5a's first folding at draft resolution, past first contact
@@ -382,15 +395,8 @@ START_TEST(folding_never_crosses_itself)
      * end stations of each end, placed by the end conditions and not by the
      * contact forces, must stay one filament radius (epsilon) away. */
     fil_scene sc;
-    fil_scene_defaults(&sc);
-    fil_preset("draft", &sc, NULL);
-    sc.omega = 2500;
-    sc.epsilon = sc.delta;
-    sc.t_end = 2.5e-4;
+    fig5a_draft(&sc, 2.5e-4);
     sc.output_every = 5e-6;
-    sc.initial.shape = FIL_SHAPE_SINE;
-    sc.initial.mode = 1;
-    sc.initial.amplitude = 0.05;
     fil_result r;
     fil_error err;
     ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
@@ -441,15 +447,8 @@ START_TEST(folded_accordion_reaches_equilibrium)
     /* the accordion of Fig. 5a stops changing shape soon after it zips
      * (the reference saw its energy level off near t = 1.3e-4) */
     fil_scene sc;
-    fil_scene_defaults(&sc);
-    fil_preset("draft", &sc, NULL);
-    sc.omega = 2500;
-    sc.epsilon = sc.delta;
-    sc.t_end = 1e-3;
+    fig5a_draft(&sc, 1e-3);
     sc.equilibrium_tol = 10;
-    sc.initial.shape = FIL_SHAPE_SINE;
-    sc.initial.mode = 1;
-    sc.initial.amplitude = 0.05;
     fil_result r;
     fil_error err;
     ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
