@@ -504,6 +504,57 @@ START_TEST(rest_skips_to_the_next_force_phase)
 }
 END_TEST
 
+/* max over k = n pi, n = 1..8, of the protocol's rate (M = 2000, dt = 1e-9) */
+static double max_protocol_rate(double omega, double force)
+{
+    double best = -INFINITY;
+    for (int nk = 1; nk <= 8; nk++) {
+        fil_growth g;
+        fil_growth_defaults(&g);
+        g.omega = omega;
+        g.force = force;
+        g.k = nk * M_PI;
+        fil_error err;
+        ck_assert_int_eq(fil_growth_measure(&g, &err), 0);
+        best = fmax(best, g.sigma_numeric);
+    }
+    return best;
+}
+
+START_TEST(critical_omega_of_fig3b)
+{
+    /* The numbers behind Fig. 3b. The exact linear rate is affine in Omega,
+     * so its critical Omega on the seeds k = n pi is min_k -s0/(s1 - s0)
+     * (rates at Omega = 0 and 1); the solver's protocol must change sign
+     * within 1% of it, and both lie 10-30% above eq. dispersion's Omega_c
+     * (the paper's formula assumes the mean tension F - Omega/2; at
+     * delta = 0.01 it is F - 0.463 Omega: docs/validation.md section 3). */
+    const double forces[] = {200, 600};
+    for (size_t f = 0; f < 2; f++) {
+        double omega_lin = INFINITY;
+        for (int nk = 1; nk <= 8; nk++) {
+            double s0, s1;
+            fil_error err;
+            ck_assert_int_eq(fil_growth_linear(0, forces[f], nk * M_PI, 0.01, FIL_KERNEL_TANGENT,
+                                               &s0, &err), 0);
+            ck_assert_int_eq(fil_growth_linear(1, forces[f], nk * M_PI, 0.01, FIL_KERNEL_TANGENT,
+                                               &s1, &err), 0);
+            if (s1 > s0) omega_lin = fmin(omega_lin, -s0 / (s1 - s0));
+        }
+        ck_assert_msg(max_protocol_rate(0.99 * omega_lin, forces[f]) < 0,
+                      "F = %g: growth below Omega = %g", forces[f], omega_lin);
+        ck_assert_msg(max_protocol_rate(1.01 * omega_lin, forces[f]) > 0,
+                      "F = %g: no growth above Omega = %g", forces[f], omega_lin);
+        double omega_c;
+        fil_error err;
+        ck_assert_int_eq(fil_linear_omega_c(forces[f], &omega_c, &err), 0);
+        ck_assert_msg(omega_lin > 1.1 * omega_c && omega_lin < 1.3 * omega_c,
+                      "F = %g: solver Omega_c %g against eq. dispersion %g", forces[f], omega_lin,
+                      omega_c);
+    }
+}
+END_TEST
+
 Suite *solver_suite(void)
 {
     Suite *s = suite_create("solver");
@@ -525,6 +576,7 @@ Suite *solver_suite(void)
     tcase_add_test(phys, folding_never_crosses_itself);
     tcase_add_test(phys, folded_accordion_reaches_equilibrium);
     tcase_add_test(phys, rest_skips_to_the_next_force_phase);
+    tcase_add_test(phys, critical_omega_of_fig3b);
     suite_add_tcase(s, phys);
     return s;
 }
