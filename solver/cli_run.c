@@ -20,7 +20,9 @@ static const char usage[] =
     "                     and renamed when complete\n"
     "  --force            overwrite FILE if it exists (otherwise refused, exit 2)\n"
     "  --json             print a summary object on stdout: status, t, steps,\n"
-    "                     energy, energy_initial, max_stretch, wall_s, reason\n"
+    "                     steps_rejected (error-controlled runs), energy,\n"
+    "                     energy_initial, energy_bending, energy_capillary,\n"
+    "                     max_stretch, wall_s, reason, output\n"
     "  -h, --help         this text\n"
     "\n"
     "A diverging run is a result: status \"diverged\" with the time and reason,\n"
@@ -90,9 +92,10 @@ int cli_run(int argc, char **argv)
     if (res.status != FIL_RUN_OK)
         fprintf(stderr, "filament run: %s: %s\n", fil_status_name(res.status), res.reason);
     if (json) {
-        json_t *o = json_pack("{ss s:f s:I s:f s:f s:f s:f s:f s:f s:ss:s}", "status",
+        json_t *o = json_pack("{ss s:f s:I s:I s:f s:f s:f s:f s:f s:f s:ss:s}", "status",
                               fil_status_name(res.status), "t", res.t, "steps",
-                              (json_int_t)res.steps, "energy", res.energy, "energy_initial",
+                              (json_int_t)res.steps, "steps_rejected",
+                              (json_int_t)res.steps_rejected, "energy", res.energy, "energy_initial",
                               res.energy_initial, "energy_bending", res.energy_bending,
                               "energy_capillary", res.energy_capillary, "max_stretch",
                               res.max_stretch, "wall_s", res.wall_s, "reason", res.reason,

@@ -72,6 +72,7 @@ START_TEST(run_writes_h5md_and_never_overwrites)
     json_t *summary = tu_json(out);
     ck_assert_str_eq(json_string_value(json_object_get(summary, "status")), "ok");
     ck_assert_int_eq(json_integer_value(json_object_get(summary, "steps")), 100);
+    ck_assert_int_eq(json_integer_value(json_object_get(summary, "steps_rejected")), 0);
     ck_assert(json_real_value(json_object_get(summary, "energy")) <
               json_real_value(json_object_get(summary, "energy_initial")));
     json_decref(summary);
