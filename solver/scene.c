@@ -94,16 +94,24 @@ static void describe(const json_t *v, char *buf, size_t n)
     free(text);
 }
 
+/* obj[key], or NULL when absent: then *rc says whether that is an error */
+static json_t *lookup(const json_t *obj, const char *path, const char *key, int required,
+                      int *rc, fil_error *err)
+{
+    json_t *v = json_object_get(obj, key);
+    *rc = !v && required ? fil_error_set(err, FIL_EINVAL, "%s%s%s: missing (required)", path,
+                                         *path ? "." : "", key)
+                         : FIL_OK;
+    return v;
+}
+
 static int get_number(const json_t *obj, const char *path, const char *key, int required,
                       double lo, double hi, int lo_open, double *out, fil_error *err)
 {
-    json_t *v = json_object_get(obj, key);
+    int rc;
+    json_t *v = lookup(obj, path, key, required, &rc, err);
+    if (!v) return rc;
     const char *dot = *path ? "." : "";
-    if (!v) {
-        if (required)
-            return fil_error_set(err, FIL_EINVAL, "%s%s%s: missing (required)", path, dot, key);
-        return FIL_OK;
-    }
     char text[80];
     describe(v, text, sizeof text);
     if (!json_is_number(v))
@@ -119,13 +127,10 @@ static int get_number(const json_t *obj, const char *path, const char *key, int 
 static int get_int(const json_t *obj, const char *path, const char *key, int required,
                    long lo, long hi, long *out, fil_error *err)
 {
-    json_t *v = json_object_get(obj, key);
+    int rc;
+    json_t *v = lookup(obj, path, key, required, &rc, err);
+    if (!v) return rc;
     const char *dot = *path ? "." : "";
-    if (!v) {
-        if (required)
-            return fil_error_set(err, FIL_EINVAL, "%s%s%s: missing (required)", path, dot, key);
-        return FIL_OK;
-    }
     char text[80];
     describe(v, text, sizeof text);
     if (!json_is_integer(v))

@@ -77,6 +77,15 @@ static void scene_for(fil_scene *sc, double omega, double force, size_t M, doubl
     sc->epsilon = sc->delta;
 }
 
+static void sine_scene(fil_scene *sc, double omega, double force, size_t M, double dt, int mode,
+                       double amplitude)
+{
+    scene_for(sc, omega, force, M, dt);
+    sc->initial.shape = FIL_SHAPE_SINE;
+    sc->initial.mode = mode;
+    sc->initial.amplitude = amplitude;
+}
+
 static void init_sim(fil_sim *sim, fil_scene *sc, double *xy)
 {
     fil_error err;
@@ -200,10 +209,7 @@ START_TEST(energy_decreases_and_stretch_small_in_smooth_run)
 {
     /* the first buckling of 0.05 sin(pi s) at Omega = 2500, before any contact */
     fil_scene sc;
-    scene_for(&sc, 2500, 0, 200, 1e-8);
-    sc.initial.shape = FIL_SHAPE_SINE;
-    sc.initial.mode = 1;
-    sc.initial.amplitude = 0.05;
+    sine_scene(&sc, 2500, 0, 200, 1e-8, 1, 0.05);
     double xy[402];
     fil_sim sim;
     init_sim(&sim, &sc, xy);
@@ -228,11 +234,8 @@ END_TEST
 static void smooth_run(size_t M, double dt, double t, double *y_out)
 {
     fil_scene sc;
-    scene_for(&sc, 2500, 0, M, dt);
+    sine_scene(&sc, 2500, 0, M, dt, 1, 0.05);
     sc.beta = 5e5;
-    sc.initial.shape = FIL_SHAPE_SINE;
-    sc.initial.mode = 1;
-    sc.initial.amplitude = 0.05;
     double *xy = malloc(2 * (M + 1) * sizeof(double));
     fil_sim sim;
     init_sim(&sim, &sc, xy);
@@ -287,10 +290,7 @@ END_TEST
 START_TEST(mirror_symmetric_shape_stays_symmetric)
 {
     fil_scene sc;
-    scene_for(&sc, 2500, 300, 200, 1e-8);
-    sc.initial.shape = FIL_SHAPE_SINE;
-    sc.initial.mode = 3;
-    sc.initial.amplitude = 0.05;
+    sine_scene(&sc, 2500, 300, 200, 1e-8, 3, 0.05);
     double xy[402];
     fil_sim sim;
     init_sim(&sim, &sc, xy);
@@ -311,10 +311,7 @@ END_TEST
 START_TEST(rigid_motion_commutes_with_dynamics)
 {
     fil_scene sc;
-    scene_for(&sc, 2000, 200, 100, 2e-8);
-    sc.initial.shape = FIL_SHAPE_SINE;
-    sc.initial.mode = 2;
-    sc.initial.amplitude = 0.08;
+    sine_scene(&sc, 2000, 200, 100, 2e-8, 2, 0.08);
     sc.initial.skew = 0.3;
     const size_t M = 100, n = M + 1;
     double xy[202], rxy[202];
@@ -345,12 +342,9 @@ START_TEST(divergence_is_a_status)
 {
     /* far too large a step for Omega = 1e5 at M = 400 */
     fil_scene sc;
-    scene_for(&sc, 1e5, 0, 400, 1e-5);
+    sine_scene(&sc, 1e5, 0, 400, 1e-5, 1, 0.05);
     sc.beta = 0;
     sc.t_end = 1e-2;
-    sc.initial.shape = FIL_SHAPE_SINE;
-    sc.initial.mode = 1;
-    sc.initial.amplitude = 0.05;
     fil_result r;
     fil_error err;
     ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
