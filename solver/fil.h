@@ -129,6 +129,10 @@ typedef struct fil_scene {
     fil_initial initial;
     char preset[32];            /* resolution preset name, or "custom" */
     int M;                      /* grid intervals: s_i = i/M */
+    double refine;              /* grid in contact: when two non-neighbouring stations come
+                                   within 8 epsilon the grid is refined to h <= epsilon/refine,
+                                   and coarsened back once they part (docs/model.md); 0: M
+                                   throughout. Default: the preset's (3; draft 0) */
     double dt;                  /* time step; with tol, the largest step */
     double tol;                 /* local error per step (resolution.tol; docs/scene.md); 0: the
                                    fixed step dt */
@@ -152,7 +156,11 @@ void fil_scene_defaults(fil_scene *scene);
 int fil_scene_from_json(const void *json, fil_scene *scene, fil_error *err);
 int fil_scene_load(const char *path, fil_scene *scene, fil_error *err);
 
-/* Resolution presets: fills M, dt, beta for "draft", "standard", "paper". */
+/* The grid in contact: max(M, ceil(refine/epsilon)), or M when refine = 0 or
+ * contact is off. */
+int fil_scene_contact_M(const fil_scene *scene);
+
+/* Resolution presets: fills M, dt, beta, refine, tension for "draft", "standard", "paper". */
 int fil_preset(const char *name, fil_scene *scene, fil_error *err);
 
 /* ---------------------------------------------------- runs (run.c, h5md.c) */
@@ -176,7 +184,8 @@ typedef struct fil_result {
     double energy_initial;   /* eq. Energy plus the work of the end forces at t = 0 */
     double energy, energy_bending, energy_capillary, energy_work; /* at the end */
     double max_stretch;      /* max over the run of max_i |1 - |x_s(s_i)|| */
-    size_t M;                /* snapshots hold M+1 stations */
+    size_t M;                /* snapshots hold M+1 stations: the finest grid the run used
+                                (scene M, or the grid in contact once it refined) */
     /* snapshots: position (n_snap, M+1, 2), tension (n_snap, M+1); the last is the final state */
     size_t n_snap;
     long *snap_step;

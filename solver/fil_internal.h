@@ -76,6 +76,10 @@ double fil_kernel_log_energy(const fil_kernel *k, const double *x, const double 
                              const double *xs, const double *ys);
 
 /* ---- the simulation (sim.c: state and forces; imex.c: time step) ---- */
+/* Appendix A's range, in epsilon: partners are at least this far in arc
+ * length, and the regularisation acts on pairs closer than this in the plane
+ * (beyond it its factor differs from 1 by less than 2^-p). */
+#define FIL_CONTACT_RANGE 4.0
 typedef struct fil_sim {
     /* parameters, from the scene */
     size_t M;
@@ -86,7 +90,9 @@ typedef struct fil_sim {
     int tension_implicit;        /* the tension force is in the implicit operator */
     /* state: x^n, x^{n-1} and the explicit forces N^n, N^{n-1} */
     double t, dt_prev;
-    long step;
+    long step;                   /* steps since the run began */
+    long history;                /* steps since this state began (a remeshing restarts it):
+                                    0 means no past state, so the next step is backward Euler */
     double *x, *y, *xo, *yo;
     double *Nx, *Ny, *Nxo, *Nyo;
     double *T;                   /* tension at x^n */
@@ -108,6 +114,9 @@ typedef struct fil_sim {
     double *partner_dist;
     double *x_searched, *y_searched; /* positions at the last search */
     double contact_margin;       /* how much closer a pair may come before the next search */
+    double contact_nearest;      /* nearest pair at the last search (INFINITY when none was
+                                    within its reach); below FIL_CONTACT_RANGE epsilon the
+                                    regularisation acts */
     /* diagnostics of the last force evaluation */
     int contact_active;          /* stations whose normal force was regularised */
     double contact_rate;         /* stiffness of the regularised contact force, 1/time */
@@ -115,6 +124,10 @@ typedef struct fil_sim {
 
 int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const double *y0,
                  size_t M, fil_error *err);
+/* The same at time t with the pulling direction e (NULL: from x0), for a
+ * state that continues a run (remeshing). */
+int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, const double *y0,
+                    size_t M, double t, const double e[2], fil_error *err);
 void fil_sim_free(fil_sim *sim);
 /* The explicit force N = (S x_s)_s - Omega C x_ss + Omega K (eq. filpos without
  * -x_ssss, with T = S - Omega C) at (x, y), time t; the tension goes in sim->T. */
@@ -127,7 +140,7 @@ void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, do
 int fil_sim_step(fil_sim *sim, double dt, fil_error *err);
 int fil_sim_solve(fil_sim *sim, double dt, fil_error *err);
 void fil_sim_commit(fil_sim *sim, double dt);
-/* The local error of the candidate of a BDF2 step of size dt (sim->step >= 2):
+/* The local error of the candidate of a BDF2 step of size dt (sim->history >= 2):
  * the RMS over stations of the distance to the quadratic predictor through
  * x^{n-2} = (x2, y2), x^{n-1}, x^n, scaled by Milne's factor; dt2 is
  * t_{n-1} - t_{n-2}. */
@@ -141,6 +154,17 @@ typedef struct fil_energy {
 void fil_sim_energy(fil_sim *sim, fil_energy *out);
 /* max_i |1 - |x_s(s_i)|| at the current state. */
 double fil_sim_stretch(fil_sim *sim);
+
+/* ---- remeshing near contact (remesh.c) ---- */
+/* u sampled at s_i = i/M, i = 0..M, resampled at s_j = j/M_new by a natural
+ * cubic spline in s (u_ss = 0 at the ends, as the free ends' x_ss = 0);
+ * both M >= 2. FIL_ENOMEM or FIL_ENUMERIC from GSL. */
+int fil_resample(const double *u, size_t M, double *out, size_t M_new, fil_error *err);
+/* The state moved to the grid of M_new intervals at the same time, pulling
+ * direction and arc-length parametrisation (positions resampled by
+ * fil_resample). The past states are not carried over: the next step is
+ * backward Euler. On failure sim is unchanged. */
+int fil_sim_remesh(fil_sim *sim, const fil_scene *scene, size_t M_new, fil_error *err);
 
 /* ---- initial shapes (initial.c) ---- */
 /* Stations of the initial shape on s_i = i/M, unit length, uniform arc length. */

@@ -94,6 +94,9 @@ static herr_t write_parameters(hid_t file, const fil_scene *sc, const char *scen
     st |= put_double(g, "output_every", sc->output_every);
     int M = sc->M;
     st |= put_attr(g, "M", H5T_NATIVE_INT, 1, &M);
+    st |= put_double(g, "refine", sc->refine);
+    int M_contact = fil_scene_contact_M(sc);
+    st |= put_attr(g, "M_contact", H5T_NATIVE_INT, 1, &M_contact);
     st |= put_attr(g, "seed", H5T_NATIVE_LONG, 1, &sc->seed);
     st |= put_attr(g, "force_t_start", H5T_NATIVE_DOUBLE, (hsize_t)sc->force.n, sc->force.t_start);
     st |= put_attr(g, "force", H5T_NATIVE_DOUBLE, (hsize_t)sc->force.n, sc->force.force);

@@ -89,7 +89,7 @@ int fil_sim_solve(fil_sim *sim, double dt, fil_error *err)
 {
     const size_t M = sim->M, n = M + 1;
     double a0, c1, c2, n1, n2; /* rhs = c1 x^n + c2 x^{n-1} + n1 N^n + n2 N^{n-1} */
-    if (sim->step == 0) {
+    if (sim->history == 0) {
         a0 = 1.0 / dt;
         c1 = 1.0 / dt;
         c2 = 0.0;
@@ -105,7 +105,7 @@ int fil_sim_solve(fil_sim *sim, double dt, fil_error *err)
     }
     if (sim->tension_implicit) {
         /* S* = (1+w) S^n - w S^{n-1}: a new operator every step, O(M) */
-        double w = sim->step == 0 ? 0.0 : dt / sim->dt_prev;
+        double w = sim->history == 0 ? 0.0 : dt / sim->dt_prev;
         double *Sx = sim->by; /* free until the right-hand side is built */
         for (size_t i = 0; i < n; i++) Sx[i] = (1.0 + w) * sim->S[i] - w * sim->So[i];
         int rc = factorise(sim, a0, Sx, err);
@@ -123,7 +123,7 @@ int fil_sim_solve(fil_sim *sim, double dt, fil_error *err)
     /* end rows: x_ss = 0; x_sss(0) = (I - t t^T) F0, x_sss(1) = -(I - t t^T) F1,
      * with F0 = -F e, F1 = F e and t the extrapolated end tangent */
     double F = fil_force_at(&sim->force, sim->t + dt);
-    double e1 = sim->step == 0 ? 0.0 : dt / sim->dt_prev;
+    double e1 = sim->history == 0 ? 0.0 : dt / sim->dt_prev;
     size_t first, npts;
     double w[FIL_FD_MAXPTS], tan0[2] = {0, 0}, tan1[2] = {0, 0};
     fil_fd_stencil(&sim->fd, 1, 0, &first, &npts, w);
@@ -169,6 +169,7 @@ void fil_sim_commit(fil_sim *sim, double dt)
     sim->t += dt;
     sim->dt_prev = dt;
     sim->step++;
+    sim->history++;
     fil_sim_forces(sim, sim->x, sim->y, sim->t, sim->Nx, sim->Ny);
 }
 

@@ -46,23 +46,73 @@ static int grow(void **const *arrays, const size_t *sizes, size_t count, size_t 
     return FIL_OK;
 }
 
+/* u (n_snap rows of `width` values per station on the grid M) moved to the
+ * grid M_new in place of the old array. */
+static int regrid_rows(double **u, size_t rows, size_t width, size_t M, size_t M_new)
+{
+    const size_t n = M + 1, n_new = M_new + 1;
+    if (rows == 0) return FIL_OK;
+    double *out = malloc(rows * width * n_new * sizeof(double));
+    double *col = malloc((n + n_new) * sizeof(double));
+    int rc = out && col ? FIL_OK : FIL_ENOMEM;
+    for (size_t k = 0; k < rows && !rc; k++)
+        for (size_t c = 0; c < width && !rc; c++) {
+            const double *row = *u + k * width * n;
+            for (size_t i = 0; i < n; i++) col[i] = row[width * i + c];
+            rc = fil_resample(col, M, col + n, M_new, NULL);
+            for (size_t j = 0; j < n_new && !rc; j++) out[k * width * n_new + width * j + c] = col[n + j];
+        }
+    free(col);
+    if (rc) {
+        free(out);
+        return rc;
+    }
+    free(*u);
+    *u = out;
+    return FIL_OK;
+}
+
+/* Snapshots share one grid, r->M, the finest the run has used: when the run
+ * first refines, the snapshots before are resampled to the new grid once;
+ * a state on a coarser grid than r->M is resampled to it. */
 static int add_snapshot(fil_result *r, const fil_sim *sim)
 {
-    const size_t n = sim->M + 1;
+    if (sim->M > r->M) {
+        if (regrid_rows(&r->snap_xy, r->n_snap, 2, r->M, sim->M) ||
+            regrid_rows(&r->snap_tension, r->n_snap, 1, r->M, sim->M))
+            return FIL_ENOMEM;
+        r->M = sim->M;
+        r->cap_snap = r->n_snap;
+    }
+    const size_t n = r->M + 1;
     void **arrays[] = {(void **)&r->snap_step, (void **)&r->snap_t, (void **)&r->snap_xy,
                        (void **)&r->snap_tension};
     const size_t sizes[] = {sizeof(long), sizeof(double), 2 * n * sizeof(double),
                             n * sizeof(double)};
     if (grow(arrays, sizes, 4, &r->cap_snap, r->n_snap + 1)) return FIL_ENOMEM;
-    size_t k = r->n_snap++;
+    size_t k = r->n_snap;
+    double *xy = r->snap_xy + 2 * n * k, *T = r->snap_tension + n * k;
+    if (sim->M == r->M) {
+        for (size_t i = 0; i < n; i++) {
+            xy[2 * i] = sim->x[i];
+            xy[2 * i + 1] = sim->y[i];
+        }
+        memcpy(T, sim->T, n * sizeof(double));
+    } else {
+        double *buf = malloc(2 * n * sizeof(double));
+        int rc = !buf || fil_resample(sim->x, sim->M, buf, r->M, NULL) ||
+                 fil_resample(sim->y, sim->M, buf + n, r->M, NULL) ||
+                 fil_resample(sim->T, sim->M, T, r->M, NULL);
+        for (size_t i = 0; i < n && !rc; i++) {
+            xy[2 * i] = buf[i];
+            xy[2 * i + 1] = buf[n + i];
+        }
+        free(buf);
+        if (rc) return FIL_ENOMEM;
+    }
     r->snap_step[k] = sim->step;
     r->snap_t[k] = sim->t;
-    double *xy = r->snap_xy + 2 * n * k;
-    for (size_t i = 0; i < n; i++) {
-        xy[2 * i] = sim->x[i];
-        xy[2 * i + 1] = sim->y[i];
-    }
-    memcpy(r->snap_tension + n * k, sim->T, n * sizeof(double));
+    r->n_snap++;
     return FIL_OK;
 }
 
@@ -209,6 +259,29 @@ static double physical_step(const fil_scene *sc)
     return sc->dt < cap ? sc->dt : cap;
 }
 
+/* Grid refinement near contact (scene.refine): the grid is refined when a
+ * contact search finds two stations closer than REFINE_RANGE epsilon, where
+ * the regularisation begins to act (its factor is 1 - 0.008 at p = 12), and
+ * coarsened back once none has been that close for COARSEN_AFTER, so that a
+ * pair hovering at the range does not remesh every step. Not at the search's
+ * own range of 4 epsilon: a bend of radius below about 2.5 epsilon brings
+ * stations 4 epsilon apart in arc length within it. Searches are skipped
+ * only while no pair can be within 4 epsilon, so a skipped search is no
+ * contact. */
+#define REFINE_RANGE 3.0
+#define COARSEN_AFTER 1e-5
+static int in_contact(const fil_sim *sim)
+{
+    return sim->contact_nearest < REFINE_RANGE * sim->epsilon;
+}
+
+static size_t grid_wanted(const fil_sim *sim, size_t M_base, size_t M_contact, double t_near)
+{
+    if (sim->M < M_contact && in_contact(sim)) return M_contact;
+    if (sim->M > M_base && !in_contact(sim) && sim->t - t_near >= COARSEN_AFTER) return M_base;
+    return sim->M;
+}
+
 static int finite_state(const fil_sim *sim)
 {
     double acc = 0.0;
@@ -264,8 +337,10 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     if (!rc) rc = fil_sim_init(&sim, sc, x0, x0 + n, M, err);
     free(x0);
     if (rc) return rc;
+    const size_t M_contact = (size_t)fil_scene_contact_M(sc), n_max = M_contact + 1;
     r->M = M;
     double *rest_x = NULL; /* the shape at the start of the equilibrium window */
+    double t_near = 0.0;   /* the last time a contact search found a pair */
 
     /* Output is scheduled in time, since the step adapts near contact. */
     const double dt_base = physical_step(sc), dt_min = 1e-6 * dt_base;
@@ -285,13 +360,13 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     if (dt_base < sc->dt && add_event(r, 0.0, dt_base, (long)M)) goto nomem;
 
     /* equilibrium is judged over windows of EQUILIBRIUM_WINDOW in time */
-    rest_x = malloc(4 * n * sizeof(double));
+    rest_x = malloc(4 * n_max * sizeof(double));
     if (!rest_x) goto nomem;
-    double *rest_y = rest_x + n, rest_t = 0.0;
+    double *rest_y = rest_x + n_max, rest_t = 0.0;
     memcpy(rest_x, sim.x, n * sizeof(double));
     memcpy(rest_y, sim.y, n * sizeof(double));
     /* x^{n-2} and t_{n-1} - t_{n-2}, for the error estimate's predictor */
-    double *x2 = rest_x + 2 * n, *y2 = rest_x + 3 * n, dt2 = 0.0;
+    double *x2 = rest_x + 2 * n_max, *y2 = rest_x + 3 * n_max, dt2 = 0.0;
     controller ctl = {.tol = sc->tol, .E_prev = 1.0};
     /* h_limit: the step the limits allow, the scene's step shortened near
      * contact; the penalty follows it. h: the step taken, h_limit or, under
@@ -320,7 +395,7 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
         sim.beta = sc->beta * sc->dt / h_limit;
         rc = fil_sim_solve(&sim, h, err);
         if (rc) goto fail;
-        if (controlled && sim.step >= 2) {
+        if (controlled && sim.history >= 2) {
             double E = fil_sim_local_error(&sim, x2, y2, dt2, h) / ctl.tol;
             if (!(E <= 1.0)) {
                 r->steps_rejected++;
@@ -328,15 +403,15 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
                 continue;
             }
             h_want = control_accept(&ctl, h, E);
-        } else if (sc->tol > 0 && sim.step >= 2) {
+        } else if (sc->tol > 0 && sim.history >= 2) {
             h_want = CONTROL_GROWTH * h;
         }
         if (fabs(h / dt_logged - 1.0) > 0.5 && sim.t + h < sc->t_end - t_tol) {
             if (add_event(r, sim.t, h, (long)sim.M)) goto nomem;
             dt_logged = h;
         }
-        memcpy(x2, sim.xo, n * sizeof(double));
-        memcpy(y2, sim.yo, n * sizeof(double));
+        memcpy(x2, sim.xo, (sim.M + 1) * sizeof(double));
+        memcpy(y2, sim.yo, (sim.M + 1) * sizeof(double));
         dt2 = sim.dt_prev;
         fil_sim_commit(&sim, h);
         h_limit_prev = h_limit;
@@ -348,6 +423,17 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
                      finite_state(&sim) ? "stretch exceeded 0.2" : "NaN or Inf in the positions",
                      sim.t, sim.step);
             break;
+        }
+        if (in_contact(&sim)) t_near = sim.t;
+        size_t M_want = grid_wanted(&sim, M, M_contact, t_near);
+        if (M_want != sim.M) {
+            rc = fil_sim_remesh(&sim, sc, M_want, err);
+            if (rc) goto fail;
+            if (add_event(r, sim.t, h, (long)sim.M)) goto nomem;
+            /* the equilibrium window restarts on the new grid */
+            memcpy(rest_x, sim.x, (sim.M + 1) * sizeof(double));
+            memcpy(rest_y, sim.y, (sim.M + 1) * sizeof(double));
+            rest_t = sim.t;
         }
         int last = sim.t >= sc->t_end - t_tol;
         if (sim.t >= next_trace - t_tol || last) {
@@ -371,8 +457,8 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
                              sim.t);
                     break;
                 }
-                memcpy(rest_x, sim.x, n * sizeof(double));
-                memcpy(rest_y, sim.y, n * sizeof(double));
+                memcpy(rest_x, sim.x, (sim.M + 1) * sizeof(double));
+                memcpy(rest_y, sim.y, (sim.M + 1) * sizeof(double));
                 rest_t = sim.t;
             }
             if (progress) progress(sim.t, sc->t_end, ctx);

@@ -42,16 +42,28 @@ void fil_scene_defaults(fil_scene *sc)
  * would mean nothing. */
 #define DT_MAX 1e-3
 #define TOL_M 200
+/* Stations per contact radius in contact. Fig. 5a's folded state is the same
+ * at h = epsilon/3, /4 and /6 (energy -2717.6, -2718.0, -2717.1) and another
+ * at epsilon/2 (-2820, docs/validation.md): three is the coarsest grid that
+ * resolves contact. The draft preset does not refine (it is the quick look). */
+#define REFINE 3.0
 static const struct preset {
     const char *name;
     int M;
-    double dt, beta;
+    double dt, beta, refine;
     int tension_implicit;
 } presets[] = {
-    {"draft", 100, 5e-8, BETA_DT / 5e-8, 1},
-    {"standard", 200, 2e-8, BETA_DT / 2e-8, 1},
-    {"paper", 600, 1e-8, 5e6, 0},
+    {"draft", 100, 5e-8, BETA_DT / 5e-8, 0.0, 1},
+    {"standard", 200, 2e-8, BETA_DT / 2e-8, REFINE, 1},
+    {"paper", 600, 1e-8, 5e6, REFINE, 0},
 };
+
+int fil_scene_contact_M(const fil_scene *sc)
+{
+    if (!sc->contact || sc->refine <= 0) return sc->M;
+    double need = ceil(sc->refine / sc->epsilon * (1 - 1e-12));
+    return need > sc->M ? (int)fmin(need, 1e9) : sc->M;
+}
 
 int fil_preset(const char *name, fil_scene *sc, fil_error *err)
 {
@@ -62,6 +74,7 @@ int fil_preset(const char *name, fil_scene *sc, fil_error *err)
         sc->dt = presets[i].dt;
         sc->tol = 0.0;
         sc->beta = presets[i].beta;
+        sc->refine = presets[i].refine;
         sc->tension_implicit = presets[i].tension_implicit;
         return FIL_OK;
     }
@@ -279,6 +292,7 @@ static int parse_resolution(const json_t *v, fil_scene *sc, fil_error *err)
     }
     sc->M = (int)M;
     sc->beta = BETA_DT / sc->dt;
+    sc->refine = REFINE;
     sc->tension_implicit = 1;
     return FIL_OK;
 }
@@ -325,7 +339,7 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
     static const char *const keys[] = {"omega",  "force",  "delta",      "epsilon", "p",
                                        "beta",   "kernel_domain", "initial", "resolution",
                                        "t_end",  "output", "seed",       "limits",  "contact",
-                                       "equilibrium", "tension", "comment", NULL};
+                                       "equilibrium", "tension", "refine", "comment", NULL};
     TRY(check_keys(root, "", keys, err));
     TRY(get_number(root, "", "omega", 1, 0.0, 1e6, 0, &sc->omega, err));
     json_t *f = json_object_get(root, "force");
@@ -357,6 +371,7 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
         else if (!strcmp(s, "explicit")) sc->tension_implicit = 0;
         else return fil_error_set(err, FIL_EINVAL, "tension: must be \"implicit\" or \"explicit\"");
     }
+    TRY(get_number(root, "", "refine", 0, 0.0, 16.0, 0, &sc->refine, err));
     TRY(get_number(root, "", "t_end", 1, 0.0, 1e3, 1, &sc->t_end, err));
     json_t *out, *lim, *eq;
     TRY(get_object(root, "output", &out, err));
@@ -386,6 +401,11 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
     }
     if (sc->epsilon < 0.0) sc->epsilon = sc->delta;
     TRY(check_resolution(sc, err));
+    if (fil_scene_contact_M(sc) > 20000)
+        return fil_error_set(err, FIL_EINVAL,
+                             "refine: %g stations per epsilon = %g needs M = %d in contact, above "
+                             "20000; lower refine or raise epsilon",
+                             sc->refine, sc->epsilon, fil_scene_contact_M(sc));
     if (sc->beta * sc->dt > 0.5)
         return fil_error_set(err, FIL_EINVAL,
                              "beta: %g with dt %g exceeds the explicit penalty's limit beta dt <= 0.5",

@@ -14,6 +14,12 @@ enum { N_ARRAYS = 33 };
 int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const double *y0,
                  size_t M, fil_error *err)
 {
+    return fil_sim_init_at(sim, scene, x0, y0, M, 0.0, NULL, err);
+}
+
+int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, const double *y0,
+                    size_t M, double t, const double e[2], fil_error *err)
+{
     memset(sim, 0, sizeof *sim);
     if (M < 8) return fil_error_set(err, FIL_EINVAL, "M: %zu is below 8", M);
     sim->M = M;
@@ -66,9 +72,11 @@ int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const d
     memcpy(sim->xo, x0, n * sizeof(double));
     memcpy(sim->yo, y0, n * sizeof(double));
     double ex = x0[M] - x0[0], ey = y0[M] - y0[0], len = hypot(ex, ey);
-    sim->e[0] = len > 0 ? ex / len : 1.0;
-    sim->e[1] = len > 0 ? ey / len : 0.0;
-    fil_sim_forces(sim, sim->x, sim->y, 0.0, sim->Nx, sim->Ny);
+    sim->e[0] = e ? e[0] : len > 0 ? ex / len : 1.0;
+    sim->e[1] = e ? e[1] : len > 0 ? ey / len : 0.0;
+    sim->t = t;
+    sim->contact_nearest = INFINITY;
+    fil_sim_forces(sim, sim->x, sim->y, t, sim->Nx, sim->Ny);
     memcpy(sim->So, sim->S, n * sizeof(double));
     return FIL_OK;
 }
@@ -144,7 +152,7 @@ static double contact_power(double r, double p)
 static void near_contact(fil_sim *sim, const double *x, const double *y, double *Nx, double *Ny)
 {
     const size_t n = sim->M + 1;
-    const double eps = sim->epsilon, reach = 4.0 * eps;
+    const double eps = sim->epsilon, reach = FIL_CONTACT_RANGE * eps;
     double min_d = INFINITY;
     sim->contact_active = 0;
     sim->contact_rate = 0.0;
@@ -155,6 +163,7 @@ static void near_contact(fil_sim *sim, const double *x, const double *y, double 
         return;
     }
     sim->contact_margin = (isfinite(min_d) ? min_d : CONTACT_REACH * eps) - reach;
+    sim->contact_nearest = min_d;
     memcpy(sim->x_searched, x, n * sizeof(double));
     memcpy(sim->y_searched, y, n * sizeof(double));
     if (!(min_d < reach)) return;

@@ -1,0 +1,59 @@
+/* Remeshing near contact (appendix A: "the spatial resolution is increased
+ * adaptively" when the filament approaches itself). The state is carried to
+ * the new grid by a natural cubic spline in arc length, station by station
+ * in s, so the parametrisation by arc length is kept: each new station sits
+ * at the same s on the same curve, and the curve's length changes only by the
+ * interpolation error (fourth order in h, tests/test_remesh.c). */
+#include "fil_internal.h"
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_spline.h>
+#include <stdlib.h>
+
+int fil_resample(const double *u, size_t M, double *out, size_t M_new, fil_error *err)
+{
+    if (M < 2 || M_new < 2) return fil_error_set(err, FIL_EINVAL, "resample: M %zu or %zu below 2", M, M_new);
+    double *s = malloc((M + 1) * sizeof(double));
+    gsl_spline *sp = gsl_spline_alloc(gsl_interp_cspline, M + 1);
+    gsl_interp_accel *acc = gsl_interp_accel_alloc();
+    int rc = FIL_OK;
+    if (!s || !sp || !acc) {
+        rc = fil_error_set(err, FIL_ENOMEM, "resample: out of memory at M = %zu", M);
+        goto done;
+    }
+    for (size_t i = 0; i <= M; i++) s[i] = (double)i / (double)M;
+    s[M] = 1.0;
+    gsl_error_handler_t *old = gsl_set_error_handler_off();
+    int st = gsl_spline_init(sp, s, u, M + 1);
+    for (size_t j = 0; j <= M_new && st == GSL_SUCCESS; j++) {
+        double sj = j == M_new ? 1.0 : (double)j / (double)M_new;
+        st = gsl_spline_eval_e(sp, sj, acc, &out[j]);
+    }
+    gsl_set_error_handler(old);
+    if (st != GSL_SUCCESS)
+        rc = fil_error_set(err, FIL_ENUMERIC, "resample: %s", gsl_strerror(st));
+done:
+    gsl_interp_accel_free(acc);
+    gsl_spline_free(sp);
+    free(s);
+    return rc;
+}
+
+int fil_sim_remesh(fil_sim *sim, const fil_scene *scene, size_t M_new, fil_error *err)
+{
+    const size_t n = M_new + 1;
+    double *xy = malloc(2 * n * sizeof(double));
+    if (!xy) return fil_error_set(err, FIL_ENOMEM, "remesh: out of memory at M = %zu", M_new);
+    int rc = fil_resample(sim->x, sim->M, xy, M_new, err);
+    if (!rc) rc = fil_resample(sim->y, sim->M, xy + n, M_new, err);
+    fil_sim fresh;
+    if (!rc) rc = fil_sim_init_at(&fresh, scene, xy, xy + n, M_new, sim->t, sim->e, err);
+    free(xy);
+    if (rc) return rc;
+    fresh.step = sim->step;
+    fresh.dt_prev = sim->dt_prev;
+    fresh.beta = sim->beta;
+    fil_sim_free(sim);
+    *sim = fresh;
+    return FIL_OK;
+}

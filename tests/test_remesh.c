@@ -1,0 +1,160 @@
+/* Grid refinement near contact (solver/remesh.c, solver/run.c): the
+ * resampling's order and arc length against an exactly parametrised curve,
+ * the state carried to a new grid, and a run that refines when its legs zip
+ * and coarsens back when they are pulled apart. */
+#include "fil_internal.h"
+
+#include <check.h>
+#include <math.h>
+#include <stdlib.h>
+
+/* 0.05 sin(3 pi x/l), sampled at exact uniform arc length by the initial
+ * shapes (x_ss = 0 at its ends, like the free filament's) */
+static void sine3(size_t M, double *x, double *y)
+{
+    fil_initial in = {.shape = FIL_SHAPE_SINE, .mode = 3, .amplitude = 0.05};
+    fil_error err;
+    ck_assert_int_eq(fil_initial_shape(&in, 0, M, x, y, &err), 0);
+}
+
+static double polygon_length(const double *x, const double *y, size_t M)
+{
+    double L = 0.0;
+    for (size_t i = 0; i < M; i++) L += hypot(x[i + 1] - x[i], y[i + 1] - y[i]);
+    return L;
+}
+
+START_TEST(resampling_is_fourth_order_and_keeps_arc_length)
+{
+    enum { FINE = 1600 };
+    static double tx[FINE + 1], ty[FINE + 1], rx[FINE + 1], ry[FINE + 1];
+    sine3(FINE, tx, ty);
+    const size_t coarse[] = {50, 100, 200};
+    double e[3];
+    for (int c = 0; c < 3; c++) {
+        size_t M = coarse[c];
+        double *x = malloc(2 * (M + 1) * sizeof(double)), *y = x + M + 1;
+        sine3(M, x, y);
+        fil_error err;
+        ck_assert_int_eq(fil_resample(x, M, rx, FINE, &err), 0);
+        ck_assert_int_eq(fil_resample(y, M, ry, FINE, &err), 0);
+        e[c] = 0.0;
+        for (size_t j = 0; j <= FINE; j++) e[c] = fmax(e[c], hypot(rx[j] - tx[j], ry[j] - ty[j]));
+        /* the curve's length is the filament's, 1, to the interpolation error */
+        ck_assert_msg(fabs(polygon_length(rx, ry, FINE) - polygon_length(tx, ty, FINE)) < 1e-6,
+                      "M = %zu: length %.9f against %.9f", M, polygon_length(rx, ry, FINE),
+                      polygon_length(tx, ty, FINE));
+        free(x);
+    }
+    for (int c = 0; c < 2; c++) {
+        double order = log2(e[c] / e[c + 1]);
+        ck_assert_msg(order > 3.5, "order %.2f between M = %zu and %zu (errors %g, %g)", order,
+                      coarse[c], coarse[c + 1], e[c], e[c + 1]);
+    }
+    ck_assert(e[2] < 1e-7);
+}
+END_TEST
+
+START_TEST(remeshing_carries_the_state)
+{
+    fil_scene sc;
+    fil_scene_defaults(&sc);
+    sc.omega = 2500;
+    sc.epsilon = sc.delta;
+    sc.initial.shape = FIL_SHAPE_SINE;
+    sc.initial.mode = 1;
+    sc.initial.amplitude = 0.05;
+    const size_t M = 200;
+    double *xy = malloc(2 * (M + 1) * sizeof(double));
+    fil_error err;
+    ck_assert_int_eq(fil_initial_shape(&sc.initial, 0, M, xy, xy + M + 1, &err), 0);
+    fil_sim sim;
+    ck_assert_int_eq(fil_sim_init(&sim, &sc, xy, xy + M + 1, M, &err), 0);
+    sim.beta = sc.beta;
+    for (int k = 0; k < 20; k++) ck_assert_int_eq(fil_sim_step(&sim, sc.dt, &err), 0);
+    /* the pulling direction of a bent filament is not its current chord */
+    sim.e[0] = cos(0.3);
+    sim.e[1] = sin(0.3);
+    double t = sim.t, *old = malloc(2 * (M + 1) * sizeof(double));
+    for (size_t i = 0; i <= M; i++) {
+        old[i] = sim.x[i];
+        old[M + 1 + i] = sim.y[i];
+    }
+    ck_assert_int_eq(fil_sim_remesh(&sim, &sc, 300, &err), 0);
+    ck_assert_uint_eq(sim.M, 300);
+    ck_assert(sim.t == t && sim.step == 20 && sim.history == 0);
+    ck_assert(sim.e[0] == cos(0.3) && sim.e[1] == sin(0.3));
+    /* s = 2k/200 = 3k/300: the spline passes through the old stations */
+    for (size_t k = 0; 2 * k <= M; k++) {
+        ck_assert(fabs(sim.x[3 * k] - old[2 * k]) < 1e-14);
+        ck_assert(fabs(sim.y[3 * k] - old[M + 1 + 2 * k]) < 1e-14);
+    }
+    /* it goes on stepping (backward Euler first), inextensible as before */
+    for (int k = 0; k < 20; k++) ck_assert_int_eq(fil_sim_step(&sim, sc.dt, &err), 0);
+    ck_assert(fil_sim_stretch(&sim) < 1e-3);
+    /* and back to the old grid, to the interpolation error of a smooth shape */
+    ck_assert_int_eq(fil_sim_remesh(&sim, &sc, M, &err), 0);
+    ck_assert_uint_eq(sim.M, M);
+    fil_sim_free(&sim);
+    free(old);
+    free(xy);
+}
+END_TEST
+
+START_TEST(run_refines_in_contact_and_coarsens_back)
+{
+    /* A hairpin zips (Omega = 1000) and is pulled apart by F = 3000 from
+     * t = 4e-5: the grid goes to h = epsilon/3 when the legs come within
+     * 3 epsilon and back to M = 200 once they have parted. */
+    fil_scene sc;
+    fil_scene_defaults(&sc);
+    sc.omega = 1000;
+    sc.epsilon = sc.delta;
+    sc.initial.shape = FIL_SHAPE_HAIRPIN;
+    sc.force.n = 2;
+    sc.force.t_start[0] = 0.0;
+    sc.force.force[0] = 0.0;
+    sc.force.t_start[1] = 4e-5;
+    sc.force.force[1] = 3000.0;
+    sc.t_end = 2e-4;
+    sc.output_every = 1e-5;
+    ck_assert_int_eq(fil_scene_contact_M(&sc), 300);
+    fil_result r;
+    fil_error err;
+    ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
+    ck_assert_int_eq(r.status, FIL_RUN_OK);
+    double t_refined = -1, t_coarsened = -1;
+    for (size_t i = 0; i < r.n_events; i++) {
+        if (r.event_M[i] == 300 && t_refined < 0) t_refined = r.event_t[i];
+        if (r.event_M[i] == 200 && t_refined >= 0 && t_coarsened < 0) t_coarsened = r.event_t[i];
+    }
+    ck_assert_msg(t_refined > 0 && t_refined < 4e-5, "refined at t = %g", t_refined);
+    ck_assert_msg(t_coarsened > 4e-5, "coarsened at t = %g", t_coarsened);
+    /* every snapshot is on the finest grid; the first is the initial hairpin,
+     * resampled through its stations */
+    ck_assert_uint_eq(r.M, 300);
+    double x0[201], y0[201];
+    ck_assert_int_eq(fil_initial_shape(&sc.initial, 0, 200, x0, y0, &err), 0);
+    for (size_t k = 0; k <= 100; k++) {
+        ck_assert(fabs(r.snap_xy[2 * 3 * k] - x0[2 * k]) < 1e-13);
+        ck_assert(fabs(r.snap_xy[2 * 3 * k + 1] - y0[2 * k]) < 1e-13);
+    }
+    /* pulled out straight, and never torn */
+    const double *last = r.snap_xy + 2 * 301 * (r.n_snap - 1);
+    ck_assert(hypot(last[600] - last[0], last[601] - last[1]) > 0.95);
+    ck_assert(r.max_stretch < 0.1);
+    fil_result_free(&r);
+}
+END_TEST
+
+Suite *remesh_suite(void)
+{
+    Suite *s = suite_create("remesh");
+    TCase *tc = tcase_create("remesh");
+    tcase_set_timeout(tc, 120);
+    tcase_add_test(tc, resampling_is_fourth_order_and_keeps_arc_length);
+    tcase_add_test(tc, remeshing_carries_the_state);
+    tcase_add_test(tc, run_refines_in_contact_and_coarsens_back);
+    suite_add_tcase(s, tc);
+    return s;
+}
