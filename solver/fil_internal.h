@@ -76,6 +76,10 @@ double fil_kernel_log_energy(const fil_kernel *k, const double *x, const double 
                              const double *xs, const double *ys);
 
 /* ---- the simulation (sim.c: state and forces; imex.c: time step) ---- */
+/* The arc-length penalty's relaxation per step, beta dt, of the draft and
+ * standard presets and of every run in contact: the stiffest that is safely
+ * stable (the explicit penalty needs beta dt < 0.5). */
+#define FIL_BETA_DT 0.25
 /* Appendix A's range, in epsilon: partners are at least this far in arc
  * length, and the regularisation acts on pairs closer than this in the plane
  * (beyond it its factor differs from 1 by less than 2^-p). */

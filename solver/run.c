@@ -391,8 +391,11 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
         /* land on t_end, without leaving a sliver of rounding for one more step */
         if (h >= (sc->t_end - sim.t) * (1.0 - 1e-6)) h = sc->t_end - sim.t;
         /* a step shortened near contact keeps beta h, the penalty's
-         * relaxation per step; the error control's shorter steps keep beta */
-        sim.beta = sc->beta * sc->dt / h_limit;
+         * relaxation per step, and in contact raises it to FIL_BETA_DT; the
+         * error control's shorter steps keep beta */
+        double beta_dt = sc->beta * sc->dt;
+        if (in_contact(&sim) && beta_dt < FIL_BETA_DT) beta_dt = FIL_BETA_DT;
+        sim.beta = beta_dt / h_limit;
         rc = fil_sim_solve(&sim, h, err);
         if (rc) goto fail;
         if (controlled && sim.history >= 2) {

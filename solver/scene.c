@@ -30,11 +30,10 @@ void fil_scene_defaults(fil_scene *sc)
     fil_preset("standard", sc, NULL);
 }
 
-/* Presets: M, dt and the arc-length penalty beta. The explicit penalty needs
- * beta dt < 0.5; draft and standard use beta dt = 0.25 (the stiffest
- * constraint that is safely stable), paper the paper's 5e6 at 1e-8. Their
- * accuracy: docs/tradeoff.md. */
-#define BETA_DT 0.25
+/* Presets: M, dt and the arc-length penalty beta: draft and standard use
+ * beta dt = FIL_BETA_DT, paper the paper's 5e6 at 1e-8. Their accuracy:
+ * docs/tradeoff.md. */
+#define BETA_DT FIL_BETA_DT
 /* The largest step a scene admits. With an error tolerance
  * (resolution.tol) dt is the largest step, by default DT_MAX, so that the
  * physical and contact limits (run.c) bound the step; beta = BETA_DT/dt

@@ -1,7 +1,8 @@
 /* Grid refinement near contact (solver/remesh.c, solver/run.c): the
  * resampling's order and arc length against an exactly parametrised curve,
  * the state carried to a new grid, and a run that refines when its legs zip
- * and coarsens back when they are pulled apart. */
+ * and coarsens back when they are pulled apart; the paper preset through
+ * contact. */
 #include "fil_internal.h"
 
 #include <check.h>
@@ -147,14 +148,46 @@ START_TEST(run_refines_in_contact_and_coarsens_back)
 }
 END_TEST
 
+START_TEST(paper_preset_folds_like_the_refined_standard)
+{
+    /* Fig. 5a's scene: the paper preset (M = 600, beta dt = 0.05 away from
+     * contact) tore at t = 1.31e-4 while the penalty kept the paper's beta dt
+     * in contact; with beta dt raised to 0.25 there it folds, and agrees with
+     * the standard preset refined to M = 300 */
+    double energy[2];
+    const char *const presets[] = {"paper", "standard"};
+    for (int k = 0; k < 2; k++) {
+        fil_scene sc;
+        fil_scene_defaults(&sc);
+        fil_error err;
+        ck_assert_int_eq(fil_preset(presets[k], &sc, &err), 0);
+        sc.omega = 2500;
+        sc.epsilon = sc.delta;
+        sc.initial.shape = FIL_SHAPE_SINE;
+        sc.initial.mode = 1;
+        sc.initial.amplitude = 0.05;
+        sc.t_end = 1.6e-4;
+        fil_result r;
+        ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
+        ck_assert_msg(r.status == FIL_RUN_OK, "%s: %s", presets[k], r.reason);
+        ck_assert_uint_eq(r.M, k == 0 ? 600 : 300);
+        energy[k] = r.energy;
+        fil_result_free(&r);
+    }
+    ck_assert_msg(energy[0] < -2700 && fabs(energy[0] / energy[1] - 1) < 0.005,
+                  "energy %g (paper) against %g (standard)", energy[0], energy[1]);
+}
+END_TEST
+
 Suite *remesh_suite(void)
 {
     Suite *s = suite_create("remesh");
     TCase *tc = tcase_create("remesh");
-    tcase_set_timeout(tc, 120);
+    tcase_set_timeout(tc, 600);
     tcase_add_test(tc, resampling_is_fourth_order_and_keeps_arc_length);
     tcase_add_test(tc, remeshing_carries_the_state);
     tcase_add_test(tc, run_refines_in_contact_and_coarsens_back);
+    tcase_add_test(tc, paper_preset_folds_like_the_refined_standard);
     suite_add_tcase(s, tc);
     return s;
 }
