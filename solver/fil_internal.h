@@ -104,7 +104,7 @@ typedef struct fil_sim {
     /* workspace, allocated once in `block` (the pointers above rotate in it) */
     double *block;
     double *xs, *ys, *xss, *yss, *xsss, *ysss, *xssss, *yssss;
-    double *Kx, *Ky, *Kxs, *Kys, *S, *rhs, *diag, *tri;
+    double *Kx, *Ky, *Kxs, *Kys, *S, *Ss, *rhs, *diag, *tri;
     double *bx, *by;             /* right-hand sides of the implicit solve */
     fil_fd fd;
     fil_kernel kernel;
@@ -115,7 +115,9 @@ typedef struct fil_sim {
     /* near contact (appendix A): partner station and distance of each station */
     struct fil_contact *contact_ws;
     int *partner;
-    double *partner_dist;
+    double *partner_dist;        /* then the distance to the (remapped) partner */
+    double *contact_nx, *contact_ny, *contact_q; /* nu and (2 eps/d)^p; q = 0: no partner */
+    double *contact_ab;          /* the tension's band matrix in contact */
     double *x_searched, *y_searched; /* positions at the last search */
     double contact_margin;       /* how much closer a pair may come before the next search */
     double contact_nearest;      /* nearest pair at the last search (INFINITY when none was

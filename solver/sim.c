@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { N_ARRAYS = 33 };
+enum { N_ARRAYS = 37 };
 
 int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const double *y0,
                  size_t M, fil_error *err)
@@ -36,14 +36,16 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
     double *block = calloc(N_ARRAYS * n, sizeof(double));
     sim->block = block;
     sim->ab = calloc(10 * n, sizeof(double));
-    sim->ipiv = calloc(n, sizeof(int));
+    sim->ipiv = calloc(2 * n, sizeof(int));
+    sim->contact_ab = calloc(7 * n, sizeof(double));
     sim->partner = calloc(n, sizeof(int));
     sim->partner_dist = calloc(n, sizeof(double));
     sim->contact_ws = fil_contact_new(n);
     if (!block || !sim->ab || !sim->ipiv || !sim->partner || !sim->partner_dist ||
-        !sim->contact_ws) {
+        !sim->contact_ws || !sim->contact_ab) {
         free(block);
         free(sim->ab);
+        free(sim->contact_ab);
         free(sim->ipiv);
         free(sim->partner);
         free(sim->partner_dist);
@@ -56,6 +58,7 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
                          &sim->xssss, &sim->yssss, &sim->Kx,   &sim->Ky,   &sim->Kxs,
                          &sim->Kys,  &sim->S,     &sim->rhs,   &sim->diag, &sim->bx,
                          &sim->by,   &sim->So,    &sim->x_searched, &sim->y_searched,
+                         &sim->Ss,   &sim->contact_nx, &sim->contact_ny, &sim->contact_q,
                          &sim->tri};
     size_t na = sizeof arrays / sizeof arrays[0];
     for (size_t a = 0; a < na; a++) *arrays[a] = block + a * n;
@@ -85,6 +88,7 @@ void fil_sim_free(fil_sim *sim)
 {
     free(sim->block);
     free(sim->ab);
+    free(sim->contact_ab);
     free(sim->ipiv);
     free(sim->partner);
     free(sim->partner_dist);
@@ -116,11 +120,8 @@ static void solve_tension(fil_sim *sim, double S0, double SM)
 
 /* Appendix A: for each station with a partner s* (the nearest station at least
  * 4 epsilon away in arc length), the component of the non-bending force along
- * nu = (x(s*) - x(s))/|x(s*) - x(s)| becomes min(G.nu, G.nu [1 - (2 eps/d)^p]):
- * closing forces fade to zero at d = 2 eps and reverse inside it, separating
- * forces pass. Beyond 4 eps the factor differs from 1 by < 2^-p: no work.
- * The regularised force is explicit, so it limits the step: its rate of change
- * with the gap, |G.nu| p (2 eps/d)^p / d, is kept in sim->contact_rate. */
+ * nu = (x(s*) - x(s))/|x(s*) - x(s)| is regularised (contact_apply). Beyond
+ * 4 eps the factor differs from 1 by < 2^-p: no work. */
 /* The search costs O(M log M) a step, so it is skipped while the filament is
  * far from itself: it looks CONTACT_REACH epsilon wide, and until a station
  * has moved half the margin between the nearest pair found (or the reach) and
@@ -149,31 +150,34 @@ static double contact_power(double r, double p)
     return acc;
 }
 
-static void near_contact(fil_sim *sim, const double *x, const double *y, double *Nx, double *Ny)
+/* The geometry of the near-contact rule at (x, y): for each station 2..M-2
+ * with a partner within FIL_CONTACT_RANGE epsilon, nu (contact_nx, ny) and
+ * q = (2 eps/d)^p (contact_q; 0 for the others). Returns whether any has one.
+ * Stations 0, 1, M-1, M are placed by the end conditions, not moved by
+ * forces: they take no contact force, and a station near one of them is
+ * kept off the nearest station that does move (2 or M-2), of which the tip
+ * is the straight continuation (x_ss = x_sss = 0 there). Pushing against the
+ * tip itself, which does not yield, collapsed the step when a free end met a
+ * strand or the other end. */
+static int contact_geometry(fil_sim *sim, const double *x, const double *y)
 {
     const size_t n = sim->M + 1;
     const double eps = sim->epsilon, reach = FIL_CONTACT_RANGE * eps;
     double min_d = INFINITY;
-    sim->contact_active = 0;
-    sim->contact_rate = 0.0;
-    if (!contact_possible(sim, x, y)) return;
+    memset(sim->contact_q, 0, n * sizeof(double));
+    if (!contact_possible(sim, x, y)) return 0;
     if (fil_contact_find(sim->contact_ws, x, y, n, sim->h, reach, CONTACT_REACH * eps,
                          sim->partner, sim->partner_dist, &min_d, NULL) != FIL_OK) {
         sim->contact_margin = 0.0; /* non-finite positions: the run loop declares divergence */
-        return;
+        return 0;
     }
     sim->contact_margin = (isfinite(min_d) ? min_d : CONTACT_REACH * eps) - reach;
     sim->contact_nearest = min_d;
     memcpy(sim->x_searched, x, n * sizeof(double));
     memcpy(sim->y_searched, y, n * sizeof(double));
-    if (!(min_d < reach)) return;
-    /* Stations 0, 1, M-1, M are placed by the end conditions, not moved by
-     * forces: they take no contact force, and a station near one of them is
-     * kept off the nearest station that does move (2 or M-2), of which the
-     * tip is the straight continuation (x_ss = x_sss = 0 there). Pushing
-     * against the tip itself, which does not yield, collapsed the step when
-     * a free end met a strand or the other end. */
+    if (!(min_d < reach)) return 0;
     const int last = (int)sim->M - 2;
+    int any = 0;
     for (size_t i = 2; i + 2 <= sim->M; i++) {
         int j = sim->partner[i];
         if (j < 0 || !(sim->partner_dist[i] < reach)) continue;
@@ -181,27 +185,42 @@ static void near_contact(fil_sim *sim, const double *x, const double *y, double 
         if (j > last) j = last;
         double d = hypot(x[j] - x[i], y[j] - y[i]);
         if (!(d < reach) || d == 0.0) continue;
-        double nx = (x[j] - x[i]) / d, ny = (y[j] - y[i]) / d;
+        sim->contact_nx[i] = (x[j] - x[i]) / d;
+        sim->contact_ny[i] = (y[j] - y[i]) / d;
+        sim->contact_q[i] = contact_power(2.0 * eps / d, sim->p);
+        sim->partner_dist[i] = d;
+        any = 1;
+    }
+    return any;
+}
+
+/* Appendix A's rule on the force N: at each station with q > 0 the part
+ * along nu becomes min(G.nu, G.nu (1 - q)), closing forces fading to zero at
+ * d = 2 eps and reversing inside it, separating forces passing. The
+ * regularised force is explicit, so it limits the step: its rate of change
+ * with the gap, |G.nu| p q / d, is kept in sim->contact_rate. */
+static void contact_apply(fil_sim *sim, double *Nx, double *Ny)
+{
+    for (size_t i = 2; i + 2 <= sim->M; i++) {
+        double q = sim->contact_q[i];
+        if (q == 0.0) continue;
+        double nx = sim->contact_nx[i], ny = sim->contact_ny[i];
         double g = Nx[i] * nx + Ny[i] * ny;
-        double q = contact_power(2.0 * eps / d, sim->p);
-        double scaled = g * (1.0 - q);
-        if (scaled >= g) continue; /* separating: unchanged */
-        Nx[i] += (scaled - g) * nx;
-        Ny[i] += (scaled - g) * ny;
-        double rate = fabs(g) * sim->p * q / d;
+        if (!(g > 0.0)) continue; /* separating: unchanged */
+        Nx[i] -= q * g * nx;
+        Ny[i] -= q * g * ny;
+        double rate = g * sim->p * q / sim->partner_dist[i];
         if (rate > sim->contact_rate) sim->contact_rate = rate;
         sim->contact_active++;
     }
 }
 
-/* S from sim->rhs and sim->diag, then N = (S x_s)_s - Omega C x_ss + Omega K;
- * sim->rhs is left holding S_s. */
-static void tension_forces(fil_sim *sim, double S0, double SM, double *Nx, double *Ny)
+/* N = (S x_s)_s - Omega C x_ss + Omega K from S, with T = S - Omega C. */
+static void tension_forces(fil_sim *sim, double *Nx, double *Ny)
 {
     const size_t n = sim->M + 1;
     const double omega = sim->omega, *C = sim->kernel.C;
-    solve_tension(sim, S0, SM);
-    double *Ss = sim->rhs; /* reused: S_s */
+    double *Ss = sim->Ss;
     fil_fd_apply(&sim->fd, 1, sim->S, Ss);
     for (size_t i = 0; i < n; i++) {
         double a = sim->S[i] - omega * C[i];
@@ -213,6 +232,79 @@ static void tension_forces(fil_sim *sim, double S0, double SM, double *Nx, doubl
             Ny[i] += omega * sim->Ky[i];
         }
     }
+}
+
+/* The tension that keeps the filament inextensible under the regularised
+ * force. The rule changes the force by Delta_i = -q_i g_i nu_i at the
+ * stations where it closes (g_i = N_i.nu_i > 0 for the N of the plain
+ * tension), and Delta enters eq. filten as x_s.Delta_s on the left:
+ *   S_ss - |x_ss|^2 S + x_s.Delta_s = rhs.
+ * g_i is linear in S (N_i = S_s x_s + (S - Omega C) x_ss + Omega K), so with
+ * central differences the system is pentadiagonal in S_1 .. S_{M-1}; it is
+ * solved directly (LAPACK dgbsv), because the tension and the correction
+ * answer each other with a gain near -1 and an iteration between them does
+ * not converge. Returns whether it changed S (some station closes). */
+static int tension_with_contact(fil_sim *sim, const double *Nx, const double *Ny)
+{
+    const size_t M = sim->M, m = M - 1;
+    const double h = sim->h, ih2 = 1.0 / (h * h), omega = sim->omega, *C = sim->kernel.C;
+    /* per closing station j: g_j = A_j (S_{j+1} - S_{j-1}) + B_j S_j + c_j,
+     * in arrays that are free while forces are evaluated */
+    double *A = sim->bx, *B = sim->by, *c = sim->tri;
+    int any = 0;
+    for (size_t j = 0; j <= M; j++) {
+        A[j] = B[j] = c[j] = 0.0;
+        double q = sim->contact_q[j];
+        if (q == 0.0) continue;
+        double nx = sim->contact_nx[j], ny = sim->contact_ny[j];
+        if (!(Nx[j] * nx + Ny[j] * ny > 0.0)) continue;
+        A[j] = (nx * sim->xs[j] + ny * sim->ys[j]) / (2.0 * h);
+        B[j] = nx * sim->xss[j] + ny * sim->yss[j];
+        c[j] = -B[j] * omega * C[j] + omega * (nx * sim->Kx[j] + ny * sim->Ky[j]);
+        any = 1;
+    }
+    if (!any) return 0;
+    enum { KL = 2, KU = 2, LD = 2 * KL + KU + 1 };
+    double *ab = sim->contact_ab, *b = sim->S + 1;
+    memset(ab, 0, LD * m * sizeof(double));
+#define AB(r, col) ab[(KL + KU + (r) - (col)) + (col) * LD]
+    for (size_t k = 0; k < m; k++) {
+        size_t i = k + 1;
+        double coef[5] = {0, ih2, -2.0 * ih2 - sim->diag[i], ih2, 0}; /* S_{i-2} .. S_{i+2} */
+        double rhs = sim->rhs[i];
+        /* + x_s,i.Delta_s,i = (x_s,i.Delta_{i+1} - x_s,i.Delta_{i-1}) / 2h,
+         * x_s,i.Delta_j = -g_j q_j (x_s,i.nu_j) */
+        for (int side = -1; side <= 1; side += 2) {
+            size_t j = i + side;
+            if (!(Nx[j] * sim->contact_nx[j] + Ny[j] * sim->contact_ny[j] > 0.0) ||
+                sim->contact_q[j] == 0.0)
+                continue;
+            double w = sim->contact_q[j] *
+                       (sim->xs[i] * sim->contact_nx[j] + sim->ys[i] * sim->contact_ny[j]);
+            double u = -side * w / (2.0 * h); /* this term is u g_j */
+            coef[2 + side - 1] -= u * A[j];   /* S_{j-1} */
+            coef[2 + side] += u * B[j];       /* S_j */
+            coef[2 + side + 1] += u * A[j];   /* S_{j+1} */
+            rhs -= u * c[j];
+        }
+        for (int d = -2; d <= 2; d++) {
+            long col = (long)i + d;
+            double v = coef[2 + d];
+            if (v == 0.0) continue;
+            if (col == 0) rhs -= v * sim->S[0];
+            else if (col == (long)M) rhs -= v * sim->S[M];
+            else AB(k, (size_t)col - 1) = v;
+        }
+        b[k] = rhs;
+    }
+#undef AB
+    lapack_int info = LAPACKE_dgbsv(LAPACK_COL_MAJOR, (lapack_int)m, KL, KU, 1, ab, LD,
+                                    sim->ipiv + M + 1, b, (lapack_int)m);
+    if (info != 0) {
+        solve_tension(sim, sim->S[0], sim->S[M]); /* singular: the plain tension stands */
+        return 0;
+    }
+    return 1;
 }
 
 void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, double *Nx,
@@ -253,12 +345,18 @@ void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, do
     double F = fil_force_at(&sim->force, t);
     double T0 = F * (sim->e[0] * sim->xs[0] + sim->e[1] * sim->ys[0]);
     double T1 = F * (sim->e[0] * sim->xs[M] + sim->e[1] * sim->ys[M]);
-    tension_forces(sim, T0 + omega * C[0], T1 + omega * C[M], Nx, Ny);
+    solve_tension(sim, T0 + omega * C[0], T1 + omega * C[M]);
+    tension_forces(sim, Nx, Ny);
     /* the contact rule sees the whole non-bending force ... */
-    if (sim->contact) near_contact(sim, x, y, Nx, Ny);
+    sim->contact_active = 0;
+    sim->contact_rate = 0.0;
+    if (sim->contact && contact_geometry(sim, x, y)) {
+        if (tension_with_contact(sim, Nx, Ny)) tension_forces(sim, Nx, Ny);
+        contact_apply(sim, Nx, Ny);
+    }
     if (!sim->tension_implicit) return;
     /* ... but an implicit tension force is the time step's, not N's */
-    const double *Ss = sim->rhs;
+    const double *Ss = sim->Ss;
     for (size_t i = 0; i < n; i++) {
         Nx[i] -= Ss[i] * sim->xs[i] + sim->T[i] * sim->xss[i];
         Ny[i] -= Ss[i] * sim->ys[i] + sim->T[i] * sim->yss[i];

@@ -179,6 +179,36 @@ START_TEST(paper_preset_folds_like_the_refined_standard)
 }
 END_TEST
 
+START_TEST(folding_in_contact_keeps_length_and_loses_energy)
+{
+    /* Fig. 5a's scene at the standard preset through first contact and the
+     * zipping of its lobes (t = 2.5e-4): a gradient flow apart from the
+     * regularisation, whose work is small while strands stay zipped. With
+     * the tension solved without the rule's correction the stretch reached
+     * 5% and the energy rose by 155 here; with it, 1% and no rise above the
+     * chatter (0.45 measured). */
+    fil_scene sc;
+    fil_scene_defaults(&sc);
+    sc.omega = 2500;
+    sc.epsilon = sc.delta;
+    sc.initial.shape = FIL_SHAPE_SINE;
+    sc.initial.mode = 1;
+    sc.initial.amplitude = 0.05;
+    sc.t_end = 2.5e-4;
+    fil_result r;
+    fil_error err;
+    ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
+    ck_assert_int_eq(r.status, FIL_RUN_OK);
+    ck_assert_msg(r.max_stretch < 0.02, "stretch %g", r.max_stretch);
+    double worst = 0.0;
+    for (size_t k = 1; k < r.n_trace; k++)
+        worst = fmax(worst, r.trace_energy[k] - r.trace_energy[k - 1]);
+    ck_assert_msg(worst < 2.0, "the energy rose by %g between trace points", worst);
+    ck_assert(r.energy < -2800);
+    fil_result_free(&r);
+}
+END_TEST
+
 Suite *remesh_suite(void)
 {
     Suite *s = suite_create("remesh");
@@ -188,6 +218,7 @@ Suite *remesh_suite(void)
     tcase_add_test(tc, remeshing_carries_the_state);
     tcase_add_test(tc, run_refines_in_contact_and_coarsens_back);
     tcase_add_test(tc, paper_preset_folds_like_the_refined_standard);
+    tcase_add_test(tc, folding_in_contact_keeps_length_and_loses_energy);
     suite_add_tcase(s, tc);
     return s;
 }
