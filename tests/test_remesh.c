@@ -56,15 +56,24 @@ START_TEST(resampling_is_fourth_order_and_keeps_arc_length)
 }
 END_TEST
 
+/* Fig. 5a's scene (Omega = 2500, F = 0, 0.05 sin(pi s)) at a preset */
+static void fig5a_scene(fil_scene *sc, const char *preset, double t_end)
+{
+    fil_scene_defaults(sc);
+    fil_error err;
+    ck_assert_int_eq(fil_preset(preset, sc, &err), 0);
+    sc->omega = 2500;
+    sc->epsilon = sc->delta;
+    sc->initial.shape = FIL_SHAPE_SINE;
+    sc->initial.mode = 1;
+    sc->initial.amplitude = 0.05;
+    sc->t_end = t_end;
+}
+
 START_TEST(remeshing_carries_the_state)
 {
     fil_scene sc;
-    fil_scene_defaults(&sc);
-    sc.omega = 2500;
-    sc.epsilon = sc.delta;
-    sc.initial.shape = FIL_SHAPE_SINE;
-    sc.initial.mode = 1;
-    sc.initial.amplitude = 0.05;
+    fig5a_scene(&sc, "standard", 1.0);
     const size_t M = 200;
     double *xy = malloc(2 * (M + 1) * sizeof(double));
     fil_error err;
@@ -158,15 +167,8 @@ START_TEST(paper_preset_folds_like_the_refined_standard)
     const char *const presets[] = {"paper", "standard"};
     for (int k = 0; k < 2; k++) {
         fil_scene sc;
-        fil_scene_defaults(&sc);
+        fig5a_scene(&sc, presets[k], 1.6e-4);
         fil_error err;
-        ck_assert_int_eq(fil_preset(presets[k], &sc, &err), 0);
-        sc.omega = 2500;
-        sc.epsilon = sc.delta;
-        sc.initial.shape = FIL_SHAPE_SINE;
-        sc.initial.mode = 1;
-        sc.initial.amplitude = 0.05;
-        sc.t_end = 1.6e-4;
         fil_result r;
         ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
         ck_assert_msg(r.status == FIL_RUN_OK, "%s: %s", presets[k], r.reason);
@@ -188,13 +190,7 @@ START_TEST(folding_in_contact_keeps_length_and_loses_energy)
      * 5% and the energy rose by 155 here; with it, 1% and no rise above the
      * chatter (0.45 measured). */
     fil_scene sc;
-    fil_scene_defaults(&sc);
-    sc.omega = 2500;
-    sc.epsilon = sc.delta;
-    sc.initial.shape = FIL_SHAPE_SINE;
-    sc.initial.mode = 1;
-    sc.initial.amplitude = 0.05;
-    sc.t_end = 2.5e-4;
+    fig5a_scene(&sc, "standard", 2.5e-4);
     fil_result r;
     fil_error err;
     ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
