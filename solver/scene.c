@@ -41,10 +41,11 @@ void fil_scene_defaults(fil_scene *sc)
  * would mean nothing. */
 #define DT_MAX 1e-3
 #define TOL_M 200
-/* Stations per contact radius in contact. Fig. 5a's folded state is the same
- * at h = epsilon/3, /4 and /6 (energy -2717.6, -2718.0, -2717.1) and another
- * at epsilon/2 (-2820, docs/validation.md): three is the coarsest grid that
- * resolves contact. The draft preset does not refine (it is the quick look). */
+/* Stations per contact radius in contact. Fig. 5a's folded accordion is the
+ * same at h = epsilon/2 and epsilon/3 (energy -2822.8, -2825.1); at epsilon/4
+ * and finer the contact rule does net work and moves it to another state
+ * (docs/model.md, known limits). The draft preset does not refine (it is the
+ * quick look). */
 #define REFINE 3.0
 static const struct preset {
     const char *name;

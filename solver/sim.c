@@ -234,16 +234,30 @@ static void tension_forces(fil_sim *sim, double *Nx, double *Ny)
     }
 }
 
+/* Whether station j's correction enters the tension (tension_with_contact):
+ * where the rule closes (g_j > 0), except on bends tighter than the
+ * filament's radius (|x_ss| > 1/epsilon). There the partner lies across the
+ * bend, not on another strand, and the coupled tension, more compressive
+ * than the plain one, folded the tip of a lobe into a kink (Fig. 5d's scene,
+ * t = 4.7e-5, at M = 300): those stations keep the plain tension. */
+static int tension_couples(const fil_sim *sim, const double *Nx, const double *Ny, size_t j)
+{
+    return sim->contact_q[j] > 0.0 &&
+           Nx[j] * sim->contact_nx[j] + Ny[j] * sim->contact_ny[j] > 0.0 &&
+           sim->diag[j] * sim->epsilon * sim->epsilon <= 1.0;
+}
+
 /* The tension that keeps the filament inextensible under the regularised
- * force. The rule changes the force by Delta_i = -q_i g_i nu_i at the
- * stations where it closes (g_i = N_i.nu_i > 0 for the N of the plain
+ * force. The rule changes the force by Delta_j = -q_j g_j nu_j at the
+ * stations where it closes (g_j = N_j.nu_j > 0 for the N of the plain
  * tension), and Delta enters eq. filten as x_s.Delta_s on the left:
  *   S_ss - |x_ss|^2 S + x_s.Delta_s = rhs.
- * g_i is linear in S (N_i = S_s x_s + (S - Omega C) x_ss + Omega K), so with
+ * g_j is linear in S (N_j = S_s x_s + (S - Omega C) x_ss + Omega K), so with
  * central differences the system is pentadiagonal in S_1 .. S_{M-1}; it is
  * solved directly (LAPACK dgbsv), because the tension and the correction
- * answer each other with a gain near -1 and an iteration between them does
- * not converge. Returns whether it changed S (some station closes). */
+ * answer each other with a gain near -1 and an iteration between them (the
+ * correction of the last step in this step's tension) did not converge: it
+ * made the first contact unstable. Returns whether it changed S. */
 static int tension_with_contact(fil_sim *sim, const double *Nx, const double *Ny)
 {
     const size_t M = sim->M, m = M - 1;
@@ -254,10 +268,8 @@ static int tension_with_contact(fil_sim *sim, const double *Nx, const double *Ny
     int any = 0;
     for (size_t j = 0; j <= M; j++) {
         A[j] = B[j] = c[j] = 0.0;
-        double q = sim->contact_q[j];
-        if (q == 0.0) continue;
+        if (!tension_couples(sim, Nx, Ny, j)) continue;
         double nx = sim->contact_nx[j], ny = sim->contact_ny[j];
-        if (!(Nx[j] * nx + Ny[j] * ny > 0.0)) continue;
         A[j] = (nx * sim->xs[j] + ny * sim->ys[j]) / (2.0 * h);
         B[j] = nx * sim->xss[j] + ny * sim->yss[j];
         c[j] = -B[j] * omega * C[j] + omega * (nx * sim->Kx[j] + ny * sim->Ky[j]);
@@ -276,9 +288,7 @@ static int tension_with_contact(fil_sim *sim, const double *Nx, const double *Ny
          * x_s,i.Delta_j = -g_j q_j (x_s,i.nu_j) */
         for (int side = -1; side <= 1; side += 2) {
             size_t j = i + side;
-            if (!(Nx[j] * sim->contact_nx[j] + Ny[j] * sim->contact_ny[j] > 0.0) ||
-                sim->contact_q[j] == 0.0)
-                continue;
+            if (!tension_couples(sim, Nx, Ny, j)) continue;
             double w = sim->contact_q[j] *
                        (sim->xs[i] * sim->contact_nx[j] + sim->ys[i] * sim->contact_ny[j]);
             double u = -side * w / (2.0 * h); /* this term is u g_j */
