@@ -282,6 +282,18 @@ static size_t grid_wanted(const fil_sim *sim, size_t M_base, size_t M_contact, d
     return sim->M;
 }
 
+/* The step also resolves the tension time 1/|T|^2 of the tension the
+ * filament has, which the scale F + Omega/2 of physical_step misses where
+ * the shape itself makes it: a tight bend (T = 4600 on Fig. 5c's hairpin of
+ * gap 0.1, 2e4 at gap 0.025; the hairpin of gap 0.05 tore at its first step
+ * of 2e-8, the one of gap 0.1 stretched by 6%, 2.3% with this cap). */
+static double tension_step(const fil_sim *sim)
+{
+    double T2 = 0.0;
+    for (size_t i = 0; i <= sim->M; i++) T2 = fmax(T2, sim->T[i] * sim->T[i]);
+    return T2 > 0 ? PHYSICAL_STEP_FRACTION / T2 : INFINITY;
+}
+
 static int finite_state(const fil_sim *sim)
 {
     double acc = 0.0;
@@ -371,16 +383,22 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     /* h_limit: the step the limits allow, the scene's step shortened near
      * contact; the penalty follows it. h: the step taken, h_limit or, under
      * error control, shorter. */
-    double h = dt_base, h_limit_prev = dt_base;
+    double h = dt_base, h_limit_prev = dt_base, h_tension = INFINITY;
     double h_want = sc->tol > 0 ? CONTROL_FIRST * dt_base : INFINITY;
     while (sim.t < sc->t_end - t_tol) {
         double h_limit = fmin(fmin(dt_base, contact_step(&sim)), FIXED_GROWTH * h_limit_prev);
+        /* the tension cap grows back as the step limits do, not at once; at
+         * fixed steps the penalty follows it like the other limits, under
+         * error control it does not: beta jumping with the tension from step
+         * to step read as error (3% of the steps rejected) */
+        h_tension = fmin(tension_step(&sim), FIXED_GROWTH * h_tension);
+        if (sc->tol == 0) h_limit = fmin(h_limit, h_tension);
         /* In contact the error control stands aside: the zipped strands'
          * chatter keeps the estimate near the step's own displacement at any
          * step, so control would only shrink the step (docs/tradeoff.md).
          * The step the control wanted grows back from the last one taken. */
         int controlled = sc->tol > 0 && sim.contact_active == 0;
-        h = fmin(h_want, h_limit);
+        h = fmin(fmin(h_want, h_limit), h_tension);
         if (h < dt_min) {
             r->status = FIL_RUN_DIVERGED;
             snprintf(r->reason, sizeof r->reason,

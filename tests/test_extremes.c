@@ -55,6 +55,12 @@ START_TEST(runs_stably_at_the_extremes)
         {"M = 50, Omega = 0",
          "{\"omega\": 0, \"initial\": {\"shape\": \"beam_mode\", \"mode\": 2, \"amplitude\": 0.05},"
          " \"resolution\": {\"M\": 50, \"dt\": 1e-6}, \"t_end\": 1e-3}", 1e-2 /* (kappa h)^2/6 */},
+        {"a hairpin of gap 0.05 (tore at its first step before the tension cap)",
+         "{\"omega\": 0, \"initial\": {\"shape\": \"hairpin\", \"gap\": 0.05},"
+         " \"resolution\": \"standard\", \"t_end\": 2e-5}", 0.05},
+        {"a hairpin of gap 0.04 zipping at Omega = 3500",
+         "{\"omega\": 3500, \"initial\": {\"shape\": \"hairpin\", \"gap\": 0.04},"
+         " \"resolution\": \"standard\", \"t_end\": 5e-5}", 0.05},
         {"M = 4000, Omega = 2500",
          "{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05},"
          " \"resolution\": {\"M\": 4000, \"dt\": 1e-8}, \"t_end\": 1e-7}", 1e-4},

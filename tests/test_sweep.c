@@ -347,7 +347,7 @@ START_TEST(diverged_and_failed_runs_are_records)
     char *cfg = write_config(dir, "d.json",
         "{\"base\": {\"omega\": 500, \"resolution\": \"draft\", \"t_end\": 2e-4,"
         " \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05}},"
-        " \"runs\": [{}, {\"resolution\": {\"M\": 100, \"dt\": 1e-4}, \"t_end\": 2e-3},"
+        " \"runs\": [{}, {\"omega\": 2500, \"contact\": false},"
         "          {\"initial\": {\"shape\": \"file\", \"path\": \"no/such/shape.csv\","
         "                       \"mode\": null, \"amplitude\": null}}],"
         " \"output\": \"d.h5\"}");
