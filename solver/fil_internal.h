@@ -89,6 +89,8 @@ typedef struct fil_sim {
     size_t M;
     double h, omega, delta, epsilon, p, beta;
     double e[2];                 /* pulling direction: initial end-to-end unit vector */
+    double end_dir[2][2];        /* end forces per unit F: F0 = F end_dir[0], F1 = F end_dir[1];
+                                    -e and e unless an end is near contact (sim.c) */
     fil_force_schedule force;
     int contact;
     int tension_implicit;        /* the tension force is in the implicit operator */

@@ -74,7 +74,7 @@ static int factorise(fil_sim *sim, double a0, const double *S, fil_error *err)
     return FIL_OK;
 }
 
-/* (I - t t^T) F e for the unit tangent t = (tx, ty) */
+/* (I - t t^T) F e for the unit tangent t = (tx, ty) and a direction e */
 static void project_normal(double tx, double ty, const double e[2], double F, double out[2])
 {
     double len = hypot(tx, ty);
@@ -121,7 +121,8 @@ int fil_sim_solve(fil_sim *sim, double dt, fil_error *err)
         by[i] = c1 * sim->y[i] + c2 * sim->yo[i] + n1 * sim->Ny[i] + n2 * sim->Nyo[i];
     }
     /* end rows: x_ss = 0; x_sss(0) = (I - t t^T) F0, x_sss(1) = -(I - t t^T) F1,
-     * with F0 = -F e, F1 = F e and t the extrapolated end tangent */
+     * with F0 = F end_dir[0], F1 = F end_dir[1] (-F e and F e away from
+     * contact) and t the extrapolated end tangent */
     double F = fil_force_at(&sim->force, sim->t + dt);
     double e1 = sim->history == 0 ? 0.0 : dt / sim->dt_prev;
     size_t first, npts;
@@ -138,8 +139,8 @@ int fil_sim_solve(fil_sim *sim, double dt, fil_error *err)
         tan1[1] += w[k] * ((1 + e1) * sim->y[j] - e1 * sim->yo[j]);
     }
     double b0[2], b1[2], h3 = row_scale(sim, 3, a0);
-    project_normal(tan0[0], tan0[1], sim->e, -F, b0);
-    project_normal(tan1[0], tan1[1], sim->e, F, b1);
+    project_normal(tan0[0], tan0[1], sim->end_dir[0], F, b0);
+    project_normal(tan1[0], tan1[1], sim->end_dir[1], F, b1);
     bx[0] = by[0] = 0.0;
     bx[M] = by[M] = 0.0;
     bx[1] = h3 * b0[0];

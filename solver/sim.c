@@ -165,6 +165,10 @@ static int contact_geometry(fil_sim *sim, const double *x, const double *y)
     const double eps = sim->epsilon, reach = FIL_CONTACT_RANGE * eps;
     double min_d = INFINITY;
     memset(sim->contact_q, 0, n * sizeof(double));
+    for (int k = 0; k < 2; k++) {
+        sim->end_dir[k][0] = (k ? 1.0 : -1.0) * sim->e[0];
+        sim->end_dir[k][1] = (k ? 1.0 : -1.0) * sim->e[1];
+    }
     if (!contact_possible(sim, x, y)) return 0;
     if (fil_contact_find(sim->contact_ws, x, y, n, sim->h, reach, CONTACT_REACH * eps,
                          sim->partner, sim->partner_dist, &min_d, NULL) != FIL_OK) {
@@ -176,6 +180,22 @@ static int contact_geometry(fil_sim *sim, const double *x, const double *y)
     memcpy(sim->x_searched, x, n * sizeof(double));
     memcpy(sim->y_searched, y, n * sizeof(double));
     if (!(min_d < reach)) return 0;
+    /* The end forces are the ends' non-bending force: the rule applies to
+     * them with the end station's partner, so an end pulled into a strand
+     * is held off it instead of tearing the station next to it (Fig. 5d's
+     * wrapped end under F = 3500). */
+    for (int k = 0; k < 2; k++) {
+        size_t i = k ? sim->M : 0;
+        int j = sim->partner[i];
+        if (j < 0 || !(sim->partner_dist[i] < reach) || sim->partner_dist[i] == 0.0) continue;
+        double d = sim->partner_dist[i];
+        double nx = (x[j] - x[i]) / d, ny = (y[j] - y[i]) / d;
+        double *u = sim->end_dir[k], g = u[0] * nx + u[1] * ny;
+        if (!(g > 0.0)) continue;
+        double q = contact_power(2.0 * eps / d, sim->p);
+        u[0] -= q * g * nx;
+        u[1] -= q * g * ny;
+    }
     const int last = (int)sim->M - 2;
     int any = 0;
     for (size_t i = 2; i + 2 <= sim->M; i++) {
@@ -351,16 +371,25 @@ void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, do
         sim->diag[i] = k2;
         sim->rhs[i] = r;
     }
-    /* eq. bcs1 with F0 = -F e, F1 = F e */
+    /* near contact (appendix A), which also regularises the end forces */
+    sim->contact_active = 0;
+    sim->contact_rate = 0.0;
+    int near = sim->contact && contact_geometry(sim, x, y);
+    if (!sim->contact)
+        for (int k = 0; k < 2; k++) {
+            sim->end_dir[k][0] = (k ? 1.0 : -1.0) * sim->e[0];
+            sim->end_dir[k][1] = (k ? 1.0 : -1.0) * sim->e[1];
+        }
+    /* eq. bcs1, T(0) = -F0.x_s(0), T(1) = F1.x_s(1), with F0 = F end_dir[0]
+     * (-F e away from contact) and F1 = F end_dir[1] (F e) */
     double F = fil_force_at(&sim->force, t);
-    double T0 = F * (sim->e[0] * sim->xs[0] + sim->e[1] * sim->ys[0]);
-    double T1 = F * (sim->e[0] * sim->xs[M] + sim->e[1] * sim->ys[M]);
+    const double *u0 = sim->end_dir[0], *u1 = sim->end_dir[1];
+    double T0 = -F * (u0[0] * sim->xs[0] + u0[1] * sim->ys[0]);
+    double T1 = F * (u1[0] * sim->xs[M] + u1[1] * sim->ys[M]);
     solve_tension(sim, T0 + omega * C[0], T1 + omega * C[M]);
     tension_forces(sim, Nx, Ny);
     /* the contact rule sees the whole non-bending force ... */
-    sim->contact_active = 0;
-    sim->contact_rate = 0.0;
-    if (sim->contact && contact_geometry(sim, x, y)) {
+    if (near) {
         if (tension_with_contact(sim, Nx, Ny)) tension_forces(sim, Nx, Ny);
         contact_apply(sim, Nx, Ny);
     }

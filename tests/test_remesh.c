@@ -2,7 +2,7 @@
  * resampling's order and arc length against an exactly parametrised curve,
  * the state carried to a new grid, and a run that refines when its legs zip
  * and coarsens back when they are pulled apart; the paper preset through
- * contact. */
+ * contact; the tension and the end forces under the contact rule. */
 #include "fil_internal.h"
 
 #include <check.h>
@@ -205,6 +205,36 @@ START_TEST(folding_in_contact_keeps_length_and_loses_energy)
 }
 END_TEST
 
+START_TEST(an_end_pulled_into_a_strand_is_held_off)
+{
+    /* a hairpin whose two ends sit 1.5 epsilon apart, pulled so that each end
+     * force points at the other end: the rule reverses the closing part of
+     * both end forces (q = (2/1.5)^12), as it does for the force along the
+     * filament; pulled the other way, the end forces are left as they are */
+    fil_scene sc;
+    fil_scene_defaults(&sc);
+    sc.epsilon = sc.delta;
+    sc.force.force[0] = 100.0;
+    sc.initial.shape = FIL_SHAPE_HAIRPIN;
+    sc.initial.gap = 1.5 * sc.epsilon;
+    const size_t M = 200, n = M + 1;
+    double xy[2 * 201];
+    fil_error err;
+    ck_assert_int_eq(fil_initial_shape(&sc.initial, 0, M, xy, xy + n, &err), 0);
+    fil_sim sim;
+    ck_assert_int_eq(fil_sim_init(&sim, &sc, xy, xy + n, M, &err), 0);
+    /* e runs from x(0) to x(1), so F0 = -F e and F1 = F e point apart */
+    ck_assert(sim.end_dir[0][1] == -sim.e[1] && sim.end_dir[1][1] == sim.e[1]);
+    sim.e[1] = -sim.e[1];
+    sim.contact_margin = 0.0;
+    fil_sim_forces(&sim, sim.x, sim.y, 0.0, sim.Nx, sim.Ny);
+    double q = pow(2.0 / 1.5, 12);
+    ck_assert(fabs(sim.end_dir[0][1] - (1.0 - q)) < 1e-6 * q);  /* pointed at +y, the other end */
+    ck_assert(fabs(sim.end_dir[1][1] + (1.0 - q)) < 1e-6 * q);  /* pointed at -y */
+    fil_sim_free(&sim);
+}
+END_TEST
+
 Suite *remesh_suite(void)
 {
     Suite *s = suite_create("remesh");
@@ -215,6 +245,7 @@ Suite *remesh_suite(void)
     tcase_add_test(tc, run_refines_in_contact_and_coarsens_back);
     tcase_add_test(tc, paper_preset_folds_like_the_refined_standard);
     tcase_add_test(tc, folding_in_contact_keeps_length_and_loses_energy);
+    tcase_add_test(tc, an_end_pulled_into_a_strand_is_held_off);
     suite_add_tcase(s, tc);
     return s;
 }
