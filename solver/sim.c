@@ -150,6 +150,15 @@ static double contact_power(double r, double p)
     return acc;
 }
 
+/* The end forces away from contact: F0 = -F e, F1 = F e (eq. bcs1). */
+static void end_forces_apart(fil_sim *sim)
+{
+    for (int k = 0; k < 2; k++) {
+        sim->end_dir[k][0] = (k ? 1.0 : -1.0) * sim->e[0];
+        sim->end_dir[k][1] = (k ? 1.0 : -1.0) * sim->e[1];
+    }
+}
+
 /* The geometry of the near-contact rule at (x, y): for each station 2..M-2
  * with a partner within FIL_CONTACT_RANGE epsilon, nu (contact_nx, ny) and
  * q = (2 eps/d)^p (contact_q; 0 for the others). Returns whether any has one.
@@ -165,10 +174,7 @@ static int contact_geometry(fil_sim *sim, const double *x, const double *y)
     const double eps = sim->epsilon, reach = FIL_CONTACT_RANGE * eps;
     double min_d = INFINITY;
     memset(sim->contact_q, 0, n * sizeof(double));
-    for (int k = 0; k < 2; k++) {
-        sim->end_dir[k][0] = (k ? 1.0 : -1.0) * sim->e[0];
-        sim->end_dir[k][1] = (k ? 1.0 : -1.0) * sim->e[1];
-    }
+    end_forces_apart(sim);
     if (!contact_possible(sim, x, y)) return 0;
     if (fil_contact_find(sim->contact_ws, x, y, n, sim->h, reach, CONTACT_REACH * eps,
                          sim->partner, sim->partner_dist, &min_d, NULL) != FIL_OK) {
@@ -375,11 +381,7 @@ void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, do
     sim->contact_active = 0;
     sim->contact_rate = 0.0;
     int near = sim->contact && contact_geometry(sim, x, y);
-    if (!sim->contact)
-        for (int k = 0; k < 2; k++) {
-            sim->end_dir[k][0] = (k ? 1.0 : -1.0) * sim->e[0];
-            sim->end_dir[k][1] = (k ? 1.0 : -1.0) * sim->e[1];
-        }
+    if (!sim->contact) end_forces_apart(sim);
     /* eq. bcs1, T(0) = -F0.x_s(0), T(1) = F1.x_s(1), with F0 = F end_dir[0]
      * (-F e away from contact) and F1 = F end_dir[1] (F e) */
     double F = fil_force_at(&sim->force, t);
