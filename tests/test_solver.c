@@ -366,11 +366,11 @@ static int segments_cross(const double *a, const double *b, const double *c, con
     return d1 * d2 < 0 && d3 * d4 < 0;
 }
 
-/* Fig. 5a at draft resolution: Omega = 2500, 0.05 sin(pi s), F = 0 */
-static void fig5a_draft(fil_scene *sc, double t_end)
+/* Fig. 5a at a preset: Omega = 2500, 0.05 sin(pi s), F = 0 */
+static void fig5a_at(fil_scene *sc, const char *preset, double t_end)
 {
     fil_scene_defaults(sc);
-    fil_preset("draft", sc, NULL);
+    fil_preset(preset, sc, NULL);
     sc->omega = 2500;
     sc->epsilon = sc->delta;
     sc->t_end = t_end;
@@ -381,15 +381,17 @@ static void fig5a_draft(fil_scene *sc, double t_end)
 
 START_TEST(folding_never_crosses_itself)
 {
-    /* Fig. 5a's first folding at draft resolution, past first contact
-     * (t ~ 8e-5) into the accordion: every snapshot is free of crossings, and
+    /* Fig. 5a's first folding at draft resolution and at the standard one
+     * (refined to M = 300 in contact), past first contact (t ~ 8e-5) into
+     * the accordion: every snapshot is free of crossings, and
      * non-neighbouring stations (more than 4 epsilon apart in arc length)
      * keep their centrelines at least 1.5 epsilon apart (the regularisation
      * aims at 2 epsilon; a quarter of that is the stated tolerance). The two
      * end stations of each end, placed by the end conditions and not by the
      * contact forces, must stay one filament radius (epsilon) away. */
+    static const char *const presets[] = {"draft", "standard"};
     fil_scene sc;
-    fig5a_draft(&sc, 2.5e-4);
+    fig5a_at(&sc, presets[_i], 2.5e-4);
     sc.output_every = 5e-6;
     fil_result r;
     fil_error err;
@@ -441,7 +443,7 @@ START_TEST(folded_accordion_reaches_equilibrium)
     /* the accordion of Fig. 5a stops changing shape soon after it zips
      * (the reference saw its energy level off near t = 1.3e-4) */
     fil_scene sc;
-    fig5a_draft(&sc, 1e-3);
+    fig5a_at(&sc, "draft", 1e-3);
     sc.equilibrium_tol = 10;
     fil_result r;
     fil_error err;
@@ -567,7 +569,7 @@ Suite *solver_suite(void)
     tcase_add_test(phys, mirror_symmetric_shape_stays_symmetric);
     tcase_add_test(phys, rigid_motion_commutes_with_dynamics);
     tcase_add_test(phys, divergence_is_a_status);
-    tcase_add_test(phys, folding_never_crosses_itself);
+    tcase_add_loop_test(phys, folding_never_crosses_itself, 0, 2);
     tcase_add_test(phys, folded_accordion_reaches_equilibrium);
     tcase_add_test(phys, rest_skips_to_the_next_force_phase);
     tcase_add_test(phys, critical_omega_of_fig3b);
