@@ -27,6 +27,10 @@ PKG_LIBS   = $(shell pkg-config --libs $(PKGS)) -lm
 CHECK_CFLAGS = $(shell pkg-config --cflags check)
 CHECK_LIBS   = $(shell pkg-config --libs check)
 VERSION := $(shell git describe --always --dirty 2>/dev/null || echo unknown)
+# Run files record fil_version() (solver/error.c): that object is rebuilt
+# whenever the version changes, not only when error.c does.
+VERSION_STAMP := $(BUILD)/version.stamp
+$(shell mkdir -p $(BUILD) && (echo '$(VERSION)' | cmp -s - $(VERSION_STAMP) || echo '$(VERSION)' > $(VERSION_STAMP)))
 
 SOLVER_CLI   := solver/filament.c $(wildcard solver/cli_*.c)
 SOLVER_LIB   := $(filter-out $(SOLVER_CLI),$(wildcard solver/*.c))
@@ -54,6 +58,8 @@ deps: $(DEPS_OK)
 $(DEPS_OK): tools/install-deps
 	@tools/install-deps
 	@mkdir -p $(@D) && touch $@
+
+$(BUILD)/solver/error.o: $(VERSION_STAMP)
 
 $(BUILD)/%.o: %.c | $(DEPS_OK)
 	@mkdir -p $(@D)
