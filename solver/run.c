@@ -305,8 +305,8 @@ static int finite_state(const fil_sim *sim)
  * motion: the RMS distance between the stations of (px, py) and of the
  * current state after the best rigid superposition (2D Procrustes), over the
  * time between them. Per-step velocities are no measure of rest: zipped
- * contacts chatter from step to step, and the regularisation, which has no
- * action-reaction pairing, lets a folded filament drift and turn slowly. */
+ * contacts chatter from step to step, and the primed integral, which is not
+ * pairwise, lets a folded filament drift and turn slowly. */
 static double shape_rate(const fil_sim *sim, const double *px, const double *py, double dt)
 {
     const size_t n = sim->M + 1;
