@@ -161,7 +161,8 @@ static void end_forces_apart(fil_sim *sim)
 
 /* The geometry of the near-contact rule at (x, y): for each station 2..M-2
  * with a partner within FIL_CONTACT_RANGE epsilon, nu (contact_nx, ny) and
- * q = (2 eps/d)^p (contact_q; 0 for the others). Returns whether any has one.
+ * q = (2 eps/d)^p (contact_q; 0 for the others), and the end forces
+ * regularised from end_forces_apart's. Returns whether any station has one.
  * Stations 0, 1, M-1, M are placed by the end conditions, not moved by
  * forces: they take no contact force, and a station near one of them is
  * kept off the nearest station that does move (2 or M-2), of which the tip
@@ -174,7 +175,6 @@ static int contact_geometry(fil_sim *sim, const double *x, const double *y)
     const double eps = sim->epsilon, reach = FIL_CONTACT_RANGE * eps;
     double min_d = INFINITY;
     memset(sim->contact_q, 0, n * sizeof(double));
-    end_forces_apart(sim);
     if (!contact_possible(sim, x, y)) return 0;
     if (fil_contact_find(sim->contact_ws, x, y, n, sim->h, reach, CONTACT_REACH * eps,
                          sim->partner, sim->partner_dist, &min_d, NULL) != FIL_OK) {
@@ -380,8 +380,8 @@ void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, do
     /* near contact (appendix A), which also regularises the end forces */
     sim->contact_active = 0;
     sim->contact_rate = 0.0;
+    end_forces_apart(sim);
     int near = sim->contact && contact_geometry(sim, x, y);
-    if (!sim->contact) end_forces_apart(sim);
     /* eq. bcs1, T(0) = -F0.x_s(0), T(1) = F1.x_s(1), with F0 = F end_dir[0]
      * (-F e away from contact) and F1 = F end_dir[1] (F e) */
     double F = fil_force_at(&sim->force, t);
