@@ -130,9 +130,14 @@ typedef struct fil_scene {
     char preset[32];            /* resolution preset name, or "custom" */
     int M;                      /* grid intervals: s_i = i/M */
     double refine;              /* grid in contact: when two non-neighbouring stations come
-                                   within 8 epsilon the grid is refined to h <= epsilon/refine,
-                                   and coarsened back once they part (docs/model.md); 0: M
-                                   throughout. Default: the preset's (3; draft 0) */
+                                   within 3 epsilon the grid is refined to h <= epsilon/refine,
+                                   and coarsened back once they part (docs/scene.md); 0: M
+                                   throughout. Default: the preset's (4; draft 0) */
+    double contact_step;        /* near contact a step is at most contact_step / rate, rate the
+                                   regularised force's rate of change with the gap (appendix A:
+                                   "the timestep size is decreased"). Default: the preset's
+                                   (standard 0.5; draft, paper 0.25), 0.25 for a
+                                   resolution set by M and dt or by tol */
     double dt;                  /* time step; with tol, the largest step */
     double tol;                 /* local error per step (resolution.tol; docs/scene.md); 0: the
                                    fixed step dt */
@@ -144,7 +149,8 @@ typedef struct fil_scene {
     int contact;                /* near-contact regularisation on (default 1) */
     int tension_implicit;       /* (S x_s)_s implicit with S extrapolated (1), or explicit as
                                    in the paper (0); default: the preset's */
-    double equilibrium_tol;     /* stop when max |x_t| < tol (0: never); default 0 */
+    double equilibrium_tol;     /* stop when the shape rate (docs/scene.md) falls below tol
+                                   (0: never); default 0 */
 } fil_scene;
 
 /* Fills the defaults of every optional field. */
@@ -160,7 +166,8 @@ int fil_scene_load(const char *path, fil_scene *scene, fil_error *err);
  * contact is off. */
 int fil_scene_contact_M(const fil_scene *scene);
 
-/* Resolution presets: fills M, dt, beta, refine, tension for "draft", "standard", "paper". */
+/* Resolution presets: fills M, dt, beta, refine, contact_step and tension for
+ * "draft", "standard", "paper". */
 int fil_preset(const char *name, fil_scene *scene, fil_error *err);
 
 /* ---------------------------------------------------- runs (run.c, h5md.c) */

@@ -95,6 +95,7 @@ static herr_t write_parameters(hid_t file, const fil_scene *sc, const char *scen
     int M = sc->M;
     st |= put_attr(g, "M", H5T_NATIVE_INT, 1, &M);
     st |= put_double(g, "refine", sc->refine);
+    st |= put_double(g, "contact_step", sc->contact_step);
     int M_contact = fil_scene_contact_M(sc);
     st |= put_attr(g, "M_contact", H5T_NATIVE_INT, 1, &M_contact);
     st |= put_attr(g, "seed", H5T_NATIVE_LONG, 1, &sc->seed);

@@ -183,12 +183,11 @@ static double force_change_after(const fil_force_schedule *f, double t)
 
 /* The step near contact (appendix A: "the timestep size is decreased"): the
  * regularised contact force is explicit and stiff, rate r = sim->contact_rate,
- * so dt <= CONTACT_SAFETY / r. It bounds every step, fixed or error
+ * so dt <= scene.contact_step / r. It bounds every step, fixed or error
  * controlled. */
-#define CONTACT_SAFETY 0.25
-static double contact_step(const fil_sim *sim)
+static double contact_step(const fil_sim *sim, const fil_scene *sc)
 {
-    return sim->contact_rate > 0 ? CONTACT_SAFETY / sim->contact_rate : INFINITY;
+    return sim->contact_rate > 0 ? sc->contact_step / sim->contact_rate : INFINITY;
 }
 
 /* Step growth per step: a fixed step recovers from the contact limit by at
@@ -386,7 +385,8 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     double h = dt_base, h_limit_prev = dt_base, h_tension = INFINITY;
     double h_want = sc->tol > 0 ? CONTROL_FIRST * dt_base : INFINITY;
     while (sim.t < sc->t_end - t_tol) {
-        double h_limit = fmin(fmin(dt_base, contact_step(&sim)), FIXED_GROWTH * h_limit_prev);
+        double h_limit =
+            fmin(fmin(dt_base, contact_step(&sim, sc)), FIXED_GROWTH * h_limit_prev);
         /* the tension cap grows back as the step limits do, not at once; at
          * fixed steps the penalty follows it like the other limits, under
          * error control it does not: beta jumping with the tension from step

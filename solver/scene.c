@@ -41,21 +41,27 @@ void fil_scene_defaults(fil_scene *sc)
  * would mean nothing. */
 #define DT_MAX 1e-3
 #define TOL_M 200
-/* Stations per contact radius in contact. Fig. 5a's folded accordion is the
- * same at h = epsilon/2 and epsilon/3 (energy -2822.8, -2825.1); at epsilon/4
- * and finer the contact rule does net work and moves it to another state
- * (docs/model.md, known limits). The draft preset does not refine (it is the
- * quick look). */
-#define REFINE 3.0
+/* Stations per contact radius in contact. Fig. 5a's folded accordion is
+ * converged from h = epsilon/4 on (M = 400 and 600 agree to 1e-4 in energy);
+ * at epsilon/2 and epsilon/3 it keeps another state, 3% lower, that the
+ * contact rule's work leaves at finer grids (docs/validation.md, section 4).
+ * The draft preset does not refine (it is the quick look). */
+#define REFINE 4.0
+/* The contact step (scene.contact_step): at 0.5 Fig. 5a's accordion is the
+ * one of 0.25 to 5e-4 in energy with 1.8 times fewer steps; at 1 it folds
+ * into another (docs/scene.md). The standard preset takes 0.5; the others,
+ * and the resolutions a user sets by M and dt or by tol, keep 0.25. */
+#define CONTACT_STEP_FAST 0.5
+#define CONTACT_STEP_SAFE 0.25
 static const struct preset {
     const char *name;
     int M;
-    double dt, beta, refine;
+    double dt, beta, refine, contact_step;
     int tension_implicit;
 } presets[] = {
-    {"draft", 100, 5e-8, BETA_DT / 5e-8, 0.0, 1},
-    {"standard", 200, 2e-8, BETA_DT / 2e-8, REFINE, 1},
-    {"paper", 600, 1e-8, 5e6, REFINE, 0},
+    {"draft", 100, 5e-8, BETA_DT / 5e-8, 0.0, CONTACT_STEP_SAFE, 1},
+    {"standard", 200, 2e-8, BETA_DT / 2e-8, REFINE, CONTACT_STEP_FAST, 1},
+    {"paper", 600, 1e-8, 5e6, REFINE, CONTACT_STEP_SAFE, 0},
 };
 
 int fil_scene_contact_M(const fil_scene *sc)
@@ -75,6 +81,7 @@ int fil_preset(const char *name, fil_scene *sc, fil_error *err)
         sc->tol = 0.0;
         sc->beta = presets[i].beta;
         sc->refine = presets[i].refine;
+        sc->contact_step = presets[i].contact_step;
         sc->tension_implicit = presets[i].tension_implicit;
         return FIL_OK;
     }
@@ -293,6 +300,7 @@ static int parse_resolution(const json_t *v, fil_scene *sc, fil_error *err)
     sc->M = (int)M;
     sc->beta = BETA_DT / sc->dt;
     sc->refine = REFINE;
+    sc->contact_step = CONTACT_STEP_SAFE;
     sc->tension_implicit = 1;
     return FIL_OK;
 }
@@ -339,7 +347,8 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
     static const char *const keys[] = {"omega",  "force",  "delta",      "epsilon", "p",
                                        "beta",   "kernel_domain", "initial", "resolution",
                                        "t_end",  "output", "seed",       "limits",  "contact",
-                                       "equilibrium", "tension", "refine", "comment", NULL};
+                                       "equilibrium", "tension", "refine", "contact_step",
+                                       "comment", NULL};
     TRY(check_keys(root, "", keys, err));
     TRY(get_number(root, "", "omega", 1, 0.0, 1e6, 0, &sc->omega, err));
     json_t *f = json_object_get(root, "force");
@@ -372,6 +381,7 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
         else return fil_error_set(err, FIL_EINVAL, "tension: must be \"implicit\" or \"explicit\"");
     }
     TRY(get_number(root, "", "refine", 0, 0.0, 16.0, 0, &sc->refine, err));
+    TRY(get_number(root, "", "contact_step", 0, 0.0, 1.0, 1, &sc->contact_step, err));
     TRY(get_number(root, "", "t_end", 1, 0.0, 1e3, 1, &sc->t_end, err));
     json_t *out, *lim, *eq;
     TRY(get_object(root, "output", &out, err));

@@ -47,6 +47,8 @@ START_TEST(bad_scenes_name_the_field)
         {"{\"omega\": 2500, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"epsilon\": 0.005, \"resolution\": \"draft\"}", "coarser than the contact radius"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"tension\": \"lazy\"}", "tension: must be"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"refine\": 17}", "refine: 17 is out of range"},
+        {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_step\": 0}", "contact_step: 0 is out of range (0, 1]"},
+        {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_step\": 2}", "contact_step: 2 is out of range (0, 1]"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"refine\": \"fine\"}", "refine: \"fine\" is not a number"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"epsilon\": 0.0005, \"refine\": 16}", "refine: 16 stations per epsilon = 0.0005 needs M = 32000 in contact, above 20000"},
     };

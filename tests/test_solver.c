@@ -382,7 +382,7 @@ static void fig5a_at(fil_scene *sc, const char *preset, double t_end)
 START_TEST(folding_never_crosses_itself)
 {
     /* Fig. 5a's first folding at draft resolution and at the standard one
-     * (refined to M = 300 in contact), past first contact (t ~ 8e-5) into
+     * (refined to M = 400 in contact), past first contact (t ~ 8e-5) into
      * the accordion: every snapshot is free of crossings, and
      * non-neighbouring stations (more than 4 epsilon apart in arc length)
      * keep their centrelines at least 1.5 epsilon apart (the regularisation
