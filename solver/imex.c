@@ -65,8 +65,10 @@ static int factorise(fil_sim *sim, double a0, const double *S, fil_error *err)
     boundary_row(sim, 1, 3, 0, a0);
     boundary_row(sim, M - 1, 3, M, a0);
     boundary_row(sim, M, 2, M, a0);
-    lapack_int info = LAPACKE_dgbtrf(LAPACK_COL_MAJOR, (lapack_int)n, (lapack_int)n, KL, KU,
-                                     sim->ab, LDAB, sim->ipiv);
+    /* LAPACKE's _work interface skips the scan for NaN of every matrix
+     * entry (2% of a step); a NaN reaches the positions and ends the run */
+    lapack_int info = LAPACKE_dgbtrf_work(LAPACK_COL_MAJOR, (lapack_int)n, (lapack_int)n, KL,
+                                          KU, sim->ab, LDAB, sim->ipiv);
     if (info != 0)
         return fil_error_set(err, FIL_ENUMERIC, "implicit operator: dgbtrf failed (info %d)",
                              (int)info);
@@ -147,8 +149,8 @@ int fil_sim_solve(fil_sim *sim, double dt, fil_error *err)
     by[1] = h3 * b0[1];
     bx[M - 1] = -h3 * b1[0];
     by[M - 1] = -h3 * b1[1];
-    lapack_int info = LAPACKE_dgbtrs(LAPACK_COL_MAJOR, 'N', (lapack_int)n, KL, KU, 2, sim->ab,
-                                     LDAB, sim->ipiv, bx, (lapack_int)n);
+    lapack_int info = LAPACKE_dgbtrs_work(LAPACK_COL_MAJOR, 'N', (lapack_int)n, KL, KU, 2,
+                                          sim->ab, LDAB, sim->ipiv, bx, (lapack_int)n);
     if (info != 0)
         return fil_error_set(err, FIL_ENUMERIC, "implicit solve: dgbtrs failed (info %d)",
                              (int)info);

@@ -288,9 +288,14 @@ static size_t grid_wanted(const fil_sim *sim, size_t M_base, size_t M_contact, d
  * of 2e-8, the one of gap 0.1 stretched by 6%, 2.3% with this cap). */
 static double tension_step(const fil_sim *sim)
 {
-    double T2 = 0.0;
-    for (size_t i = 0; i <= sim->M; i++) T2 = fmax(T2, sim->T[i] * sim->T[i]);
-    return T2 > 0 ? PHYSICAL_STEP_FRACTION / T2 : INFINITY;
+    /* a comparison, not fmax: GCC keeps fmax a library call for its NaN
+     * rule, 7% of a step in contact; a NaN tension is caught after the step */
+    double T_max = 0.0;
+    for (size_t i = 0; i <= sim->M; i++) {
+        double a = fabs(sim->T[i]);
+        if (a > T_max) T_max = a;
+    }
+    return T_max > 0 ? PHYSICAL_STEP_FRACTION / (T_max * T_max) : INFINITY;
 }
 
 static int finite_state(const fil_sim *sim)

@@ -113,7 +113,7 @@ static void solve_tension(fil_sim *sim, double S0, double SM)
     b[0] -= ih2 * S0;
     b[m - 1] -= ih2 * SM;
     /* diagonally dominant (mid <= -2/h^2): no pivoting needed, cannot fail */
-    LAPACKE_dgtsv(LAPACK_COL_MAJOR, (lapack_int)m, 1, sub, mid, sup, b, (lapack_int)m);
+    LAPACKE_dgtsv_work(LAPACK_COL_MAJOR, (lapack_int)m, 1, sub, mid, sup, b, (lapack_int)m);
     sim->S[0] = S0;
     sim->S[M] = SM;
 }
@@ -209,10 +209,11 @@ static int contact_geometry(fil_sim *sim, const double *x, const double *y)
         if (j < 0 || !(sim->partner_dist[i] < reach)) continue;
         if (j < 2) j = 2;
         if (j > last) j = last;
-        double d = hypot(x[j] - x[i], y[j] - y[i]);
+        double dx = x[j] - x[i], dy = y[j] - y[i];
+        double d = j == sim->partner[i] ? sim->partner_dist[i] : sqrt(dx * dx + dy * dy);
         if (!(d < reach) || d == 0.0) continue;
-        sim->contact_nx[i] = (x[j] - x[i]) / d;
-        sim->contact_ny[i] = (y[j] - y[i]) / d;
+        sim->contact_nx[i] = dx / d;
+        sim->contact_ny[i] = dy / d;
         sim->contact_q[i] = contact_power(2.0 * eps / d, sim->p);
         sim->partner_dist[i] = d;
         any = 1;
@@ -334,8 +335,8 @@ static int tension_with_contact(fil_sim *sim, const double *Nx, const double *Ny
         b[k] = rhs;
     }
 #undef AB
-    lapack_int info = LAPACKE_dgbsv(LAPACK_COL_MAJOR, (lapack_int)m, KL, KU, 1, ab, LD,
-                                    sim->ipiv + M + 1, b, (lapack_int)m);
+    lapack_int info = LAPACKE_dgbsv_work(LAPACK_COL_MAJOR, (lapack_int)m, KL, KU, 1, ab, LD,
+                                         sim->ipiv + M + 1, b, (lapack_int)m);
     if (info != 0) {
         solve_tension(sim, sim->S[0], sim->S[M]); /* singular: the plain tension stands */
         return 0;
