@@ -1,6 +1,7 @@
 /* Time stepping: the error-controlled mode (resolution.tol) against the
- * fixed-step scheme it must converge to, its scene syntax, and the run
- * loop's landing on t_end. */
+ * fixed-step scheme it must converge to, its scene syntax, the run loop's
+ * landing on t_end, and the grid in contact the presets refine to. */
+#include "cat.h"
 #include "fil.h"
 
 #include <check.h>
@@ -170,6 +171,65 @@ START_TEST(tolerance_scenes)
 }
 END_TEST
 
+/* The final shape's loops (docs/shapes.md) */
+static int final_loops(const fil_result *r, double epsilon)
+{
+    const size_t n = r->M + 1;
+    const double *p = r->snap_xy + 2 * n * (r->n_snap - 1);
+    double *x = malloc(2 * n * sizeof(double)), *y = x + n;
+    for (size_t i = 0; i < n; i++) {
+        x[i] = p[2 * i];
+        y[i] = p[2 * i + 1];
+    }
+    cat_shape_opts opts;
+    cat_shape_defaults(&opts, epsilon);
+    cat_shape shape;
+    cat_error err;
+    ck_assert_int_eq(cat_classify(x, y, n, &opts, &shape, &err), 0);
+    ck_assert_str_eq(cat_class_name(shape.cls), "accordion");
+    int loops = shape.loops;
+    cat_shape_free(&shape);
+    free(x);
+    return loops;
+}
+
+START_TEST(the_standard_grid_in_contact_is_converged)
+{
+    /* Fig. 5a's scene to equilibrium at the standard preset, refined in
+     * contact to h = epsilon/refine: at refine = 4 (the preset) and 6 (the
+     * paper's h) the folded accordion is the same state, within 0.1% in
+     * energy and with the same lobes; at refine = 3 the grid under-resolves
+     * the contact rule and keeps another state, about 90 lower
+     * (docs/validation.md, section 4). */
+    const double refine[] = {4, 6, 3};
+    double energy[3];
+    int loops[3];
+    for (int k = 0; k < 3; k++) {
+        fil_scene sc;
+        fil_error err;
+        ck_assert_int_eq(parse("{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1,"
+                               " \"amplitude\": 0.05}, \"resolution\": \"standard\","
+                               " \"equilibrium\": {\"tol\": 10}, \"t_end\": 1e-3}",
+                               &sc, &err),
+                         FIL_OK);
+        sc.refine = refine[k];
+        fil_result r;
+        ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
+        ck_assert_msg(r.status == FIL_RUN_EQUILIBRIUM, "refine %g: %s", refine[k], r.reason);
+        ck_assert_uint_eq(r.M, (size_t)(100 * refine[k]));
+        energy[k] = r.energy;
+        loops[k] = final_loops(&r, sc.epsilon);
+        fil_result_free(&r);
+    }
+    ck_assert_msg(fabs(energy[0] / energy[1] - 1) < 1e-3 && loops[0] == loops[1],
+                  "refine 4: %g (%d loops), refine 6: %g (%d loops)", energy[0], loops[0],
+                  energy[1], loops[1]);
+    ck_assert_msg(energy[2] < energy[0] - 50 && loops[2] != loops[0],
+                  "refine 3: %g (%d loops), refine 4: %g (%d loops)", energy[2], loops[2],
+                  energy[0], loops[0]);
+}
+END_TEST
+
 Suite *stepping_suite(void)
 {
     Suite *s = suite_create("stepping");
@@ -179,6 +239,7 @@ Suite *stepping_suite(void)
     tcase_add_test(tc, error_control_passes_through_contact);
     tcase_add_test(tc, fixed_steps_land_on_t_end);
     tcase_add_test(tc, tolerance_scenes);
+    tcase_add_test(tc, the_standard_grid_in_contact_is_converged);
     suite_add_tcase(s, tc);
     return s;
 }
