@@ -1,8 +1,8 @@
 /* The solver against independent truth: exact finite differences on
  * polynomials, the free-free beam rates, eq. T0, the exact linear growth
  * rates, energy decay, convergence orders, symmetry and invariance. */
-#include "cat.h"
 #include "fil_internal.h"
+#include "testutil.h"
 
 #include <check.h>
 #include <math.h>
@@ -418,22 +418,9 @@ START_TEST(folding_never_crosses_itself)
     ck_assert(r.energy < -2700);          /* and folded */
     /* into the accordion of about five teardrop lobes the independent
      * reference implementation found (the classifier's criteria: docs/shapes.md) */
-    const double *last = r.snap_xy + 2 * n * (r.n_snap - 1);
-    double *fx = malloc(n * sizeof(double)), *fy = malloc(n * sizeof(double));
-    for (size_t i = 0; i < n; i++) {
-        fx[i] = last[2 * i];
-        fy[i] = last[2 * i + 1];
-    }
-    cat_shape_opts opts;
-    cat_shape_defaults(&opts, sc.epsilon);
-    cat_shape shape;
-    cat_error cerr;
-    ck_assert_int_eq(cat_classify(fx, fy, n, &opts, &shape, &cerr), 0);
-    ck_assert_str_eq(cat_class_name(shape.cls), "accordion");
-    ck_assert_msg(shape.loops >= 4 && shape.loops <= 6, "%d loops", shape.loops);
-    cat_shape_free(&shape);
-    free(fx);
-    free(fy);
+    int loops;
+    ck_assert_str_eq(tu_final_class(&r, sc.epsilon, &loops), "accordion");
+    ck_assert_msg(loops >= 4 && loops <= 6, "%d loops", loops);
     fil_result_free(&r);
 }
 END_TEST

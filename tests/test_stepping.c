@@ -1,8 +1,8 @@
 /* Time stepping: the error-controlled mode (resolution.tol) against the
  * fixed-step scheme it must converge to, its scene syntax, the run loop's
  * landing on t_end, and the grid in contact the presets refine to. */
-#include "cat.h"
 #include "fil.h"
+#include "testutil.h"
 
 #include <check.h>
 #include <jansson.h>
@@ -171,28 +171,6 @@ START_TEST(tolerance_scenes)
 }
 END_TEST
 
-/* The final shape's loops (docs/shapes.md) */
-static int final_loops(const fil_result *r, double epsilon)
-{
-    const size_t n = r->M + 1;
-    const double *p = r->snap_xy + 2 * n * (r->n_snap - 1);
-    double *x = malloc(2 * n * sizeof(double)), *y = x + n;
-    for (size_t i = 0; i < n; i++) {
-        x[i] = p[2 * i];
-        y[i] = p[2 * i + 1];
-    }
-    cat_shape_opts opts;
-    cat_shape_defaults(&opts, epsilon);
-    cat_shape shape;
-    cat_error err;
-    ck_assert_int_eq(cat_classify(x, y, n, &opts, &shape, &err), 0);
-    ck_assert_str_eq(cat_class_name(shape.cls), "accordion");
-    int loops = shape.loops;
-    cat_shape_free(&shape);
-    free(x);
-    return loops;
-}
-
 START_TEST(the_standard_grid_in_contact_is_converged)
 {
     /* Fig. 5a's scene to equilibrium at the standard preset, refined in
@@ -218,7 +196,7 @@ START_TEST(the_standard_grid_in_contact_is_converged)
         ck_assert_msg(r.status == FIL_RUN_EQUILIBRIUM, "refine %g: %s", refine[k], r.reason);
         ck_assert_uint_eq(r.M, (size_t)(100 * refine[k]));
         energy[k] = r.energy;
-        loops[k] = final_loops(&r, sc.epsilon);
+        ck_assert_str_eq(tu_final_class(&r, sc.epsilon, &loops[k]), "accordion");
         fil_result_free(&r);
     }
     ck_assert_msg(fabs(energy[0] / energy[1] - 1) < 1e-3 && loops[0] == loops[1],

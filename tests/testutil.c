@@ -1,5 +1,7 @@
 #include "testutil.h"
 
+#include "cat.h"
+
 #include <check.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -72,4 +74,26 @@ void tu_write(const char *path, const char *text)
     ck_assert_ptr_nonnull(f);
     fputs(text, f);
     ck_assert_int_eq(fclose(f), 0);
+}
+
+const char *tu_final_class(const fil_result *r, double epsilon, int *loops)
+{
+    const size_t n = r->M + 1;
+    const double *p = r->snap_xy + 2 * n * (r->n_snap - 1);
+    double *x = malloc(2 * n * sizeof(double)), *y = x + n;
+    ck_assert(x != NULL);
+    for (size_t i = 0; i < n; i++) {
+        x[i] = p[2 * i];
+        y[i] = p[2 * i + 1];
+    }
+    cat_shape_opts opts;
+    cat_shape_defaults(&opts, epsilon);
+    cat_shape shape;
+    cat_error err;
+    ck_assert_int_eq(cat_classify(x, y, n, &opts, &shape, &err), 0);
+    const char *name = cat_class_name(shape.cls);
+    *loops = shape.loops;
+    cat_shape_free(&shape);
+    free(x);
+    return name;
 }

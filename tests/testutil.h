@@ -1,6 +1,9 @@
-/* Shared test helpers: running the project's commands and reading their JSON. */
+/* Shared test helpers: running the project's commands, reading their JSON,
+ * and classifying a run's final shape. */
 #ifndef TESTUTIL_H
 #define TESTUTIL_H
+#include "fil.h"
+
 #include <jansson.h>
 
 /* Path of a command in the bin directory the Makefile names in FIL_BIN. */
@@ -18,4 +21,9 @@ char *tu_tmpdir(void);
 
 /* Writes `text` to `path`; fails the running test on error. */
 void tu_write(const char *path, const char *text);
+
+/* The class name of a run's last snapshot (docs/shapes.md, with the
+ * contact radius epsilon), its loop count in *loops; fails the running test
+ * when the classifier does. */
+const char *tu_final_class(const fil_result *r, double epsilon, int *loops);
 #endif
