@@ -4,6 +4,7 @@
 #include "fil.h"
 
 #include <getopt.h>
+#include <math.h>
 #include <stdlib.h>
 #include <stdio.h>
 #include <string.h>
@@ -100,6 +101,9 @@ int cli_run(int argc, char **argv)
                               "energy_capillary", res.energy_capillary, "max_stretch",
                               res.max_stretch, "wall_s", res.wall_s, "reason", res.reason,
                               "output", out);
+        json_object_set_new(o, "t_rest", isnan(res.t_rest) ? json_null() : json_real(res.t_rest));
+        json_object_set_new(o, "probes", json_integer((json_int_t)res.n_probes));
+        json_object_set_new(o, "escapes", json_integer((json_int_t)res.n_escapes));
         rc = cli_print_json(o);
     }
     fil_result_free(&res);

@@ -149,9 +149,18 @@ typedef struct fil_scene {
     int contact;                /* near-contact regularisation on (default 1) */
     int tension_implicit;       /* (S x_s)_s implicit with S extrapolated (1), or explicit as
                                    in the paper (0); default: the preset's */
-    double equilibrium_tol;     /* stop when the shape rate (docs/scene.md) falls below tol
-                                   (0: never); default 0 */
+    double equilibrium_tol;     /* the rest stop (docs/scene.md, "Rest and stability"): a
+                                   candidate rest is a state whose projected further change of
+                                   shape (RMS, in lengths) is below tol; 0: no stop (default);
+                                   1e-3 when the scene has an equilibrium object */
+    double equilibrium_probe;   /* the stability probe's kick at each candidate rest, as a shape
+                                   distance; 0: none, the run ends `rest`. Default 1e-3 */
 } fil_scene;
+
+/* The defaults of an equilibrium object: the rest tolerance and the probe's
+ * kick, shape distances in filament lengths (docs/scene.md). */
+#define FIL_REST_TOL 1e-3
+#define FIL_REST_PROBE 1e-3
 
 /* Fills the defaults of every optional field. */
 void fil_scene_defaults(fil_scene *scene);
@@ -172,13 +181,18 @@ int fil_preset(const char *name, fil_scene *scene, fil_error *err);
 
 /* ---------------------------------------------------- runs (run.c, h5md.c) */
 
+/* Where a run ended (docs/scene.md, "Rest and stability"). With the rest stop
+ * on, a run reaching t_end is `evolving`; without it, `ok`. */
 enum fil_status {
-    FIL_RUN_OK = 0,       /* reached t_end */
-    FIL_RUN_EQUILIBRIUM,  /* stopped early: the shape stopped changing */
+    FIL_RUN_OK = 0,       /* reached t_end, no rest stop asked for */
+    FIL_RUN_STABLE,       /* a rest that the stability probe certified */
+    FIL_RUN_REST,         /* a rest, not probed (equilibrium.probe = 0) */
+    FIL_RUN_EVOLVING,     /* reached t_end with the rest stop on, not at a certified rest */
     FIL_RUN_DIVERGED,     /* NaN/Inf or exploding stretch: see reason */
     FIL_RUN_TIME_LIMIT,   /* limits.wall_s reached */
     FIL_RUN_STEP_LIMIT,   /* limits.steps reached */
 };
+#define FIL_NSTATUS (FIL_RUN_STEP_LIMIT + 1)
 const char *fil_status_name(int status);
 
 typedef struct fil_result {
@@ -191,6 +205,14 @@ typedef struct fil_result {
     double energy_initial;   /* eq. Energy plus the work of the end forces at t = 0 */
     double energy, energy_bending, energy_capillary, energy_work; /* at the end */
     double max_stretch;      /* max over the run of max_i |1 - |x_s(s_i)|| */
+    double t_rest;           /* stable, rest: time of the rest that ended the run; else NaN */
+    long n_probes, n_escapes; /* stability probes made, and those the state escaped from */
+    /* the probes, one entry each: kick time, time followed, kick, final
+     * distance from the rest, outcome (0 stable, 1 escaped, 2 open at the end) */
+    size_t n_probe_log;
+    double *probe_t, *probe_duration, *probe_amplitude, *probe_distance;
+    int *probe_outcome;
+    size_t cap_probes;
     size_t M;                /* snapshots hold M+1 stations: the finest grid the run used
                                 (scene M, or the grid in contact once it refined) */
     /* snapshots: position (n_snap, M+1, 2), tension (n_snap, M+1); the last is the final state */

@@ -84,6 +84,7 @@ double fil_kernel_log_energy(const fil_kernel *k, const double *x, const double 
  * length, and the regularisation acts on pairs closer than this in the plane
  * (beyond it its factor differs from 1 by less than 2^-p). */
 #define FIL_CONTACT_RANGE 4.0
+#define FIL_KICK_MODES 8
 typedef struct fil_sim {
     /* parameters, from the scene */
     size_t M;
@@ -128,6 +129,10 @@ typedef struct fil_sim {
     /* diagnostics of the last force evaluation */
     int contact_active;          /* stations whose normal force was regularised */
     double contact_rate;         /* stiffness of the regularised contact force, 1/time */
+    /* the stability probe's kick (rest.c): a normal body force
+     * force * sum_k c[k] cos((k+1) pi s) while t < until */
+    struct { double c[FIL_KICK_MODES], force, until; } kick;
+    double *kick_fx, *kick_fy;
 } fil_sim;
 
 int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const double *y0,
@@ -173,6 +178,59 @@ int fil_resample(const double *u, size_t M, double *out, size_t M_new, fil_error
  * fil_resample). The past states are not carried over: the next step is
  * backward Euler. On failure sim is unchanged. */
 int fil_sim_remesh(fil_sim *sim, const fil_scene *scene, size_t M_new, fil_error *err);
+
+/* The state restarted from the positions (x, y) on M_new intervals at the
+ * same time and pulling direction; no past states, so the next step is
+ * backward Euler. On failure sim is unchanged. */
+int fil_sim_restart(fil_sim *sim, const fil_scene *scene, const double *x, const double *y,
+                    size_t M_new, fil_error *err);
+
+/* ---- certified rests (rest.c; docs/scene.md, "Rest and stability") ---- */
+/* RMS distance between two shapes of n stations after the best rigid
+ * superposition of the first on the second (2D Procrustes). */
+double fil_shape_distance(const double *ax, const double *ay, const double *bx,
+                          const double *by, size_t n);
+
+enum fil_probe_outcome { FIL_PROBE_STABLE = 0, FIL_PROBE_ESCAPED = 1, FIL_PROBE_OPEN = 2 };
+typedef struct fil_probe {
+    double t, duration, amplitude, distance; /* kick time, time followed, kick, final distance */
+    int outcome;                             /* enum fil_probe_outcome */
+} fil_probe;
+
+/* What fil_rest_check saw at this trace point. */
+enum fil_rest_verdict {
+    FIL_REST_NONE,    /* nothing decided */
+    FIL_REST_FOUND,   /* a rest, and no probe asked for (equilibrium.probe = 0) */
+    FIL_REST_PROBING, /* a candidate rest: kicked, now followed */
+    FIL_REST_STABLE,  /* the probe came back: a certified rest */
+    FIL_REST_ESCAPED, /* the probe left: the run goes on from the kicked state */
+};
+
+typedef struct fil_rest {
+    double tol, kick, omega, window;
+    long seed;
+    double *buf;                  /* window start, rest shape, kick work: 6 n_max */
+    size_t n_max, M;              /* M: the grid of the stored shapes */
+    double t_win;                 /* start of the current window */
+    double v0, W0, lambda0;       /* the last window's speed (< 0: none), length, and the
+                                     relaxation rate it gave (0: none) */
+    int probing, extended;
+    double t_kick, d_kick, probe_len, probe_len0, d_check; /* d_kick: the kick achieved */
+    double t_rest;                /* time of the last candidate rest */
+    long n_probes, n_escapes;
+    fil_probe last;               /* the probe that ended last */
+} fil_rest;
+
+int fil_rest_init(fil_rest *r, const fil_scene *sc, size_t M_max, fil_error *err);
+void fil_rest_free(fil_rest *r);
+/* The windows start again from sim's state. */
+void fil_rest_restart(fil_rest *r, const fil_sim *sim);
+/* After a remesh: a probe's rest shape is resampled to sim's grid. */
+int fil_rest_regrid(fil_rest *r, const fil_sim *sim, fil_error *err);
+/* At a trace point: *verdict is an enum fil_rest_verdict. A candidate is
+ * kicked here, through sim's kick force. FIL_OK or an error code. */
+int fil_rest_check(fil_rest *r, fil_sim *sim, const fil_scene *sc, int in_contact,
+                   int *verdict, fil_error *err);
 
 /* ---- initial shapes (initial.c) ---- */
 /* Stations of the initial shape on s_i = i/M, unit length, uniform arc length. */

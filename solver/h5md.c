@@ -111,6 +111,11 @@ static herr_t write_parameters(hid_t file, const fil_scene *sc, const char *scen
     st |= put_attr_string(g, "reason", r->reason);
     st |= put_double(g, "wall_s", r->wall_s);
     st |= put_double(g, "max_stretch", r->max_stretch);
+    st |= put_double(g, "equilibrium_tol", sc->equilibrium_tol);
+    st |= put_double(g, "equilibrium_probe", sc->equilibrium_probe);
+    st |= put_double(g, "t_rest", r->t_rest);
+    st |= put_attr(g, "probes", H5T_NATIVE_LONG, 1, &r->n_probes);
+    st |= put_attr(g, "escapes", H5T_NATIVE_LONG, 1, &r->n_escapes);
     H5Gclose(g);
     return st;
 }
@@ -163,6 +168,16 @@ static herr_t write_file(hid_t file, const fil_scene *sc, const char *scene_json
         st |= put_dataset(log, "time", H5T_NATIVE_DOUBLE, 1, &ne, r->event_t);
         st |= put_dataset(log, "dt", H5T_NATIVE_DOUBLE, 1, &ne, r->event_dt);
         st |= put_dataset(log, "M", H5T_NATIVE_LONG, 1, &ne, r->event_M);
+        H5Gclose(log);
+    }
+    if (r->n_probe_log) {
+        hid_t log = H5Gcreate2(obs, "probes", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+        hsize_t np = r->n_probe_log;
+        st |= put_dataset(log, "time", H5T_NATIVE_DOUBLE, 1, &np, r->probe_t);
+        st |= put_dataset(log, "duration", H5T_NATIVE_DOUBLE, 1, &np, r->probe_duration);
+        st |= put_dataset(log, "amplitude", H5T_NATIVE_DOUBLE, 1, &np, r->probe_amplitude);
+        st |= put_dataset(log, "distance", H5T_NATIVE_DOUBLE, 1, &np, r->probe_distance);
+        st |= put_dataset(log, "outcome", H5T_NATIVE_INT, 1, &np, r->probe_outcome);
         H5Gclose(log);
     }
     H5Gclose(obs);

@@ -39,6 +39,23 @@ done:
     return rc;
 }
 
+int fil_sim_restart(fil_sim *sim, const fil_scene *scene, const double *x, const double *y,
+                    size_t M_new, fil_error *err)
+{
+    fil_sim fresh;
+    int rc = fil_sim_init_at(&fresh, scene, x, y, M_new, sim->t, sim->e, err);
+    if (rc) return rc;
+    fresh.step = sim->step;
+    fresh.dt_prev = sim->dt_prev;
+    fresh.beta = sim->beta;
+    fresh.kick = sim->kick;
+    if (fresh.t < fresh.kick.until) /* the forces of the state, with the kick */
+        fil_sim_forces(&fresh, fresh.x, fresh.y, fresh.t, fresh.Nx, fresh.Ny);
+    fil_sim_free(sim);
+    *sim = fresh;
+    return FIL_OK;
+}
+
 int fil_sim_remesh(fil_sim *sim, const fil_scene *scene, size_t M_new, fil_error *err)
 {
     const size_t n = M_new + 1;
@@ -46,14 +63,7 @@ int fil_sim_remesh(fil_sim *sim, const fil_scene *scene, size_t M_new, fil_error
     if (!xy) return fil_error_set(err, FIL_ENOMEM, "remesh: out of memory at M = %zu", M_new);
     int rc = fil_resample(sim->x, sim->M, xy, M_new, err);
     if (!rc) rc = fil_resample(sim->y, sim->M, xy + n, M_new, err);
-    fil_sim fresh;
-    if (!rc) rc = fil_sim_init_at(&fresh, scene, xy, xy + n, M_new, sim->t, sim->e, err);
+    if (!rc) rc = fil_sim_restart(sim, scene, xy, xy + n, M_new, err);
     free(xy);
-    if (rc) return rc;
-    fresh.step = sim->step;
-    fresh.dt_prev = sim->dt_prev;
-    fresh.beta = sim->beta;
-    fil_sim_free(sim);
-    *sim = fresh;
-    return FIL_OK;
+    return rc;
 }

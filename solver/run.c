@@ -10,18 +10,15 @@
 /* A run is declared diverged when the stretch |1 - |x_s|| passes this: the
  * penalty keeps it near 1e-4 in healthy runs, so 0.2 means the scheme lost it. */
 #define DIVERGED_STRETCH 0.2
-/* The time over which equilibrium is judged: long enough to average out the
- * chatter of zipped contacts (about 1e-4 in length per step), short beside
- * a folding (about 1e-4 in time at Omega = 2500). */
-#define EQUILIBRIUM_WINDOW 1e-5
 /* Trace points per run at the least. */
 #define TRACE_POINTS 1000
 
 const char *fil_status_name(int status)
 {
-    static const char *const names[] = {"ok", "equilibrium", "diverged", "time_limit",
-                                        "step_limit"};
-    return status >= 0 && status <= FIL_RUN_STEP_LIMIT ? names[status] : "unknown";
+    static const char *const names[FIL_NSTATUS] = {"ok",       "stable",     "rest",
+                                                  "evolving", "diverged",   "time_limit",
+                                                  "step_limit"};
+    return status >= 0 && status < FIL_NSTATUS ? names[status] : "unknown";
 }
 
 static double now_s(void)
@@ -158,6 +155,11 @@ void fil_result_free(fil_result *r)
     free(r->event_t);
     free(r->event_dt);
     free(r->event_M);
+    free(r->probe_t);
+    free(r->probe_duration);
+    free(r->probe_amplitude);
+    free(r->probe_distance);
+    free(r->probe_outcome);
     memset(r, 0, sizeof *r);
 }
 
@@ -305,39 +307,58 @@ static int finite_state(const fil_sim *sim)
     return acc == 0.0; /* NaN or Inf anywhere makes acc NaN */
 }
 
-/* The shape's rate of change between two trace points, blind to rigid
- * motion: the RMS distance between the stations of (px, py) and of the
- * current state after the best rigid superposition (2D Procrustes), over the
- * time between them. Per-step velocities are no measure of rest: zipped
- * contacts chatter from step to step, and the primed integral, which is not
- * pairwise, lets a folded filament drift and turn slowly. */
-static double shape_rate(const fil_sim *sim, const double *px, const double *py, double dt)
+static int add_probe(fil_result *r, const fil_probe *p)
 {
-    const size_t n = sim->M + 1;
-    double ax = 0, ay = 0, bx = 0, by = 0;
-    for (size_t i = 0; i < n; i++) {
-        ax += px[i];
-        ay += py[i];
-        bx += sim->x[i];
-        by += sim->y[i];
+    void **arrays[] = {(void **)&r->probe_t, (void **)&r->probe_duration,
+                       (void **)&r->probe_amplitude, (void **)&r->probe_distance,
+                       (void **)&r->probe_outcome};
+    const size_t sizes[] = {sizeof(double), sizeof(double), sizeof(double), sizeof(double),
+                            sizeof(int)};
+    if (grow(arrays, sizes, 5, &r->cap_probes, r->n_probe_log + 1)) return FIL_ENOMEM;
+    size_t k = r->n_probe_log++;
+    r->probe_t[k] = p->t;
+    r->probe_duration[k] = p->duration;
+    r->probe_amplitude[k] = p->amplitude;
+    r->probe_distance[k] = p->distance;
+    r->probe_outcome[k] = p->outcome;
+    return FIL_OK;
+}
+
+/* The rest stop at a trace point (docs/scene.md, "Rest and stability"). A
+ * certified rest (or, without probes, a rest) ends the run, or, when the end
+ * force changes later, skips to that change: nothing happens in between. A
+ * kick or a skip is an event of the adaptivity log. *done: the run ends. */
+static int rest_at_trace(fil_rest *rest, fil_sim *sim, const fil_scene *sc, fil_result *r,
+                         double snap_dt, int *done, fil_error *err)
+{
+    int verdict;
+    int rc = fil_rest_check(rest, sim, sc, in_contact(sim), &verdict, err);
+    if (rc) return rc;
+    if (verdict == FIL_REST_PROBING) return add_event(r, sim->t, sim->dt_prev, (long)sim->M);
+    if (verdict == FIL_REST_ESCAPED || verdict == FIL_REST_STABLE)
+        if (add_probe(r, &rest->last)) return FIL_ENOMEM;
+    if (verdict != FIL_REST_STABLE && verdict != FIL_REST_FOUND) return FIL_OK;
+    double next_phase = force_change_after(&sc->force, sim->t);
+    if (next_phase < sc->t_end) {
+        if (snap_dt < sc->t_end && add_snapshot(r, sim)) return FIL_ENOMEM;
+        sim->t = next_phase;
+        fil_rest_restart(rest, sim);
+        return add_event(r, sim->t, sim->dt_prev, (long)sim->M);
     }
-    ax /= n;
-    ay /= n;
-    bx /= n;
-    by /= n;
-    double dot = 0, cross = 0;
-    for (size_t i = 0; i < n; i++) {
-        double u = px[i] - ax, v = py[i] - ay, p = sim->x[i] - bx, q = sim->y[i] - by;
-        dot += u * p + v * q;
-        cross += u * q - v * p;
+    *done = 1;
+    r->t_rest = rest->t_rest;
+    if (verdict == FIL_REST_FOUND) {
+        r->status = FIL_RUN_REST;
+        snprintf(r->reason, sizeof r->reason, "at rest (tol %g) at t = %.6g, not probed",
+                 rest->tol, sim->t);
+    } else {
+        r->status = FIL_RUN_STABLE;
+        snprintf(r->reason, sizeof r->reason,
+                 "stable: kicked by %g at t = %.6g, back within %.3g after %.3g (%ld escapes)",
+                 rest->kick, rest->last.t, rest->last.distance, rest->last.duration,
+                 rest->n_escapes);
     }
-    double th = atan2(cross, dot), c = cos(th), s = sin(th), acc = 0;
-    for (size_t i = 0; i < n; i++) {
-        double u = px[i] - ax, v = py[i] - ay;
-        double ex = c * u - s * v - (sim->x[i] - bx), ey = s * u + c * v - (sim->y[i] - by);
-        acc += ex * ex + ey * ey;
-    }
-    return sqrt(acc / n) / dt;
+    return FIL_OK;
 }
 
 int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *ctx,
@@ -355,7 +376,9 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     if (rc) return rc;
     const size_t M_contact = (size_t)fil_scene_contact_M(sc), n_max = M_contact + 1;
     r->M = M;
-    double *rest_x = NULL; /* the shape at the start of the equilibrium window */
+    double *x2 = NULL;     /* x^{n-2}, for the error estimate's predictor */
+    fil_rest rest = {0};
+    const int stop_at_rest = sc->equilibrium_tol > 0;
     double t_near = 0.0;   /* the last time a contact search found a pair */
 
     /* Output is scheduled in time, since the step adapts near contact. */
@@ -375,14 +398,16 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     r->status = FIL_RUN_OK;
     if (dt_base < sc->dt && add_event(r, 0.0, dt_base, (long)M)) goto nomem;
 
-    /* equilibrium is judged over windows of EQUILIBRIUM_WINDOW in time */
-    rest_x = malloc(4 * n_max * sizeof(double));
-    if (!rest_x) goto nomem;
-    double *rest_y = rest_x + n_max, rest_t = 0.0;
-    memcpy(rest_x, sim.x, n * sizeof(double));
-    memcpy(rest_y, sim.y, n * sizeof(double));
-    /* x^{n-2} and t_{n-1} - t_{n-2}, for the error estimate's predictor */
-    double *x2 = rest_x + 2 * n_max, *y2 = rest_x + 3 * n_max, dt2 = 0.0;
+    r->t_rest = NAN;
+    if (stop_at_rest) {
+        rc = fil_rest_init(&rest, sc, M_contact, err);
+        if (rc) goto fail;
+        fil_rest_restart(&rest, &sim);
+    }
+    x2 = malloc(2 * n_max * sizeof(double));
+    if (!x2) goto nomem;
+    /* x^{n-2} and t_{n-1} - t_{n-2} */
+    double *y2 = x2 + n_max, dt2 = 0.0;
     controller ctl = {.tol = sc->tol, .E_prev = 1.0};
     /* h_limit: the step the limits allow, the scene's step shortened near
      * contact; the penalty follows it. h: the step taken, h_limit or, under
@@ -456,36 +481,20 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
             rc = fil_sim_remesh(&sim, sc, M_want, err);
             if (rc) goto fail;
             if (add_event(r, sim.t, h, (long)sim.M)) goto nomem;
-            /* the equilibrium window restarts on the new grid */
-            memcpy(rest_x, sim.x, (sim.M + 1) * sizeof(double));
-            memcpy(rest_y, sim.y, (sim.M + 1) * sizeof(double));
-            rest_t = sim.t;
+            if (stop_at_rest && (rc = fil_rest_regrid(&rest, &sim, err))) goto fail;
         }
         int last = sim.t >= sc->t_end - t_tol;
         if (sim.t >= next_trace - t_tol || last) {
             while (next_trace <= sim.t + t_tol) next_trace += trace_dt;
             if (add_trace(r, &sim, stretch, h)) goto nomem;
-            if (sc->equilibrium_tol > 0 && sim.t - rest_t >= EQUILIBRIUM_WINDOW - t_tol) {
-                double rate = shape_rate(&sim, rest_x, rest_y, sim.t - rest_t);
-                double next_phase = force_change_after(&sc->force, sim.t);
-                if (rate < sc->equilibrium_tol && next_phase < sc->t_end) {
-                    /* at rest until the end force changes: nothing happens in
-                     * between, so go there (logged as an event) */
-                    if (snap_dt < sc->t_end && add_snapshot(r, &sim)) goto nomem;
-                    sim.t = next_phase;
-                    if (add_event(r, sim.t, h, (long)sim.M)) goto nomem;
-                    while (next_trace <= sim.t + t_tol) next_trace += trace_dt;
-                    while (next_snap <= sim.t + t_tol) next_snap += snap_dt;
-                } else if (rate < sc->equilibrium_tol) {
-                    r->status = FIL_RUN_EQUILIBRIUM;
-                    snprintf(r->reason, sizeof r->reason,
-                             "shape rate %.3g below %g at t = %.6g", rate, sc->equilibrium_tol,
-                             sim.t);
-                    break;
-                }
-                memcpy(rest_x, sim.x, (sim.M + 1) * sizeof(double));
-                memcpy(rest_y, sim.y, (sim.M + 1) * sizeof(double));
-                rest_t = sim.t;
+            if (stop_at_rest) {
+                int done = 0;
+                rc = rest_at_trace(&rest, &sim, sc, r, snap_dt, &done, err);
+                if (rc == FIL_ENOMEM) goto nomem;
+                if (rc) goto fail;
+                if (done) break;
+                while (next_trace <= sim.t + t_tol) next_trace += trace_dt;
+                while (next_snap <= sim.t + t_tol) next_snap += snap_dt;
             }
             if (progress) progress(sim.t, sc->t_end, ctx);
         }
@@ -506,6 +515,21 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
             break;
         }
     }
+    if (stop_at_rest && r->status == FIL_RUN_OK) {
+        r->status = FIL_RUN_EVOLVING;
+        if (rest.probing) {
+            rest.last = (fil_probe){rest.t_kick, sim.t - rest.t_kick, rest.kick,
+                                    fil_shape_distance(rest.buf + 2 * rest.n_max,
+                                                       rest.buf + 3 * rest.n_max, sim.x, sim.y,
+                                                       sim.M + 1),
+                                    FIL_PROBE_OPEN};
+            if (add_probe(r, &rest.last)) goto nomem;
+        }
+        snprintf(r->reason, sizeof r->reason, "t_end reached %s",
+                 rest.probing ? "during a stability probe" : "still changing");
+    }
+    r->n_probes = rest.n_probes;
+    r->n_escapes = rest.n_escapes;
     if (r->status != FIL_RUN_DIVERGED) {
         if (r->trace_step[r->n_trace - 1] != sim.step && add_trace(r, &sim, stretch, h)) goto nomem;
     }
@@ -515,13 +539,15 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     r->steps = sim.step;
     r->wall_s = now_s() - t0;
     fil_sim_free(&sim);
-    free(rest_x);
+    fil_rest_free(&rest);
+    free(x2);
     return FIL_OK;
 nomem:
     rc = fil_error_set(err, FIL_ENOMEM, "run: out of memory for the output");
 fail:
     fil_sim_free(&sim);
-    free(rest_x);
+    fil_rest_free(&rest);
+    free(x2);
     fil_result_free(r);
     return rc;
 }

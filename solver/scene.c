@@ -27,6 +27,7 @@ void fil_scene_defaults(fil_scene *sc)
     sc->initial.gap = 0.1;
     sc->initial.fold = 0.5;
     sc->contact = 1;
+    sc->equilibrium_probe = FIL_REST_PROBE;
     fil_preset("standard", sc, NULL);
 }
 
@@ -405,9 +406,13 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
     }
     TRY(get_object(root, "equilibrium", &eq, err));
     if (eq) {
-        static const char *const ekeys[] = {"tol", NULL};
+        /* tol is a length since the rest stop became relative: the absolute
+         * shape rates of older scenes (10) are out of its range, and said so */
+        static const char *const ekeys[] = {"tol", "probe", NULL};
         TRY(check_keys(eq, "equilibrium", ekeys, err));
-        TRY(get_number(eq, "equilibrium", "tol", 0, 0.0, 1e6, 0, &sc->equilibrium_tol, err));
+        sc->equilibrium_tol = FIL_REST_TOL;
+        TRY(get_number(eq, "equilibrium", "tol", 0, 0.0, 0.1, 1, &sc->equilibrium_tol, err));
+        TRY(get_number(eq, "equilibrium", "probe", 0, 0.0, 0.01, 0, &sc->equilibrium_probe, err));
     }
     if (sc->epsilon < 0.0) sc->epsilon = sc->delta;
     TRY(check_resolution(sc, err));

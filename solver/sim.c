@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { N_ARRAYS = 37 };
+enum { N_ARRAYS = 39 };
 
 int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const double *y0,
                  size_t M, fil_error *err)
@@ -59,7 +59,7 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
                          &sim->Kys,  &sim->S,     &sim->rhs,   &sim->diag, &sim->bx,
                          &sim->by,   &sim->So,    &sim->x_searched, &sim->y_searched,
                          &sim->Ss,   &sim->contact_nx, &sim->contact_ny, &sim->contact_q,
-                         &sim->tri};
+                         &sim->kick_fx, &sim->kick_fy, &sim->tri};
     size_t na = sizeof arrays / sizeof arrays[0];
     for (size_t a = 0; a < na; a++) *arrays[a] = block + a * n;
     /* tri needs 3 arrays (sub, main, super diagonals): it is last, with room */
@@ -344,6 +344,25 @@ static int tension_with_contact(fil_sim *sim, const double *Nx, const double *Ny
     return 1;
 }
 
+/* The stability probe's kick (rest.c): a smooth normal body force
+ * f(s) = force phi(s) n(s), phi = sum_k c_k cos(k pi s), for t < kick.until.
+ * Like the capillary force it enters eq. filten, as x_s.f_s, so that the
+ * kicked filament stays inextensible; f_s goes in bx, by, which are free
+ * until the implicit solve. */
+static void kick_force(fil_sim *sim)
+{
+    const size_t n = sim->M + 1;
+    for (size_t i = 0; i < n; i++) {
+        double s = (double)i * sim->h, phi = 0.0;
+        for (int k = 0; k < FIL_KICK_MODES; k++) phi += sim->kick.c[k] * cos((k + 1) * M_PI * s);
+        double g = hypot(sim->xs[i], sim->ys[i]), a = sim->kick.force * phi / g;
+        sim->kick_fx[i] = -a * sim->ys[i];
+        sim->kick_fy[i] = a * sim->xs[i];
+    }
+    fil_fd_apply(&sim->fd, 1, sim->kick_fx, sim->bx);
+    fil_fd_apply(&sim->fd, 1, sim->kick_fy, sim->by);
+}
+
 void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, double *Nx,
                     double *Ny)
 {
@@ -365,6 +384,8 @@ void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, do
         fil_fd_apply(fd, 1, sim->Kx, sim->Kxs);
         fil_fd_apply(fd, 1, sim->Ky, sim->Kys);
     }
+    const int kicking = t < sim->kick.until && sim->kick.force != 0.0;
+    if (kicking) kick_force(sim);
     /* eq. filten in S: S_ss - |x_ss|^2 S = -Omega C |x_ss|^2
      *   - [4 x_ss.x_ssss + 3 |x_sss|^2] - Omega x_s.K_s + beta (1 - |x_s|^2) */
     for (size_t i = 0; i < n; i++) {
@@ -375,6 +396,7 @@ void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, do
         double r = -bend + beta * (1.0 - g2);
         if (omega != 0.0)
             r -= omega * (C[i] * k2 + sim->xs[i] * sim->Kxs[i] + sim->ys[i] * sim->Kys[i]);
+        if (kicking) r -= sim->xs[i] * sim->bx[i] + sim->ys[i] * sim->by[i];
         sim->diag[i] = k2;
         sim->rhs[i] = r;
     }
@@ -391,6 +413,11 @@ void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, do
     double T1 = F * (u1[0] * sim->xs[M] + u1[1] * sim->ys[M]);
     solve_tension(sim, T0 + omega * C[0], T1 + omega * C[M]);
     tension_forces(sim, Nx, Ny);
+    if (kicking)
+        for (size_t i = 0; i < n; i++) {
+            Nx[i] += sim->kick_fx[i];
+            Ny[i] += sim->kick_fy[i];
+        }
     /* the contact rule sees the whole non-bending force ... */
     if (near) {
         if (tension_with_contact(sim, Nx, Ny)) tension_forces(sim, Nx, Ny);

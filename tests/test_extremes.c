@@ -24,7 +24,9 @@ static int run_text(const char *text, fil_result *r, fil_error *err)
 
 static void assert_stable(const fil_result *r, double max_stretch, const char *what)
 {
-    ck_assert_msg(r->status == FIL_RUN_OK || r->status == FIL_RUN_EQUILIBRIUM, "%s: %s (%s)",
+    ck_assert_msg(r->status == FIL_RUN_OK || r->status == FIL_RUN_STABLE ||
+                      r->status == FIL_RUN_EVOLVING,
+                  "%s: %s (%s)",
                   what, fil_status_name(r->status), r->reason);
     ck_assert_msg(isfinite(r->energy) && r->energy <= r->energy_initial + 1e-9 * fabs(r->energy_initial),
                   "%s: energy %g from %g", what, r->energy, r->energy_initial);
@@ -41,7 +43,7 @@ START_TEST(runs_stably_at_the_extremes)
          " \"resolution\": {\"M\": 100, \"dt\": 1e-5}, \"t_end\": 1}", 1e-4},
         {"Omega = 1e4 to its folded equilibrium",
          "{\"omega\": 1e4, \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.01},"
-         " \"resolution\": \"standard\", \"t_end\": 1e-4, \"equilibrium\": {\"tol\": 10}}", 0.2},
+         " \"resolution\": \"standard\", \"t_end\": 1e-4, \"equilibrium\": {}}", 0.2},
         {"F = 1e4",
          "{\"omega\": 0, \"force\": 1e4, \"initial\": {\"shape\": \"sine\", \"mode\": 3,"
          " \"amplitude\": 0.05}, \"resolution\": \"standard\", \"t_end\": 2e-5}", 0.1},
@@ -51,7 +53,7 @@ START_TEST(runs_stably_at_the_extremes)
         {"delta = 1e-4 (epsilon 0.01) folding",
          "{\"omega\": 2500, \"delta\": 1e-4, \"epsilon\": 0.01, \"initial\": {\"shape\": \"sine\","
          " \"mode\": 1, \"amplitude\": 0.05}, \"resolution\": \"draft\", \"t_end\": 3e-4,"
-         " \"equilibrium\": {\"tol\": 10}}", 0.2},
+         " \"equilibrium\": {}}", 0.2},
         {"M = 50, Omega = 0",
          "{\"omega\": 0, \"initial\": {\"shape\": \"beam_mode\", \"mode\": 2, \"amplitude\": 0.05},"
          " \"resolution\": {\"M\": 50, \"dt\": 1e-6}, \"t_end\": 1e-3}", 1e-2 /* (kappa h)^2/6 */},

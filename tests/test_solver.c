@@ -425,68 +425,6 @@ START_TEST(folding_never_crosses_itself)
 }
 END_TEST
 
-START_TEST(folded_accordion_reaches_equilibrium)
-{
-    /* the accordion of Fig. 5a stops changing shape soon after it zips
-     * (the reference saw its energy level off near t = 1.3e-4) */
-    fil_scene sc;
-    fig5a_at(&sc, "draft", 1e-3);
-    sc.equilibrium_tol = 10;
-    fil_result r;
-    fil_error err;
-    ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
-    ck_assert_msg(r.status == FIL_RUN_EQUILIBRIUM, "status %s", fil_status_name(r.status));
-    ck_assert_msg(r.t > 1.1e-4 && r.t < 3e-4, "equilibrium at t = %g", r.t);
-    ck_assert(r.energy < -2700);
-    fil_result_free(&r);
-    /* and a stable filament (Omega = 0) relaxes to straight and stops */
-    fil_scene_defaults(&sc);
-    sc.omega = 0;
-    sc.t_end = 1.0;
-    sc.equilibrium_tol = 1e-3;
-    sc.initial.shape = FIL_SHAPE_SINE;
-    sc.initial.mode = 1;
-    sc.initial.amplitude = 0.05;
-    sc.dt = 1e-6;
-    sc.beta = 0.25 / sc.dt;
-    ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
-    ck_assert_int_eq(r.status, FIL_RUN_EQUILIBRIUM);
-    ck_assert(r.t < 0.1);
-    fil_result_free(&r);
-}
-END_TEST
-
-START_TEST(rest_skips_to_the_next_force_phase)
-{
-    /* a filament at rest stays at rest until the end force changes: the run
-     * goes straight to the change (logged) instead of integrating stillness */
-    fil_scene sc;
-    fil_scene_defaults(&sc);
-    sc.omega = 0;
-    sc.t_end = 0.6;
-    sc.equilibrium_tol = 1e-3;
-    sc.initial.shape = FIL_SHAPE_STRAIGHT;
-    sc.force.n = 2;
-    sc.force.t_start[0] = 0.0;
-    sc.force.force[0] = 0.0;
-    sc.force.t_start[1] = 0.5;
-    sc.force.force[1] = 100.0;
-    fil_result r;
-    fil_error err;
-    ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
-    ck_assert_int_eq(r.status, FIL_RUN_EQUILIBRIUM);
-    ck_assert_msg(r.t > 0.5 && r.t < 0.5 + 2 * sc.t_end / 1000, "stopped at t = %g", r.t);
-    ck_assert(r.steps < 100000); /* against 3e7 without the skip */
-    int logged = 0;
-    for (size_t i = 0; i < r.n_events; i++) logged |= fabs(r.event_t[i] - 0.5) < 1e-12;
-    ck_assert(logged);
-    /* pulled straight, the tension is F everywhere */
-    const double *T = r.snap_tension + (r.M + 1) * (r.n_snap - 1);
-    for (size_t i = 0; i <= r.M; i++) ck_assert(fabs(T[i] - 100.0) < 1e-6);
-    fil_result_free(&r);
-}
-END_TEST
-
 /* max over k = n pi, n = 1..8, of the protocol's rate (M = 2000, dt = 1e-9) */
 static double max_protocol_rate(double omega, double force)
 {
@@ -557,8 +495,6 @@ Suite *solver_suite(void)
     tcase_add_test(phys, rigid_motion_commutes_with_dynamics);
     tcase_add_test(phys, divergence_is_a_status);
     tcase_add_loop_test(phys, folding_never_crosses_itself, 0, 2);
-    tcase_add_test(phys, folded_accordion_reaches_equilibrium);
-    tcase_add_test(phys, rest_skips_to_the_next_force_phase);
     tcase_add_test(phys, critical_omega_of_fig3b);
     suite_add_tcase(s, phys);
     return s;

@@ -187,13 +187,13 @@ START_TEST(the_standard_grid_in_contact_is_converged)
         fil_error err;
         ck_assert_int_eq(parse("{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1,"
                                " \"amplitude\": 0.05}, \"resolution\": \"standard\","
-                               " \"equilibrium\": {\"tol\": 10}, \"t_end\": 1e-3}",
+                               " \"equilibrium\": {}, \"t_end\": 1e-3}",
                                &sc, &err),
                          FIL_OK);
         sc.refine = refine[k];
         fil_result r;
         ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
-        ck_assert_msg(r.status == FIL_RUN_EQUILIBRIUM, "refine %g: %s", refine[k], r.reason);
+        ck_assert_msg(r.status == FIL_RUN_STABLE, "refine %g: %s", refine[k], r.reason);
         ck_assert_uint_eq(r.M, (size_t)(100 * refine[k]));
         energy[k] = r.energy;
         ck_assert_str_eq(tu_final_class(&r, sc.epsilon, &loops[k]), "accordion");
