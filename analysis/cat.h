@@ -149,13 +149,44 @@ typedef struct cat_row {
     int64_t seed;
     char preset[16];
     int32_t M;
-    char status[16];      /* ok, equilibrium, diverged, time_limit, step_limit, failed */
+    char status[16];      /* a name of enum cat_status */
     char class_name[16];  /* a class name, or "" when there is no final shape */
     int32_t loops, folds, contacts;
     double energy_initial, energy_final, energy_bending, energy_capillary, t_final;
     int64_t steps;
     double wall_s, max_stretch;
+    double t_rest;        /* time of the rest that ended the run (stable, rest), else NaN */
+    int32_t probes, escapes; /* stability probes made, and those the state escaped from */
 } cat_row;
+
+/* Where a run ended: the solver's statuses (fil_status_name), then the
+ * sweep's own, then the legacy one of catalogues written before the
+ * certified rest stop. Only `stable` is a certified stable shape. */
+enum cat_status {
+    CAT_STATUS_OK,          /* reached t_end, no rest stop asked for */
+    CAT_STATUS_STABLE,      /* a rest the stability probe certified */
+    CAT_STATUS_REST,        /* a rest, not probed */
+    CAT_STATUS_EVOLVING,    /* reached t_end with the rest stop on, not at a certified rest */
+    CAT_STATUS_DIVERGED,
+    CAT_STATUS_TIME_LIMIT,
+    CAT_STATUS_STEP_LIMIT,
+    CAT_STATUS_FAILED,      /* the run did not run (bad scene, out of memory) */
+    CAT_STATUS_EQUILIBRIUM, /* legacy: an uncertified rest */
+    CAT_NSTATUS
+};
+
+/* "ok", "stable", ...; NULL outside the enum. */
+const char *cat_status_name(int status);
+/* The status called `name`, or -1. */
+int cat_status_from_name(const char *name);
+
+/* Which rows a summary uses: the certified stable shapes, or every run with
+ * a final shape (all but diverged and failed). */
+enum cat_selection { CAT_SELECT_STABLE, CAT_SELECT_SHAPED };
+
+/* "stable" or "all" (the `catalogue stats` flag that selects it). */
+const char *cat_selection_name(enum cat_selection sel);
+int cat_row_selected(const cat_row *row, enum cat_selection sel);
 
 enum cat_col_type { CAT_COL_STRING, CAT_COL_INT, CAT_COL_INT64, CAT_COL_DOUBLE };
 
@@ -167,6 +198,8 @@ typedef struct cat_column {
     size_t offset, size;  /* of the field in cat_row */
     const char *units;    /* "" when dimensionless or not a quantity */
     const char *doc;
+    int optional;         /* absent from catalogues written before the column was
+                             added: read as NaN (double) or 0 */
 } cat_column;
 
 const cat_column *cat_columns(size_t *count);
@@ -211,8 +244,10 @@ typedef struct cat_catalogue cat_catalogue;
 int cat_create(const char *path, const char *code_version, const char *config, int overwrite,
                cat_catalogue **out, cat_error *err);
 /* Opens an existing catalogue, for appending when `writable`. Anything that
- * is not a readable catalogue of CAT_SCHEMA_VERSION is CAT_EFORMAT. Only one
- * process may have a catalogue open for writing. */
+ * is not a readable catalogue of CAT_SCHEMA_VERSION is CAT_EFORMAT. A
+ * catalogue written before an optional column existed reads with that column
+ * NaN or 0, and is CAT_EFORMAT for writing. Only one process may have a
+ * catalogue open for writing. */
 int cat_open(const char *path, int writable, cat_catalogue **out, cat_error *err);
 /* Adds one run (its run_id must be new). The run's group is written first and
  * the row last, then the file is flushed: an interrupted append leaves a

@@ -21,6 +21,8 @@ static const char query_usage[] =
     "columns: run_id omega force delta shape mode k amplitude seed preset M\n"
     "         status class loops folds contacts energy_initial energy_final\n"
     "         energy_bending energy_capillary t_final steps wall_s max_stretch\n"
+    "         t_rest probes escapes\n"
+    "A certified stable shape is a row of status \"stable\" (docs/catalogue.md).\n"
     "\n"
     "  --where EXPR  keep the rows for which EXPR holds\n"
     "  -h, --help    this text\n";

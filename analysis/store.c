@@ -6,6 +6,7 @@
 
 #include <errno.h>
 #include <hdf5.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -361,7 +362,9 @@ int cat_create(const char *path, const char *code_version, const char *config, i
 }
 
 /* The file's /runs must hold every column of this schema with the right
- * kind of type; extra columns are tolerated (h5py readers do the same). */
+ * kind of type; extra columns are tolerated (h5py readers do the same), and so
+ * are missing optional ones (a catalogue written before they were added), but
+ * only for reading: rows appended to such a file would lose those values. */
 static int check_table_type(const cat_catalogue *c, cat_error *err)
 {
     hid_t t = H5Dget_type(c->runs);
@@ -375,7 +378,13 @@ static int check_table_type(const cat_catalogue *c, cat_error *err)
         H5T_class_t want = col[i].type == CAT_COL_STRING   ? H5T_STRING
                            : col[i].type == CAT_COL_DOUBLE ? H5T_FLOAT
                                                             : H5T_INTEGER;
-        if (k < 0 || H5Tget_member_class(t, (unsigned)k) != want)
+        if (k < 0 && col[i].optional && c->writable)
+            rc = cat_error_set(err, CAT_EFORMAT,
+                               "%s: written before column '%s' existed: open it read-only, or "
+                               "rebuild it to append",
+                               c->path, col[i].name);
+        else if ((k < 0 && !col[i].optional) ||
+                 (k >= 0 && H5Tget_member_class(t, (unsigned)k) != want))
             rc = cat_error_set(err, CAT_EFORMAT, "%s: /runs has no %s column '%s' (schema %d)",
                                c->path, want == H5T_STRING ? "string" : "numeric", col[i].name,
                                CAT_SCHEMA_VERSION);
@@ -458,6 +467,23 @@ size_t cat_count(const cat_catalogue *cat) { return cat->nrows; }
 const char *cat_code_version(const cat_catalogue *cat) { return cat->code_version; }
 const char *cat_config(const cat_catalogue *cat) { return cat->config; }
 
+/* The value of an optional column a catalogue lacks, in every row: NaN for
+ * the quantities it did not record; counts stay 0 (the rows come zeroed). */
+static int absent_defaults(const cat_catalogue *cat, cat_row *rows, size_t n)
+{
+    hid_t t = H5Dget_type(cat->runs);
+    if (t < 0) return -1;
+    size_t ncol;
+    const cat_column *col = cat_columns(&ncol);
+    for (size_t i = 0; i < ncol; i++) {
+        if (col[i].type != CAT_COL_DOUBLE || H5Tget_member_index(t, col[i].name) >= 0) continue;
+        const double nan = NAN;
+        for (size_t k = 0; k < n; k++) memcpy((char *)&rows[k] + col[i].offset, &nan, sizeof nan);
+    }
+    H5Tclose(t);
+    return 0;
+}
+
 int cat_read_table(cat_catalogue *cat, cat_row **rows, size_t *n, cat_error *err)
 {
     *rows = NULL;
@@ -474,7 +500,9 @@ int cat_read_table(cat_catalogue *cat, cat_row **rows, size_t *n, cat_error *err
     cat_row *r = calloc((size_t)dims, sizeof *r);
     if (!r) return cat_error_set(err, CAT_ENOMEM, "out of memory (%llu rows)",
                                  (unsigned long long)dims);
-    if (H5Dread(cat->runs, cat->row_mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, r) < 0) {
+    /* HDF5 leaves the members the file lacks as they are in the buffer */
+    if (absent_defaults(cat, r, (size_t)dims) ||
+        H5Dread(cat->runs, cat->row_mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, r) < 0) {
         free(r);
         return cat_error_set(err, CAT_EFORMAT,
                              "%s: /runs is corrupt (checksum mismatch or unreadable data)",

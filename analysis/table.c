@@ -3,10 +3,13 @@
 #include "cat.h"
 
 #include <stddef.h>
+#include <stdio.h>
 #include <string.h>
 
-#define STR(f, u, d) {#f, CAT_COL_STRING, offsetof(cat_row, f), sizeof(((cat_row *)0)->f), u, d}
-#define NUM(f, t, u, d) {#f, t, offsetof(cat_row, f), sizeof(((cat_row *)0)->f), u, d}
+#define STR(f, u, d) {#f, CAT_COL_STRING, offsetof(cat_row, f), sizeof(((cat_row *)0)->f), u, d, 0}
+#define NUM(f, t, u, d) {#f, t, offsetof(cat_row, f), sizeof(((cat_row *)0)->f), u, d, 0}
+/* A column added after catalogues were written without it. */
+#define ADDED(f, t, u, d) {#f, t, offsetof(cat_row, f), sizeof(((cat_row *)0)->f), u, d, 1}
 
 static const cat_column columns[] = {
     STR(run_id, "", "16 hex digits identifying the run (hash of its parameters)"),
@@ -20,9 +23,12 @@ static const cat_column columns[] = {
     NUM(seed, CAT_COL_INT64, "", "random seed of the initial noise"),
     STR(preset, "", "resolution preset"),
     NUM(M, CAT_COL_INT, "", "grid intervals (M + 1 stations)"),
-    STR(status, "", "ok, equilibrium, diverged, time_limit, step_limit or failed"),
+    STR(status, "",
+        "ok, stable (a certified stable shape), rest, evolving, diverged, time_limit, "
+        "step_limit or failed; equilibrium: an uncertified rest, from catalogues before the "
+        "certified stop"),
     {"class", CAT_COL_STRING, offsetof(cat_row, class_name), sizeof(((cat_row *)0)->class_name),
-     "", "shape class of the final shape (docs/shapes.md), empty without one"},
+     "", "shape class of the final shape (docs/shapes.md), empty without one", 0},
     NUM(loops, CAT_COL_INT, "", "closed loops of the final shape"),
     NUM(folds, CAT_COL_INT, "", "folds (hairpin turns) of the final shape"),
     NUM(contacts, CAT_COL_INT, "", "contact bands of the final shape"),
@@ -34,6 +40,11 @@ static const cat_column columns[] = {
     NUM(steps, CAT_COL_INT64, "", "time steps taken"),
     NUM(wall_s, CAT_COL_DOUBLE, "s", "wall-clock time of the run"),
     NUM(max_stretch, CAT_COL_DOUBLE, "", "max |1 - |x_s|| over the run"),
+    ADDED(t_rest, CAT_COL_DOUBLE, "zeta L^4/B",
+          "time of the rest that ended the run (certified when stable, unprobed when rest), "
+          "NaN otherwise"),
+    ADDED(probes, CAT_COL_INT, "", "stability probes made"),
+    ADDED(escapes, CAT_COL_INT, "", "stability probes the state escaped from"),
 };
 
 const cat_column *cat_columns(size_t *count)
@@ -69,8 +80,33 @@ const char *cat_row_string(const cat_row *row, const cat_column *col)
     return (const char *)row + col->offset;
 }
 
-static const char *const statuses[] = {"ok",         "equilibrium", "diverged",
-                                       "time_limit", "step_limit",  "failed"};
+static const char *const statuses[CAT_NSTATUS] = {
+    "ok",         "stable",     "rest",   "evolving",   "diverged",
+    "time_limit", "step_limit", "failed", "equilibrium"};
+
+const char *cat_status_name(int status)
+{
+    return status >= 0 && status < CAT_NSTATUS ? statuses[status] : NULL;
+}
+
+int cat_status_from_name(const char *name)
+{
+    for (int i = 0; i < CAT_NSTATUS; i++)
+        if (!strcmp(name, statuses[i])) return i;
+    return -1;
+}
+
+const char *cat_selection_name(enum cat_selection sel)
+{
+    return sel == CAT_SELECT_STABLE ? "stable" : "all";
+}
+
+int cat_row_selected(const cat_row *row, enum cat_selection sel)
+{
+    int s = cat_status_from_name(row->status);
+    if (sel == CAT_SELECT_STABLE) return s == CAT_STATUS_STABLE;
+    return s >= 0 && s != CAT_STATUS_DIVERGED && s != CAT_STATUS_FAILED;
+}
 
 int cat_row_check(const cat_row *row, cat_error *err)
 {
@@ -86,14 +122,14 @@ int cat_row_check(const cat_row *row, cat_error *err)
             return cat_error_set(err, CAT_EINVAL, "%s: longer than %zu characters", cols[i].name,
                                  cols[i].size - 1);
     }
-    int known = 0;
-    for (size_t i = 0; i < sizeof statuses / sizeof statuses[0]; i++)
-        known |= !strcmp(row->status, statuses[i]);
-    if (!known)
-        return cat_error_set(err, CAT_EINVAL,
-                             "status: '%s' is not one of ok, equilibrium, diverged, time_limit, "
-                             "step_limit, failed",
-                             row->status);
+    if (cat_status_from_name(row->status) < 0) {
+        char known[256] = "";
+        for (int i = 0; i < CAT_NSTATUS; i++)
+            snprintf(known + strlen(known), sizeof known - strlen(known), "%s%s", i ? ", " : "",
+                     statuses[i]);
+        return cat_error_set(err, CAT_EINVAL, "status: '%s' is not one of %s", row->status,
+                             known);
+    }
     if (row->class_name[0] && cat_class_from_name(row->class_name) < 0)
         return cat_error_set(err, CAT_EINVAL, "class: '%s' is not a shape class",
                              row->class_name);

@@ -16,7 +16,8 @@
 #define NRUNS 6
 
 /* Run i of a small fake sweep: omega 1000 * (i + 1), force 0 or 100, the
- * final shape the archetype of class i % 8, classified for real. */
+ * final shape the archetype of class i % 8, classified for real; runs 0-2
+ * stable, 3 at an unprobed rest, 4 still evolving, 5 diverged. */
 typedef struct fake {
     cat_run run;
     cat_shape shape;
@@ -40,7 +41,9 @@ static void fake_run(int i, fake *f)
     r->seed = 1234567890123ll + i;
     snprintf(r->preset, sizeof r->preset, "draft");
     r->M = 200;
-    snprintf(r->status, sizeof r->status, "%s", i == 5 ? "diverged" : "ok");
+    static const char *const status[] = {"stable", "stable",   "stable",
+                                         "rest",   "evolving", "diverged"};
+    snprintf(r->status, sizeof r->status, "%s", status[i % 6]);
     r->energy_initial = -10.0 * i;
     r->energy_final = i == 5 ? NAN : -100.0 * (i + 1);
     r->energy_bending = 5;
@@ -49,6 +52,9 @@ static void fake_run(int i, fake *f)
     r->steps = 10000 + i;
     r->wall_s = 1.5;
     r->max_stretch = 1e-3;
+    r->t_rest = i < 4 ? 0.5 * r->t_final : NAN;
+    r->probes = i < 3 ? i + 1 : i == 4 ? 2 : 0;
+    r->escapes = i < 3 ? i : i == 4 ? 2 : 0;
     size_t n = 150 + 10 * (size_t)i;
     ck_assert_int_eq(cat_archetype(shapes[i % 8], n, &f->run.x, &f->run.y, NULL), CAT_OK);
     f->run.n = n;
@@ -148,6 +154,10 @@ START_TEST(test_round_trip)
         ck_assert(a->contacts == b->contacts && a->t_final == b->t_final);
         ck_assert(isnan(a->energy_final) ? isnan(b->energy_final)
                                          : a->energy_final == b->energy_final);
+        ck_assert_msg(isnan(a->t_rest) ? isnan(b->t_rest) : a->t_rest == b->t_rest,
+                      "run %d: t_rest %g read as %g", i, a->t_rest, b->t_rest);
+        ck_assert_int_eq(b->probes, a->probes);
+        ck_assert_int_eq(b->escapes, a->escapes);
         cat_run r;
         ck_assert_msg(cat_read_run(cat, a->run_id, &r, &err) == CAT_OK, "%s", err.msg);
         ck_assert_int_eq(r.n, f.run.n);
@@ -197,6 +207,7 @@ START_TEST(test_append_checks)
     snprintf(f.run.row.status, sizeof f.run.row.status, "finished");
     ck_assert_int_eq(cat_append(cat, &f.run, &err), CAT_EINVAL);
     ck_assert_ptr_nonnull(strstr(err.msg, "status: 'finished'"));
+    ck_assert_ptr_nonnull(strstr(err.msg, "stable, rest, evolving"));
     snprintf(f.run.row.status, sizeof f.run.row.status, "ok");
     snprintf(f.run.row.class_name, sizeof f.run.row.class_name, "spiral");
     ck_assert_int_eq(cat_append(cat, &f.run, &err), CAT_EINVAL);
@@ -207,10 +218,12 @@ START_TEST(test_append_checks)
     bare.row.class_name[0] = '\0';
     snprintf(bare.row.status, sizeof bare.row.status, "failed");
     ck_assert_msg(cat_append(cat, &bare, &err) == CAT_OK, "%s", err.msg);
-    /* A run without curvature gets it computed. */
+    /* A run without curvature gets it computed; the legacy status is still
+     * taken (the records of old catalogues are copied by the sweep). */
     f.run.curvature = NULL;
     snprintf(f.run.row.run_id, sizeof f.run.row.run_id, "00000000000000fe");
     snprintf(f.run.row.class_name, sizeof f.run.row.class_name, "loop");
+    snprintf(f.run.row.status, sizeof f.run.row.status, "equilibrium");
     ck_assert_msg(cat_append(cat, &f.run, &err) == CAT_OK, "%s", err.msg);
     ck_assert_int_eq(cat_count(cat), NRUNS + 2);
     ck_assert_int_eq(cat_close(cat, &err), CAT_OK);
@@ -264,7 +277,7 @@ END_TEST
 START_TEST(test_where)
 {
     fake f;
-    fake_run(0, &f); /* omega 1000, force 0, accordion, status ok */
+    fake_run(0, &f); /* omega 1000, force 0, accordion, stable, probes 1, t_rest 5e-5 */
     static const struct { const char *expr; int match; } cases[] = {
         {"omega == 1000", 1},
         {"omega >= 2000 || class == \"accordion\"", 1},
@@ -277,6 +290,7 @@ START_TEST(test_where)
         {"class < \"b\"", 1},
         {"energy_final != energy_final", 0},
         {"-1 < force", 1},
+        {"status == \"stable\" && probes == 1 && escapes == 0 && t_rest < t_final", 1},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         cat_where *w;
