@@ -119,8 +119,9 @@ static void finished(struct master *m, size_t i, int rank, const swp_record *rec
     m->left_cost -= run->cost;
     swp_progress *p = &m->prog;
     p->finished++;
-    if (!strcmp(rec->run.row.status, "failed")) p->failed++;
-    if (!strcmp(rec->run.row.status, "diverged")) p->diverged++;
+    int status = cat_status_from_name(rec->run.row.status);
+    p->failed += status == CAT_STATUS_FAILED;
+    p->diverged += status == CAT_STATUS_DIVERGED;
     p->elapsed_s = MPI_Wtime() - m->t0;
     p->eta_s = m->done_cost > 0 ? p->elapsed_s * (m->left_cost > 0 ? m->left_cost : 0) / m->done_cost
                                 : -1;
@@ -241,24 +242,16 @@ static void poll_messages(double t, double t_end, void *ctx)
     service(ctx, 0);
 }
 
-/* A run without a record (out of memory) still gets one, its parameters
- * gone: the master must hear back about every run it handed out. */
-static void failed_record(const swp_run *run, const swp_error *why, swp_record *rec)
-{
-    memset(rec, 0, sizeof *rec);
-    snprintf(rec->run.row.run_id, sizeof rec->run.row.run_id, "%s", run->id);
-    snprintf(rec->run.row.status, sizeof rec->run.row.status, "failed");
-    snprintf(rec->reason, sizeof rec->reason, "%.500s", why->msg);
-}
-
 static void run_local(struct master *m)
 {
     size_t i = m->order[m->next++];
     m->local = 1;
     swp_record rec;
     swp_error e = {0};
+    /* a run without a record (out of memory) still gets one: the master must
+     * hear back about every run it handed out */
     if (swp_record_make(&m->cfg->runs[i], m->size > 1 ? poll_messages : NULL, m, &rec, &e))
-        failed_record(&m->cfg->runs[i], &e, &rec);
+        swp_record_failed(&m->cfg->runs[i], e.msg, &rec);
     m->local = 0;
     finished(m, i, 0, &rec);
     swp_record_free(&rec);
@@ -375,7 +368,7 @@ static int worker(const swp_config *cfg)
         if (rc) {
             free(buf);
             swp_record_free(&rec);
-            failed_record(&cfg->runs[i], &e, &rec);
+            swp_record_failed(&cfg->runs[i], e.msg, &rec);
             if (swp_record_pack(&rec, &buf, &len, &e)) MPI_Abort(MPI_COMM_WORLD, SWP_ENOMEM);
         }
         /* the index first: rank 0 may hold two of ours */

@@ -38,14 +38,28 @@ static void fill_params(const swp_run *run, const fil_scene *sc, cat_row *row)
     row->seed = sc->seed;
     snprintf(row->preset, sizeof row->preset, "%.15s", sc->preset);
     row->M = sc->M;
+}
+
+/* What a run has not reached until its result says otherwise. */
+static void unreached(cat_row *row)
+{
     row->energy_initial = row->energy_final = row->energy_bending = row->energy_capillary = NAN;
-    row->t_final = row->max_stretch = NAN;
+    row->t_final = row->max_stretch = row->t_rest = NAN;
 }
 
 static void set_failed(swp_record *rec, const char *why)
 {
-    snprintf(rec->run.row.status, sizeof rec->run.row.status, "failed");
+    snprintf(rec->run.row.status, sizeof rec->run.row.status, "%s",
+             cat_status_name(CAT_STATUS_FAILED));
     snprintf(rec->reason, sizeof rec->reason, "%s", why);
+}
+
+void swp_record_failed(const swp_run *run, const char *why, swp_record *rec)
+{
+    memset(rec, 0, sizeof *rec);
+    snprintf(rec->run.row.run_id, sizeof rec->run.row.run_id, "%s", run->id);
+    unreached(&rec->run.row);
+    set_failed(rec, why);
 }
 
 /* The final state, its traces and its class (none for a diverged run: the
@@ -64,6 +78,9 @@ static int fill_result(swp_record *rec, const fil_scene *sc, const fil_result *r
     row->steps = res->steps;
     row->wall_s = res->wall_s;
     row->max_stretch = res->max_stretch;
+    row->t_rest = res->t_rest;
+    row->probes = (int32_t)res->n_probes;
+    row->escapes = (int32_t)res->n_escapes;
 
     const size_t n = res->M + 1;
     r->nenergy = res->n_trace;
@@ -111,11 +128,11 @@ int swp_record_make(const swp_run *run, fil_progress_fn progress, void *ctx, swp
     /* the config validated this scene; parsing it again is cheap and keeps
      * swp_run free of solver structs */
     if (fil_scene_from_json(run->scene, &sc, &ferr)) {
-        snprintf(rec->run.row.run_id, sizeof rec->run.row.run_id, "%s", run->id);
-        set_failed(rec, ferr.msg);
+        swp_record_failed(run, ferr.msg, rec);
         return SWP_OK;
     }
     fill_params(run, &sc, &rec->run.row);
+    unreached(&rec->run.row);
     fil_result res;
     if (fil_run(&sc, &res, progress, ctx, &ferr)) {
         set_failed(rec, ferr.msg);

@@ -28,19 +28,6 @@ struct swp_store {
     size_t count;
 };
 
-int swp_status_index(const char *status)
-{
-    for (int i = 0; i < SWP_NSTATUS; i++)
-        if (!strcmp(status, swp_status_name(i))) return i;
-    return -1;
-}
-
-const char *swp_status_name(int index)
-{
-    if (index == SWP_FAILED) return "failed";
-    return index >= 0 && index < SWP_FAILED ? fil_status_name(index) : "?";
-}
-
 int swp_store_has(const swp_store *st, size_t i) { return st->have[i]; }
 const char *swp_store_started_by(const swp_store *st) { return st->started_by; }
 size_t swp_store_count(const swp_store *st) { return st->count; }
@@ -357,11 +344,12 @@ static int copy_part(const swp_store *st, size_t i, cat_catalogue *cat, swp_summ
     if (!rc) rc = cat_read_run(part, st->cfg->runs[i].id, &run, &cerr);
     if (!rc) rc = cat_append(cat, &run, &cerr);
     if (!rc) {
-        int s = swp_status_index(run.row.status), c = cat_class_from_name(run.row.class_name);
-        sum->status[s < 0 ? SWP_FAILED : s]++;
+        /* cat_append took the row, so its status is one of the catalogue's */
+        int s = cat_status_from_name(run.row.status), c = cat_class_from_name(run.row.class_name);
+        sum->status[s]++;
         sum->cls[c < 0 ? CAT_NCLASSES : c]++;
         sum->finished++;
-        if (note && (s == FIL_RUN_DIVERGED || s == SWP_FAILED || s < 0)) {
+        if (note && (s == CAT_STATUS_DIVERGED || s == CAT_STATUS_FAILED)) {
             json_t *info = json_loads(cat_config(part), 0, NULL);
             const char *why = json_string_value(json_object_get(info, "reason"));
             note(i, run.row.status, why ? why : "", ctx);

@@ -196,9 +196,9 @@ static int summarise(const struct cli *c, const swp_config *cfg, const swp_summa
             c->size == 1 ? "" : "s");
     json_t *status = json_object(), *cls = json_object();
     fputs("sweep: status:", stderr);
-    for (int s = 0; s < SWP_NSTATUS; s++) {
-        json_object_set_new(status, swp_status_name(s), json_integer((json_int_t)sum->status[s]));
-        if (sum->status[s]) fprintf(stderr, " %s %zu", swp_status_name(s), sum->status[s]);
+    for (int s = 0; s < CAT_NSTATUS; s++) {
+        json_object_set_new(status, cat_status_name(s), json_integer((json_int_t)sum->status[s]));
+        if (sum->status[s]) fprintf(stderr, " %s %zu", cat_status_name(s), sum->status[s]);
     }
     fputs("\nsweep: class:", stderr);
     for (int k = 0; k <= CAT_NCLASSES; k++) {

@@ -87,6 +87,9 @@ typedef struct swp_record {
  * `progress` as for fil_run. */
 int swp_record_make(const swp_run *run, fil_progress_fn progress, void *ctx, swp_record *rec,
                     swp_error *err);
+/* The record of a run that could not run: status "failed", `why` as reason,
+ * its parameters unknown and every quantity NaN or 0. */
+void swp_record_failed(const swp_run *run, const char *why, swp_record *rec);
 void swp_record_free(swp_record *rec);
 
 /* Flat byte image of a record (for MPI between ranks of one machine type),
@@ -111,19 +114,11 @@ const char *swp_store_started_by(const swp_store *st);
 /* Writes run i's record as its part (temporary name, then rename). */
 int swp_store_put(swp_store *st, size_t i, const swp_record *rec, swp_error *err);
 
-/* ok, equilibrium, diverged, time_limit, step_limit (as enum fil_status), failed */
-#define SWP_NSTATUS 6
-#define SWP_FAILED 5
-
 typedef struct swp_summary {
     size_t total, finished;          /* runs in the config, of them in the catalogue */
-    size_t status[SWP_NSTATUS];      /* by swp_status_index */
+    size_t status[CAT_NSTATUS];      /* by enum cat_status */
     size_t cls[CAT_NCLASSES + 1];    /* by class; the last: no class */
 } swp_summary;
-
-/* The row's status as an index into swp_summary.status, and its name. */
-int swp_status_index(const char *status);
-const char *swp_status_name(int index);
 
 /* Rebuilds the catalogue from every part, in config order, under a temporary
  * name renamed over the output; fills `sum` when not NULL. For each run that

@@ -143,6 +143,15 @@ static char *slurp_file(const char *path, size_t *len)
 
 /* ---------------------------------------------------------------- tests */
 
+/* The solver's statuses are the catalogue's: a row of any of them is taken. */
+START_TEST(solver_statuses_are_catalogue_statuses)
+{
+    for (int i = 0; i < FIL_NSTATUS; i++)
+        ck_assert_msg(cat_status_from_name(fil_status_name(i)) >= 0,
+                      "fil status %d (%s) is not a catalogue status", i, fil_status_name(i));
+}
+END_TEST
+
 START_TEST(grid_expansion_and_ids)
 {
     char *dir = tu_tmpdir();
@@ -349,13 +358,24 @@ START_TEST(diverged_and_failed_runs_are_records)
         " \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05}},"
         " \"runs\": [{}, {\"omega\": 2500, \"contact\": false},"
         "          {\"initial\": {\"shape\": \"file\", \"path\": \"no/such/shape.csv\","
-        "                       \"mode\": null, \"amplitude\": null}}],"
+        "                       \"mode\": null, \"amplitude\": null}},"
+        "          {\"omega\": 50, \"t_end\": 5e-4, \"equilibrium\": {}, \"initial\":"
+        "           {\"shape\": \"straight\", \"mode\": null, \"amplitude\": null}},"
+        "          {\"omega\": 50, \"t_end\": 5e-4, \"equilibrium\": {\"probe\": 0}, \"initial\":"
+        "           {\"shape\": \"straight\", \"mode\": null, \"amplitude\": null}}],"
         " \"output\": \"d.h5\"}");
     json_t *sum = sweep_ok(dir, 2, cfg);
     json_t *st = json_object_get(sum, "status");
-    ck_assert_int_eq(field(sum, "finished"), 3);
+    ck_assert_int_eq(field(sum, "finished"), 5);
+    /* a count for every status a row may have, zeros included */
+    ck_assert_int_eq(json_object_size(st), CAT_NSTATUS);
+    for (int s = 0; s < CAT_NSTATUS; s++)
+        ck_assert_msg(json_is_integer(json_object_get(st, cat_status_name(s))), "no count of %s",
+                      cat_status_name(s));
+    ck_assert_int_eq(field(st, "ok"), 1);
     ck_assert_int_eq(field(st, "diverged"), 1);
     ck_assert_int_eq(field(st, "failed"), 1);
+    ck_assert_int_eq(field(st, "rest"), 1);
     json_t *fails = json_object_get(sum, "failures");
     ck_assert_uint_eq(json_array_size(fails), 2);
     json_t *f = json_array_get(fails, 1);
@@ -367,10 +387,39 @@ START_TEST(diverged_and_failed_runs_are_records)
     cat_row *rows;
     size_t n;
     ck_assert_int_eq(cat_read_table(cat, &rows, &n, NULL), CAT_OK);
-    ck_assert_uint_eq(n, 3);
+    ck_assert_uint_eq(n, 5);
+    ck_assert_str_eq(rows[0].status, "ok"); /* no rest stop: never probed */
+    ck_assert(isnan(rows[0].t_rest) && rows[0].probes == 0 && rows[0].escapes == 0);
     ck_assert_str_eq(rows[1].status, "diverged");
     ck_assert_str_eq(rows[1].class_name, "");
+    ck_assert(isnan(rows[1].t_rest));
     ck_assert_str_eq(rows[2].status, "failed");
+    ck_assert(isnan(rows[2].t_rest) && isnan(rows[2].energy_final) && rows[2].probes == 0);
+    /* the straight filament is at rest at once: not probed, the run ends there */
+    ck_assert_str_eq(rows[4].status, "rest");
+    ck_assert_msg(rows[4].t_rest > 0 && rows[4].t_rest <= rows[4].t_final, "t_rest %g, t_final %g",
+                  rows[4].t_rest, rows[4].t_final);
+    /* the rows of the runs with the rest stop are their results', probed or not */
+    swp_config sc;
+    swp_error serr = {0};
+    size_t len;
+    char *text = slurp_file(cfg, &len);
+    ck_assert_msg(swp_config_parse(text, cfg, &sc, &serr) == SWP_OK, "%s", serr.msg);
+    for (size_t i = 3; i < 5; i++) {
+        fil_scene scene;
+        fil_result res;
+        fil_error ferr = {0};
+        ck_assert_msg(fil_scene_from_json(sc.runs[i].scene, &scene, &ferr) == 0, "%s", ferr.msg);
+        ck_assert_msg(fil_run(&scene, &res, NULL, NULL, &ferr) == 0, "%s", ferr.msg);
+        ck_assert_str_eq(rows[i].status, fil_status_name(res.status));
+        ck_assert_msg(isnan(res.t_rest) ? isnan(rows[i].t_rest) : rows[i].t_rest == res.t_rest,
+                      "run %zu: t_rest %g, the result's %g", i, rows[i].t_rest, res.t_rest);
+        ck_assert_int_eq(rows[i].probes, res.n_probes);
+        ck_assert_int_eq(rows[i].escapes, res.n_escapes);
+        fil_result_free(&res);
+    }
+    swp_config_free(&sc);
+    free(text);
     free(rows);
     cat_close(cat, NULL);
     free(cfg);
@@ -422,6 +471,7 @@ Suite *sweep_suite(void)
     Suite *s = suite_create("sweep");
     TCase *t = tcase_create("sweep");
     tcase_set_timeout(t, 300);
+    tcase_add_test(t, solver_statuses_are_catalogue_statuses);
     tcase_add_test(t, grid_expansion_and_ids);
     tcase_add_test(t, ranks_give_identical_records);
     tcase_add_test(t, kill_and_resume);
