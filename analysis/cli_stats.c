@@ -12,29 +12,40 @@
 #include <string.h>
 
 static const char usage[] =
-    "usage: catalogue stats CAT.h5 [--by COL[,COL...]] [--where EXPR]\n"
+    "usage: catalogue stats CAT.h5 [--by COL[,COL...]] [--where EXPR] [--all]\n"
     "                       [--confidence C] [--json]\n"
     "\n"
-    "Groups the runs by the values of the --by columns (one group when none)\n"
-    "and prints per group: the number of runs, the count of each shape class,\n"
-    "the histogram of loop counts, the mean, standard deviation (n - 1), min\n"
-    "and max of energy_final over its finite values, and the probability of\n"
-    "each final class and of each loop count with its Wilson score interval.\n"
+    "Uses only the runs whose status is \"stable\" (a rest the stability probe\n"
+    "certified), unless --all; first it prints the selection, the runs read,\n"
+    "the runs used and the count of each status over the runs read.\n"
+    "\n"
+    "Groups the runs used by the values of the --by columns (one group when\n"
+    "none) and prints per group: the number of runs, the count of each shape\n"
+    "class, the histogram of loop counts, the mean, standard deviation (n - 1),\n"
+    "min and max of energy_final over its finite values, and the probability\n"
+    "of each final class and of each loop count with its Wilson score interval.\n"
     "\n"
     "The probabilities are those of an ensemble: runs that differ only in the\n"
     "seed of their initial noise (configs/ensemble.json, grouped --by\n"
-    "omega,force). Class probabilities are over all the group's runs, the\n"
-    "\"unclassified\" outcome (diverged or failed, no final shape) included, so\n"
-    "they sum to one; loop probabilities are over the runs with a final shape.\n"
+    "omega,force), among the runs used. Class probabilities are over all the\n"
+    "group's runs used, the \"unclassified\" outcome (a final shape the\n"
+    "classifier refused) included, so they sum to one; loop probabilities are\n"
+    "over the runs with a class.\n"
     "A group whose runs differ in another input column (omega, force, delta,\n"
     "shape, mode, k, amplitude, preset, M) lists them under \"varies\": its\n"
     "probabilities mix set-ups.\n"
     "\n"
     "  --by COLS       comma-separated column names, e.g. omega,force\n"
     "  --where EXPR    only the rows for which EXPR holds (see query --help)\n"
+    "  --all           use every run with a final shape: rest, evolving, ok,\n"
+    "                  time_limit, step_limit and equilibrium too, not only\n"
+    "                  stable (diverged and failed runs have none)\n"
     "  --confidence C  two-sided confidence level of the intervals, in (0, 1)\n"
     "                  (default 0.95)\n"
-    "  --json          one JSON object {\"by\", \"confidence\", \"runs\", \"groups\":\n"
+    "  --json          one JSON object {\"by\", \"confidence\", \"selection\"\n"
+    "                  (\"stable\" or \"all\"), \"runs\" (read), \"rows_used\",\n"
+    "                  \"statuses\" (the count of each over the runs read),\n"
+    "                  \"groups\":\n"
     "                  [{\"key\", \"runs\", \"classes\", \"loops\", \"energy_final\",\n"
     "                  \"varies\", \"class_probability\", \"loops_probability\"}]}\n"
     "                  instead of a table; each probability is {\"k\", \"n\", \"p\",\n"
@@ -295,6 +306,44 @@ static void print_group(const json_t *g, double confidence)
     }
 }
 
+/* The count of each status over the rows read, in the catalogue's order of
+ * statuses, zeros left out; a status another program wrote comes last. */
+static json_t *status_counts(const cat_row *rows, size_t n)
+{
+    json_t *o = json_object(), *v;
+    for (int s = 0; s < CAT_NSTATUS; s++)
+        json_object_set_new(o, cat_status_name(s), json_integer(0));
+    for (size_t i = 0; i < n; i++) {
+        v = json_object_get(o, rows[i].status);
+        json_object_set_new(o, rows[i].status, json_integer(v ? json_integer_value(v) + 1 : 1));
+    }
+    const char *name;
+    void *tmp;
+    json_object_foreach_safe(o, tmp, name, v) if (!json_integer_value(v)) json_object_del(o, name);
+    return o;
+}
+
+/* "selection: stable, 5 of 8 runs (stable 5, rest 2, diverged 1)", and what
+ * to do when no run is stable. */
+static void print_selection(const json_t *result, enum cat_selection sel)
+{
+    const json_t *statuses = json_object_get(result, "statuses");
+    json_int_t used = json_integer_value(json_object_get(result, "rows_used")),
+               runs = json_integer_value(json_object_get(result, "runs"));
+    printf("selection: %s, %lld of %lld runs", cat_selection_name(sel), (long long)used,
+           (long long)runs);
+    const char *name;
+    json_t *v;
+    int first = 1;
+    json_object_foreach((json_t *)statuses, name, v) {
+        printf("%s%s %lld", first ? " (" : ", ", name, (long long)json_integer_value(v));
+        first = 0;
+    }
+    puts(first ? "" : ")");
+    if (!used && runs && sel == CAT_SELECT_STABLE)
+        puts("no stable runs: --all uses every run with a final shape, certified or not");
+}
+
 static int parse_keys(const char *text, const cat_column **keys, size_t *nkeys)
 {
     char buf[512];
@@ -315,12 +364,14 @@ int cli_stats(int argc, char **argv)
                                          {"where", required_argument, 0, 'w'},
                                          {"confidence", required_argument, 0, 'c'},
                                          {"json", no_argument, 0, 'j'},
+                                         {"all", no_argument, 0, 'a'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     const char *where = NULL;
     const cat_column *keys[MAX_KEYS];
     size_t nkeys = 0;
     stats_opts sopts = {.confidence = 0.95};
+    enum cat_selection sel = CAT_SELECT_STABLE;
     int json = 0, c;
     opterr = 0;
     optind = 1;
@@ -337,17 +388,21 @@ int cli_stats(int argc, char **argv)
                                 optarg);
             break;
         case 'j': json = 1; break;
+        case 'a': sel = CAT_SELECT_SHAPED; break;
         case 'h': fputs(usage, stdout); return 0;
         default: return cli_bad_option("stats", c, argv);
         }
     }
     if (optind != argc - 1) return cli_fail("stats", 2, "expected one CAT.h5 (try --help)");
     cat_row *rows;
-    size_t n, ngroups = 0, cap = 0;
+    size_t n, used = 0, ngroups = 0, cap = 0;
     int rc = cli_load_rows("stats", argv[optind], where, &rows, &n);
     if (rc) return rc;
+    json_t *statuses = status_counts(rows, n);
+    for (size_t i = 0; i < n; i++)
+        if (cat_row_selected(&rows[i], sel)) rows[used++] = rows[i];
     group *groups = NULL;
-    for (size_t i = 0; i < n && !rc; i++)
+    for (size_t i = 0; i < used && !rc; i++)
         if (add_row(&groups, &ngroups, &cap, &rows[i], keys, nkeys))
             rc = cli_fail("stats", 1, "out of memory");
     json_t *by = json_array(), *out_groups = json_array();
@@ -359,9 +414,10 @@ int cli_stats(int argc, char **argv)
         for (size_t r = 0; r < sizeof reducers / sizeof reducers[0] && !rc; r++)
             rc = reducers[r](groups[g].rows, groups[g].n, &sopts, o);
     }
-    json_t *result = json_pack("{s:o s:o s:I s:o}", "by", by, "confidence",
-                               json_real(sopts.confidence), "runs", (json_int_t)n, "groups",
-                               out_groups);
+    json_t *result = json_pack("{s:o s:o s:s s:I s:I s:o s:o}", "by", by, "confidence",
+                               json_real(sopts.confidence), "selection", cat_selection_name(sel),
+                               "runs", (json_int_t)n, "rows_used", (json_int_t)used, "statuses",
+                               statuses, "groups", out_groups);
     for (size_t g = 0; g < ngroups; g++) free(groups[g].rows);
     free(groups);
     free(rows);
@@ -370,6 +426,7 @@ int cli_stats(int argc, char **argv)
         return rc;
     }
     if (json) return cli_print_json(result);
+    print_selection(result, sel);
     size_t i;
     json_t *g;
     json_array_foreach(out_groups, i, g) print_group(g, sopts.confidence);

@@ -491,14 +491,11 @@ START_TEST(test_cli_query)
 }
 END_TEST
 
-START_TEST(test_cli_stats)
+/* The groups of `stats --json` output: checks that each group's classes and
+ * loop histogram count its runs, and that the groups add up to rows_used. */
+static json_t *stats_groups(json_t *j)
 {
-    char *path = make_catalogue(NULL), args[8192], *out, *err;
-    snprintf(args, sizeof args, "stats %s --by force --json", path);
-    ck_assert_int_eq(catalogue(args, &out, &err), 0);
-    json_t *j = tu_json(out), *groups = json_object_get(j, "groups"), *g;
-    ck_assert_int_eq(json_integer_value(json_object_get(j, "runs")), NRUNS);
-    ck_assert_int_eq(json_array_size(groups), 2);
+    json_t *groups = json_object_get(j, "groups"), *g;
     json_int_t sum = 0;
     size_t i;
     json_array_foreach(groups, i, g) {
@@ -511,38 +508,197 @@ START_TEST(test_cli_stats)
         ck_assert_int_eq(classes, runs);
         ck_assert_int_eq(loops, runs);
     }
-    ck_assert_int_eq(sum, NRUNS);
-    /* force 0: runs 0, 2, 4 with energies -100, -300, -500. */
+    ck_assert_int_eq(sum, json_integer_value(json_object_get(j, "rows_used")));
+    return groups;
+}
+
+START_TEST(test_cli_stats)
+{
+    char *path = make_catalogue(NULL), args[8192], *out, *err;
+    /* By default the stable runs only: 0 and 2 at force 0, 1 at force 100. */
+    snprintf(args, sizeof args, "stats %s --by force --json", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    json_t *j = tu_json(out), *groups = stats_groups(j);
+    ck_assert_str_eq(json_string_value(json_object_get(j, "selection")), "stable");
+    ck_assert_int_eq(json_integer_value(json_object_get(j, "runs")), NRUNS);
+    ck_assert_int_eq(json_integer_value(json_object_get(j, "rows_used")), 3);
+    json_t *st = json_object_get(j, "statuses");
+    ck_assert_int_eq(json_object_size(st), 4);
+    ck_assert_int_eq(json_integer_value(json_object_get(st, "stable")), 3);
+    ck_assert_int_eq(json_integer_value(json_object_get(st, "rest")), 1);
+    ck_assert_int_eq(json_integer_value(json_object_get(st, "evolving")), 1);
+    ck_assert_int_eq(json_integer_value(json_object_get(st, "diverged")), 1);
+    ck_assert_int_eq(json_array_size(groups), 2);
     json_t *e = json_object_get(json_array_get(groups, 0), "energy_final");
+    ck_assert_int_eq(json_integer_value(json_object_get(json_array_get(groups, 0), "runs")), 2);
+    ck_assert_double_eq_tol(json_real_value(json_object_get(e, "mean")), -200, 1e-9);
+    ck_assert_int_eq(json_integer_value(json_object_get(json_array_get(groups, 1), "runs")), 1);
+    json_decref(j);
+    free(out), free(err);
+
+    /* --all: every run with a final shape, the diverged run 5 still out. */
+    snprintf(args, sizeof args, "stats %s --by force --json --all", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    j = tu_json(out);
+    groups = stats_groups(j);
+    ck_assert_str_eq(json_string_value(json_object_get(j, "selection")), "all");
+    ck_assert_int_eq(json_integer_value(json_object_get(j, "runs")), NRUNS);
+    ck_assert_int_eq(json_integer_value(json_object_get(j, "rows_used")), 5);
+    ck_assert_int_eq(json_array_size(groups), 2);
+    /* force 0: runs 0, 2, 4 with energies -100, -300, -500. */
+    e = json_object_get(json_array_get(groups, 0), "energy_final");
     json_t *key = json_object_get(json_array_get(groups, 0), "key");
     ck_assert(json_real_value(json_object_get(key, "force")) == 0);
     ck_assert_double_eq_tol(json_real_value(json_object_get(e, "mean")), -300, 1e-9);
     ck_assert_double_eq_tol(json_real_value(json_object_get(e, "std")), 200, 1e-9);
     ck_assert_double_eq_tol(json_real_value(json_object_get(e, "min")), -500, 1e-9);
-    /* force 100 holds the diverged run: 2 finite energies out of 3 runs. */
+    /* force 100: runs 1 and 3 (the rest). */
+    ck_assert_int_eq(json_integer_value(json_object_get(json_array_get(groups, 1), "runs")), 2);
     e = json_object_get(json_array_get(groups, 1), "energy_final");
     ck_assert_int_eq(json_integer_value(json_object_get(e, "n")), 2);
     json_decref(j);
     free(out), free(err);
 
-    snprintf(args, sizeof args, "stats %s --by omega,force --json", path);
+    snprintf(args, sizeof args, "stats %s --by omega,force --json --all", path);
     ck_assert_int_eq(catalogue(args, &out, &err), 0);
     j = tu_json(out);
-    ck_assert_int_eq(json_array_size(json_object_get(j, "groups")), NRUNS);
+    ck_assert_int_eq(json_array_size(json_object_get(j, "groups")), NRUNS - 1);
     json_decref(j);
     free(out), free(err);
 
+    /* The table says what it used. */
     snprintf(args, sizeof args, "stats %s --by force", path);
     ck_assert_int_eq(catalogue(args, &out, &err), 0);
-    ck_assert_ptr_nonnull(strstr(out, "force=0 runs 3"));
+    ck_assert_ptr_nonnull(
+        strstr(out, "selection: stable, 3 of 6 runs (stable 3, rest 1, evolving 1, diverged 1)"));
+    ck_assert_ptr_nonnull(strstr(out, "force=0 runs 2"));
     ck_assert_ptr_nonnull(strstr(out, "energy_final"));
+    free(out), free(err);
+    snprintf(args, sizeof args, "stats %s --by force --all", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    ck_assert_ptr_nonnull(strstr(out, "selection: all, 5 of 6 runs"));
+    ck_assert_ptr_nonnull(strstr(out, "force=0 runs 3"));
+    free(out), free(err);
+    /* No stable run left: the table says how to see the others. */
+    snprintf(args, sizeof args, "stats %s --where 'status != \"stable\"'", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    ck_assert_ptr_nonnull(strstr(out, "selection: stable, 0 of 3 runs"));
+    ck_assert_ptr_nonnull(strstr(out, "--all"));
     free(out), free(err);
 
     snprintf(args, sizeof args, "stats %s --by omega,forse", path);
     ck_assert_int_eq(catalogue(args, &out, &err), 2);
     ck_assert_ptr_nonnull(strstr(err, "unknown column 'forse'"));
     free(out), free(err);
+    snprintf(args, sizeof args, "stats %s --alll", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 2);
+    ck_assert_msg(strstr(err, "'--alll'"), "%s", err);
+    free(out), free(err);
+    ck_assert_int_eq(catalogue("stats --help", &out, NULL), 0);
+    ck_assert_ptr_nonnull(strstr(out, "--all"));
+    free(out);
     free(path);
+}
+END_TEST
+
+/* A catalogue as written before t_rest, probes and escapes existed: the
+ * columns of this schema without the optional ones, a run at the legacy
+ * "equilibrium" status and a diverged one. */
+static void write_old_catalogue(const char *path)
+{
+    size_t ncol;
+    const cat_column *col = cat_columns(&ncol);
+    hid_t t = H5Tcreate(H5T_COMPOUND, sizeof(cat_row));
+    for (size_t i = 0; i < ncol; i++) {
+        if (col[i].optional) continue;
+        hid_t m;
+        if (col[i].type == CAT_COL_STRING) {
+            m = H5Tcopy(H5T_C_S1);
+            H5Tset_size(m, col[i].size);
+        } else {
+            m = H5Tcopy(col[i].type == CAT_COL_DOUBLE  ? H5T_NATIVE_DOUBLE
+                        : col[i].type == CAT_COL_INT64 ? H5T_NATIVE_INT64
+                                                        : H5T_NATIVE_INT32);
+        }
+        H5Tinsert(t, col[i].name, col[i].offset, m);
+        H5Tclose(m);
+    }
+    cat_row rows[2];
+    for (int i = 0; i < 2; i++) {
+        fake f;
+        fake_run(i, &f);
+        rows[i] = f.run.row;
+        fake_free(&f);
+        /* what the file does not hold must not come back */
+        rows[i].t_rest = 1.0;
+        rows[i].probes = rows[i].escapes = 7;
+    }
+    snprintf(rows[0].status, sizeof rows[0].status, "equilibrium");
+    snprintf(rows[1].status, sizeof rows[1].status, "diverged");
+    rows[1].class_name[0] = '\0';
+    hid_t file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t sp = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(file, "schema_version", H5T_NATIVE_INT, sp, H5P_DEFAULT, H5P_DEFAULT);
+    int one = 1;
+    H5Awrite(a, H5T_NATIVE_INT, &one);
+    H5Aclose(a);
+    hsize_t two = 2;
+    hid_t sp1 = H5Screate_simple(1, &two, NULL);
+    hid_t d = H5Dcreate2(file, "runs", t, sp1, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    ck_assert_int_ge(H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows), 0);
+    H5Dclose(d);
+    H5Gclose(H5Gcreate2(file, "run", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    H5Sclose(sp1), H5Sclose(sp), H5Tclose(t), H5Fclose(file);
+}
+
+START_TEST(test_old_catalogue)
+{
+    char *dir = tu_tmpdir(), path[4096], args[8192], *out, *err;
+    snprintf(path, sizeof path, "%s/old.h5", dir);
+    write_old_catalogue(path);
+    cat_catalogue *cat;
+    cat_error cerr = {0};
+    ck_assert_msg(cat_open(path, 0, &cat, &cerr) == CAT_OK, "%s", cerr.msg);
+    cat_row *rows;
+    size_t n;
+    ck_assert_int_eq(cat_read_table(cat, &rows, &n, &cerr), CAT_OK);
+    ck_assert_int_eq(n, 2);
+    for (size_t i = 0; i < n; i++) {
+        ck_assert_msg(isnan(rows[i].t_rest), "row %zu: t_rest %g", i, rows[i].t_rest);
+        ck_assert_int_eq(rows[i].probes, 0);
+        ck_assert_int_eq(rows[i].escapes, 0);
+    }
+    ck_assert_str_eq(rows[0].status, "equilibrium");
+    ck_assert(rows[0].omega == 1000 && rows[1].omega == 2000);
+    free(rows);
+    cat_close(cat, NULL);
+    /* Appending would lose the new columns' values: refused, saying why. */
+    ck_assert_int_eq(cat_open(path, 1, &cat, &cerr), CAT_EFORMAT);
+    ck_assert_msg(strstr(cerr.msg, "t_rest"), "%s", cerr.msg);
+
+    snprintf(args, sizeof args, "query %s", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    json_t *j = tu_json(strtok(out, "\n"));
+    ck_assert(json_is_null(json_object_get(j, "t_rest")));
+    ck_assert_int_eq(json_integer_value(json_object_get(j, "probes")), 0);
+    json_decref(j);
+    free(out), free(err);
+    /* An uncertified rest is not stable: only --all uses it. */
+    snprintf(args, sizeof args, "stats %s --json", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    j = tu_json(out);
+    ck_assert_int_eq(json_integer_value(json_object_get(j, "rows_used")), 0);
+    ck_assert_int_eq(json_integer_value(json_object_get(json_object_get(j, "statuses"),
+                                                        "equilibrium")), 1);
+    json_decref(j);
+    free(out), free(err);
+    snprintf(args, sizeof args, "stats %s --json --all", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    j = tu_json(out);
+    ck_assert_int_eq(json_integer_value(json_object_get(j, "rows_used")), 1);
+    json_decref(j);
+    free(out), free(err);
+    free(dir);
 }
 END_TEST
 
@@ -681,6 +837,7 @@ Suite *catalogue_suite(void)
     TCase *files = tcase_create("files");
     tcase_add_test(files, test_h5dump);
     tcase_add_test(files, test_damaged_files);
+    tcase_add_test(files, test_old_catalogue);
     suite_add_tcase(s, files);
     TCase *cli = tcase_create("command");
     tcase_add_test(cli, test_cli_query);
