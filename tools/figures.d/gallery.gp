@@ -1,7 +1,9 @@
 # Gallery: the final shape of every run of a catalogue, one row per (initial
 # shape, F), one column per Omega, each shape in its own window (thumb.gp)
 # drawn in the colour of its class (classes.gp; black: no final shape, the
-# last finite one of a diverged run). Set by tools/figures: rows, cols,
+# last finite one of a diverged run); a final shape that is not a certified
+# stable one (status rest, evolving, ...: docs/catalogue.md) has a grey window
+# and its status beside the class. Set by tools/figures: rows, cols,
 # rshapes (each row's initial shape, quoted words), rforces (its F), classes,
 # source. Data: gallery-R-C.dat.
 cell = 170.0
@@ -13,9 +15,10 @@ load "common.gp"
 load "classes.gp"
 have_file(file) = system("[ -f '".file."' ] && echo 1 || echo 0") + 0
 class_of(file) = system("sed -n 's/^# class: \\([a-z]*\\).*/\\1/p' '".file."'")
+uncertified_of(file) = system("sed -n 's/^# uncertified: //p' '".file."'") + 0
 
-set multiplot title sprintf("Final shapes of %s (colour: class, as in phase.png; bar: 0.1 L)", source) \
-    font ",14"
+set multiplot title sprintf("Final shapes of %s (colour: class, as in phase.png; grey window: not certified; bar: 0.1 L)", \
+    source) font ",14"
 unset key
 unset tics
 unset border
@@ -38,7 +41,12 @@ do for [r = 1:rows] {
             }
             set origin (left + (c - 1) * cell) / width, y0
             set size ratio -1 cell / width, cell / height
+            if (uncertified_of(f)) {
+                set object 2 rect from graph 0, graph 0 to graph 1, graph 1 behind \
+                    fc rgb "#e4e4e4" fs solid noborder
+            }
             load "thumb.gp"
+            unset object 2
             unset label 10
         }
     }

@@ -1,9 +1,10 @@
 # Phase diagram: the final class of each run of a catalogue over (Omega, F),
 # one panel per initial shape, the loop count beside each symbol, and the
-# stability boundary Omega_c(F) of eq. dispersion. Set by tools/figures:
-# panels, ptitles (quoted words), classes, source (the catalogue's name).
-# Data: phase.dat (panel omega force class_index class loops status),
-# phase-omega-c.dat (F omega_c).
+# stability boundary Omega_c(F) of eq. dispersion. A final shape that is not a
+# certified stable one (status rest, evolving, ...: docs/catalogue.md) sits on
+# a grey square. Set by tools/figures: panels, ptitles (quoted words),
+# classes, source (the catalogue's name). Data: phase.dat (panel omega force
+# class_index class loops status uncertified), phase-omega-c.dat (F omega_c).
 height = 560
 width = 600 * panels + 260
 load "common.gp"
@@ -20,11 +21,15 @@ do for [c = 1:nclasses] {
     stats f u ($4 == c ? 1 : 0) nooutput
     seen[c] = STATS_sum > 0
 }
+stats f u 8 nooutput
+uncertified = STATS_sum > 0
+grey = "#d0d0d0"
 
-set multiplot title sprintf("Final class over (Ω, F): %s (numbers: loops)", source) \
-    font ",14"
+set multiplot title sprintf("Final class over (Ω, F): %s (numbers: loops%s)", source, \
+    uncertified ? "; grey square: not a certified stable shape" : "") font ",14"
 set xlabel "elastocapillary number Ω"
-set ylabel "end force F  [B/L^2]"
+# the catalogue's unit of force: dimensionless, like Omega
+set ylabel "end force F  [1]"
 set xrange [0:wmax]
 set yrange [-0.12 * fmax:fmax]
 set tmargin 4
@@ -41,6 +46,8 @@ do for [p = 1:panels] {
     set origin (p - 1) * 600.0 / width, 0
     set title word(ptitles, p)
     plot data."/phase-omega-c.dat" u 2:1 w l ls 9 lw 1.5 t "Ω_c(F), eq. dispersion", \
+         f u ($1 == p && $8 == 1 ? $2 : NaN):3 w p pt 5 ps 4.2 lc rgb grey \
+             t (uncertified ? "not certified (rest/evolving)" : ""), \
          for [c = 1:nclasses] f u (seen[c] && $1 == p && $4 == c ? $2 : NaN):3 w p pt cpt[c] \
              ps 2.4 lw 2 lc rgb ccol[c] t (seen[c] ? (c < nclasses ? word(classes, c) : "no final shape (diverged)") : ""), \
          f u ($1 == p ? $2 : NaN):3:($6 > 0 ? sprintf("%d", $6) : "") w labels offset 0, 1.6 \
