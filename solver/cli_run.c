@@ -1,4 +1,4 @@
-/* filament run SCENE.json -o RUN.h5 [--json] [--force] */
+/* filament run SCENE.json -o RUN.h5 [--json] [--force] [--progress-every S] [-q] */
 #define _GNU_SOURCE
 #include "cli.h"
 #include "fil.h"
@@ -12,29 +12,125 @@
 
 static const char usage[] =
     "usage: filament run SCENE.json -o RUN.h5 [--json] [--force]\n"
+    "                    [--progress-every SECONDS] [-q]\n"
     "\n"
     "Runs the scene (docs/scene.md) and writes its trajectory as an H5MD run file\n"
     "(docs/runfile.md): positions and tension at the output times, energy, stretch\n"
     "and step-size traces, every parameter and the scene text.\n"
     "\n"
     "  -o, --output FILE  the run file (required); written under a temporary name\n"
-    "                     and renamed when complete\n"
-    "  --force            overwrite FILE if it exists (otherwise refused, exit 2)\n"
+    "                     and renamed when complete. Checked before the first step:\n"
+    "                     its folder must exist and be writable, and FILE must not\n"
+    "                     exist (exit 2 otherwise)\n"
+    "  --force            overwrite FILE if it exists\n"
     "  --json             print a summary object on stdout: status, t, steps,\n"
     "                     steps_rejected (error-controlled runs), energy,\n"
     "                     energy_initial, energy_bending, energy_capillary,\n"
     "                     max_stretch, wall_s, reason, output\n"
+    "  --progress-every S when stderr is not a terminal, a progress line every S\n"
+    "                     seconds of wall time (default 10; 0: at every trace\n"
+    "                     point, about 1000 a run)\n"
+    "  -q, --quiet        no progress at all\n"
     "  -h, --help         this text\n"
+    "\n"
+    "Progress goes to stderr: a bar on a terminal, else lines such as\n"
+    "  filament run: t = 1.2e-03 (12.0% of 0.01), 51234 steps, dt 2.0e-08,\n"
+    "    energy -123.45, stretch 1.1e-03, probing, 1m05s elapsed, ~7m40s left\n"
+    "(one line): the time reached and its fraction of t_end, the steps taken,\n"
+    "the last step, the energy and the stretch max|1 - |x_s|| now, \"probing\"\n"
+    "while a stability probe is under way, and the wall time left to t_end at\n"
+    "the rate of simulated time per wall second of the last minute (\"unknown\"\n"
+    "for the first 5 s). The step shrinks in contact, so the estimate can grow;\n"
+    "with an equilibrium object the run may stop at a certified rest long before\n"
+    "t_end.\n"
     "\n"
     "A diverging run is a result: status \"diverged\" with the time and reason,\n"
     "exit 0. Bad input exits 2.\n";
 
-static void progress_bar(double t, double t_end, void *ctx)
+/* The time-left estimate: samples of (wall time, simulated time) at least
+ * SAMPLE_S apart, enough of them to reach back over RATE_WINDOW_S; the rate
+ * of the recent past, because the step shrinks by orders of magnitude once
+ * the filament is in contact and the run's average would promise too much. */
+#define RATE_WINDOW_S 60.0
+#define RATE_MIN_S 5.0
+#define SAMPLE_S 1.0
+#define N_SAMPLES 64
+
+struct progress {
+    double every, next_line; /* lines: their spacing and the next one's wall time */
+    double wall[N_SAMPLES], t[N_SAMPLES];
+    int n, head;             /* samples held, and where the next goes */
+};
+
+/* Wall seconds to t_end, or -1 while the history is shorter than RATE_MIN_S
+ * or the time has not moved. */
+static double time_left(struct progress *pr, const fil_progress *p)
 {
-    (void)ctx;
-    int width = 40, done = (int)(width * t / t_end);
-    fprintf(stderr, "\r[%.*s%*s] t = %.4g / %.4g", done, "########################################",
-            width - done, "", t, t_end);
+    int newest = (pr->head + N_SAMPLES - 1) % N_SAMPLES;
+    if (pr->n == 0 || p->wall_s - pr->wall[newest] >= SAMPLE_S) {
+        pr->wall[pr->head] = p->wall_s;
+        pr->t[pr->head] = p->t;
+        pr->head = (pr->head + 1) % N_SAMPLES;
+        if (pr->n < N_SAMPLES) pr->n++;
+    }
+    /* the newest sample at least a window old, else the oldest there is */
+    int ref = (pr->head + N_SAMPLES - pr->n) % N_SAMPLES;
+    for (int k = 1; k <= pr->n; k++) {
+        int i = (pr->head + N_SAMPLES - k) % N_SAMPLES;
+        if (p->wall_s - pr->wall[i] >= RATE_WINDOW_S) {
+            ref = i;
+            break;
+        }
+    }
+    double span = p->wall_s - pr->wall[ref], moved = p->t - pr->t[ref];
+    if (span < RATE_MIN_S || moved <= 0) return -1;
+    return fmax(p->t_end - p->t, 0) * span / moved;
+}
+
+static void format_duration(double s, char *buf, size_t n)
+{
+    if (s < 10) snprintf(buf, n, "%.1fs", s);
+    else if (s < 60) snprintf(buf, n, "%.0fs", s);
+    else if (s < 3600) snprintf(buf, n, "%.0fm%02.0fs", floor(s / 60), floor(fmod(s, 60)));
+    else if (s < 86400 * 10) snprintf(buf, n, "%.0fh%02.0fm", floor(s / 3600), floor(fmod(s, 3600) / 60));
+    else snprintf(buf, n, "%.0f days", s / 86400);
+}
+
+/* "~7m40s left", or "time left unknown" */
+static void describe_left(double eta, char *buf, size_t n)
+{
+    char d[32];
+    format_duration(eta, d, sizeof d);
+    if (eta < 0) snprintf(buf, n, "time left unknown");
+    else snprintf(buf, n, "~%s left", d);
+}
+
+static void progress_bar(const fil_progress *p, void *ctx)
+{
+    char left[48];
+    describe_left(time_left(ctx, p), left, sizeof left);
+    int width = 40, done = (int)(width * fmin(p->t / p->t_end, 1));
+    /* \033[K clears what a longer previous line left */
+    fprintf(stderr, "\r[%.*s%*s] t = %.4g / %.4g, %s%s\033[K", done,
+            "########################################", width - done, "", p->t, p->t_end, left,
+            p->probing ? ", probing" : "");
+}
+
+static void progress_line(const fil_progress *p, void *ctx)
+{
+    struct progress *pr = ctx;
+    char left[48], elapsed[32];
+    double eta = time_left(pr, p);
+    if (p->wall_s < pr->next_line) return;
+    pr->next_line = p->wall_s + pr->every;
+    describe_left(eta, left, sizeof left);
+    format_duration(p->wall_s, elapsed, sizeof elapsed);
+    fprintf(stderr,
+            "filament run: t = %.4g (%.1f%% of %.4g), %ld steps, dt %.3g, energy %.8g, "
+            "stretch %.2g%s, %s elapsed, %s\n",
+            p->t, 100 * p->t / p->t_end, p->t_end, p->steps, p->dt, p->energy, p->stretch,
+            p->probing ? ", probing" : "", elapsed, left);
+    fflush(stderr);
 }
 
 int cli_run(int argc, char **argv)
@@ -42,17 +138,24 @@ int cli_run(int argc, char **argv)
     static const struct option opts[] = {{"output", required_argument, 0, 'o'},
                                          {"json", no_argument, 0, 'j'},
                                          {"force", no_argument, 0, 'f'},
+                                         {"progress-every", required_argument, 0, 'p'},
+                                         {"quiet", no_argument, 0, 'q'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     const char *out = NULL;
-    int json = 0, force = 0, c;
+    int json = 0, force = 0, quiet = 0, c;
+    struct progress pr = {.every = 10};
     opterr = 0;
     optind = 1;
-    while ((c = getopt_long(argc, argv, ":o:h", opts, NULL)) != -1) {
+    while ((c = getopt_long(argc, argv, ":o:qh", opts, NULL)) != -1) {
         switch (c) {
         case 'o': out = optarg; break;
         case 'j': json = 1; break;
         case 'f': force = 1; break;
+        case 'q': quiet = 1; break;
+        case 'p':
+            if (cli_number("--progress-every", optarg, 0, 1e9, &pr.every)) return 2;
+            break;
         case 'h': fputs(usage, stdout); return 0;
         case ':': return cli_fail("run", 2, "option %s needs a value", argv[optind - 1]);
         default: return cli_fail("run", 2, "unknown option '%s' (try --help)", argv[optind - 1]);
@@ -60,6 +163,7 @@ int cli_run(int argc, char **argv)
     }
     if (optind != argc - 1) return cli_fail("run", 2, "expected one SCENE.json (try --help)");
     if (!out) return cli_fail("run", 2, "-o/--output: missing (where to write the run file)");
+    if (cli_check_output("run", out, force)) return 2;
     const char *path = argv[optind];
     json_error_t jerr;
     json_t *root = json_load_file(path, JSON_REJECT_DUPLICATES, &jerr);
@@ -71,15 +175,14 @@ int cli_run(int argc, char **argv)
         json_decref(root);
         return cli_fail("run", 2, "%s: %s", path, err.msg);
     }
-    if (!force && access(out, F_OK) == 0) {
-        json_decref(root);
-        return cli_fail("run", 2, "%s: exists (use --force to overwrite)", out);
-    }
     char *text = json_dumps(root, JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17));
     json_decref(root);
     fil_result res;
-    int rc = fil_run(&scene, &res, isatty(2) ? progress_bar : NULL, NULL, &err);
-    if (isatty(2)) fputc('\n', stderr);
+    pr.next_line = pr.every;
+    int bar = !quiet && isatty(2);
+    fil_progress_fn show = quiet ? NULL : bar ? progress_bar : progress_line;
+    int rc = fil_run(&scene, &res, show, &pr, &err);
+    if (bar) fputc('\n', stderr);
     if (rc) {
         free(text);
         return cli_fail("run", rc == FIL_EINVAL ? 2 : 1, "%s", err.msg);

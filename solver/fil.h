@@ -232,8 +232,19 @@ typedef struct fil_result {
 
 void fil_result_free(fil_result *r);
 
-/* Called every few steps with the time reached (for progress bars); may be NULL. */
-typedef void (*fil_progress_fn)(double t, double t_end, void *ctx);
+/* What a run reports at each trace point (about 1000 times a run). */
+typedef struct fil_progress {
+    double t, t_end;   /* time reached, and the scene's final time */
+    long steps;
+    double dt;         /* the last step */
+    double energy;     /* eq. Energy plus the work of the end forces, now */
+    double stretch;    /* max |1 - |x_s|| now */
+    double wall_s;     /* since the run began */
+    int probing;       /* a stability probe is under way */
+} fil_progress;
+/* Called at every trace point (progress bars and lines, message polling);
+ * may be NULL. */
+typedef void (*fil_progress_fn)(const fil_progress *p, void *ctx);
 
 /* Runs a scene to its end, its limits, equilibrium or divergence. A diverging
  * run is a result (status), not an error; errors are bad input or resources. */

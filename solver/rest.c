@@ -52,7 +52,7 @@
 enum { PROBE_OFF, PROBE_KICKING, PROBE_FOLLOWING };
 #define PROBE_ESCAPE 5.0
 #define PROBE_EFOLDS 3.0
-#define PROBE_MIN 1e-4
+#define PROBE_MIN 5e-5
 #define PROBE_MAX 1e-2
 #define PROBE_EXTEND 8
 /* docs/validation.md, section 5: the free filament's arc mode grows at
@@ -240,7 +240,6 @@ int fil_rest_check(fil_rest *r, fil_sim *sim, const fil_scene *sc, int in_contac
     r->v0 = v;
     r->W0 = W;
     r->lambda0 = v0 > 0.0 && v > 0.0 ? log(v0 / v) / (0.5 * (W0 + W)) : 0.0;
-    if (v0 < 0.0) return FIL_OK;
     double lambda = r->lambda0 > 0.0 && lambda0 > 0.0 ? fmin(r->lambda0, lambda0) : 0.0;
     int still = D < REST_NOISE * r->tol || (lambda > 0.0 && v / lambda < r->tol);
     if (!still) return FIL_OK;

@@ -496,7 +496,11 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
                 while (next_trace <= sim.t + t_tol) next_trace += trace_dt;
                 while (next_snap <= sim.t + t_tol) next_snap += snap_dt;
             }
-            if (progress) progress(sim.t, sc->t_end, ctx);
+            if (progress) {
+                fil_progress p = {sim.t, sc->t_end, sim.step, h, r->energy, stretch,
+                                  now_s() - t0, stop_at_rest && rest.probing};
+                progress(&p, ctx);
+            }
         }
         if (!last && sim.t >= next_snap - t_tol) {
             while (next_snap <= sim.t + t_tol) next_snap += snap_dt;

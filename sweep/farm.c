@@ -235,10 +235,9 @@ static void service(struct master *m, int block)
     checkpoint(m);
 }
 
-static void poll_messages(double t, double t_end, void *ctx)
+static void poll_messages(const fil_progress *p, void *ctx)
 {
-    (void)t;
-    (void)t_end;
+    (void)p;
     service(ctx, 0);
 }
 
