@@ -34,15 +34,15 @@ static const char usage[] =
     "  -h, --help         this text\n"
     "\n"
     "Progress goes to stderr: a bar on a terminal, else lines such as\n"
-    "  filament run: t = 1.2e-03 (12.0% of 0.01), 51234 steps, dt 2.0e-08,\n"
-    "    energy -123.45, stretch 1.1e-03, probing, 1m05s elapsed, ~7m40s left\n"
+    "  filament run: t = 0.000393 (65.5% of 0.0006), 77976 steps, dt 4.41e-09,\n"
+    "    energy -2735.9634, stretch 0.0046, probing, 1m05s elapsed, ~48s left\n"
     "(one line): the time reached and its fraction of t_end, the steps taken,\n"
     "the last step, the energy and the stretch max|1 - |x_s|| now, \"probing\"\n"
     "while a stability probe is under way, and the wall time left to t_end at\n"
-    "the rate of simulated time per wall second of the last minute (\"unknown\"\n"
-    "for the first 5 s). The step shrinks in contact, so the estimate can grow;\n"
-    "with an equilibrium object the run may stop at a certified rest long before\n"
-    "t_end.\n"
+    "the rate of simulated time per wall second over the last minute (\"time\n"
+    "left unknown\" for the first 5 s). The step shrinks in contact, so the\n"
+    "estimate can grow; with an equilibrium object the run may stop at a\n"
+    "certified rest long before t_end.\n"
     "\n"
     "A diverging run is a result: status \"diverged\" with the time and reason,\n"
     "exit 0. Bad input exits 2.\n";
@@ -92,7 +92,8 @@ static void format_duration(double s, char *buf, size_t n)
     if (s < 10) snprintf(buf, n, "%.1fs", s);
     else if (s < 60) snprintf(buf, n, "%.0fs", s);
     else if (s < 3600) snprintf(buf, n, "%.0fm%02.0fs", floor(s / 60), floor(fmod(s, 60)));
-    else if (s < 86400 * 10) snprintf(buf, n, "%.0fh%02.0fm", floor(s / 3600), floor(fmod(s, 3600) / 60));
+    else if (s < 864000)
+        snprintf(buf, n, "%.0fh%02.0fm", floor(s / 3600), floor(fmod(s, 3600) / 60));
     else snprintf(buf, n, "%.0f days", s / 86400);
 }
 
@@ -100,9 +101,12 @@ static void format_duration(double s, char *buf, size_t n)
 static void describe_left(double eta, char *buf, size_t n)
 {
     char d[32];
+    if (eta < 0) {
+        snprintf(buf, n, "time left unknown");
+        return;
+    }
     format_duration(eta, d, sizeof d);
-    if (eta < 0) snprintf(buf, n, "time left unknown");
-    else snprintf(buf, n, "~%s left", d);
+    snprintf(buf, n, "~%s left", d);
 }
 
 static void progress_bar(const fil_progress *p, void *ctx)

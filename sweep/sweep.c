@@ -4,13 +4,16 @@
 #define _GNU_SOURCE
 #include "sweep.h"
 
+#include <errno.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 static const char usage[] =
     "usage: [mpirun -np N] sweep CONFIG.json [-o CAT.h5] [--force] [--checkpoint S]\n"
@@ -25,7 +28,10 @@ static const char usage[] =
     "Resumable: each finished run is kept in CAT.h5.parts/ at once; run the same\n"
     "command again after a crash or a kill and only the unfinished runs run.\n"
     "\n"
-    "  -o, --output FILE   the catalogue (default: the config's \"output\")\n"
+    "  -o, --output FILE   the catalogue (default: the config's \"output\"). Checked\n"
+    "                      before the first run (exit 2): not a folder, and the\n"
+    "                      nearest existing folder above it (the missing ones are\n"
+    "                      made) a writable folder\n"
     "  --force             reuse a catalogue or parts directory of a different\n"
     "                      config (its runs shared with this one are kept)\n"
     "  --checkpoint S      rebuild the catalogue every S seconds while running\n"
@@ -226,6 +232,39 @@ static int summarise(const struct cli *c, const swp_config *cfg, const swp_summa
     return rc ? 1 : 0;
 }
 
+/* An output the end could not write, refused (exit 2) before any run: the
+ * catalogue is built from the parts only once every run is done, hours
+ * later. The store makes the folders above it (mkdir -p), so the nearest one
+ * that exists must be a writable folder; the path itself must not be a
+ * folder, nor an existing parts directory unwritable. Whether an existing
+ * catalogue may be resumed or replaced is the store's to say. */
+static int check_output(const struct cli *c, const char *out)
+{
+    struct stat sb;
+    char dir[FIL_PATH_MAX], parts[FIL_PATH_MAX + 8];
+    if (!*out) return fail(c, 2, "-o: an empty path");
+    if (stat(out, &sb) == 0 && S_ISDIR(sb.st_mode))
+        return fail(c, 2, "%s: is a folder, not a catalogue", out);
+    snprintf(parts, sizeof parts, "%s.parts", out);
+    if (stat(parts, &sb) == 0 && S_ISDIR(sb.st_mode) && access(parts, W_OK | X_OK))
+        return fail(c, 2, "%s: its parts directory %s is not writable (%s)", out, parts,
+                    strerror(errno));
+    snprintf(dir, sizeof dir, "%s", out);
+    for (;;) {
+        char *slash = strrchr(dir, '/');
+        if (!slash) snprintf(dir, sizeof dir, ".");
+        else if (slash == dir) slash[1] = '\0'; /* "/name" is in "/" */
+        else *slash = '\0';
+        if (stat(dir, &sb) == 0) break;
+        if ((errno != ENOENT && errno != ENOTDIR) || !slash || slash == dir)
+            return fail(c, 2, "%s: its folder %s: %s", out, dir, strerror(errno));
+    }
+    if (!S_ISDIR(sb.st_mode)) return fail(c, 2, "%s: %s is not a folder", out, dir);
+    if (access(dir, W_OK | X_OK))
+        return fail(c, 2, "%s: its folder %s is not writable (%s)", out, dir, strerror(errno));
+    return -1;
+}
+
 /* Rank 0: the config, the store; the code every rank exits with (-1: go on). */
 static int prepare(const struct cli *c, char **text, swp_config *cfg, swp_store **st)
 {
@@ -237,6 +276,8 @@ static int prepare(const struct cli *c, char **text, swp_config *cfg, swp_store 
         return fail(c, 2, "-o: longer than %zu characters", sizeof cfg->output - 17);
     if (c->output) snprintf(cfg->output, sizeof cfg->output, "%s", c->output);
     if (c->list) return list_runs(cfg);
+    int code = check_output(c, cfg->output);
+    if (code != -1) return code;
     if (swp_store_open(cfg, c->force, st, &err))
         return fail(c, err.code == SWP_EINVAL ? 2 : 1, "%s", err.msg);
     if (swp_store_count(*st) && strcmp(swp_store_started_by(*st), fil_version()))
