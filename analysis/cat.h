@@ -2,9 +2,10 @@
  * descriptors and the classifier of a filament's centreline, synthetic
  * archetypes of each class, and the HDF5 shape catalogue of a sweep.
  *
- * The library knows nothing of the solver: it reads positions as plain arrays
- * (x[i], y[i]) of stations ordered by arc length. Criteria: docs/shapes.md;
- * the file format: docs/catalogue.md.
+ * The library knows nothing of the solver: it takes positions as plain arrays
+ * (x[i], y[i]) of stations ordered by arc length (`catalogue classify` reads
+ * them from files with the solver's reader, fil_positions.h). Criteria:
+ * docs/shapes.md; the file format: docs/catalogue.md.
  *
  * Conventions: functions return CAT_OK (0) or an error code and fill a
  * cat_error (when not NULL) with one line naming the field and the value;
@@ -119,20 +120,6 @@ int cat_curvature(const double *x, const double *y, size_t n, double *kappa, cat
  * archetype for filament radius epsilon = 0.01 (the shapes of docs/shapes.md;
  * CAT_OTHER has none). x and y are malloc'ed. */
 int cat_archetype(enum cat_class c, size_t n, double **x, double **y, cat_error *err);
-
-/* -------------------------------------------- positions (positions.c) */
-
-/* Reads stations from a CSV of x,y lines (an optional header line, blank
- * lines and #-comments allowed) or from an H5MD run file, where it takes the
- * last snapshot of /particles/filament/position/value (snapshots, N, 2) and,
- * when `time` is not NULL, its time (NAN when absent). x, y malloc'ed. */
-int cat_read_positions(const char *path, double **x, double **y, size_t *n, double *time,
-                       cat_error *err);
-/* The same for snapshot `snapshot` of a run file (negative: from the end, -1
- * the last); *count, when not NULL, gets the number of snapshots (1 for CSV,
- * whose one shape any index names). */
-int cat_read_snapshot(const char *path, long snapshot, double **x, double **y, size_t *n,
-                      double *time, size_t *count, cat_error *err);
 
 /* ------------------------------------------- the table of runs (table.c) */
 

@@ -1,6 +1,7 @@
 /* catalogue classify FILE | catalogue archetype CLASS: the shape verbs. */
 #define _GNU_SOURCE
 #include "cat_cli.h"
+#include "fil_positions.h"
 
 #include <getopt.h>
 #include <math.h>
@@ -15,7 +16,8 @@ static const char classify_usage[] =
     "Classifies one filament shape (docs/shapes.md). FILE is a CSV of x,y per\n"
     "station in arc-length order (an optional header line; blank lines and\n"
     "#-comments are skipped) or an H5MD run file, whose last snapshot of\n"
-    "/particles/filament/position/value (snapshots, N, 2) is used.\n"
+    "/particles/filament/position/value (snapshots, N, 2) is used; at least\n"
+    "3 stations (docs/runfile.md, \"Positions files\").\n"
     "\n"
     "  --epsilon E    filament radius; the thresholds scale with it (default 0.01)\n"
     "  --contact D    contact distance (default 3 epsilon)\n"
@@ -97,15 +99,17 @@ int cli_classify(int argc, char **argv)
     const char *path = argv[optind];
     size_t count = 1;
     for (long k = all ? 0 : (long)snapshot; all ? k < (long)count : k == (long)snapshot; k++) {
-        double *x, *y, time;
-        size_t n;
-        cat_error err = {0};
-        int rc = cat_read_snapshot(path, k, &x, &y, &n, &time, &count, &err);
-        if (rc) return cli_fail("classify", cli_exit_code(rc), "%s", err.msg);
+        fil_positions p;
+        fil_error ferr = {0};
+        int rc = fil_read_positions(path, k, &p, &ferr);
+        /* a file that is not positions is bad input, as a bad option is */
+        if (rc) return cli_fail("classify", rc == FIL_ENOMEM ? 1 : 2, "%s", ferr.msg);
+        count = p.count;
         cat_shape s;
-        rc = cat_classify(x, y, n, &o, &s, &err);
-        free(x);
-        free(y);
+        cat_error err = {0};
+        rc = cat_classify(p.x, p.y, p.n, &o, &s, &err);
+        double time = p.time;
+        fil_positions_free(&p);
         if (rc) return cli_fail("classify", cli_exit_code(rc), "%s: %s", path, err.msg);
         rc = cli_print_json(shape_json(&s, with_curvature, time));
         cat_shape_free(&s);

@@ -240,9 +240,8 @@ int fil_initial_shape(const fil_initial *init, long seed, size_t M, double *x, d
 double fil_beam_lambda(int n);
 /* The free-free beam eigenfunction n, normalised to int_0^1 phi^2 ds = 1. */
 double fil_beam_mode(int n, double s);
-/* Reads stations from a CSV of x,y lines or the last snapshot of a run file
- * (malloc'ed arrays). */
-int fil_read_positions(const char *path, double **x, double **y, size_t *n, fil_error *err);
+/* initial.shape = file reads its stations with fil_read_positions
+ * (fil_positions.h). */
 
 /* ---- contact detection (contact.c) ----
  * Near-contact partners (appendix A) of stations (x[i], y[i]), i < n, at arc

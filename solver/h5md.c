@@ -1,11 +1,10 @@
-/* Run files in the H5MD 1.1 layout (docs/runfile.md), and reading positions
- * back from a run file or a CSV. HDF5 stays in this file. */
+/* Writing run files in the H5MD 1.1 layout (docs/runfile.md); positions.c
+ * reads their positions back. */
 #include "fil_internal.h"
 
 #include <hdf5.h>
 #include <errno.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
@@ -208,94 +207,4 @@ int fil_write_run(const char *path, const fil_scene *sc, const char *scene_json,
                              path, strerror(e));
     }
     return FIL_OK;
-}
-
-static int read_h5md(const char *path, double **px, double **py, size_t *pn, fil_error *err)
-{
-    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
-    if (file < 0) return fil_error_set(err, FIL_EIO, "%s: cannot open as HDF5", path);
-    hid_t ds = H5Dopen2(file, "/particles/filament/position/value", H5P_DEFAULT);
-    int rc = FIL_OK;
-    hsize_t dims[3];
-    hid_t space = ds >= 0 ? H5Dget_space(ds) : -1;
-    if (ds < 0 || space < 0 || H5Sget_simple_extent_ndims(space) != 3 ||
-        H5Sget_simple_extent_dims(space, dims, NULL) < 0 || dims[2] != 2 || dims[0] < 1 ||
-        dims[1] < 2) {
-        rc = fil_error_set(err, FIL_EINVAL,
-                           "%s: no /particles/filament/position/value of shape (n, M+1, 2)", path);
-    } else {
-        hsize_t start[3] = {dims[0] - 1, 0, 0}, count[3] = {1, dims[1], 2};
-        double *buf = malloc(2 * dims[1] * sizeof(double));
-        double *x = malloc(dims[1] * sizeof(double)), *y = malloc(dims[1] * sizeof(double));
-        hid_t mem = H5Screate_simple(3, count, NULL);
-        H5Sselect_hyperslab(space, H5S_SELECT_SET, start, NULL, count, NULL);
-        if (!buf || !x || !y || H5Dread(ds, H5T_NATIVE_DOUBLE, mem, space, H5P_DEFAULT, buf) < 0) {
-            rc = fil_error_set(err, FIL_EIO, "%s: reading the last snapshot failed", path);
-            free(x);
-            free(y);
-        } else {
-            for (hsize_t i = 0; i < dims[1]; i++) {
-                x[i] = buf[2 * i];
-                y[i] = buf[2 * i + 1];
-            }
-            *px = x;
-            *py = y;
-            *pn = dims[1];
-        }
-        free(buf);
-        H5Sclose(mem);
-    }
-    if (space >= 0) H5Sclose(space);
-    if (ds >= 0) H5Dclose(ds);
-    H5Fclose(file);
-    return rc;
-}
-
-static int read_csv(const char *path, double **px, double **py, size_t *pn, fil_error *err)
-{
-    FILE *f = fopen(path, "r");
-    if (!f) return fil_error_set(err, FIL_EIO, "%s: %s", path, strerror(errno));
-    size_t cap = 1024, n = 0, line = 0;
-    double *x = malloc(cap * sizeof(double)), *y = malloc(cap * sizeof(double));
-    char buf[512];
-    int rc = FIL_OK;
-    while (x && y && fgets(buf, sizeof buf, f)) {
-        line++;
-        if (buf[0] == '#' || buf[0] == '\n') continue;
-        double a, b;
-        if (sscanf(buf, " %lf , %lf", &a, &b) != 2) {
-            if (n == 0 && line == 1) continue; /* a header line */
-            rc = fil_error_set(err, FIL_EINVAL, "%s:%zu: not an \"x,y\" line", path, line);
-            break;
-        }
-        if (n == cap) {
-            cap *= 2;
-            double *nx = realloc(x, cap * sizeof(double)), *ny = realloc(y, cap * sizeof(double));
-            if (nx) x = nx;
-            if (ny) y = ny;
-            if (!nx || !ny) break;
-        }
-        x[n] = a;
-        y[n] = b;
-        n++;
-    }
-    fclose(f);
-    if (!rc && n < 2) rc = fil_error_set(err, FIL_EINVAL, "%s: fewer than 2 stations", path);
-    if (rc) {
-        free(x);
-        free(y);
-        return rc;
-    }
-    *px = x;
-    *py = y;
-    *pn = n;
-    return FIL_OK;
-}
-
-int fil_read_positions(const char *path, double **x, double **y, size_t *n, fil_error *err)
-{
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-    if (access(path, R_OK) != 0) return fil_error_set(err, FIL_EIO, "%s: %s", path, strerror(errno));
-    if (H5Fis_hdf5(path) > 0) return read_h5md(path, x, y, n, err);
-    return read_csv(path, x, y, n, err);
 }

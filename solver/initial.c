@@ -3,6 +3,7 @@
  * length, so the amplitude and the number of half-waves are as asked and the
  * filament starts inextensible (no penalty transient). */
 #include "fil_internal.h"
+#include "fil_positions.h"
 
 #include <gsl/gsl_rng.h>
 #include <gsl/gsl_randist.h>
@@ -202,18 +203,18 @@ int fil_initial_shape(const fil_initial *init, long seed, size_t M, double *x, d
     case FIL_SHAPE_HAIRPIN:
         return hairpin_shape(init, M, x, y, err);
     case FIL_SHAPE_FILE: {
-        double *px, *py;
-        size_t np;
-        int rc = fil_read_positions(init->path, &px, &py, &np, err);
+        fil_positions p;
+        int rc = fil_read_positions(init->path, -1, &p, err);
         if (rc) {
-            /* an unreadable initial file is bad input, named by its field */
+            /* an unreadable initial file is bad input, named by its field;
+             * running out of memory stays what it is */
             char why[sizeof err->msg];
             snprintf(why, sizeof why, "%s", err ? err->msg : "");
-            return fil_error_set(err, FIL_EINVAL, "initial.path: %.400s", why);
+            return fil_error_set(err, rc == FIL_ENOMEM ? FIL_ENOMEM : FIL_EINVAL,
+                                 "initial.path: %.400s", why);
         }
-        rc = polyline_shape(px, py, np, M, x, y, err, init->path);
-        free(px);
-        free(py);
+        rc = polyline_shape(p.x, p.y, p.n, M, x, y, err, init->path);
+        fil_positions_free(&p);
         return rc;
     }
     }

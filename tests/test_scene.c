@@ -1,6 +1,8 @@
 /* Scenes and the `filament run` command: strict validation with JSON paths
- * (exit 2), the H5MD run file, no overwriting. */
-#include "fil.h"
+ * (exit 2), the H5MD run file, no overwriting; the positions reader
+ * (fil_positions.h) that initial.shape = file and `catalogue classify` share. */
+#include "fil_internal.h"
+#include "fil_positions.h"
 #include "testutil.h"
 
 #include <check.h>
@@ -9,6 +11,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 static const char good[] =
@@ -214,6 +218,181 @@ START_TEST(cli_bad_options_exit_2)
 }
 END_TEST
 
+/* ---- the positions reader: one set of rules for CSV and run files ---- */
+
+/* Reads `text` written to dir/name; returns the code, *p filled on success. */
+static int read_text(const char *dir, const char *name, const char *text, long snapshot,
+                     fil_positions *p, fil_error *err)
+{
+    char path[4200];
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    tu_write(path, text);
+    return fil_read_positions(path, snapshot, p, err);
+}
+
+START_TEST(positions_from_csv)
+{
+    char *dir = tu_tmpdir();
+    fil_positions p;
+    fil_error err = {0};
+    /* a header, comments, blank lines (also blank-only and CR-only), CRLF,
+     * blanks around the numbers; any snapshot index names the one shape */
+    ck_assert_msg(read_text(dir, "a.csv",
+                            "x, y\r\n# a comment\r\n\r\n  \t\r\n0,0\r\n 0.5 ,\t0.25 \r\n"
+                            "   # indented comment\n1,-1e-3\n\n",
+                            7, &p, &err) == FIL_OK, "%s", err.msg);
+    ck_assert_int_eq(p.n, 3);
+    ck_assert_int_eq(p.count, 1);
+    ck_assert(isnan(p.time));
+    ck_assert(p.x[1] == 0.5 && p.y[1] == 0.25 && p.x[2] == 1 && p.y[2] == -1e-3);
+    fil_positions_free(&p);
+    /* no header, no final newline */
+    ck_assert_int_eq(read_text(dir, "b.csv", "0,0\n1,0\n2,1", -1, &p, &err), FIL_OK);
+    ck_assert_int_eq(p.n, 3);
+    ck_assert(p.y[2] == 1);
+    fil_positions_free(&p);
+
+    static const struct { const char *text, *needle; } bad[] = {
+        {"x,y\n0,0\n1,0 junk\n2,0\n", "bad.csv:3: '1,0 junk' is not an x,y line"},
+        {"0,0\n1,0,3\n2,0\n", "bad.csv:2: '1,0,3'"},
+        {"1,2junk\n0,0\n1,0\n2,0\n", "bad.csv:1: '1,2junk'"}, /* a number: not a header */
+        {"x,y\r\nu,v\r\n0,0\r\n", "bad.csv:2: 'u,v' is not"},  /* one header only; no CR shown */
+        {"0,0\n1,nan\n2,0\n", "bad.csv:2: '1,nan' is not finite"},
+        {"0,0\ninf,1\n2,0\n", "is not finite"},
+        {"x,y\n0,0\n1,0\n", "bad.csv: 2 stations, at least 3 needed"},
+        {"x,y\n# nothing\n", "bad.csv: 0 stations, at least 3 needed"},
+        {"", "bad.csv: 0 stations"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        memset(&err, 0, sizeof err);
+        ck_assert_msg(read_text(dir, "bad.csv", bad[i].text, -1, &p, &err) == FIL_EINVAL,
+                      "case %zu accepted", i);
+        ck_assert_msg(strstr(err.msg, bad[i].needle), "case %zu: '%s' lacks '%s'", i, err.msg,
+                      bad[i].needle);
+        ck_assert_ptr_null(p.x);
+    }
+    char path[4200];
+    snprintf(path, sizeof path, "%s/missing.csv", dir);
+    ck_assert_int_eq(fil_read_positions(path, -1, &p, &err), FIL_EIO);
+    ck_assert_ptr_nonnull(strstr(err.msg, "missing.csv: cannot open"));
+    free(dir);
+}
+END_TEST
+
+/* A run file of three snapshots of n stations (station i of snapshot k at
+ * (i, k)), with times 0, 1e-6, 2e-6 when `times`. */
+static void write_run_file(const char *path, size_t n, int times)
+{
+    double *xy = malloc(3 * n * 2 * sizeof *xy), t[3] = {0, 1e-6, 2e-6};
+    for (size_t k = 0; k < 3; k++)
+        for (size_t i = 0; i < n; i++) {
+            xy[2 * (k * n + i)] = (double)i;
+            xy[2 * (k * n + i) + 1] = (double)k;
+        }
+    tu_write_positions_h5md(path, 3, n, xy, times ? t : NULL);
+    free(xy);
+}
+
+static herr_t count_prints(hid_t stack, void *data)
+{
+    (void)stack;
+    ++*(int *)data;
+    return 0;
+}
+
+START_TEST(positions_from_run_files)
+{
+    char *dir = tu_tmpdir(), path[4200];
+    snprintf(path, sizeof path, "%s/run.h5", dir);
+    write_run_file(path, 5, 1);
+    /* the caller's HDF5 error printer is kept, and not called for our errors */
+    int prints = 0;
+    H5E_auto2_t fn0;
+    void *data0;
+    H5Eget_auto2(H5E_DEFAULT, &fn0, &data0);
+    H5Eset_auto2(H5E_DEFAULT, count_prints, &prints);
+    fil_positions p;
+    fil_error err = {0};
+    static const struct { long snapshot; double y, t; } ok[] = {
+        {-1, 2, 2e-6}, {0, 0, 0}, {1, 1, 1e-6}, {-3, 0, 0}};
+    for (size_t i = 0; i < sizeof ok / sizeof ok[0]; i++) {
+        ck_assert_msg(fil_read_positions(path, ok[i].snapshot, &p, &err) == FIL_OK, "%s", err.msg);
+        ck_assert_int_eq(p.n, 5);
+        ck_assert_int_eq(p.count, 3);
+        ck_assert(p.x[4] == 4 && p.y[4] == ok[i].y && p.time == ok[i].t);
+        fil_positions_free(&p);
+    }
+    ck_assert_int_eq(fil_read_positions(path, 3, &p, &err), FIL_EINVAL);
+    ck_assert_ptr_nonnull(strstr(err.msg, "--snapshot: 3 is outside the 3 snapshots"));
+    ck_assert_int_eq(fil_read_positions(path, -4, &p, &err), FIL_EINVAL);
+    /* no times: NaN; two stations: too few, as in a CSV */
+    write_run_file(path, 5, 0);
+    ck_assert_int_eq(fil_read_positions(path, -1, &p, &err), FIL_OK);
+    ck_assert(isnan(p.time));
+    fil_positions_free(&p);
+    write_run_file(path, 2, 1);
+    ck_assert_int_eq(fil_read_positions(path, -1, &p, &err), FIL_EINVAL);
+    ck_assert_ptr_nonnull(strstr(err.msg, "run.h5: 2 stations, at least 3 needed"));
+    /* an HDF5 file without positions */
+    H5Fclose(H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+    ck_assert_int_eq(fil_read_positions(path, -1, &p, &err), FIL_EINVAL);
+    ck_assert_ptr_nonnull(strstr(err.msg, "no dataset /particles/filament/position/value"));
+    ck_assert_int_eq(prints, 0);
+    H5E_auto2_t fn;
+    void *data;
+    H5Eget_auto2(H5E_DEFAULT, &fn, &data);
+    ck_assert(fn == count_prints && data == &prints);
+    H5Eset_auto2(H5E_DEFAULT, fn0, data0);
+    free(dir);
+}
+END_TEST
+
+/* Running out of memory while reading an initial shape is FIL_ENOMEM, not a
+ * truncated shape: the reader runs in a child whose address space is capped a
+ * few MB above its size, on a CSV whose stations need more. */
+START_TEST(initial_file_out_of_memory_is_an_error)
+{
+#if defined(__SANITIZE_ADDRESS__)
+    return; /* AddressSanitizer needs the address space it reserved */
+#endif
+    char *dir = tu_tmpdir();
+    fil_initial init = {.shape = FIL_SHAPE_FILE};
+    const char *path = init.path;
+    ck_assert_int_lt(snprintf(init.path, sizeof init.path, "%s/long.csv", dir),
+                     (int)sizeof init.path);
+    FILE *f = fopen(path, "w");
+    ck_assert_ptr_nonnull(f);
+    const long lines = 1000000; /* 16 MB of stations */
+    for (long i = 0; i < lines; i++) fprintf(f, "%ld,0\n", i);
+    ck_assert_int_eq(fclose(f), 0);
+    double x[101], y[101];
+    pid_t pid = fork();
+    ck_assert_int_ge(pid, 0);
+    if (pid == 0) {
+        long pages = 0;
+        FILE *statm = fopen("/proc/self/statm", "r");
+        if (!statm || fscanf(statm, "%ld", &pages) != 1) _exit(10);
+        fclose(statm);
+        rlim_t cap = (rlim_t)pages * (rlim_t)sysconf(_SC_PAGESIZE) + (4u << 20);
+        struct rlimit lim = {cap, cap};
+        if (setrlimit(RLIMIT_AS, &lim)) _exit(11);
+        fil_error err = {0};
+        int rc = fil_initial_shape(&init, 1, 100, x, y, &err);
+        _exit(rc == FIL_ENOMEM && strstr(err.msg, "out of memory") ? 0 : 20 + rc);
+    }
+    int status;
+    ck_assert_int_eq(waitpid(pid, &status, 0), pid);
+    ck_assert_msg(WIFEXITED(status) && WEXITSTATUS(status) == 0, "child: %d", status);
+    /* without the cap the same file is a shape */
+    fil_error err = {0};
+    ck_assert_msg(fil_initial_shape(&init, 1, 100, x, y, &err) == FIL_OK, "%s", err.msg);
+    ck_assert(fabs(x[100] - 1) < 1e-12 && y[100] == 0);
+    unlink(path);
+    free(dir);
+}
+END_TEST
+
+
 Suite *scene_suite(void)
 {
     Suite *s = suite_create("scene");
@@ -225,5 +404,10 @@ Suite *scene_suite(void)
     tcase_add_test(tc, cli_bad_options_exit_2);
     tcase_add_test(tc, classify_every_snapshot_of_a_run);
     suite_add_tcase(s, tc);
+    TCase *pos = tcase_create("positions");
+    tcase_add_test(pos, positions_from_csv);
+    tcase_add_test(pos, positions_from_run_files);
+    tcase_add_test(pos, initial_file_out_of_memory_is_an_error);
+    suite_add_tcase(s, pos);
     return s;
 }

@@ -471,18 +471,7 @@ static void write_h5md(const char *path, size_t n)
         xy[2 * (n + i)] = x[i];
         xy[2 * (n + i) + 1] = y[i];
     }
-    hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-    hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
-    H5Pset_create_intermediate_group(lcpl, 1);
-    hsize_t d3[3] = {2, n, 2}, d1 = 2;
-    hid_t s3 = H5Screate_simple(3, d3, NULL), s1 = H5Screate_simple(1, &d1, NULL);
-    hid_t v = H5Dcreate2(f, "/particles/filament/position/value", H5T_IEEE_F64LE, s3, lcpl,
-                         H5P_DEFAULT, H5P_DEFAULT);
-    hid_t tm = H5Dcreate2(f, "/particles/filament/position/time", H5T_IEEE_F64LE, s1, lcpl,
-                          H5P_DEFAULT, H5P_DEFAULT);
-    ck_assert_int_ge(H5Dwrite(v, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, xy), 0);
-    ck_assert_int_ge(H5Dwrite(tm, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t), 0);
-    H5Dclose(v), H5Dclose(tm), H5Sclose(s3), H5Sclose(s1), H5Pclose(lcpl), H5Fclose(f);
+    tu_write_positions_h5md(path, 2, n, xy, t);
     free(x), free(y), free(xy);
 }
 

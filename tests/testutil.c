@@ -3,6 +3,7 @@
 #include "cat.h"
 
 #include <check.h>
+#include <hdf5.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -74,6 +75,32 @@ void tu_write(const char *path, const char *text)
     ck_assert_ptr_nonnull(f);
     fputs(text, f);
     ck_assert_int_eq(fclose(f), 0);
+}
+
+void tu_write_positions_h5md(const char *path, size_t nsnap, size_t n, const double *xy,
+                             const double *t)
+{
+    hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    ck_assert_int_ge(f, 0);
+    hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+    H5Pset_create_intermediate_group(lcpl, 1);
+    hsize_t d3[3] = {nsnap, n, 2}, d1 = nsnap;
+    hid_t s3 = H5Screate_simple(3, d3, NULL);
+    hid_t v = H5Dcreate2(f, "/particles/filament/position/value", H5T_IEEE_F64LE, s3, lcpl,
+                         H5P_DEFAULT, H5P_DEFAULT);
+    ck_assert_int_ge(H5Dwrite(v, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, xy), 0);
+    H5Dclose(v);
+    H5Sclose(s3);
+    if (t) {
+        hid_t s1 = H5Screate_simple(1, &d1, NULL);
+        hid_t tm = H5Dcreate2(f, "/particles/filament/position/time", H5T_IEEE_F64LE, s1, lcpl,
+                              H5P_DEFAULT, H5P_DEFAULT);
+        ck_assert_int_ge(H5Dwrite(tm, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t), 0);
+        H5Dclose(tm);
+        H5Sclose(s1);
+    }
+    H5Pclose(lcpl);
+    ck_assert_int_ge(H5Fclose(f), 0);
 }
 
 const char *tu_final_class(const fil_result *r, double epsilon, int *loops)

@@ -22,6 +22,12 @@ char *tu_tmpdir(void);
 /* Writes `text` to `path`; fails the running test on error. */
 void tu_write(const char *path, const char *text);
 
+/* Writes the H5MD positions of a run file at `path`: nsnap snapshots of n
+ * stations, xy[2 (k n + i) + c], as /particles/filament/position/value
+ * (nsnap, n, 2), and their times t[k] as .../position/time unless t is NULL. */
+void tu_write_positions_h5md(const char *path, size_t nsnap, size_t n, const double *xy,
+                             const double *t);
+
 /* The class name of a run's last snapshot (docs/shapes.md, with the
  * contact radius epsilon), its loop count in *loops; fails the running test
  * when the classifier does. */
