@@ -22,8 +22,8 @@ struct cat_catalogue {
     int writable;
     size_t nrows;
     char *code_version, *config;
-    /* run_ids of the rows as 64-bit keys, open addressing (0 = empty slot
-     * since key 0 is stored as 1 ^ top bit, see id_key) */
+    /* run_ids of the rows as 64-bit keys (16 hex digits, one to one),
+     * sorted: membership by bsearch, as sweep/store.c indexes its runs */
     uint64_t *ids;
     size_t ids_cap;
     char path[];
@@ -219,46 +219,46 @@ static int get_array(hid_t loc, const char *name, hid_t type, size_t elem, int r
 
 /* ------------------------------------------------------------ run ids */
 
-static uint64_t id_key(const char *run_id)
+/* run_id is 16 lowercase hex digits (cat_row_check), so every id has its
+ * own key, 0 included. */
+static uint64_t id_key(const char *run_id) { return strtoull(run_id, NULL, 16); }
+
+static int cmp_key(const void *a, const void *b)
 {
-    uint64_t k = strtoull(run_id, NULL, 16);
-    return k ? k : UINT64_C(1) << 63 | 1; /* 0 marks an empty slot */
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return (x > y) - (x < y);
 }
 
-static int ids_add(cat_catalogue *c, const char *run_id)
+/* Room for one more id; -1 when out of memory (the set is unchanged). */
+static int ids_reserve(cat_catalogue *c)
 {
-    if (2 * (c->nrows + 1) > c->ids_cap) {
-        size_t cap = c->ids_cap ? 2 * c->ids_cap : 1024;
-        uint64_t *t = calloc(cap, sizeof *t), *old = c->ids;
-        if (!t) return -1;
-        size_t oldcap = c->ids_cap;
-        c->ids = t;
-        c->ids_cap = cap;
-        for (size_t i = 0; i < oldcap; i++) {
-            if (!old[i]) continue;
-            size_t h = (size_t)(old[i] * UINT64_C(0x9E3779B97F4A7C15) >> 20) % cap;
-            while (t[h]) h = (h + 1) % cap;
-            t[h] = old[i];
-        }
-        free(old);
-    }
-    uint64_t k = id_key(run_id);
-    size_t h = (size_t)(k * UINT64_C(0x9E3779B97F4A7C15) >> 20) % c->ids_cap;
-    while (c->ids[h] && c->ids[h] != k) h = (h + 1) % c->ids_cap;
-    c->ids[h] = k;
+    if (c->nrows < c->ids_cap) return 0;
+    size_t cap = c->ids_cap ? 2 * c->ids_cap : 1024;
+    uint64_t *t = realloc(c->ids, cap * sizeof *t);
+    if (!t) return -1;
+    c->ids = t;
+    c->ids_cap = cap;
     return 0;
 }
 
 static int ids_has(const cat_catalogue *c, const char *run_id)
 {
-    if (!c->ids_cap) return 0;
     uint64_t k = id_key(run_id);
-    size_t h = (size_t)(k * UINT64_C(0x9E3779B97F4A7C15) >> 20) % c->ids_cap;
-    while (c->ids[h]) {
-        if (c->ids[h] == k) return 1;
-        h = (h + 1) % c->ids_cap;
+    return c->nrows && bsearch(&k, c->ids, c->nrows, sizeof k, cmp_key) != NULL;
+}
+
+/* Inserts the id of row c->nrows in order, after ids_reserve; the caller
+ * counts the row. */
+static void ids_insert(cat_catalogue *c, const char *run_id)
+{
+    uint64_t k = id_key(run_id);
+    size_t lo = 0, hi = c->nrows;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (c->ids[mid] < k) lo = mid + 1; else hi = mid;
     }
-    return 0;
+    memmove(c->ids + lo + 1, c->ids + lo, (c->nrows - lo) * sizeof k);
+    c->ids[lo] = k;
 }
 
 /* ---------------------------------------------------- open and create */
@@ -400,9 +400,13 @@ static int load_ids(cat_catalogue *c, cat_error *err)
     int rc = cat_read_table(c, &rows, &n, err);
     if (rc) return rc;
     c->nrows = 0;
-    for (size_t i = 0; i < n && !rc; i++) {
-        if (ids_add(c, rows[i].run_id)) rc = cat_error_set(err, CAT_ENOMEM, "out of memory");
-        c->nrows++;
+    c->ids_cap = n + 1;
+    c->ids = malloc(c->ids_cap * sizeof *c->ids);
+    if (!c->ids) rc = cat_error_set(err, CAT_ENOMEM, "out of memory");
+    for (size_t i = 0; !rc && i < n; i++) c->ids[i] = id_key(rows[i].run_id);
+    if (!rc) {
+        qsort(c->ids, n, sizeof *c->ids, cmp_key);
+        c->nrows = n;
     }
     free(rows);
     return rc;
@@ -615,6 +619,7 @@ int cat_append(cat_catalogue *cat, const cat_run *run, cat_error *err)
     const char *id = run->row.run_id;
     if (ids_has(cat, id))
         return cat_error_set(err, CAT_EINVAL, "run_id: %s is already in %s", id, cat->path);
+    if (ids_reserve(cat)) return cat_error_set(err, CAT_ENOMEM, "out of memory");
     double *kappa = NULL;
     if (run->n && !run->curvature) { /* a run nobody classified still gets its curvature */
         if (!(kappa = malloc(run->n * sizeof *kappa)))
@@ -644,8 +649,8 @@ int cat_append(cat_catalogue *cat, const cat_run *run, cat_error *err)
     if (fs >= 0) H5Sclose(fs);
     H5Sclose(ms);
     if (rc) return cat_error_set(err, CAT_EIO, "%s: cannot append the row of %s", cat->path, id);
+    ids_insert(cat, id);
     cat->nrows++;
-    if (ids_add(cat, id)) return cat_error_set(err, CAT_ENOMEM, "out of memory");
     return CAT_OK;
 }
 

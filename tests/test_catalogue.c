@@ -245,6 +245,49 @@ START_TEST(test_append_checks)
 }
 END_TEST
 
+/* Every run id is its own key: 0 and 8000000000000001 (one key in the hash
+ * set this replaced) both fit, in either order, and each is refused a second
+ * time, also after reopening, and so is the id of any row. */
+START_TEST(test_run_ids_distinct)
+{
+    static const char *const ids[] = {"8000000000000001", "0000000000000000",
+                                      "ffffffffffffffff", "7fffffffffffffff"};
+    char *path = make_catalogue(NULL);
+    cat_error err = {0};
+    for (int reopen = 0; reopen < 2; reopen++) {
+        cat_catalogue *cat;
+        ck_assert_int_eq(cat_open(path, 1, &cat, &err), CAT_OK);
+        fake f;
+        fake_run(0, &f);
+        for (size_t i = 0; i < sizeof ids / sizeof ids[0]; i++) {
+            snprintf(f.run.row.run_id, sizeof f.run.row.run_id, "%s", ids[i]);
+            int rc = cat_append(cat, &f.run, &err);
+            if (reopen) {
+                ck_assert_int_eq(rc, CAT_EINVAL);
+                ck_assert_ptr_nonnull(strstr(err.msg, "already"));
+            } else {
+                ck_assert_msg(rc == CAT_OK, "%s: %s", ids[i], err.msg);
+            }
+        }
+        for (int i = 0; i < NRUNS; i++) {
+            snprintf(f.run.row.run_id, sizeof f.run.row.run_id, "%016llx",
+                     0xabc0000000000000ull + (unsigned)i);
+            ck_assert_int_eq(cat_append(cat, &f.run, &err), CAT_EINVAL);
+        }
+        ck_assert_int_eq(cat_count(cat), NRUNS + 4);
+        fake_free(&f);
+        cat_run r;
+        for (size_t i = 0; i < sizeof ids / sizeof ids[0]; i++) {
+            ck_assert_msg(cat_read_run(cat, ids[i], &r, &err) == CAT_OK, "%s", err.msg);
+            ck_assert_str_eq(r.row.run_id, ids[i]);
+            cat_run_free(&r);
+        }
+        ck_assert_int_eq(cat_close(cat, &err), CAT_OK);
+    }
+    free(path);
+}
+END_TEST
+
 /* What an append interrupted between the group and the row leaves behind is
  * replaced by the next append of that run. */
 START_TEST(test_interrupted_append)
@@ -831,6 +874,7 @@ Suite *catalogue_suite(void)
     TCase *lib = tcase_create("library");
     tcase_add_test(lib, test_round_trip);
     tcase_add_test(lib, test_append_checks);
+    tcase_add_test(lib, test_run_ids_distinct);
     tcase_add_test(lib, test_interrupted_append);
     tcase_add_test(lib, test_where);
     suite_add_tcase(s, lib);
