@@ -11,7 +11,7 @@
 #include <string.h>
 #include <time.h>
 
-static const double TOLERANCE = 1e-12; /* the brief: equal to the old loop to ~1e-12 */
+static const double TOLERANCE = 1e-12; /* of max |K|: fil_internal.h, tests/test_solver.c */
 enum { ROUNDS = 10 };                  /* timing rounds; the best counts */
 /* nominal flops of one counted interaction, the division counted as one: the
  * difference (2), |d|^2 (3), 1/|d|^2 (1), the two components (2), the sum (1) */

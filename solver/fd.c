@@ -4,7 +4,8 @@
 
 #include <string.h>
 
-void fil_fd_weights(double z, const double *t, size_t n, int m, double *w)
+/* Fornberg's weights w[0..n-1] for derivative m at z on nodes t[0..n-1]. */
+static void fornberg_weights(double z, const double *t, size_t n, int m, double *w)
 {
     /* Fornberg (1988): c[j][k] is the weight of t[j] for the k-th derivative. */
     double c[FIL_FD_MAXPTS][FIL_FD_MAXORDER + 1];
@@ -43,7 +44,7 @@ void fil_fd_init(fil_fd *fd, size_t M)
         double scale = 1.0;
         for (int k = 0; k < m; k++) scale /= fd->h;
         for (size_t i = 0; i < radius_of(m); i++) {
-            fil_fd_weights((double)i, t, (size_t)m + 2, m, fd->edge[m][i]);
+            fornberg_weights((double)i, t, (size_t)m + 2, m, fd->edge[m][i]);
             for (int k = 0; k < m + 2; k++) fd->edge[m][i][k] *= scale;
         }
     }

@@ -20,8 +20,6 @@ typedef struct fil_fd {
     double edge[FIL_FD_MAXORDER + 1][2][FIL_FD_MAXPTS];
 } fil_fd;
 
-/* Fornberg's weights for derivative m at z on nodes t[0..n-1]. */
-void fil_fd_weights(double z, const double *t, size_t n, int m, double *w);
 /* Requires M >= 8. */
 void fil_fd_init(fil_fd *fd, size_t M);
 /* du = d^m u / ds^m at every node. */

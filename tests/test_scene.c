@@ -6,6 +6,7 @@
 #include "testutil.h"
 
 #include <check.h>
+#include <glob.h>
 #include <hdf5.h>
 #include <math.h>
 #include <stdio.h>
@@ -392,6 +393,31 @@ START_TEST(initial_file_out_of_memory_is_an_error)
 }
 END_TEST
 
+/* The paper's scenes (configs/paper, run by make figures and make bench)
+ * load, and name themselves when they do not. */
+START_TEST(paper_scenes_load)
+{
+    glob_t g;
+    ck_assert_msg(glob("configs/paper/*.json", 0, NULL, &g) == 0,
+                  "no configs/paper/*.json (run from the repository root)");
+    for (size_t i = 0; i < g.gl_pathc; i++) {
+        fil_scene sc;
+        fil_error err = {0};
+        ck_assert_msg(fil_scene_load(g.gl_pathv[i], &sc, &err) == FIL_OK, "%s: %s",
+                      g.gl_pathv[i], err.msg);
+        ck_assert(sc.omega > 0 && sc.t_end > 0);
+    }
+    globfree(&g);
+    char *dir = tu_tmpdir(), path[4200];
+    snprintf(path, sizeof path, "%s/broken.json", dir);
+    tu_write(path, "{\"omega\": 1,");
+    fil_scene sc;
+    fil_error err = {0};
+    ck_assert_int_eq(fil_scene_load(path, &sc, &err), FIL_EINVAL);
+    ck_assert_ptr_nonnull(strstr(err.msg, "broken.json:"));
+    free(dir);
+}
+END_TEST
 
 Suite *scene_suite(void)
 {
@@ -403,6 +429,7 @@ Suite *scene_suite(void)
     tcase_add_test(tc, file_shape_reads_a_run_file);
     tcase_add_test(tc, cli_bad_options_exit_2);
     tcase_add_test(tc, classify_every_snapshot_of_a_run);
+    tcase_add_test(tc, paper_scenes_load);
     suite_add_tcase(s, tc);
     TCase *pos = tcase_create("positions");
     tcase_add_test(pos, positions_from_csv);
