@@ -1,10 +1,14 @@
 /* The solver against independent truth: exact finite differences on
- * polynomials, the free-free beam rates, eq. T0, the exact linear growth
- * rates, energy decay, convergence orders, symmetry and invariance. */
+ * polynomials, the vector kernel against the plain loop, the free-free beam
+ * rates, eq. T0 against the tension equation solved by quadrature, the exact
+ * linear growth rates, energy decay, convergence orders, symmetry and
+ * invariance. */
 #include "fil_internal.h"
 #include "testutil.h"
 
 #include <check.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_integration.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -61,6 +65,67 @@ START_TEST(fd_second_order_on_sine)
         double order = log2(err[0] / err[1]);
         ck_assert_msg(order > 1.8 && order < 2.4, "D%d: order %g", m, order);
     }
+}
+END_TEST
+
+/* ---- the capillary kernel: the vector code against the plain loop ---- */
+
+/* max |K - K_direct| / max |K_direct| over both components, for the shape
+ * `init` on M intervals in the domain `domain`. */
+static double kernel_disagreement(const fil_initial *init, size_t M,
+                                  enum fil_kernel_domain domain)
+{
+    const size_t n = M + 1;
+    double *a = malloc(10 * n * sizeof *a);
+    ck_assert_ptr_nonnull(a);
+    double *x = a, *y = a + n, *xs = a + 2 * n, *ys = a + 3 * n, *xss = a + 4 * n,
+           *yss = a + 5 * n, *Kx = a + 6 * n, *Ky = a + 7 * n, *Rx = a + 8 * n, *Ry = a + 9 * n;
+    fil_error err;
+    ck_assert_int_eq(fil_initial_shape(init, 1, M, x, y, &err), FIL_OK);
+    fil_fd fd;
+    fil_fd_init(&fd, M);
+    fil_fd_apply(&fd, 1, x, xs);
+    fil_fd_apply(&fd, 1, y, ys);
+    fil_fd_apply(&fd, 2, x, xss);
+    fil_fd_apply(&fd, 2, y, yss);
+    fil_kernel k;
+    ck_assert_int_eq(fil_kernel_init(&k, M, 0.01, domain, &err), FIL_OK);
+    fil_kernel_apply(&k, x, y, xs, ys, xss, yss, Kx, Ky);
+    fil_kernel_apply_direct(&k, x, y, xs, ys, xss, yss, Rx, Ry);
+    double diff = 0, size = 0;
+    for (size_t i = 0; i < n; i++) {
+        double d = fmax(fabs(Kx[i] - Rx[i]), fabs(Ky[i] - Ry[i]));
+        diff = isnan(d) ? INFINITY : fmax(diff, d);
+        size = fmax(size, fmax(fabs(Rx[i]), fabs(Ry[i])));
+    }
+    fil_kernel_free(&k);
+    free(a);
+    ck_assert(size > 0);
+    return diff / size;
+}
+
+START_TEST(vector_kernel_matches_plain_loop)
+{
+    /* the vector path is whichever the build targets (-march=native in make
+     * test, the portable one under make asan); grids whose M + 1 is odd and
+     * not a multiple of any vector width exercise the tails */
+    static const struct { const char *name; fil_initial init; } shapes[] = {
+        {"sine 0.05 sin(pi s)", {.shape = FIL_SHAPE_SINE, .mode = 1, .amplitude = 0.05}},
+        {"sine 7 pi, skewed",
+         {.shape = FIL_SHAPE_SINE, .mode = 7, .amplitude = 0.03, .skew = 0.3}},
+        {"hairpin gap 0.02", {.shape = FIL_SHAPE_HAIRPIN, .gap = 0.02, .fold = 0.5}},
+        {"hairpin gap 0.005, off-centre",
+         {.shape = FIL_SHAPE_HAIRPIN, .gap = 0.005, .fold = 0.3}},
+    };
+    static const size_t Ms[] = {200, 257, 1000};
+    static const enum fil_kernel_domain domains[] = {FIL_KERNEL_TANGENT, FIL_KERNEL_UNIT};
+    for (size_t sh = 0; sh < sizeof shapes / sizeof shapes[0]; sh++)
+        for (size_t m = 0; m < sizeof Ms / sizeof Ms[0]; m++)
+            for (size_t d = 0; d < 2; d++) {
+                double e = kernel_disagreement(&shapes[sh].init, Ms[m], domains[d]);
+                ck_assert_msg(e <= 1e-12, "%s, M = %zu, %s domain: %.2e of max |K|",
+                              shapes[sh].name, Ms[m], d ? "unit" : "tangent", e);
+            }
 }
 END_TEST
 
@@ -136,14 +201,66 @@ START_TEST(beam_modes_decay_at_free_free_rates)
 }
 END_TEST
 
-/* eq. T0, transcribed independently of the solver */
-static double tension_T0(double s, double omega, double F, double d)
+/* ---- eq. T0 from the tension equation ----
+ * On the straight filament x_ss = 0 and K = 0, so eq. filten is
+ * T'' = -Omega c'(s) with T(0) = T(1) = F (eq. bcs1 for F0 = -F e, F1 = F e):
+ * T = F + Omega u with -u'' = c', u(0) = u(1) = 0, that is
+ * u(s) = int_0^1 G(s,t) c'(t) dt with G(s,t) = min(s,t) (1 - max(s,t)),
+ * c'(t) = -1/(1+delta-t) - 1/(t+delta). Adaptive quadrature, split at the
+ * kink t = s: nothing of the closed form of eq. T0 goes in. */
+typedef struct green_ctx {
+    double s, delta;
+} green_ctx;
+
+static double green_integrand(double t, void *p)
 {
-    double c = log((1 + d - s) / (s + d));
-    return F + omega * ((1 - s) * c + log((s + d) / (1 + d)) +
-                        d * log((1 - s + d) * (s + d) / (d * (1 + d))));
+    const green_ctx *g = p;
+    double G = t < g->s ? t * (1 - g->s) : g->s * (1 - t);
+    return G * (-1 / (1 + g->delta - t) - 1 / (t + g->delta));
 }
 
+static double tension_by_quadrature(double s, double omega, double F, double delta,
+                                    gsl_integration_workspace *w)
+{
+    green_ctx g = {s, delta};
+    gsl_function f = {green_integrand, &g};
+    /* breakpoints, increasing: the kink, and delta from the ends where the
+     * integrand turns fastest; repeated ones (s near an end) dropped */
+    const double cand[5] = {0, fmin(delta, s), s, fmax(s, 1 - delta), 1};
+    double pts[5], u, abserr;
+    size_t npts = 0;
+    for (int k = 0; k < 5; k++)
+        if (npts == 0 || cand[k] > pts[npts - 1]) pts[npts++] = cand[k];
+    ck_assert_int_eq(gsl_integration_qagp(&f, pts, npts, 1e-14, 1e-13, 2000, w, &u, &abserr),
+                     GSL_SUCCESS);
+    return F + omega * u;
+}
+
+START_TEST(straight_tension_solves_the_tension_equation)
+{
+    const double cases[][3] = {{0, 0, 0.01},     {2500, 0, 0.01},  {1000, 300, 0.01},
+                               {3500, 500, 0.002}, {200, 50, 0.05}, {1e5, 0, 1e-3}};
+    gsl_set_error_handler_off();
+    gsl_integration_workspace *w = gsl_integration_workspace_alloc(2000);
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        const double omega = cases[c][0], F = cases[c][1], delta = cases[c][2];
+        double worst = 0;
+        /* uniform, and close to the ends where c is steepest */
+        for (int i = 0; i <= 408; i++) {
+            double s = i <= 400 ? i / 400.0 : i <= 404 ? pow(10, 400 - i - 3)
+                                                       : 1 - pow(10, 404 - i - 3);
+            double T = fil_straight_tension(s, omega, F, delta);
+            worst = fmax(worst, fabs(T - tension_by_quadrature(s, omega, F, delta, w)));
+        }
+        /* measured: below 1e-15 (1 + Omega), rounding of u = O(log(1/delta)) */
+        ck_assert_msg(worst < 1e-12 * (1 + omega), "case %zu: |T0 - T| = %g", c, worst);
+    }
+    gsl_integration_workspace_free(w);
+}
+END_TEST
+
+/* The solver's discrete tension of the straight filament is eq. T0
+ * (fil_straight_tension, checked above), and the state stays put. */
 START_TEST(straight_filament_tension_is_T0)
 {
     const double cases[][3] = {{0, 0, 0.01}, {2500, 0, 0.01}, {1000, 300, 0.01},
@@ -159,7 +276,8 @@ START_TEST(straight_filament_tension_is_T0)
         double worst = 0, scale = 1 + cases[c][0] + cases[c][1];
         for (size_t i = 0; i <= sim.M; i++) {
             double s = (double)i / sim.M;
-            worst = fmax(worst, fabs(sim.T[i] - tension_T0(s, cases[c][0], cases[c][1], cases[c][2])));
+            worst = fmax(worst, fabs(sim.T[i] - fil_straight_tension(s, cases[c][0], cases[c][1],
+                                                                       cases[c][2])));
         }
         ck_assert_msg(worst < 1e-6 * scale, "case %zu: |T - T0| = %g", c, worst);
         /* and it stays straight and still */
@@ -483,9 +601,13 @@ Suite *solver_suite(void)
     tcase_add_test(fd, fd_exact_on_polynomials);
     tcase_add_test(fd, fd_second_order_on_sine);
     suite_add_tcase(s, fd);
+    TCase *kernel = tcase_create("kernel");
+    tcase_add_test(kernel, vector_kernel_matches_plain_loop);
+    suite_add_tcase(s, kernel);
     TCase *phys = tcase_create("physics");
     tcase_set_timeout(phys, 600);
     tcase_add_test(phys, beam_modes_decay_at_free_free_rates);
+    tcase_add_test(phys, straight_tension_solves_the_tension_equation);
     tcase_add_test(phys, straight_filament_tension_is_T0);
     tcase_add_test(phys, growth_rates_match_exact_linear_rates);
     tcase_add_test(phys, energy_decreases_and_stretch_small_in_smooth_run);
