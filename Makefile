@@ -105,8 +105,19 @@ $(BUILD)/bench/%: $(BUILD)/bench/%.o $(LIBS_ALL)
 
 # Tests run the commands in $(BIN); FIL_TEST_FAST keeps the suite within minutes.
 MPI_ENV := OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+# Without SUITES the slow suites run in a second runner beside the others,
+# one per core: the whole suite in about half the time on two cores.
+SLOW_SUITES := stepping rest
+TEST_ENV = $(MPI_ENV) FIL_BIN=$(abspath $(BIN)) CK_DEFAULT_TIMEOUT=900
 test: $(PROGRAMS) $(TEST_RUNNER)
-	$(MPI_ENV) FIL_BIN=$(abspath $(BIN)) CK_DEFAULT_TIMEOUT=900 $(TEST_RUNNER) $(SUITES)
+ifeq ($(SUITES),)
+	@$(TEST_ENV) $(TEST_RUNNER) $(SLOW_SUITES) > $(BUILD)/tests/slow.log 2>&1 & slow=$$!; \
+	$(TEST_ENV) $(TEST_RUNNER) $(addprefix !,$(SLOW_SUITES)); rc=$$?; \
+	wait $$slow; rc_slow=$$?; cat $(BUILD)/tests/slow.log; \
+	[ $$rc = 0 ] && [ $$rc_slow = 0 ]
+else
+	$(TEST_ENV) $(TEST_RUNNER) $(SUITES)
+endif
 
 asan:
 	$(MAKE) BUILD=build-asan BIN=build-asan/bin \

@@ -168,12 +168,9 @@ static int start_kick(fil_rest *r, fil_sim *sim)
     gsl_rng_set(rng, (unsigned long)r->seed * 1000003UL + (unsigned long)r->n_probes + 1UL);
     for (int k = 0; k < FIL_KICK_MODES; k++) sim->kick.c[k] = gsl_ran_gaussian(rng, 1.0) / (k + 1);
     gsl_rng_free(rng);
+    /* int_0^1 phi^2 ds = sum_k c_k^2 / 2: the cosines are orthogonal */
     double acc = 0.0;
-    for (int i = 0; i < 1000; i++) {
-        double s = (i + 0.5) / 1000.0, phi = 0.0;
-        for (int k = 0; k < FIL_KICK_MODES; k++) phi += sim->kick.c[k] * cos((k + 1) * M_PI * s);
-        acc += phi * phi / 1000.0;
-    }
+    for (int k = 0; k < FIL_KICK_MODES; k++) acc += 0.5 * sim->kick.c[k] * sim->kick.c[k];
     sim->kick.force = r->kick / (KICK_TIME * sqrt(acc));
     sim->kick.until = sim->t + KICK_TIME;
     return FIL_OK;

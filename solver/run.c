@@ -489,12 +489,15 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
             if (add_trace(r, &sim, stretch, h)) goto nomem;
             if (stop_at_rest) {
                 int done = 0;
+                double t_was = sim.t;
                 rc = rest_at_trace(&rest, &sim, sc, r, snap_dt, &done, err);
                 if (rc == FIL_ENOMEM) goto nomem;
                 if (rc) goto fail;
                 if (done) break;
-                while (next_trace <= sim.t + t_tol) next_trace += trace_dt;
-                while (next_snap <= sim.t + t_tol) next_snap += snap_dt;
+                if (sim.t != t_was) { /* skipped to the next force phase */
+                    while (next_trace <= sim.t + t_tol) next_trace += trace_dt;
+                    while (next_snap <= sim.t + t_tol) next_snap += snap_dt;
+                }
             }
             if (progress) {
                 fil_progress p = {sim.t, sc->t_end, sim.step, h, r->energy, stretch,

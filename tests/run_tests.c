@@ -16,15 +16,27 @@ static const struct entry suites[] = {
 #undef SUITE
 };
 
+/* Whether `arg` names the suite `name` ("solver" or "solver_suite"). */
+static int names(const char *name, const char *arg)
+{
+    size_t n = strlen(arg);
+    return (strncmp(name, arg, n) == 0 && strcmp(name + n, "_suite") == 0) || !strcmp(name, arg);
+}
+
+/* The suites named, or every suite; a name after '!' leaves that suite out
+ * (make test runs the slow suites beside the others: "!stepping !rest"). */
 static int wanted(const char *name, int argc, char **argv)
 {
-    if (argc < 2) return 1;
+    int any_named = 0, named = 0;
     for (int i = 1; i < argc; i++) {
-        size_t n = strlen(argv[i]);
-        if (strncmp(name, argv[i], n) == 0 && strcmp(name + n, "_suite") == 0) return 1;
-        if (strcmp(name, argv[i]) == 0) return 1;
+        if (argv[i][0] == '!') {
+            if (names(name, argv[i] + 1)) return 0;
+            continue;
+        }
+        any_named = 1;
+        named |= names(name, argv[i]);
     }
-    return 0;
+    return !any_named || named;
 }
 
 int main(int argc, char **argv)

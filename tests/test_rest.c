@@ -210,6 +210,28 @@ START_TEST(rest_skips_to_the_next_force_phase)
 }
 END_TEST
 
+START_TEST(the_stop_keeps_every_snapshot)
+{
+    /* the rest stop's bookkeeping must not move the snapshot schedule: a
+     * run that is never at rest keeps one snapshot per interval (a trace
+     * point on a snapshot time once skipped it) */
+    fil_scene sc;
+    seeded(&sc, 2500, 0, 1, 0.05, 1e-4);
+    sc.initial.shape = FIL_SHAPE_SINE;
+    sc.output_every = 1e-5;
+    fil_result r;
+    fil_error err;
+    ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
+    ck_assert_msg(r.status == FIL_RUN_EVOLVING, "%s (%s)", fil_status_name(r.status), r.reason);
+    ck_assert_uint_eq(r.n_snap, 11);
+    /* each at the first step past its time: steps near contact are short */
+    for (size_t k = 0; k < r.n_snap; k++)
+        ck_assert_msg(fabs(r.snap_t[k] - 1e-5 * (double)k) < 1e-7, "snapshot %zu at %g", k,
+                      r.snap_t[k]);
+    fil_result_free(&r);
+}
+END_TEST
+
 Suite *rest_suite(void)
 {
     Suite *s = suite_create("rest");
@@ -221,6 +243,7 @@ Suite *rest_suite(void)
     tcase_add_test(tc, folded_accordion_is_certified_stable);
     tcase_add_test(tc, a_racquet_is_a_saddle_left_by_the_probe);
     tcase_add_test(tc, rest_skips_to_the_next_force_phase);
+    tcase_add_test(tc, the_stop_keeps_every_snapshot);
     suite_add_tcase(s, tc);
     return s;
 }
