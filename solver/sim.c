@@ -1,7 +1,7 @@
 /* The simulation state and the explicit forces of eq. filpos, with the
  * tension of eq. filten solved for S = T + Omega C(s) (C' = c): the source
  * Omega c_s then cancels, so a straight filament is an exact discrete
- * equilibrium (DESIGN.md, pitfalls). */
+ * equilibrium (docs/model.md, "Tension as S = T + Omega C(s)"). */
 #include "fil_internal.h"
 
 #include <lapacke.h>
