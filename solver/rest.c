@@ -28,7 +28,7 @@
  * less, and the kick achieved, d_kick, is measured when it ends. The run
  * follows the kicked state: beyond PROBE_ESCAPE d_kick from the rest it has
  * escaped and goes on; after the probe's time it is stable when back within
- * half of d_kick, and followed for as long again while it comes closer, up
+ * PROBE_RETURN d_kick, and followed for as long again while it comes closer, up
  * to PROBE_EXTEND times; moving away, or not back by then, it has escaped.
  * The probe's time is PROBE_EFOLDS times the slowest time that decides,
  * from the linear theory out of contact (probe_rate), PROBE_MIN in
@@ -51,6 +51,14 @@
 #define KICK_FLOOR 0.05
 enum { PROBE_OFF, PROBE_KICKING, PROBE_FOLLOWING };
 #define PROBE_ESCAPE 5.0
+/* Back within this fraction of the kick: stable. A saddle's kicked state
+ * first comes closer, as its stable parts die, then leaves along the unstable
+ * part, of a size c d_kick (c the kick's share of it): at one half the
+ * hairpin's racquet at Omega = 1500, F = 100 passed 5e-5 after its kick and
+ * was certified, while run on it folds into an accordion of two loops
+ * (tools/audit). Three e-foldings of the probe's time bring a stable state
+ * to 0.05. */
+#define PROBE_RETURN 0.1
 #define PROBE_EFOLDS 3.0
 #define PROBE_MIN 5e-5
 #define PROBE_MAX 1e-2
@@ -211,7 +219,7 @@ int fil_rest_check(fil_rest *r, fil_sim *sim, const fil_scene *sc, int in_contac
             return FIL_OK;
         }
         if (sim->t - r->t_kick < r->probe_len - t_tol) return FIL_OK;
-        if (d <= 0.5 * r->d_kick) {
+        if (d <= PROBE_RETURN * r->d_kick) {
             probe_end(r, sim, FIL_PROBE_STABLE, d);
             *verdict = FIL_REST_STABLE;
             return FIL_OK;

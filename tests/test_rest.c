@@ -122,7 +122,7 @@ START_TEST(below_threshold_the_run_ends_stable_and_straight)
     /* the probe that certified it is logged, and came back */
     ck_assert_uint_eq(r.n_probe_log, (size_t)r.n_probes);
     ck_assert_int_eq(r.probe_outcome[r.n_probe_log - 1], FIL_PROBE_STABLE);
-    ck_assert(r.probe_distance[r.n_probe_log - 1] <= 0.5 * r.probe_amplitude[r.n_probe_log - 1]);
+    ck_assert(r.probe_distance[r.n_probe_log - 1] <= 0.1 * r.probe_amplitude[r.n_probe_log - 1]);
     fil_result_free(&r);
 }
 END_TEST
@@ -202,7 +202,7 @@ START_TEST(rest_skips_to_the_next_force_phase)
     for (size_t i = 0; i < r.n_events; i++) logged |= fabs(r.event_t[i] - 0.5) < 1e-12;
     ck_assert(logged);
     /* pulled straight, the tension is F everywhere, to the probe's residual:
-     * the last state is the kicked one come back within d_kick/2 */
+     * the last state is the kicked one come back within d_kick/10 */
     const double *T = r.snap_tension + (r.M + 1) * (r.n_snap - 1);
     for (size_t i = 0; i <= r.M; i++)
         ck_assert_msg(fabs(T[i] - 100.0) < 0.1, "T(%zu) = %.9g", i, T[i]);
