@@ -218,25 +218,6 @@ static int contact_geometry(fil_sim *sim, const double *x, const double *y)
         sim->partner_dist[i] = d;
         any = 1;
     }
-    /* The tips, stations 0, 1 and M-1, M, are the straight continuation of
-     * station 2 (M-2): a tip near a strand is held off it through that
-     * station, with the tip's own gap and direction, so that no end enters a
-     * strand (a free end sat half a radius inside one, 0.0049 from station
-     * 79, at Omega = 3000 from sine mode 3, draft). */
-    const size_t tip[4] = {0, 1, sim->M - 1, sim->M};
-    for (int k = 0; k < 4; k++) {
-        size_t t = tip[k], m = k < 2 ? 2 : sim->M - 2;
-        int j = sim->partner[t];
-        double d = sim->partner_dist[t];
-        if (j < 0 || !(d < reach) || d == 0.0) continue;
-        double q = contact_power(2.0 * eps / d, sim->p);
-        if (!(q > sim->contact_q[m])) continue;
-        sim->contact_nx[m] = (x[j] - x[t]) / d;
-        sim->contact_ny[m] = (y[j] - y[t]) / d;
-        sim->contact_q[m] = q;
-        sim->partner_dist[m] = d;
-        any = 1;
-    }
     return any;
 }
 

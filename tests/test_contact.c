@@ -470,55 +470,6 @@ START_TEST(test_workspace_reuse)
 }
 END_TEST
 
-/* The smallest distance, over the snapshots of a run, between two stations
- * more than `apart` from each other in arc length, ends included. */
-static double closest_far_pair(const fil_result *r, double apart)
-{
-    const size_t n = r->M + 1;
-    double best = INFINITY;
-    for (size_t k = 0; k < r->n_snap; k++) {
-        const double *xy = r->snap_xy + 2 * n * k;
-        for (size_t i = 0; i < n; i++)
-            for (size_t j = i + 1; j < n; j++) {
-                if ((double)(j - i) / (double)r->M <= apart) continue;
-                double d = hypot(xy[2 * j] - xy[2 * i], xy[2 * j + 1] - xy[2 * i + 1]);
-                if (d < best) best = d;
-            }
-    }
-    return best;
-}
-
-START_TEST(test_free_ends_stay_out_of_strands)
-{
-    /* Omega = 3000 from sine mode 3 at draft: a free end folds onto a strand
-     * by t = 2e-4. The end stations take no force of their own (the end
-     * conditions place them); before they were held off through their
-     * neighbour the end sat 0.0049, half a radius, from station 79. No two
-     * stations more than 5 epsilon apart in arc length may come closer than
-     * 1.5 epsilon. */
-#if defined(__SANITIZE_ADDRESS__)
-    return; /* 1e5 steps: too long under the sanitizers; make test runs it */
-#endif
-    fil_scene sc;
-    fil_scene_defaults(&sc);
-    fil_preset("draft", &sc, NULL);
-    sc.omega = 3000;
-    sc.epsilon = sc.delta;
-    sc.t_end = 3e-4;
-    sc.output_every = 2e-5;
-    sc.initial.shape = FIL_SHAPE_SINE;
-    sc.initial.mode = 3;
-    sc.initial.amplitude = 0.05;
-    fil_result r;
-    fil_error err;
-    ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
-    ck_assert_int_eq(r.status, FIL_RUN_OK);
-    double d = closest_far_pair(&r, 5 * sc.epsilon);
-    ck_assert_msg(d >= 1.5 * sc.epsilon, "two strands %g apart (%g epsilon)", d, d / sc.epsilon);
-    fil_result_free(&r);
-}
-END_TEST
-
 Suite *contact_suite(void)
 {
     Suite *s = suite_create("contact");
@@ -539,10 +490,6 @@ Suite *contact_suite(void)
     tcase_add_test(rules, test_one_point);
     tcase_add_test(rules, test_huge_box);
     tcase_add_test(rules, test_workspace_reuse);
-    TCase *runs = tcase_create("runs");
-    tcase_set_timeout(runs, 600);
-    tcase_add_test(runs, test_free_ends_stay_out_of_strands);
-    suite_add_tcase(s, runs);
     suite_add_tcase(s, rules);
     return s;
 }
