@@ -207,7 +207,7 @@ enum fil_rest_verdict {
 typedef struct fil_rest {
     double tol, kick, omega, window;
     long seed;
-    double *buf;                  /* window start, rest shape, kick work: 6 n_max */
+    double *buf;                  /* window start, rest shape, a remesh's copy: 6 n_max */
     size_t n_max, M;              /* M: the grid of the stored shapes */
     double t_win;                 /* start of the current window */
     double v0, W0, lambda0;       /* the last window's speed (< 0: none), length, and the
@@ -223,6 +223,9 @@ int fil_rest_init(fil_rest *r, const fil_scene *sc, size_t M_max, fil_error *err
 void fil_rest_free(fil_rest *r);
 /* The windows start again from sim's state. */
 void fil_rest_restart(fil_rest *r, const fil_sim *sim);
+/* At the end of a run: a probe under way is ended, open, into r->last;
+ * returns whether there was one. */
+int fil_rest_close(fil_rest *r, const fil_sim *sim);
 /* After a remesh: a probe's rest shape is resampled to sim's grid. */
 int fil_rest_regrid(fil_rest *r, const fil_sim *sim, fil_error *err);
 /* At a trace point: *verdict is an enum fil_rest_verdict. A candidate is

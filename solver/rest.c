@@ -197,6 +197,15 @@ static void probe_end(fil_rest *r, const fil_sim *sim, int outcome, double d)
     fil_rest_restart(r, sim);
 }
 
+int fil_rest_close(fil_rest *r, const fil_sim *sim)
+{
+    if (!r->probing) return 0;
+    double d = fil_shape_distance(rest_x(r), rest_y(r), sim->x, sim->y, sim->M + 1);
+    if (r->probing == PROBE_KICKING) r->d_kick = d; /* the kick so far */
+    probe_end(r, sim, FIL_PROBE_OPEN, d);
+    return 1;
+}
+
 int fil_rest_check(fil_rest *r, fil_sim *sim, const fil_scene *sc, int in_contact,
                    int *verdict, fil_error *err)
 {

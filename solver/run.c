@@ -524,16 +524,10 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     }
     if (stop_at_rest && r->status == FIL_RUN_OK) {
         r->status = FIL_RUN_EVOLVING;
-        if (rest.probing) {
-            rest.last = (fil_probe){rest.t_kick, sim.t - rest.t_kick, rest.kick,
-                                    fil_shape_distance(rest.buf + 2 * rest.n_max,
-                                                       rest.buf + 3 * rest.n_max, sim.x, sim.y,
-                                                       sim.M + 1),
-                                    FIL_PROBE_OPEN};
-            if (add_probe(r, &rest.last)) goto nomem;
-        }
+        int open = fil_rest_close(&rest, &sim);
+        if (open && add_probe(r, &rest.last)) goto nomem;
         snprintf(r->reason, sizeof r->reason, "t_end reached %s",
-                 rest.probing ? "during a stability probe" : "still changing");
+                 open ? "during a stability probe" : "still changing");
     }
     r->n_probes = rest.n_probes;
     r->n_escapes = rest.n_escapes;
