@@ -6,6 +6,7 @@
 # tools/figures: panels, ptitles (quoted words), forces (words), source.
 # Data: loops.dat (panel omega force loops class uncertified),
 # loops-kstar-F<F>.dat (omega k_star/pi).
+width = 1400  # the key beside the plot
 load "common.gp"
 array fcol[6] = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"]
 array ppt[4] = [7, 5, 9, 11]
@@ -13,7 +14,7 @@ nf = words(forces)
 f = data."/loops.dat"
 
 set title sprintf("Loops of the final shape against Ω (%s), and k*/π of eq. dispersion", source)
-set xlabel "elastocapillary number Ω"
+set xlabel sprintf("elastocapillary number Ω  (symbols of one Ω spread over ±%.0f)", (nf * panels - 1) / 2.0 * 30)
 set ylabel "loops of the final shape;  k*/π"
 set autoscale xy
 stats f u 2 nooutput
@@ -21,7 +22,8 @@ set xrange [0:STATS_max * 1.04]
 stats f u 6 nooutput
 uncertified = STATS_sum > 0
 set yrange [0:*]
-set key top left
+# outside the plot: inside it hid the k*/pi curves
+set key outside right top
 # the symbols of each (F, initial shape) are shifted a little in Omega so that
 # equal counts do not hide each other
 n = nf * panels
