@@ -13,7 +13,7 @@ dy = STATS_max_y - STATS_min_y
 h = (dx > dy ? dx : dy) / 2 * 1.1 + 0.03
 set xrange [cx - h:cx + h]
 set yrange [cy - h:cy + h]
-set title line("label")."\n".line("class") font ",9" tc rgb colour
+set title line("label")."\n".line("class") font ",9" tc rgb colour noenhanced
 set arrow 1 from cx - 0.9 * h, cy - 0.85 * h rto 0.1, 0 nohead lw 2 lc rgb "#444444" front
 set label 1 "0.1 L" at cx - 0.9 * h, cy - 0.72 * h font ",8" tc rgb "#444444"
 plot f u 1:2 w l lw 2 lc rgb colour, f u 1:2 every ::0::0 w p pt 7 ps 0.6 lc rgb "black"
