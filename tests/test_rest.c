@@ -192,12 +192,14 @@ START_TEST(rest_skips_to_the_next_force_phase)
     fil_error err;
     ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
     ck_assert_msg(r.status == FIL_RUN_STABLE, "%s (%s)", fil_status_name(r.status), r.reason);
-    /* two probes: one before the change (3 / 506, the free arc's decay),
-     * one after (3 / 2743 with the pull) */
-    ck_assert_int_eq(r.n_probes, 2);
+    /* a probe before the change (3 / 506, the free arc's decay) and one
+     * after it (3 / 2743 with the pull), each made again when its kick did
+     * not come back within a tenth; the last one certified */
+    ck_assert_msg(r.n_probes >= 2 && r.n_probes <= 4, "%ld probes", r.n_probes);
+    ck_assert_int_eq(r.probe_outcome[r.n_probe_log - 1], FIL_PROBE_STABLE);
     /* windows and probes are judged at the trace points, every t_end/1000 */
-    ck_assert_msg(r.t > 0.5 && r.t < 0.5 + 10 * sc.t_end / 1000, "stopped at t = %g", r.t);
-    ck_assert(r.steps < 800000); /* against 3e7 without the skip */
+    ck_assert_msg(r.t > 0.5 && r.t < 0.5 + 30 * sc.t_end / 1000, "stopped at t = %g", r.t);
+    ck_assert_msg(r.steps < 1500000, "%ld steps", r.steps); /* against 3e7 without the skip */
     int logged = 0;
     for (size_t i = 0; i < r.n_events; i++) logged |= fabs(r.event_t[i] - 0.5) < 1e-12;
     ck_assert(logged);
