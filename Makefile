@@ -22,8 +22,9 @@ CFLAGS  ?= $(OPT) -g
 CFLAGS  += -std=c11 -D_XOPEN_SOURCE=700 -Wall -Wextra -Werror -Wshadow \
            -Isolver -Ianalysis -Isweep
 DEPS_OK := $(BUILD)/.deps-ok
-PKG_CFLAGS = $(shell pkg-config --cflags $(PKGS))
-PKG_LIBS   = $(shell pkg-config --libs $(PKGS)) -lm
+# KLU (SuiteSparse) has no pkg-config file in Debian 12
+PKG_CFLAGS = $(shell pkg-config --cflags $(PKGS)) -I/usr/include/suitesparse
+PKG_LIBS   = $(shell pkg-config --libs $(PKGS)) -lklu -lm
 CHECK_CFLAGS = $(shell pkg-config --cflags check)
 CHECK_LIBS   = $(shell pkg-config --libs check)
 VERSION := $(shell git describe --always --dirty 2>/dev/null || echo unknown)

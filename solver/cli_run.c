@@ -211,6 +211,11 @@ int cli_run(int argc, char **argv)
         json_object_set_new(o, "t_rest", isnan(res.t_rest) ? json_null() : json_real(res.t_rest));
         json_object_set_new(o, "probes", json_integer((json_int_t)res.n_probes));
         json_object_set_new(o, "escapes", json_integer((json_int_t)res.n_escapes));
+        if (res.newton_iterations > 0) {
+            json_object_set_new(o, "newton_iterations", json_integer(res.newton_iterations));
+            json_object_set_new(o, "jacobians", json_integer(res.jacobians));
+            json_object_set_new(o, "newton_failures", json_integer(res.newton_failures));
+        }
         rc = cli_print_json(o);
     }
     fil_result_free(&res);

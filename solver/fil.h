@@ -118,6 +118,15 @@ enum fil_kernel_domain {
     FIL_KERNEL_UNIT = 1,    /* [0, 1] only */
 };
 
+/* The time step (docs/model.md): appendix A's IMEX step, bending implicit
+ * and the rest explicit; or everything but the capillary kernel implicit
+ * and solved by Newton's method, so that the error control alone sets the
+ * step (resolution.integrator = "implicit", with a tolerance). */
+enum fil_integrator {
+    FIL_INTEGRATOR_IMEX = 0,
+    FIL_INTEGRATOR_IMPLICIT = 1,
+};
+
 typedef struct fil_scene {
     double omega;               /* elastocapillary number Omega = gamma L^3 / B */
     fil_force_schedule force;   /* end force F(t); default 0 */
@@ -149,6 +158,7 @@ typedef struct fil_scene {
     int contact;                /* near-contact regularisation on (default 1) */
     int tension_implicit;       /* (S x_s)_s implicit with S extrapolated (1), or explicit as
                                    in the paper (0); default: the preset's */
+    enum fil_integrator integrator; /* default: the preset's (imex) */
     double equilibrium_tol;     /* the rest stop (docs/scene.md, "Rest and stability"): a
                                    candidate rest is a state whose projected further change of
                                    shape (RMS, in lengths) is below tol; 0: no stop (default);
@@ -201,6 +211,9 @@ typedef struct fil_result {
     double t;                /* final time */
     long steps;
     long steps_rejected;     /* candidates refused by the error control (resolution.tol) */
+    long newton_iterations;  /* implicit integrator: Newton iterations, Jacobians formed, */
+    long jacobians;          /* and steps refused because Newton did not converge (they */
+    long newton_failures;    /* are in steps_rejected too) */
     double wall_s;
     double energy_initial;   /* eq. Energy plus the work of the end forces at t = 0 */
     double energy, energy_bending, energy_capillary, energy_work; /* at the end */

@@ -131,6 +131,9 @@ typedef struct fil_sim {
      * force * sum_k c[k] cos((k+1) pi s) while t < until */
     struct { double c[FIL_KICK_MODES], force, until; } kick;
     double *kick_fx, *kick_fy;
+    /* the implicit step's workspace (implicit.c), NULL for the IMEX step;
+     * with it, N holds only the explicit force Omega K (and the kick) */
+    struct fil_implicit *imp;
 } fil_sim;
 
 int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const double *y0,
@@ -157,6 +160,29 @@ void fil_sim_commit(fil_sim *sim, double dt);
  * t_{n-1} - t_{n-2}. */
 double fil_sim_local_error(const fil_sim *sim, const double *x2, const double *y2, double dt2,
                            double dt);
+
+/* Shared by the IMEX and implicit steps: the scale of the end rows, which
+ * brings them to the size of the interior rows (imex.c), and (I - t t^T) F e
+ * for the tangent (tx, ty), normalised here, and a direction e. */
+double fil_end_row_scale(const fil_sim *sim, int m, double a0);
+void fil_end_normal(double tx, double ty, const double e[2], double F, double out[2]);
+/* r^p, by squaring when p is a whole number (sim.c) */
+double fil_contact_power(double r, double p);
+
+/* ---- the implicit step (implicit.c; docs/model.md, "Implicit steps") ---- */
+int fil_implicit_new(fil_sim *sim, fil_error *err);
+void fil_implicit_free(fil_sim *sim);
+/* The candidate x^{n+1} of a step of size dt into sim->bx, sim->by, by
+ * Newton's method to tol * NEWTON_TOL (tol: the run's local error
+ * tolerance); *converged = 0 when Newton did not converge (the caller
+ * shortens the step). Errors: FIL_ENOMEM, FIL_ENUMERIC. */
+int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_error *err);
+/* After fil_sim_commit's force evaluation: S from Newton, T, and N reduced
+ * to the explicit force. */
+void fil_implicit_commit(fil_sim *sim);
+void fil_implicit_explicit_part(fil_sim *sim);
+/* Newton iterations and Jacobians so far. */
+void fil_implicit_stats(const fil_sim *sim, long *iterations, long *jacobians);
 
 typedef struct fil_energy {
     double total, bending, capillary, tension, work;

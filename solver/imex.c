@@ -25,7 +25,7 @@ static void put(double *ab, size_t i, size_t j, double v) { ab[(KL + KU + i - j)
  * pivoting is backward stable relative to the whole matrix, so rows left at
  * O(1) beside O(h^-4) ones would be solved with a relative error of
  * eps h^-4 (1e-5 at M = 600), enough to tear the ends off. */
-static double row_scale(const fil_sim *sim, int m, double a0)
+double fil_end_row_scale(const fil_sim *sim, int m, double a0)
 {
     return (a0 + 6.0 / pow(sim->h, 4)) * pow(sim->h, m);
 }
@@ -34,7 +34,7 @@ static double row_scale(const fil_sim *sim, int m, double a0)
 static void boundary_row(fil_sim *sim, size_t row, int m, size_t at, double a0)
 {
     size_t first, npts;
-    double w[FIL_FD_MAXPTS], scale = row_scale(sim, m, a0);
+    double w[FIL_FD_MAXPTS], scale = fil_end_row_scale(sim, m, a0);
     fil_fd_stencil(&sim->fd, m, at, &first, &npts, w);
     for (size_t k = 0; k < npts; k++) put(sim->ab, row, first + k, w[k] * scale);
 }
@@ -76,8 +76,7 @@ static int factorise(fil_sim *sim, double a0, const double *S, fil_error *err)
     return FIL_OK;
 }
 
-/* (I - t t^T) F e for the unit tangent t = (tx, ty) and a direction e */
-static void project_normal(double tx, double ty, const double e[2], double F, double out[2])
+void fil_end_normal(double tx, double ty, const double e[2], double F, double out[2])
 {
     double len = hypot(tx, ty);
     tx /= len;
@@ -140,9 +139,9 @@ int fil_sim_solve(fil_sim *sim, double dt, fil_error *err)
         tan1[0] += w[k] * ((1 + e1) * sim->x[j] - e1 * sim->xo[j]);
         tan1[1] += w[k] * ((1 + e1) * sim->y[j] - e1 * sim->yo[j]);
     }
-    double b0[2], b1[2], h3 = row_scale(sim, 3, a0);
-    project_normal(tan0[0], tan0[1], sim->end_dir[0], F, b0);
-    project_normal(tan1[0], tan1[1], sim->end_dir[1], F, b1);
+    double b0[2], b1[2], h3 = fil_end_row_scale(sim, 3, a0);
+    fil_end_normal(tan0[0], tan0[1], sim->end_dir[0], F, b0);
+    fil_end_normal(tan1[0], tan1[1], sim->end_dir[1], F, b1);
     bx[0] = by[0] = 0.0;
     bx[M] = by[M] = 0.0;
     bx[1] = h3 * b0[0];
@@ -174,6 +173,7 @@ void fil_sim_commit(fil_sim *sim, double dt)
     sim->step++;
     sim->history++;
     fil_sim_forces(sim, sim->x, sim->y, sim->t, sim->Nx, sim->Ny);
+    if (sim->imp) fil_implicit_commit(sim);
 }
 
 int fil_sim_step(fil_sim *sim, double dt, fil_error *err)

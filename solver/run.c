@@ -382,11 +382,15 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     double t_near = 0.0;   /* the last time a contact search found a pair */
 
     /* Output is scheduled in time, since the step adapts near contact. */
-    const double dt_base = physical_step(sc), dt_min = 1e-6 * dt_base;
     /* ten trace points per snapshot interval, and at least TRACE_POINTS */
     const double trace_dt = sc->output_every > 0 && sc->output_every / 10 < sc->t_end / TRACE_POINTS
                                 ? sc->output_every / 10
                                 : sc->t_end / TRACE_POINTS;
+    /* the implicit step has no stability bound: the error control and the
+     * trace interval bound it */
+    const int implicit = sim.imp != NULL;
+    const double dt_base = implicit ? fmin(sc->dt, trace_dt) : physical_step(sc);
+    const double dt_min = 1e-6 * dt_base;
     const double snap_dt = sc->output_every > 0 ? sc->output_every : 2.0 * sc->t_end;
     const double t_tol = 1e-9 * dt_base;
     double next_trace = trace_dt, next_snap = snap_dt, dt_logged = dt_base;
@@ -415,19 +419,19 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     double h = dt_base, h_limit_prev = dt_base, h_tension = INFINITY;
     double h_want = sc->tol > 0 ? CONTROL_FIRST * dt_base : INFINITY;
     while (sim.t < sc->t_end - t_tol) {
-        double h_limit =
-            fmin(fmin(dt_base, contact_step(&sim, sc)), FIXED_GROWTH * h_limit_prev);
+        double h_limit = fmin(fmin(dt_base, implicit ? INFINITY : contact_step(&sim, sc)),
+                              FIXED_GROWTH * h_limit_prev);
         /* the tension cap grows back as the step limits do, not at once; at
          * fixed steps the penalty follows it like the other limits, under
          * error control it does not: beta jumping with the tension from step
          * to step read as error (3% of the steps rejected) */
-        h_tension = fmin(tension_step(&sim), FIXED_GROWTH * h_tension);
+        h_tension = implicit ? INFINITY : fmin(tension_step(&sim), FIXED_GROWTH * h_tension);
         if (sc->tol == 0) h_limit = fmin(h_limit, h_tension);
         /* In contact the error control stands aside: the zipped strands'
          * chatter keeps the estimate near the step's own displacement at any
          * step, so control would only shrink the step (docs/tradeoff.md).
          * The step the control wanted grows back from the last one taken. */
-        int controlled = sc->tol > 0 && sim.contact_active == 0;
+        int controlled = sc->tol > 0 && (implicit || sim.contact_active == 0);
         h = fmin(fmin(h_want, h_limit), h_tension);
         if (h < dt_min) {
             r->status = FIL_RUN_DIVERGED;
@@ -436,6 +440,9 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
                      sim.step, h == h_limit ? ", near contact" : "");
             break;
         }
+        /* an implicit step ends with the probe's kick, which is explicit */
+        if (implicit && sim.t < sim.kick.until && sim.kick.until - sim.t < h)
+            h = sim.kick.until - sim.t;
         /* land on t_end, without leaving a sliver of rounding for one more step */
         if (h >= (sc->t_end - sim.t) * (1.0 - 1e-6)) h = sc->t_end - sim.t;
         /* a step shortened near contact keeps beta h, the penalty's
@@ -443,9 +450,21 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
          * error control's shorter steps keep beta */
         double beta_dt = sc->beta * sc->dt;
         if (in_contact(&sim) && beta_dt < FIL_BETA_DT) beta_dt = FIL_BETA_DT;
-        sim.beta = beta_dt / h_limit;
-        rc = fil_sim_solve(&sim, h, err);
-        if (rc) goto fail;
+        if (implicit) {
+            int converged;
+            rc = fil_implicit_solve(&sim, h, sc->tol, &converged, err);
+            if (rc) goto fail;
+            if (!converged) {
+                r->steps_rejected++;
+                r->newton_failures++;
+                h_want = control_reject(&ctl, h, NAN);
+                continue;
+            }
+        } else {
+            sim.beta = beta_dt / h_limit;
+            rc = fil_sim_solve(&sim, h, err);
+            if (rc) goto fail;
+        }
         if (controlled && sim.history >= 2) {
             double E = fil_sim_local_error(&sim, x2, y2, dt2, h) / ctl.tol;
             if (!(E <= 1.0)) {
@@ -478,6 +497,10 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
         if (in_contact(&sim)) t_near = sim.t;
         size_t M_want = grid_wanted(&sim, M, M_contact, t_near);
         if (M_want != sim.M) {
+            long its, jacs; /* the remeshed state has a new implicit workspace */
+            fil_implicit_stats(&sim, &its, &jacs);
+            r->newton_iterations += its;
+            r->jacobians += jacs;
             rc = fil_sim_remesh(&sim, sc, M_want, err);
             if (rc) goto fail;
             if (add_event(r, sim.t, h, (long)sim.M)) goto nomem;
@@ -538,6 +561,10 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     if (finite_state(&sim) && add_snapshot(r, &sim)) goto nomem;
     r->t = sim.t;
     r->steps = sim.step;
+    long its, jacs;
+    fil_implicit_stats(&sim, &its, &jacs);
+    r->newton_iterations += its;
+    r->jacobians += jacs;
     r->wall_s = now_s() - t0;
     fil_sim_free(&sim);
     fil_rest_free(&rest);

@@ -41,6 +41,13 @@ void fil_scene_defaults(fil_scene *sc)
  * there as for {M, dt}. An explicit beta is refused: at the default dt it
  * would mean nothing. */
 #define DT_MAX 1e-3
+/* The implicit step's penalty, which has no stability bound there. The
+ * discrete tension equation leaves a stretch source that grows with the
+ * curvature (k h ~ 0.2 at the bends of a fold), and the stretch it leaves is
+ * about that source over beta: on Fig. 5a's scene (M = 200, refined to 400,
+ * tol 1e-6) beta = 1e6 stretched by 1.9e-2 before contact, 1e8 tore at a
+ * lobe's tip at t = 1.8e-4 (8e-3 there, growing), 1e10 kept 1.3e-4. */
+#define IMPLICIT_BETA 1e10
 #define TOL_M 200
 /* Stations per contact radius in contact. Fig. 5a's folded accordion is
  * converged from h = epsilon/4 on (M = 400 and 600 agree to 1e-4 in energy);
@@ -84,6 +91,7 @@ int fil_preset(const char *name, fil_scene *sc, fil_error *err)
         sc->refine = presets[i].refine;
         sc->contact_step = presets[i].contact_step;
         sc->tension_implicit = presets[i].tension_implicit;
+        sc->integrator = FIL_INTEGRATOR_IMEX;
         return FIL_OK;
     }
     return fil_error_set(err, FIL_EINVAL,
@@ -274,6 +282,22 @@ static int parse_initial(const json_t *v, fil_initial *in, fil_error *err)
     return FIL_OK;
 }
 
+static int get_integrator(const json_t *obj, fil_scene *sc, fil_error *err)
+{
+    const json_t *v = json_object_get(obj, "integrator");
+    sc->integrator = FIL_INTEGRATOR_IMEX;
+    if (!v) return FIL_OK;
+    const char *name = json_is_string(v) ? json_string_value(v) : "";
+    if (!strcmp(name, "imex")) return FIL_OK;
+    if (!strcmp(name, "implicit")) {
+        sc->integrator = FIL_INTEGRATOR_IMPLICIT;
+        return FIL_OK;
+    }
+    return fil_error_set(err, FIL_EINVAL,
+                         "resolution.integrator: %s is neither \"imex\" nor \"implicit\"",
+                         json_is_string(v) ? name : "not a string");
+}
+
 static int parse_resolution(const json_t *v, fil_scene *sc, fil_error *err)
 {
     if (json_is_string(v)) return fil_preset(json_string_value(v), sc, err);
@@ -283,13 +307,15 @@ static int parse_resolution(const json_t *v, fil_scene *sc, fil_error *err)
                              "or {\"tol\", \"M\"}");
     long M = TOL_M;
     if (json_object_get(v, "tol")) {
-        static const char *const keys[] = {"tol", "M", "dt", NULL};
+        static const char *const keys[] = {"tol", "M", "dt", "integrator", NULL};
         TRY(check_keys(v, "resolution", keys, err));
         TRY(get_number(v, "resolution", "tol", 1, 0.0, 1e-2, 1, &sc->tol, err));
         TRY(get_int(v, "resolution", "M", 0, 16, 20000, &M, err));
         sc->dt = DT_MAX;
         TRY(get_number(v, "resolution", "dt", 0, 0.0, DT_MAX, 1, &sc->dt, err));
-        snprintf(sc->preset, sizeof sc->preset, "tol %g", sc->tol);
+        TRY(get_integrator(v, sc, err));
+        snprintf(sc->preset, sizeof sc->preset, "tol %g%s", sc->tol,
+                 sc->integrator == FIL_INTEGRATOR_IMPLICIT ? " implicit" : "");
     } else {
         static const char *const keys[] = {"M", "dt", NULL};
         TRY(check_keys(v, "resolution", keys, err));
@@ -299,7 +325,7 @@ static int parse_resolution(const json_t *v, fil_scene *sc, fil_error *err)
         snprintf(sc->preset, sizeof sc->preset, "custom");
     }
     sc->M = (int)M;
-    sc->beta = BETA_DT / sc->dt;
+    sc->beta = sc->integrator == FIL_INTEGRATOR_IMPLICIT ? IMPLICIT_BETA : BETA_DT / sc->dt;
     sc->refine = REFINE;
     sc->contact_step = CONTACT_STEP_SAFE;
     sc->tension_implicit = 1;
@@ -421,7 +447,7 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
                              "refine: %g stations per epsilon = %g needs M = %d in contact, above "
                              "20000; lower refine or raise epsilon",
                              sc->refine, sc->epsilon, fil_scene_contact_M(sc));
-    if (sc->beta * sc->dt > 0.5)
+    if (sc->integrator == FIL_INTEGRATOR_IMEX && sc->beta * sc->dt > 0.5)
         return fil_error_set(err, FIL_EINVAL,
                              "beta: %g with dt %g exceeds the explicit penalty's limit beta dt <= 0.5",
                              sc->beta, sc->dt);

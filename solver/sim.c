@@ -81,11 +81,20 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
     sim->contact_nearest = INFINITY;
     fil_sim_forces(sim, sim->x, sim->y, t, sim->Nx, sim->Ny);
     memcpy(sim->So, sim->S, n * sizeof(double));
+    if (scene->integrator == FIL_INTEGRATOR_IMPLICIT) {
+        rc = fil_implicit_new(sim, err);
+        if (rc) {
+            fil_sim_free(sim);
+            return rc;
+        }
+        fil_implicit_explicit_part(sim);
+    }
     return FIL_OK;
 }
 
 void fil_sim_free(fil_sim *sim)
 {
+    fil_implicit_free(sim);
     free(sim->block);
     free(sim->ab);
     free(sim->contact_ab);
@@ -141,7 +150,7 @@ static int contact_possible(const fil_sim *sim, const double *x, const double *y
 
 /* r^p, by repeated squaring when p is a whole number (the paper's 12): pow
  * took a tenth of a run in contact */
-static double contact_power(double r, double p)
+double fil_contact_power(double r, double p)
 {
     if (p != floor(p) || p > 64) return pow(r, p);
     double acc = 1.0;
@@ -198,7 +207,7 @@ static int contact_geometry(fil_sim *sim, const double *x, const double *y)
         double nx = (x[j] - x[i]) / d, ny = (y[j] - y[i]) / d;
         double *u = sim->end_dir[k], g = u[0] * nx + u[1] * ny;
         if (!(g > 0.0)) continue;
-        double q = contact_power(2.0 * eps / d, sim->p);
+        double q = fil_contact_power(2.0 * eps / d, sim->p);
         u[0] -= q * g * nx;
         u[1] -= q * g * ny;
     }
@@ -214,7 +223,7 @@ static int contact_geometry(fil_sim *sim, const double *x, const double *y)
         if (!(d < reach) || d == 0.0) continue;
         sim->contact_nx[i] = dx / d;
         sim->contact_ny[i] = dy / d;
-        sim->contact_q[i] = contact_power(2.0 * eps / d, sim->p);
+        sim->contact_q[i] = fil_contact_power(2.0 * eps / d, sim->p);
         sim->partner_dist[i] = d;
         any = 1;
     }

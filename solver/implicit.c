@@ -1,0 +1,537 @@
+/* The implicit time step (resolution.integrator = "implicit"; docs/model.md,
+ * "Implicit steps"): bending, tension and the near-contact rule at the new
+ * time level, solved together by Newton's method; only the capillary kernel
+ * Omega K (and the probe's kick) is explicit and extrapolated. The unknowns
+ * are the positions and S = T + Omega C at every station, interleaved
+ * z = (x_0, y_0, S_0, x_1, ...), and the equations are those of the IMEX
+ * step with everything but K taken at t_{n+1}:
+ *   rows 3i, 3i+1, 2 <= i <= M-2:  a0 x_i - b_i = -x_ssss + G_i + Delta_i,
+ *       G = S_s x_s + (S - Omega C) x_ss + Omega K* (the non-bending force),
+ *       Delta_i = -q_i max(G_i.nu_i, 0) nu_i (appendix A's rule, q and nu
+ *       from the positions at t_{n+1} and the partner found at t_n);
+ *   rows of stations 0, 1, M-1, M: eqs. bcs0-bcs1 (as in imex.c);
+ *   rows 3i+2: eq. filten in S with the rule's x_s.Delta_s (sim.c), and
+ *       S(0), S(1) from T(0) = -F0.x_s(0), T(1) = F1.x_s(1).
+ * The tension is then the multiplier that keeps the new state inextensible
+ * (to the penalty), and neither the tension time 1/|T|^2 nor the contact
+ * rate bounds the step: the error control does (run.c).
+ *
+ * The Jacobian is banded (two stations each side, six at the ends) plus the
+ * pairs in contact, which couple stations far apart in s and the two
+ * components. It is formed by finite differences with the columns grouped so
+ * that no two in a group touch the same row (Curtis, Powell and Reid), about
+ * 30 residuals per Jacobian, and factorised by KLU (SuiteSparse), whose
+ * symbolic analysis is kept while the pairs do not change. */
+#include "fil_internal.h"
+
+#include <klu.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Newton: converged when the update of the positions is below NEWTON_TOL
+ * times the step's error tolerance (RMS over stations); at most NEWTON_MAX
+ * iterations, else the step is refused and the run loop shortens it. */
+#define NEWTON_TOL 1e-3
+#define NEWTON_MAX 12
+/* Rows of station i depend on stations i-2..i+2 in the interior and on
+ * stations 0..5 (M-5..M) near the ends, where the stencils of x_sss and
+ * x_ssss are one-sided windows of 5 and 6 points. */
+#define BAND 2
+#define END_WINDOW 6
+/* The pattern holds, for a station in contact, its partner and the
+ * PARTNER_WINDOW stations each side of it, so that it stays valid while the
+ * nearest station slides along the other strand; it is rebuilt when a
+ * partner leaves its window. Stations with a partner within the search's
+ * reach (8 epsilon) are in it before the rule acts on them (4 epsilon). */
+#define PARTNER_WINDOW 2
+/* Modified Newton: the factorised Jacobian is kept across iterations and
+ * steps while Newton contracts by at least NEWTON_RATE per iteration and
+ * a0 = (1+2w)/((1+w) dt) stays within A0_DRIFT of the one it was formed
+ * with, and for at most REUSE_STEPS steps. */
+#define NEWTON_RATE 0.3
+#define NEWTON_DIVERGE 0.9
+#define NEWTON_REFORM 4
+#define X_STEP 1e-5
+#define A0_DRIFT 0.3
+#define REUSE_STEPS 50
+
+struct fil_implicit {
+    size_t n, nz;                /* stations, unknowns 3n */
+    double *z, *R, *R0, *dz, *zp; /* iterate, residual, base residual, update, perturbed */
+    double *X, *Y, *S;           /* unpacked iterate */
+    double *Ex, *Ey, *Exs, *Eys; /* extrapolated explicit force and its s-derivative */
+    double *Dx, *Dy;             /* the rule's correction Delta */
+    double *b;                   /* BDF history part of the right-hand side, 2n */
+    unsigned char *couples;      /* station's Delta enters the tension */
+    /* Jacobian in compressed columns */
+    int *Ap, *Ai, nnz, cap;
+    double *Ax;
+    int *color, ncolor;          /* colour of each station's columns */
+    int *pattern_partner;        /* the partners the pattern was built for */
+    int *rev_start, *rev;        /* stations whose pattern partner window holds station k:
+                                    rev[rev_start[k] .. rev_start[k+1]-1] */
+    int *mark, *list;
+    double a0_J;                 /* a0 of the factorised Jacobian; 0: none */
+    long steps_J;                /* steps since it was formed */
+    klu_common common;
+    klu_symbolic *sym;
+    klu_numeric *num;
+    /* the step being solved */
+    double a0, F, tol;
+    long newton_iterations, jacobians;
+};
+
+static void *xcalloc(size_t n, size_t size) { return calloc(n ? n : 1, size); }
+
+int fil_implicit_new(fil_sim *sim, fil_error *err)
+{
+    const size_t n = sim->M + 1, nz = 3 * n;
+    struct fil_implicit *w = calloc(1, sizeof *w);
+    if (!w) return fil_error_set(err, FIL_ENOMEM, "implicit: out of memory");
+    w->n = n;
+    w->nz = nz;
+    w->z = xcalloc(5 * nz + 12 * n, sizeof(double));
+    w->couples = xcalloc(n, 1);
+    w->color = xcalloc(n, sizeof(int));
+    w->pattern_partner = xcalloc(n, sizeof(int));
+    w->mark = xcalloc(n, sizeof(int));
+    w->list = xcalloc(n, sizeof(int));
+    w->rev_start = xcalloc(n + 1, sizeof(int));
+    w->rev = xcalloc((2 * PARTNER_WINDOW + 1) * n, sizeof(int));
+    w->Ap = xcalloc(nz + 1, sizeof(int));
+    if (!w->z || !w->couples || !w->color || !w->pattern_partner || !w->mark || !w->list || !w->Ap ||
+        !w->rev_start || !w->rev) {
+        sim->imp = w;
+        fil_implicit_free(sim);
+        return fil_error_set(err, FIL_ENOMEM, "implicit: out of memory at M = %zu", sim->M);
+    }
+    double *p = w->z;
+    w->R = p += nz;
+    w->R0 = p += nz;
+    w->dz = p += nz;
+    w->zp = p += nz;
+    w->X = p += nz;
+    w->Y = p += n;
+    w->S = p += n;
+    w->Ex = p += n;
+    w->Ey = p += n;
+    w->Exs = p += n;
+    w->Eys = p += n;
+    w->Dx = p += n;
+    w->Dy = p += n;
+    w->b = p += n; /* 2n */
+    w->pattern_partner[0] = -2; /* no pattern yet */
+    klu_defaults(&w->common);
+    sim->imp = w;
+    return FIL_OK;
+}
+
+void fil_implicit_free(fil_sim *sim)
+{
+    struct fil_implicit *w = sim->imp;
+    if (!w) return;
+    if (w->num) klu_free_numeric(&w->num, &w->common);
+    if (w->sym) klu_free_symbolic(&w->sym, &w->common);
+    free(w->z);
+    free(w->couples);
+    free(w->color);
+    free(w->pattern_partner);
+    free(w->mark);
+    free(w->list);
+    free(w->rev_start);
+    free(w->rev);
+    free(w->Ap);
+    free(w->Ai);
+    free(w->Ax);
+    free(w);
+    sim->imp = NULL;
+}
+
+/* the partner whose position enters station i's rule, or -1 */
+static int partner_of(const fil_sim *sim, size_t i)
+{
+    if (i < 2 || i + 2 > sim->M || sim->contact_q[i] == 0.0) return -1;
+    int j = sim->partner[i], last = (int)sim->M - 2;
+    return j < 2 ? 2 : j > last ? last : j;
+}
+
+/* the partner station i has in the pattern's sense: any found by the
+ * search, clamped like partner_of's, or -1 */
+static int pattern_partner_of(const fil_sim *sim, size_t i)
+{
+    if (i < 2 || i + 2 > sim->M || sim->partner[i] < 0) return -1;
+    int j = sim->partner[i], last = (int)sim->M - 2;
+    return j < 2 ? 2 : j > last ? last : j;
+}
+
+/* The residual of the step's equations at z. */
+static void residual(fil_sim *sim, const double *z, double *R)
+{
+    struct fil_implicit *w = sim->imp;
+    const size_t M = sim->M, n = M + 1;
+    const double h = sim->h, omega = sim->omega, eps = sim->epsilon, *C = sim->kernel.C;
+    const fil_fd *fd = &sim->fd;
+    double *X = w->X, *Y = w->Y, *S = w->S;
+    for (size_t i = 0; i < n; i++) {
+        X[i] = z[3 * i];
+        Y[i] = z[3 * i + 1];
+        S[i] = z[3 * i + 2];
+    }
+    fil_fd_apply(fd, 1, X, sim->xs);
+    fil_fd_apply(fd, 1, Y, sim->ys);
+    fil_fd_apply(fd, 2, X, sim->xss);
+    fil_fd_apply(fd, 2, Y, sim->yss);
+    fil_fd_apply(fd, 3, X, sim->xsss);
+    fil_fd_apply(fd, 3, Y, sim->ysss);
+    fil_fd_apply(fd, 4, X, sim->xssss);
+    fil_fd_apply(fd, 4, Y, sim->yssss);
+    fil_fd_apply(fd, 1, S, sim->Ss);
+    /* G, and the rule's Delta where it closes */
+    double *Gx = sim->bx, *Gy = sim->by; /* free: the candidate is in w->z */
+    for (size_t i = 0; i < n; i++) {
+        double a = S[i] - omega * C[i];
+        Gx[i] = sim->Ss[i] * sim->xs[i] + a * sim->xss[i] + w->Ex[i];
+        Gy[i] = sim->Ss[i] * sim->ys[i] + a * sim->yss[i] + w->Ey[i];
+        w->Dx[i] = w->Dy[i] = 0.0;
+        w->couples[i] = 0;
+        int j = partner_of(sim, i);
+        if (j < 0) continue;
+        double dx = X[j] - X[i], dy = Y[j] - Y[i], d = hypot(dx, dy);
+        if (!(d > 0.0)) continue;
+        double nx = dx / d, ny = dy / d, g = Gx[i] * nx + Gy[i] * ny;
+        if (!(g > 0.0)) continue;
+        double q = fil_contact_power(2.0 * eps / d, sim->p);
+        w->Dx[i] = -q * g * nx;
+        w->Dy[i] = -q * g * ny;
+        double k2 = sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i];
+        w->couples[i] = k2 * eps * eps <= 1.0; /* as tension_couples (sim.c) */
+    }
+    const double a0 = w->a0, ih2 = 1.0 / (h * h);
+    for (size_t i = 2; i + 2 <= M; i++) {
+        R[3 * i] = a0 * X[i] - w->b[i] + sim->xssss[i] - Gx[i] - w->Dx[i];
+        R[3 * i + 1] = a0 * Y[i] - w->b[n + i] + sim->yssss[i] - Gy[i] - w->Dy[i];
+    }
+    /* eqs. bcs0-bcs1 with the tangent of the new state */
+    const double s2 = fil_end_row_scale(sim, 2, a0), s3 = fil_end_row_scale(sim, 3, a0);
+    double b0[2], b1[2];
+    fil_end_normal(sim->xs[0], sim->ys[0], sim->end_dir[0], w->F, b0);
+    fil_end_normal(sim->xs[M], sim->ys[M], sim->end_dir[1], w->F, b1);
+    R[0] = s2 * sim->xss[0];
+    R[1] = s2 * sim->yss[0];
+    R[3] = s3 * (sim->xsss[0] - b0[0]);
+    R[4] = s3 * (sim->ysss[0] - b0[1]);
+    R[3 * (M - 1)] = s3 * (sim->xsss[M] + b1[0]);
+    R[3 * (M - 1) + 1] = s3 * (sim->ysss[M] + b1[1]);
+    R[3 * M] = s2 * sim->xss[M];
+    R[3 * M + 1] = s2 * sim->yss[M];
+    /* eq. filten in S (sim.c), rows scaled by h^2 */
+    const double beta = sim->beta;
+    for (size_t i = 1; i < M; i++) {
+        double k2 = sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i];
+        double bend = 4.0 * (sim->xss[i] * sim->xssss[i] + sim->yss[i] * sim->yssss[i]) +
+                      3.0 * (sim->xsss[i] * sim->xsss[i] + sim->ysss[i] * sim->ysss[i]);
+        double g2 = sim->xs[i] * sim->xs[i] + sim->ys[i] * sim->ys[i];
+        double rhs = -bend + beta * (1.0 - g2) - omega * C[i] * k2 -
+                     (sim->xs[i] * w->Exs[i] + sim->ys[i] * w->Eys[i]);
+        double lhs = ih2 * (S[i - 1] - 2.0 * S[i] + S[i + 1]) - k2 * S[i];
+        for (int side = -1; side <= 1; side += 2) {
+            size_t j = i + side;
+            if (!w->couples[j]) continue;
+            lhs += side * (sim->xs[i] * w->Dx[j] + sim->ys[i] * w->Dy[j]) / (2.0 * h);
+        }
+        R[3 * i + 2] = h * h * (lhs - rhs);
+    }
+    const double *u0 = sim->end_dir[0], *u1 = sim->end_dir[1];
+    R[2] = S[0] - omega * C[0] + w->F * (u0[0] * sim->xs[0] + u0[1] * sim->ys[0]);
+    R[3 * M + 2] = S[M] - omega * C[M] - w->F * (u1[0] * sim->xs[M] + u1[1] * sim->ys[M]);
+}
+
+/* The stations whose rows station k's unknowns enter: k-BAND..k+BAND, the end
+ * windows, and the stations whose rule takes k as the partner and their
+ * neighbours (their Delta is in the neighbours' tension rows). Calls
+ * visit(i) for each, possibly more than once. */
+#define FOR_TOUCHED(sim, k, BODY)                                                          \
+    do {                                                                                   \
+        const long M_ = (long)(sim)->M, k_ = (long)(k);                                    \
+        long lo_ = k_ - BAND < 0 ? 0 : k_ - BAND, hi_ = k_ + BAND > M_ ? M_ : k_ + BAND;   \
+        if (k_ < END_WINDOW) lo_ = 0;                                                      \
+        if (k_ < END_WINDOW && hi_ < END_WINDOW - 1) hi_ = END_WINDOW - 1;                 \
+        if (k_ > M_ - END_WINDOW) hi_ = M_;                                                \
+        if (k_ > M_ - END_WINDOW && lo_ > M_ - END_WINDOW + 1) lo_ = M_ - END_WINDOW + 1;  \
+        for (long i_ = lo_; i_ <= hi_; i_++) {                                             \
+            long touched = i_;                                                             \
+            BODY;                                                                          \
+        }                                                                                  \
+        const struct fil_implicit *w_ = (sim)->imp;                                        \
+        for (int r_ = w_->rev_start[k_]; r_ < w_->rev_start[k_ + 1]; r_++) {               \
+            long j_ = w_->rev[r_];                                                         \
+            for (long i_ = j_ - 1; i_ <= j_ + 1; i_++) {                                   \
+                long touched = i_;                                                         \
+                BODY;                                                                      \
+            }                                                                              \
+        }                                                                                  \
+    } while (0)
+
+/* The stations a station's rows depend on, as the transpose of FOR_TOUCHED:
+ * built as lists per column station. */
+static int build_pattern(fil_sim *sim)
+{
+    struct fil_implicit *w = sim->imp;
+    const size_t n = w->n;
+    /* the reverse lists: station k is in the partner window of station j */
+    for (size_t i = 0; i < n; i++) w->pattern_partner[i] = pattern_partner_of(sim, i);
+    memset(w->rev_start, 0, (n + 1) * sizeof(int));
+    for (size_t j = 0; j < n; j++) {
+        int p = w->pattern_partner[j];
+        if (p < 0) continue;
+        for (int k = p - PARTNER_WINDOW; k <= p + PARTNER_WINDOW; k++)
+            if (k >= 0 && k < (int)n) w->rev_start[k + 1]++;
+    }
+    for (size_t k = 0; k < n; k++) w->rev_start[k + 1] += w->rev_start[k];
+    for (size_t k = 0; k < n; k++) w->mark[k] = w->rev_start[k];
+    for (size_t j = 0; j < n; j++) {
+        int p = w->pattern_partner[j];
+        if (p < 0) continue;
+        for (int k = p - PARTNER_WINDOW; k <= p + PARTNER_WINDOW; k++)
+            if (k >= 0 && k < (int)n) w->rev[w->mark[k]++] = (int)j;
+    }
+    /* columns: for station k, each of its 3 unknowns has rows 3i..3i+2 for
+     * every touched station i (deduplicated with a mark) */
+    int nnz = 0;
+    for (size_t i = 0; i < n; i++) w->mark[i] = -1;
+    for (size_t k = 0; k < n; k++) {
+        int cnt = 0, stamp = (int)k;
+        FOR_TOUCHED(sim, k, if (w->mark[touched] != stamp) { w->mark[touched] = stamp; cnt++; });
+        nnz += 3 * 3 * cnt;
+    }
+    if (nnz > w->cap) {
+        int *Ai = realloc(w->Ai, (size_t)nnz * sizeof(int));
+        if (!Ai) return FIL_ENOMEM;
+        w->Ai = Ai;
+        double *Ax = realloc(w->Ax, (size_t)nnz * sizeof(double));
+        if (!Ax) return FIL_ENOMEM;
+        w->Ax = Ax;
+        w->cap = nnz;
+    }
+    int pos = 0;
+    for (size_t i = 0; i < n; i++) w->mark[i] = -1;
+    for (size_t k = 0; k < n; k++) {
+        /* the touched stations in ascending order: the band, then the
+         * contact rows, sorted by insertion (a handful) */
+        int *list = w->list, cnt = 0, stamp = (int)k;
+        FOR_TOUCHED(sim, k, if (w->mark[touched] != stamp) {
+            w->mark[touched] = stamp;
+            int at = cnt++;
+            while (at > 0 && list[at - 1] > touched) { list[at] = list[at - 1]; at--; }
+            list[at] = (int)touched;
+        });
+        for (int c = 0; c < 3; c++) {
+            w->Ap[3 * k + c] = pos;
+            for (int t = 0; t < cnt; t++)
+                for (int r = 0; r < 3; r++) w->Ai[pos++] = 3 * list[t] + r;
+        }
+    }
+    w->Ap[3 * n] = pos;
+    w->nnz = pos;
+    /* colours: greedy, a station takes the first colour none of whose
+     * stations touches a row it touches; mark[i] holds the colours (as a
+     * bit set per row station, up to 64 colours, then one colour each) */
+    unsigned long long *used = calloc(n, sizeof *used);
+    if (!used) return FIL_ENOMEM;
+    w->ncolor = 0;
+    for (size_t k = 0; k < n; k++) {
+        unsigned long long busy = 0;
+        FOR_TOUCHED(sim, k, busy |= used[touched]);
+        int c = 0;
+        while (c < 64 && (busy >> c & 1ull)) c++;
+        if (c == 64) c = 64 + (int)k; /* beyond the set: a colour of its own */
+        w->color[k] = c;
+        if (c < 64) FOR_TOUCHED(sim, k, used[touched] |= 1ull << c);
+        if (c + 1 > w->ncolor) w->ncolor = c + 1;
+    }
+    free(used);
+    w->a0_J = 0.0;
+    if (w->num) klu_free_numeric(&w->num, &w->common);
+    if (w->sym) klu_free_symbolic(&w->sym, &w->common);
+    w->sym = klu_analyze((int)w->nz, w->Ap, w->Ai, &w->common);
+    return w->sym ? FIL_OK : FIL_ENUMERIC;
+}
+
+static int pattern_current(const fil_sim *sim)
+{
+    const struct fil_implicit *w = sim->imp;
+    if (w->pattern_partner[0] == -2) return 0;
+    for (size_t i = 0; i < w->n; i++) {
+        int j = partner_of(sim, i), k = w->pattern_partner[i];
+        if (j >= 0 && (k < 0 || abs(j - k) > PARTNER_WINDOW)) return 0;
+    }
+    return 1;
+}
+
+/* J = dR/dz at w->z (R0 = R(z) given) by grouped forward differences. */
+static int jacobian(fil_sim *sim)
+{
+    struct fil_implicit *w = sim->imp;
+    const size_t n = w->n;
+    double S_scale = 1.0;
+    for (size_t i = 0; i < n; i++) S_scale = fmax(S_scale, fabs(w->z[3 * i + 2]));
+    /* The residual is linear in S but quadratic in the curvature terms of
+     * eq. filten (4 x_ss.x_ssss + 3 |x_sss|^2): a forward difference of
+     * step e in x errs by about e/h^2 relatively, 2e-3 at the usual
+     * sqrt(eps) and M = 400, which the coupled tension in contact (a gain
+     * near -1, sim.c) amplified into a Newton contraction of only 0.5.
+     * X_STEP h^2 keeps that error at 1e-5, well above rounding. */
+    const double root_eps = 1.4901161193847656e-08, x_step = X_STEP * sim->h * sim->h;
+    for (int col = 0; col < w->ncolor; col++) {
+        int any = 0;
+        for (size_t k = 0; k < n; k++) any |= w->color[k] == col;
+        if (!any) continue;
+        for (int c = 0; c < 3; c++) {
+            memcpy(w->zp, w->z, w->nz * sizeof(double));
+            for (size_t k = 0; k < n; k++) {
+                if (w->color[k] != col) continue;
+                double *v = &w->zp[3 * k + c];
+                double e = c == 2 ? root_eps * fmax(fabs(*v), S_scale) : x_step;
+                *v += e;
+                w->dz[3 * k + c] = *v - w->z[3 * k + c]; /* the step actually taken */
+            }
+            residual(sim, w->zp, w->R);
+            for (size_t k = 0; k < n; k++) {
+                if (w->color[k] != col) continue;
+                size_t j = 3 * k + c;
+                double e = w->dz[j];
+                for (int p = w->Ap[j]; p < w->Ap[j + 1]; p++)
+                    w->Ax[p] = (w->R[w->Ai[p]] - w->R0[w->Ai[p]]) / e;
+            }
+        }
+    }
+    w->jacobians++;
+    w->a0_J = w->a0;
+    w->steps_J = 0;
+    if (w->num) klu_free_numeric(&w->num, &w->common);
+    w->num = klu_factor(w->Ap, w->Ai, w->Ax, w->sym, &w->common);
+    return w->num ? FIL_OK : FIL_ENUMERIC;
+}
+
+int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_error *err)
+{
+    *converged = 0;
+    struct fil_implicit *w = sim->imp;
+    const size_t M = sim->M, n = M + 1;
+    double a0, c1, c2, e1, e2, w_ = 0.0;
+    if (sim->history == 0) {
+        a0 = c1 = 1.0 / dt;
+        c2 = 0.0;
+        e1 = 1.0;
+        e2 = 0.0;
+    } else {
+        w_ = dt / sim->dt_prev;
+        a0 = (1.0 + 2.0 * w_) / ((1.0 + w_) * dt);
+        c1 = (1.0 + w_) / dt;
+        c2 = -w_ * w_ / ((1.0 + w_) * dt);
+        e1 = 1.0 + w_;
+        e2 = -w_;
+    }
+    w->a0 = a0;
+    w->F = fil_force_at(&sim->force, sim->t + dt);
+    w->tol = tol;
+    /* the explicit force extrapolated to t_{n+1}, and the history terms */
+    for (size_t i = 0; i < n; i++) {
+        w->Ex[i] = e1 * sim->Nx[i] + e2 * sim->Nxo[i];
+        w->Ey[i] = e1 * sim->Ny[i] + e2 * sim->Nyo[i];
+        w->b[i] = c1 * sim->x[i] + c2 * sim->xo[i];
+        w->b[n + i] = c1 * sim->y[i] + c2 * sim->yo[i];
+    }
+    fil_fd_apply(&sim->fd, 1, w->Ex, w->Exs);
+    fil_fd_apply(&sim->fd, 1, w->Ey, w->Eys);
+    /* predictor: linear extrapolation of x and S */
+    for (size_t i = 0; i < n; i++) {
+        w->z[3 * i] = (1.0 + w_) * sim->x[i] - w_ * sim->xo[i];
+        w->z[3 * i + 1] = (1.0 + w_) * sim->y[i] - w_ * sim->yo[i];
+        w->z[3 * i + 2] = (1.0 + w_) * sim->S[i] - w_ * sim->So[i];
+    }
+    if (!pattern_current(sim)) {
+        int rc = build_pattern(sim);
+        if (rc) return fil_error_set(err, rc, "implicit: the Jacobian's pattern failed");
+    }
+    int fresh = 0; /* the Jacobian was formed in this step */
+    if (w->a0_J == 0.0 || fabs(a0 / w->a0_J - 1.0) > A0_DRIFT || w->steps_J >= REUSE_STEPS) {
+        residual(sim, w->z, w->R0);
+        if (jacobian(sim)) return fil_error_set(err, FIL_ENUMERIC, "implicit: KLU failed");
+        fresh = 1;
+    }
+    double prev = INFINITY;
+    for (int it = 0; it < NEWTON_MAX; it++) {
+        residual(sim, w->z, w->dz);
+        for (size_t j = 0; j < w->nz; j++) w->dz[j] = -w->dz[j];
+        if (!klu_solve(w->sym, w->num, (int)w->nz, 1, w->dz, &w->common))
+            return fil_error_set(err, FIL_ENUMERIC, "implicit: KLU solve failed");
+        double acc = 0.0;
+        for (size_t j = 0; j < w->nz; j++) {
+            w->z[j] += w->dz[j];
+            if (j % 3 != 2) acc += w->dz[j] * w->dz[j];
+        }
+        w->newton_iterations++;
+        double upd = sqrt(acc / (double)n), rate = upd / prev;
+        int first = prev == INFINITY;
+        /* the error left after this update, for a contraction by rate */
+        double left = first ? upd : upd * rate / (1.0 - fmin(rate, 0.9));
+        if (isfinite(upd) && left <= NEWTON_TOL * tol) {
+            for (size_t i = 0; i < n; i++) {
+                sim->bx[i] = w->z[3 * i];
+                sim->by[i] = w->z[3 * i + 1];
+            }
+            w->steps_J++;
+            *converged = 1;
+            return FIL_OK;
+        }
+        if (!isfinite(upd) || (!first && rate > NEWTON_DIVERGE)) break;
+        if (!first && rate > NEWTON_RATE) {
+            /* a chord that contracts slowly (the Jacobian of the contact
+             * rule changes fast with the gap): form it at this iterate */
+            if (fresh >= NEWTON_REFORM) break;
+            residual(sim, w->z, w->R0);
+            if (jacobian(sim)) return fil_error_set(err, FIL_ENUMERIC, "implicit: KLU failed");
+            fresh++;
+            prev = INFINITY;
+            continue;
+        }
+        prev = upd;
+    }
+    w->a0_J = 0.0; /* the next try forms a new Jacobian */
+    return FIL_OK;
+}
+
+void fil_implicit_commit(fil_sim *sim)
+{
+    struct fil_implicit *w = sim->imp;
+    const size_t n = sim->M + 1;
+    /* fil_sim_forces solved the tension of the new state from eq. filten
+     * with K at t_{n+1}; Newton's S, with K*, is the one the step used */
+    for (size_t i = 0; i < n; i++) sim->S[i] = w->z[3 * i + 2];
+    fil_implicit_explicit_part(sim);
+}
+
+void fil_implicit_explicit_part(fil_sim *sim)
+{
+    const size_t n = sim->M + 1;
+    const double omega = sim->omega, *C = sim->kernel.C;
+    const int kicking = sim->t < sim->kick.until && sim->kick.force != 0.0;
+    for (size_t i = 0; i < n; i++) {
+        sim->T[i] = sim->S[i] - omega * C[i];
+        sim->Nx[i] = omega != 0.0 ? omega * sim->Kx[i] : 0.0;
+        sim->Ny[i] = omega != 0.0 ? omega * sim->Ky[i] : 0.0;
+        if (kicking) {
+            sim->Nx[i] += sim->kick_fx[i];
+            sim->Ny[i] += sim->kick_fy[i];
+        }
+    }
+}
+
+void fil_implicit_stats(const fil_sim *sim, long *iterations, long *jacobians)
+{
+    const struct fil_implicit *w = sim->imp;
+    *iterations = w ? w->newton_iterations : 0;
+    *jacobians = w ? w->jacobians : 0;
+}
