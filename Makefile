@@ -6,9 +6,10 @@
 #   make bench    benchmarks (long; figures go in docs/)
 #   make figures  PNG figures into figures/
 #
-# Layout: each folder's sources form one library (solver -> libfil, analysis ->
-# libcat, sweep -> libsweep); the command of a folder is <command>.c plus its
-# cli_*.c files. tests/test_*.c are Check suites gathered into one runner.
+# Layout: each folder's sources form one library (base -> libbase, solver ->
+# libfil, analysis -> libcat, sweep -> libsweep); the command of a folder is
+# <command>.c plus its cli_*.c files. base/ is what the others share
+# (docs/layout.md). tests/test_*.c are Check suites gathered into one runner.
 
 BUILD   ?= build
 BIN     ?= bin
@@ -20,18 +21,19 @@ MPICC   := mpicc
 OPT     ?= -O2 -march=native
 CFLAGS  ?= $(OPT) -g
 CFLAGS  += -std=c11 -D_XOPEN_SOURCE=700 -Wall -Wextra -Werror -Wshadow \
-           -Isolver -Ianalysis -Isweep
+           -Ibase -Isolver -Ianalysis -Isweep
 DEPS_OK := $(BUILD)/.deps-ok
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKGS))
 PKG_LIBS   = $(shell pkg-config --libs $(PKGS)) -lm
 CHECK_CFLAGS = $(shell pkg-config --cflags check)
 CHECK_LIBS   = $(shell pkg-config --libs check)
 VERSION := $(shell git describe --always --dirty 2>/dev/null || echo unknown)
-# Run files record fil_version() (solver/error.c): that object is rebuilt
+# Run files record base_version() (base/error.c): that object is rebuilt
 # whenever the version changes, not only when error.c does.
 VERSION_STAMP := $(BUILD)/version.stamp
 $(shell mkdir -p $(BUILD) && (echo '$(VERSION)' | cmp -s - $(VERSION_STAMP) || echo '$(VERSION)' > $(VERSION_STAMP)))
 
+BASE_LIB     := $(wildcard base/*.c)
 SOLVER_CLI   := solver/filament.c $(wildcard solver/cli_*.c)
 SOLVER_LIB   := $(filter-out $(SOLVER_CLI),$(wildcard solver/*.c))
 ANALYSIS_CLI := $(wildcard analysis/catalogue.c analysis/cli_*.c)
@@ -43,10 +45,11 @@ BENCH_SRC    := $(wildcard bench/bench_*.c)
 BENCHES      := $(patsubst bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
 
 obj = $(patsubst %.c,$(BUILD)/%.o,$(1))
+LIBBASE  := $(BUILD)/libbase.a
 LIBFIL   := $(BUILD)/libfil.a
 LIBCAT   := $(BUILD)/libcat.a
 LIBSWEEP := $(BUILD)/libsweep.a
-LIBS_ALL := $(LIBCAT) $(LIBFIL)
+LIBS_ALL := $(LIBCAT) $(LIBFIL) $(LIBBASE)
 
 PROGRAMS := $(BIN)/filament $(if $(ANALYSIS_CLI),$(BIN)/catalogue) $(if $(SWEEP_CLI),$(BIN)/sweep)
 TEST_RUNNER := $(BUILD)/tests/run_tests
@@ -59,7 +62,7 @@ $(DEPS_OK): tools/install-deps
 	@tools/install-deps
 	@mkdir -p $(@D) && touch $@
 
-$(BUILD)/solver/error.o: $(VERSION_STAMP)
+$(BUILD)/base/error.o: $(VERSION_STAMP)
 
 $(BUILD)/%.o: %.c | $(DEPS_OK)
 	@mkdir -p $(@D)
@@ -73,6 +76,8 @@ $(BUILD)/tests/%.o: tests/%.c $(BUILD)/tests/suites.h | $(DEPS_OK)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) $(PKG_CFLAGS) $(CHECK_CFLAGS) -I$(BUILD)/tests -MMD -MP -c $< -o $@
 
+$(LIBBASE): $(call obj,$(BASE_LIB))
+	@rm -f $@; ar rcs $@ $^
 $(LIBFIL): $(call obj,$(SOLVER_LIB))
 	@rm -f $@; ar rcs $@ $^
 $(LIBCAT): $(call obj,$(ANALYSIS_LIB))
@@ -80,7 +85,7 @@ $(LIBCAT): $(call obj,$(ANALYSIS_LIB))
 $(LIBSWEEP): $(call obj,$(SWEEP_LIB))
 	@rm -f $@; ar rcs $@ $^
 
-$(BIN)/filament: $(call obj,$(SOLVER_CLI)) $(LIBFIL)
+$(BIN)/filament: $(call obj,$(SOLVER_CLI)) $(LIBFIL) $(LIBBASE)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -o $@ $^ $(PKG_LIBS)
 $(BIN)/catalogue: $(call obj,$(ANALYSIS_CLI)) $(LIBS_ALL)

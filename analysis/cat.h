@@ -16,41 +16,45 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "base.h"
+
 /* ---------------------------------------------------------------- errors */
 
+/* The project's one error type and codes (base.h) under this module's prefix. */
 enum cat_code {
-    CAT_OK = 0,
-    CAT_EINVAL = 2,    /* bad input: an argument, a field or an input file */
-    CAT_ENOMEM = 3,    /* allocation failed */
-    CAT_EIO = 4,       /* a file could not be written */
-    CAT_EFORMAT = 5,   /* not a catalogue, another schema, truncated or corrupt */
-    CAT_ENOTFOUND = 6, /* no such run in the catalogue */
+    CAT_OK = BASE_OK,
+    CAT_EINVAL = BASE_EINVAL,       /* bad input: an argument, a field or an input file */
+    CAT_ENOMEM = BASE_ENOMEM,       /* allocation failed */
+    CAT_EIO = BASE_EIO,             /* a file could not be written */
+    CAT_EFORMAT = BASE_EFORMAT,     /* not a catalogue, another schema, truncated or corrupt */
+    CAT_ENOTFOUND = BASE_ENOTFOUND, /* no such run in the catalogue */
 };
 
-typedef struct cat_error {
-    int code;
-    char msg[512];
-} cat_error;
-
-/* Fills `err` (when not NULL) and returns `code`; printf-style message. */
-int cat_error_set(cat_error *err, int code, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
+typedef base_error cat_error;
+#define cat_error_set base_error_set
 
 /* The code's version string (git describe at build time). */
-const char *cat_version(void);
+#define cat_version base_version
 
 /* ------------------------------------------------- shape analysis (shape.c) */
 
+/* The classes of docs/shapes.md, X(ID, "name"), in the order of the
+ * catalogue's counts and of `catalogue stats`. */
+#define CAT_CLASSES(X)         \
+    X(STRAIGHT, "straight")    \
+    X(ARC, "arc")              \
+    X(WAVY, "wavy")            \
+    X(HAIRPIN, "hairpin")      \
+    X(NEEDLE, "needle")        \
+    X(RACQUET, "racquet")      \
+    X(LOOP, "loop")            \
+    X(ACCORDION, "accordion")  \
+    X(OTHER, "other")
+
 enum cat_class {
-    CAT_STRAIGHT,
-    CAT_ARC,
-    CAT_WAVY,
-    CAT_HAIRPIN,
-    CAT_NEEDLE,
-    CAT_RACQUET,
-    CAT_LOOP,
-    CAT_ACCORDION,
-    CAT_OTHER,
+#define CAT_X(id, name) CAT_##id,
+    CAT_CLASSES(CAT_X)
+#undef CAT_X
     CAT_NCLASSES
 };
 
@@ -150,13 +154,9 @@ typedef struct cat_row {
  * sweep's own, then the legacy one of catalogues written before the
  * certified rest stop. Only `stable` is a certified stable shape. */
 enum cat_status {
-    CAT_STATUS_OK,          /* reached t_end, no rest stop asked for */
-    CAT_STATUS_STABLE,      /* a rest the stability probe certified */
-    CAT_STATUS_REST,        /* a rest, not probed */
-    CAT_STATUS_EVOLVING,    /* reached t_end with the rest stop on, not at a certified rest */
-    CAT_STATUS_DIVERGED,
-    CAT_STATUS_TIME_LIMIT,
-    CAT_STATUS_STEP_LIMIT,
+#define CAT_X(id, name) CAT_STATUS_##id,
+    BASE_RUN_STATUSES(CAT_X) /* the solver's (fil_status_name), in its order */
+#undef CAT_X
     CAT_STATUS_FAILED,      /* the run did not run (bad scene, out of memory) */
     CAT_STATUS_EQUILIBRIUM, /* legacy: an uncertified rest */
     CAT_NSTATUS

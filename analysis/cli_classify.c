@@ -110,7 +110,7 @@ int cli_classify(int argc, char **argv)
         rc = cat_classify(p.x, p.y, p.n, &o, &s, &err);
         double time = p.time;
         fil_positions_free(&p);
-        if (rc) return cli_fail("classify", cli_exit_code(rc), "%s: %s", path, err.msg);
+        if (rc) return cli_fail("classify", base_exit_code(rc), "%s: %s", path, err.msg);
         rc = cli_print_json(shape_json(&s, with_curvature, time));
         cat_shape_free(&s);
         if (rc) return rc;
@@ -153,7 +153,7 @@ int cli_archetype(int argc, char **argv)
     double *x, *y;
     cat_error err = {0};
     int rc = cat_archetype((enum cat_class)cls, (size_t)n, &x, &y, &err);
-    if (rc) return cli_fail("archetype", cli_exit_code(rc), "%s", err.msg);
+    if (rc) return cli_fail("archetype", base_exit_code(rc), "%s", err.msg);
     puts("x,y");
     for (size_t i = 0; i < (size_t)n; i++) printf("%.17g,%.17g\n", x[i], y[i]);
     free(x);

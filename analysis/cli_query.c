@@ -184,7 +184,7 @@ int cli_show(int argc, char **argv)
         rc = cat_read_run(cat, argv[optind + 1], &run, &err);
         cat_close(cat, NULL);
     }
-    if (rc) return cli_fail("show", cli_exit_code(rc), "%s", err.msg);
+    if (rc) return cli_fail("show", base_exit_code(rc), "%s", err.msg);
     json_t *o = cli_row_json(&run.row), *bands = json_array();
     for (size_t i = 0; i < run.nbands; i++) json_array_append_new(bands, cli_band_json(&run.bands[i]));
     json_object_set_new(o, "bands", bands);

@@ -148,7 +148,7 @@ static int reduce_probabilities(const cat_row *const *rows, size_t n, const stat
     cat_ensemble e;
     cat_error err = {0};
     if (cat_ensemble_stats(rows, n, opts->confidence, &e, &err))
-        return cli_fail("stats", cli_exit_code(err.code), "%s", err.msg);
+        return cli_fail("stats", base_exit_code(err.code), "%s", err.msg);
     json_t *varies = json_array(), *classes = json_object(), *loops = json_object();
     for (size_t v = 0; v < e.nvaries; v++)
         json_array_append_new(varies, json_string(e.varies[v]->name));

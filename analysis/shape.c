@@ -20,8 +20,9 @@
  * small for the filament's length (the pair search is quadratic). */
 #define MAX_SAMPLES 100000
 
-static const char *const class_names[CAT_NCLASSES] = {
-    "straight", "arc", "wavy", "hairpin", "needle", "racquet", "loop", "accordion", "other"};
+#define CAT_X(id, name) name,
+static const char *const class_names[CAT_NCLASSES] = {CAT_CLASSES(CAT_X)};
+#undef CAT_X
 
 const char *cat_class_name(enum cat_class c)
 {
@@ -30,9 +31,7 @@ const char *cat_class_name(enum cat_class c)
 
 int cat_class_from_name(const char *name)
 {
-    for (int c = 0; c < CAT_NCLASSES; c++)
-        if (!strcmp(name, class_names[c])) return c;
-    return -1;
+    return base_name_find(class_names, CAT_NCLASSES, name);
 }
 
 void cat_shape_defaults(cat_shape_opts *o, double epsilon)

@@ -80,9 +80,10 @@ const char *cat_row_string(const cat_row *row, const cat_column *col)
     return (const char *)row + col->offset;
 }
 
-static const char *const statuses[CAT_NSTATUS] = {
-    "ok",         "stable",     "rest",   "evolving",   "diverged",
-    "time_limit", "step_limit", "failed", "equilibrium"};
+#define CAT_X(id, name) name,
+static const char *const statuses[CAT_NSTATUS] = {BASE_RUN_STATUSES(CAT_X) "failed",
+                                                  "equilibrium"};
+#undef CAT_X
 
 const char *cat_status_name(int status)
 {
@@ -91,9 +92,7 @@ const char *cat_status_name(int status)
 
 int cat_status_from_name(const char *name)
 {
-    for (int i = 0; i < CAT_NSTATUS; i++)
-        if (!strcmp(name, statuses[i])) return i;
-    return -1;
+    return base_name_find(statuses, CAT_NSTATUS, name);
 }
 
 const char *cat_selection_name(enum cat_selection sel)

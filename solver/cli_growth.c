@@ -48,14 +48,14 @@ int cli_growth(int argc, char **argv)
     while (!rc && (c = getopt_long(argc, argv, ":h", opts, NULL)) != -1) {
         const char *name = argv[optind - 1];
         switch (c) {
-        case 'w': rc = cli_number("--omega", optarg, 0, 1e7, &g.omega); have_omega = 1; break;
-        case 'F': rc = cli_number("--force", optarg, 0, 1e7, &g.force); break;
-        case 'k': rc = cli_number("--k", optarg, 1e-6, 1e5, &g.k); have_k = 1; break;
-        case 'M': rc = cli_number("--M", optarg, 16, 100000, &v); g.M = (int)v; break;
-        case 't': rc = cli_number("--dt", optarg, 1e-16, 1e-3, &g.dt); break;
-        case 'n': rc = cli_number("--steps", optarg, 1, 1e7, &v); g.steps = (int)v; break;
-        case 'a': rc = cli_number("--amplitude", optarg, 1e-12, 0.1, &g.amplitude); break;
-        case 'd': rc = cli_number("--delta", optarg, 1e-6, 0.25, &g.delta); break;
+        case 'w': rc = cli_number("growth", "--omega", optarg, 0, 1e7, &g.omega); have_omega = 1; break;
+        case 'F': rc = cli_number("growth", "--force", optarg, 0, 1e7, &g.force); break;
+        case 'k': rc = cli_number("growth", "--k", optarg, 1e-6, 1e5, &g.k); have_k = 1; break;
+        case 'M': rc = cli_number("growth", "--M", optarg, 16, 100000, &v); g.M = (int)v; break;
+        case 't': rc = cli_number("growth", "--dt", optarg, 1e-16, 1e-3, &g.dt); break;
+        case 'n': rc = cli_number("growth", "--steps", optarg, 1, 1e7, &v); g.steps = (int)v; break;
+        case 'a': rc = cli_number("growth", "--amplitude", optarg, 1e-12, 0.1, &g.amplitude); break;
+        case 'd': rc = cli_number("growth", "--delta", optarg, 1e-6, 0.25, &g.delta); break;
         case 'D':
             if (!strcmp(optarg, "tangent")) g.kernel_domain = FIL_KERNEL_TANGENT;
             else if (!strcmp(optarg, "unit")) g.kernel_domain = FIL_KERNEL_UNIT;
@@ -72,7 +72,7 @@ int cli_growth(int argc, char **argv)
     if (!have_k) return cli_fail("growth", 2, "--k: missing (required)");
     fil_error err = {0};
     rc = fil_growth_measure(&g, &err);
-    if (rc) return cli_fail("growth", rc == FIL_EINVAL ? 2 : 1, "%s", err.msg);
+    if (rc) return cli_fail("growth", base_exit_code(rc), "%s", err.msg);
     json_t *o = json_pack("{s:f s:f s:f s:f s:i s:f s:i s:f s:s s:f s:f s:f}", "omega", g.omega,
                           "force", g.force, "k", g.k, "delta", g.delta, "M", g.M, "dt", g.dt,
                           "steps", g.steps, "amplitude", g.amplitude, "kernel_domain",

@@ -61,9 +61,9 @@ int cli_linear(int argc, char **argv)
     optind = 1;
     while (rc == 0 && (opt = getopt_long(argc, argv, ":", longopts, NULL)) != -1) {
         switch (opt) {
-        case OPT_OMEGA: rc = cli_number("--omega", optarg, 0.0, 1e150, &omega); break;
-        case OPT_FORCE: rc = cli_number("--force", optarg, 0.0, 1e150, &force); break;
-        case OPT_K: rc = cli_number("--k", optarg, 0.0, 1e75, &ks[nk++]); break;
+        case OPT_OMEGA: rc = cli_number("linear", "--omega", optarg, 0.0, 1e150, &omega); break;
+        case OPT_FORCE: rc = cli_number("linear", "--force", optarg, 0.0, 1e150, &force); break;
+        case OPT_K: rc = cli_number("linear", "--k", optarg, 0.0, 1e75, &ks[nk++]); break;
         case OPT_HELP:
             fputs(usage, stdout);
             free(ks);
@@ -96,7 +96,7 @@ int cli_linear(int argc, char **argv)
     fil_error err = {0};
     if (fil_linear_analyse(omega, force, &lin, &err) != FIL_OK) {
         free(ks);
-        return cli_fail("linear", err.code == FIL_EINVAL ? 2 : 1, "%s", err.msg);
+        return cli_fail("linear", base_exit_code(err.code), "%s", err.msg);
     }
     json_t *out = json_object();
     json_object_set_new(out, "omega", json_real(omega));

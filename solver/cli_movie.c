@@ -179,7 +179,6 @@ static int read_run(const char *path, struct run *r)
 {
     memset(r, 0, sizeof *r);
     if (access(path, R_OK)) return cli_fail("movie", 2, "%s: %s", path, strerror(errno));
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
     if (H5Fis_hdf5(path) <= 0)
         return cli_fail("movie", 2, "%s: not an HDF5 file (a run file of filament run)", path);
     hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
@@ -450,7 +449,7 @@ int cli_movie(int argc, char **argv)
         switch (c) {
         case 'o': m.out = optarg; break;
         case 'r':
-            if (cli_number("--fps", optarg, 1, 120, &fps)) return 2;
+            if (cli_number("movie", "--fps", optarg, 1, 120, &fps)) return 2;
             if (fps != floor(fps)) return cli_fail("movie", 2, "--fps: %s is not an integer", optarg);
             m.fps = (int)fps;
             break;
@@ -474,7 +473,14 @@ int cli_movie(int argc, char **argv)
         m.title = slash ? slash + 1 : path;
     }
     struct run r;
+    /* read_run says what is wrong with the file: HDF5's printer is quiet
+     * while it reads, and back afterwards */
+    H5E_auto2_t printer;
+    void *printer_data;
+    H5Eget_auto2(H5E_DEFAULT, &printer, &printer_data);
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
     int rc = read_run(path, &r);
+    H5Eset_auto2(H5E_DEFAULT, printer, printer_data);
     if (rc) return rc;
     const char *tools[] = {"gnuplot", "ffmpeg"};
     for (size_t i = 0; i < 2; i++)

@@ -158,7 +158,7 @@ int cli_run(int argc, char **argv)
         case 'f': force = 1; break;
         case 'q': quiet = 1; break;
         case 'p':
-            if (cli_number("--progress-every", optarg, 0, 1e9, &pr.every)) return 2;
+            if (cli_number("run", "--progress-every", optarg, 0, 1e9, &pr.every)) return 2;
             break;
         case 'h': fputs(usage, stdout); return 0;
         case ':': return cli_fail("run", 2, "option %s needs a value", argv[optind - 1]);
@@ -189,13 +189,13 @@ int cli_run(int argc, char **argv)
     if (bar) fputc('\n', stderr);
     if (rc) {
         free(text);
-        return cli_fail("run", rc == FIL_EINVAL ? 2 : 1, "%s", err.msg);
+        return cli_fail("run", base_exit_code(rc), "%s", err.msg);
     }
     rc = fil_write_run(out, &scene, text, &res, force, &err);
     free(text);
     if (rc) {
         fil_result_free(&res);
-        return cli_fail("run", rc == FIL_EINVAL ? 2 : 1, "%s", err.msg);
+        return cli_fail("run", base_exit_code(rc), "%s", err.msg);
     }
     if (res.status != FIL_RUN_OK)
         fprintf(stderr, "filament run: %s: %s\n", fil_status_name(res.status), res.reason);

@@ -11,29 +11,27 @@
 #ifndef FIL_H
 #define FIL_H
 
+#include <jansson.h>
 #include <stddef.h>
+
+#include "base.h"
 
 /* ---------------------------------------------------------------- errors */
 
+/* The project's one error type and codes (base.h) under this module's prefix. */
 enum fil_code {
-    FIL_OK = 0,
-    FIL_EINVAL = 2,   /* bad input: a field or an option out of its domain */
-    FIL_ENOMEM = 3,   /* allocation failed */
-    FIL_EIO = 4,      /* a file could not be read or written */
-    FIL_ENUMERIC = 5, /* a numerical routine (root finder, LAPACK) failed */
+    FIL_OK = BASE_OK,
+    FIL_EINVAL = BASE_EINVAL,    /* bad input: a field or an option out of its domain */
+    FIL_ENOMEM = BASE_ENOMEM,    /* allocation failed */
+    FIL_EIO = BASE_EIO,          /* a file could not be read or written */
+    FIL_ENUMERIC = BASE_ENUMERIC, /* a numerical routine (root finder, LAPACK) failed */
 };
 
-typedef struct fil_error {
-    int code;       /* one of enum fil_code */
-    char msg[512];  /* one line, naming the field or option and its value */
-} fil_error;
-
-/* Fills `err` (when not NULL) and returns `code`; printf-style message. */
-int fil_error_set(fil_error *err, int code, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
+typedef base_error fil_error;
+#define fil_error_set base_error_set
 
 /* The code's version string (git describe at build time). */
-const char *fil_version(void);
+#define fil_version base_version
 
 /* ------------------------------------------------ linear theory (sec. IV) */
 
@@ -78,16 +76,26 @@ int fil_linear_analyse(double omega, double force, fil_linear *out, fil_error *e
 #define FIL_MAX_PHASES 16
 #define FIL_PATH_MAX 1024
 
-/* Initial shapes; the filament lies along x, perturbed in y, unit length,
- * parametrised by arc length. */
+/* Initial shapes, X(ID, "name"); the filament lies along x, perturbed in y,
+ * unit length, parametrised by arc length. */
+#define FIL_SHAPES(X)                                                               \
+    X(STRAIGHT, "straight")     /* y = 0 */                                         \
+    X(SINE, "sine")             /* y = A sin(n pi s + skew s) */                    \
+    X(WAVENUMBER, "wavenumber") /* y = A sin(k s): the growth-rate protocol's seed */ \
+    X(BEAM_MODE, "beam_mode")   /* y = A phi_n(s), free-free beam eigenfunction n */ \
+    X(HAIRPIN, "hairpin")       /* two straight legs joined by a half circle */      \
+    X(FILE, "file")             /* positions from a CSV (x,y per line) or a run file */
+
 enum fil_shape {
-    FIL_SHAPE_STRAIGHT,   /* y = 0 */
-    FIL_SHAPE_SINE,       /* y = A sin(n pi s + skew s) */
-    FIL_SHAPE_WAVENUMBER, /* y = A sin(k s): the growth-rate protocol's seed */
-    FIL_SHAPE_BEAM_MODE,  /* y = A phi_n(s), free-free beam eigenfunction n */
-    FIL_SHAPE_HAIRPIN,    /* two straight legs joined by a half circle */
-    FIL_SHAPE_FILE,       /* positions from a CSV (x,y per line) or a run file */
+#define FIL_X(id, name) FIL_SHAPE_##id,
+    FIL_SHAPES(FIL_X)
+#undef FIL_X
 };
+/* Counted outside the enum, so that a switch over the shapes stays complete. */
+#define FIL_ONE(id, name) +1
+#define FIL_NSHAPES (0 FIL_SHAPES(FIL_ONE))
+/* "straight", "sine", ...; NULL outside the enum. */
+const char *fil_shape_name(int shape);
 
 typedef struct fil_initial {
     enum fil_shape shape;
@@ -167,9 +175,13 @@ void fil_scene_defaults(fil_scene *scene);
 
 /* Parses a scene object (docs/scene.md). Unknown keys, wrong types and
  * out-of-range values give FIL_EINVAL with the JSON path of the field in the
- * message, e.g. "initial.mode: -1 is not >= 1". `json` is a json_t*. */
-int fil_scene_from_json(const void *json, fil_scene *scene, fil_error *err);
+ * message, e.g. "initial.mode: -1 is not >= 1". */
+int fil_scene_from_json(const json_t *json, fil_scene *scene, fil_error *err);
+/* The same for the scene file at `path` (JSON syntax errors as path:line:column). */
 int fil_scene_load(const char *path, fil_scene *scene, fil_error *err);
+/* A scene's "limits" object {"wall_s", "steps"} into scene->max_wall_s and
+ * scene->max_steps; the sweep's limits are checked with it too. */
+int fil_scene_limits(const json_t *limits, fil_scene *scene, fil_error *err);
 
 /* The grid in contact: max(M, ceil(refine/epsilon)), or M when refine = 0 or
  * contact is off. */
@@ -184,15 +196,16 @@ int fil_preset(const char *name, fil_scene *scene, fil_error *err);
 /* Where a run ended (docs/scene.md, "Rest and stability"). With the rest stop
  * on, a run reaching t_end is `evolving`; without it, `ok`. */
 enum fil_status {
-    FIL_RUN_OK = 0,       /* reached t_end, no rest stop asked for */
-    FIL_RUN_STABLE,       /* a rest that the stability probe certified */
-    FIL_RUN_REST,         /* a rest, not probed (equilibrium.probe = 0) */
-    FIL_RUN_EVOLVING,     /* reached t_end with the rest stop on, not at a certified rest */
-    FIL_RUN_DIVERGED,     /* NaN/Inf or exploding stretch: see reason */
-    FIL_RUN_TIME_LIMIT,   /* limits.wall_s reached */
-    FIL_RUN_STEP_LIMIT,   /* limits.steps reached */
+#define FIL_X(id, name) FIL_RUN_##id,
+    BASE_RUN_STATUSES(FIL_X)
+#undef FIL_X
 };
-#define FIL_NSTATUS (FIL_RUN_STEP_LIMIT + 1)
+#define FIL_NSTATUS (0 BASE_RUN_STATUSES(FIL_ONE))
+/* FIL_RUN_OK: reached t_end, no rest stop asked for; STABLE: a rest that the
+ * stability probe certified; REST: a rest, not probed (equilibrium.probe =
+ * 0); EVOLVING: reached t_end with the rest stop on, not at a certified rest;
+ * DIVERGED: NaN/Inf or exploding stretch (see reason); TIME_LIMIT:
+ * limits.wall_s reached; STEP_LIMIT: limits.steps reached. */
 const char *fil_status_name(int status);
 
 typedef struct fil_result {

@@ -1,15 +1,5 @@
 /* filament: the solver's command. `filament SUBCOMMAND [options]`. */
 #include "cli.h"
-#include "fil.h"
-
-#include <errno.h>
-#include <math.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 static const char usage[] =
     "usage: filament SUBCOMMAND [options]\n"
@@ -26,91 +16,13 @@ static const char usage[] =
     "`filament SUBCOMMAND --help` explains its options. Results are JSON on\n"
     "stdout; exit 0 on success, 2 on bad input, 1 on other failures.\n";
 
-int cli_fail(const char *sub, int code, const char *fmt, ...)
-{
-    va_list ap;
-    va_start(ap, fmt);
-    fprintf(stderr, "filament %s: ", sub);
-    vfprintf(stderr, fmt, ap);
-    fputc('\n', stderr);
-    va_end(ap);
-    return code;
-}
-
-int cli_check_output(const char *sub, const char *path, int force)
-{
-    if (!*path) return cli_fail(sub, 2, "-o: an empty path");
-    char dir[FIL_PATH_MAX];
-    if (strlen(path) >= sizeof dir)
-        return cli_fail(sub, 2, "%.60s...: longer than %zu characters", path, sizeof dir - 1);
-    snprintf(dir, sizeof dir, "%s", path);
-    char *slash = strrchr(dir, '/');
-    if (!slash) snprintf(dir, sizeof dir, ".");
-    else if (slash == dir) slash[1] = '\0'; /* "/name" is in "/" */
-    else *slash = '\0';
-    struct stat sb;
-    if (stat(dir, &sb))
-        return cli_fail(sub, 2, "%s: its folder %s %s", path, dir,
-                        errno == ENOENT ? "does not exist" : strerror(errno));
-    if (!S_ISDIR(sb.st_mode)) return cli_fail(sub, 2, "%s: %s is not a folder", path, dir);
-    if (access(dir, W_OK | X_OK))
-        return cli_fail(sub, 2, "%s: its folder %s is not writable (%s)", path, dir,
-                        strerror(errno));
-    if (stat(path, &sb) == 0) {
-        if (S_ISDIR(sb.st_mode)) return cli_fail(sub, 2, "%s: is a folder", path);
-        if (!force) return cli_fail(sub, 2, "%s: exists (use --force to overwrite)", path);
-    } else if (errno != ENOENT) {
-        return cli_fail(sub, 2, "%s: %s", path, strerror(errno));
-    }
-    return 0;
-}
-
-int cli_number(const char *opt, const char *text, double lo, double hi, double *out)
-{
-    char *end = NULL;
-    double v = text ? strtod(text, &end) : NAN;
-    if (!text || end == text || *end != '\0' || !isfinite(v)) {
-        fprintf(stderr, "filament: %s: '%s' is not a number\n", opt, text ? text : "");
-        return 2;
-    }
-    if (v < lo || v > hi) {
-        fprintf(stderr, "filament: %s: %s is out of range [%g, %g]\n", opt, text, lo, hi);
-        return 2;
-    }
-    *out = v;
-    return 0;
-}
-
-int cli_print_json(json_t *value)
-{
-    int rc = json_dumpf(value, stdout, JSON_REAL_PRECISION(17) | JSON_COMPACT) ? 1 : 0;
-    fputc('\n', stdout);
-    json_decref(value);
-    return rc;
-}
-
 int main(int argc, char **argv)
 {
-    static const struct { const char *name; int (*fn)(int, char **); } subs[] = {
+    static const cli_sub subs[] = {
         {"linear", cli_linear},
         {"growth", cli_growth},
         {"run", cli_run},
         {"movie", cli_movie},
     };
-    if (argc < 2) {
-        fputs(usage, stderr);
-        return 2;
-    }
-    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
-        fputs(usage, stdout);
-        return 0;
-    }
-    if (!strcmp(argv[1], "--version")) {
-        printf("filament %s\n", fil_version());
-        return 0;
-    }
-    for (size_t i = 0; i < sizeof subs / sizeof subs[0]; i++)
-        if (!strcmp(argv[1], subs[i].name)) return subs[i].fn(argc - 1, argv + 1);
-    fprintf(stderr, "filament: unknown subcommand '%s' (try filament --help)\n", argv[1]);
-    return 2;
+    return cli_main("filament", usage, subs, sizeof subs / sizeof subs[0], argc, argv);
 }

@@ -81,8 +81,6 @@ static herr_t write_parameters(hid_t file, const fil_scene *sc, const char *scen
 {
     hid_t g = H5Gcreate2(file, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     if (g < 0) return -1;
-    static const char *const shapes[] = {"straight", "sine", "wavenumber", "beam_mode",
-                                         "hairpin", "file"};
     herr_t st = put_double(g, "omega", sc->omega);
     st |= put_double(g, "delta", sc->delta);
     st |= put_double(g, "epsilon", sc->epsilon);
@@ -103,7 +101,7 @@ static herr_t write_parameters(hid_t file, const fil_scene *sc, const char *scen
     st |= put_attr_string(g, "kernel_domain",
                           sc->kernel_domain == FIL_KERNEL_UNIT ? "unit" : "tangent");
     st |= put_attr_string(g, "preset", sc->preset);
-    st |= put_attr_string(g, "initial_shape", shapes[sc->initial.shape]);
+    st |= put_attr_string(g, "initial_shape", fil_shape_name(sc->initial.shape));
     st |= put_attr_string(g, "scene", scene_json ? scene_json : "");
     st |= put_attr_string(g, "code_version", fil_version());
     st |= put_attr_string(g, "status", fil_status_name(r->status));
@@ -191,11 +189,17 @@ int fil_write_run(const char *path, const fil_scene *sc, const char *scene_json,
         return fil_error_set(err, FIL_EINVAL, "%s: exists (use --force to overwrite)", path);
     char tmp[FIL_PATH_MAX + 32];
     snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+    /* failures are reported in err: HDF5's printer is quiet for this call
+     * only, and the caller's printer is back afterwards */
+    H5E_auto2_t printer;
+    void *printer_data;
+    H5Eget_auto2(H5E_DEFAULT, &printer, &printer_data);
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
     hid_t file = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    herr_t st = file < 0 ? -1 : write_file(file, sc, scene_json, r);
+    if (file >= 0) st |= H5Fclose(file);
+    H5Eset_auto2(H5E_DEFAULT, printer, printer_data);
     if (file < 0) return fil_error_set(err, FIL_EIO, "%s: cannot create the run file", tmp);
-    herr_t st = write_file(file, sc, scene_json, r);
-    st |= H5Fclose(file);
     if (st < 0) {
         remove(tmp);
         return fil_error_set(err, FIL_EIO, "%s: writing the run file failed", path);

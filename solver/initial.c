@@ -208,10 +208,8 @@ int fil_initial_shape(const fil_initial *init, long seed, size_t M, double *x, d
         if (rc) {
             /* an unreadable initial file is bad input, named by its field;
              * running out of memory stays what it is */
-            char why[sizeof err->msg];
-            snprintf(why, sizeof why, "%s", err ? err->msg : "");
-            return fil_error_set(err, rc == FIL_ENOMEM ? FIL_ENOMEM : FIL_EINVAL,
-                                 "initial.path: %.400s", why);
+            return base_error_prefix(err, rc == FIL_ENOMEM ? FIL_ENOMEM : FIL_EINVAL,
+                                     "initial.path");
         }
         rc = polyline_shape(p.x, p.y, p.n, M, x, y, err, init->path);
         fil_positions_free(&p);

@@ -5,7 +5,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 /* A run is declared diverged when the stretch |1 - |x_s|| passes this: the
  * penalty keeps it near 1e-4 in healthy runs, so 0.2 means the scheme lost it. */
@@ -15,17 +14,10 @@
 
 const char *fil_status_name(int status)
 {
-    static const char *const names[FIL_NSTATUS] = {"ok",       "stable",     "rest",
-                                                  "evolving", "diverged",   "time_limit",
-                                                  "step_limit"};
+#define FIL_X(id, name) name,
+    static const char *const names[FIL_NSTATUS] = {BASE_RUN_STATUSES(FIL_X)};
+#undef FIL_X
     return status >= 0 && status < FIL_NSTATUS ? names[status] : "unknown";
-}
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 /* Grows every array in `arrays` (element sizes `sizes`) to hold `need` items. */
@@ -365,7 +357,7 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
             fil_error *err)
 {
     memset(r, 0, sizeof *r);
-    const double t0 = now_s();
+    const double t0 = base_now_s();
     const size_t M = (size_t)sc->M, n = M + 1;
     double *x0 = malloc(2 * n * sizeof(double));
     if (!x0) return fil_error_set(err, FIL_ENOMEM, "run: out of memory");
@@ -470,9 +462,11 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
         if (!(stretch <= r->max_stretch)) r->max_stretch = stretch;
         if (!finite_state(&sim) || !(stretch < DIVERGED_STRETCH)) {
             r->status = FIL_RUN_DIVERGED;
-            snprintf(r->reason, sizeof r->reason, "%s at t = %.6g (step %ld)",
-                     finite_state(&sim) ? "stretch exceeded 0.2" : "NaN or Inf in the positions",
-                     sim.t, sim.step);
+            char why[64] = "NaN or Inf in the positions";
+            if (finite_state(&sim))
+                snprintf(why, sizeof why, "stretch exceeded %g", DIVERGED_STRETCH);
+            snprintf(r->reason, sizeof r->reason, "%s at t = %.6g (step %ld)", why, sim.t,
+                     sim.step);
             break;
         }
         if (in_contact(&sim)) t_near = sim.t;
@@ -501,7 +495,7 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
             }
             if (progress) {
                 fil_progress p = {sim.t, sc->t_end, sim.step, h, r->energy, stretch,
-                                  now_s() - t0, stop_at_rest && rest.probing};
+                                  base_now_s() - t0, stop_at_rest && rest.probing};
                 progress(&p, ctx);
             }
         }
@@ -515,7 +509,7 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
                      sc->max_steps, sim.t);
             break;
         }
-        if (sc->max_wall_s > 0 && now_s() - t0 > sc->max_wall_s && !last) {
+        if (sc->max_wall_s > 0 && base_now_s() - t0 > sc->max_wall_s && !last) {
             r->status = FIL_RUN_TIME_LIMIT;
             snprintf(r->reason, sizeof r->reason, "limits.wall_s = %g reached at t = %.6g",
                      sc->max_wall_s, sim.t);
@@ -538,7 +532,7 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
     if (finite_state(&sim) && add_snapshot(r, &sim)) goto nomem;
     r->t = sim.t;
     r->steps = sim.step;
-    r->wall_s = now_s() - t0;
+    r->wall_s = base_now_s() - t0;
     fil_sim_free(&sim);
     fil_rest_free(&rest);
     free(x2);

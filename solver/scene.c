@@ -7,6 +7,15 @@
 #include <stdio.h>
 #include <string.h>
 
+#define FIL_X(id, name) name,
+static const char *const shape_names[FIL_NSHAPES] = {FIL_SHAPES(FIL_X)};
+#undef FIL_X
+
+const char *fil_shape_name(int shape)
+{
+    return shape >= 0 && shape < FIL_NSHAPES ? shape_names[shape] : NULL;
+}
+
 double fil_force_at(const fil_force_schedule *f, double t)
 {
     double F = 0.0;
@@ -42,6 +51,9 @@ void fil_scene_defaults(fil_scene *sc)
  * would mean nothing. */
 #define DT_MAX 1e-3
 #define TOL_M 200
+/* The finest grid a scene may ask for, also in contact (resolution.M,
+ * refine): the pair search of the contact force is quadratic in M. */
+#define M_MAX 20000
 /* Stations per contact radius in contact. Fig. 5a's folded accordion is
  * converged from h = epsilon/4 on (M = 400 and 600 agree to 1e-4 in energy);
  * at epsilon/2 and epsilon/3 it keeps another state, 3% lower, that the
@@ -92,29 +104,6 @@ int fil_preset(const char *name, fil_scene *sc, fil_error *err)
 
 /* ---- field readers: path is the JSON path of the parent object ---- */
 
-static int check_keys(const json_t *obj, const char *path, const char *const *allowed,
-                      fil_error *err)
-{
-    const char *key;
-    json_t *v;
-    json_object_foreach((json_t *)obj, key, v) {
-        int ok = 0;
-        for (const char *const *a = allowed; *a; a++)
-            if (!strcmp(key, *a)) ok = 1;
-        if (!ok)
-            return fil_error_set(err, FIL_EINVAL, "%s%s%s: unknown field", path, *path ? "." : "",
-                                 key);
-    }
-    return FIL_OK;
-}
-
-static void describe(const json_t *v, char *buf, size_t n)
-{
-    char *text = json_dumps(v, JSON_ENCODE_ANY | JSON_COMPACT);
-    snprintf(buf, n, "%.60s", text ? text : "?");
-    free(text);
-}
-
 /* obj[key], or NULL when absent: then *rc says whether that is an error */
 static json_t *lookup(const json_t *obj, const char *path, const char *key, int required,
                       int *rc, fil_error *err)
@@ -133,8 +122,8 @@ static int get_number(const json_t *obj, const char *path, const char *key, int 
     json_t *v = lookup(obj, path, key, required, &rc, err);
     if (!v) return rc;
     const char *dot = *path ? "." : "";
-    char text[80];
-    describe(v, text, sizeof text);
+    char text[BASE_DESCRIBE_MAX];
+    base_json_describe(v, text);
     if (!json_is_number(v))
         return fil_error_set(err, FIL_EINVAL, "%s%s%s: %s is not a number", path, dot, key, text);
     double x = json_number_value(v);
@@ -152,8 +141,8 @@ static int get_int(const json_t *obj, const char *path, const char *key, int req
     json_t *v = lookup(obj, path, key, required, &rc, err);
     if (!v) return rc;
     const char *dot = *path ? "." : "";
-    char text[80];
-    describe(v, text, sizeof text);
+    char text[BASE_DESCRIBE_MAX];
+    base_json_describe(v, text);
     if (!json_is_integer(v))
         return fil_error_set(err, FIL_EINVAL, "%s%s%s: %s is not an integer", path, dot, key,
                              text);
@@ -170,8 +159,8 @@ static int get_object(const json_t *obj, const char *key, json_t **out, fil_erro
     json_t *v = json_object_get(obj, key);
     *out = v;
     if (v && !json_is_object(v)) {
-        char text[80];
-        describe(v, text, sizeof text);
+        char text[BASE_DESCRIBE_MAX];
+        base_json_describe(v, text);
         return fil_error_set(err, FIL_EINVAL, "%s: %s is not an object", key, text);
     }
     return FIL_OK;
@@ -182,6 +171,19 @@ static int get_object(const json_t *obj, const char *key, json_t **out, fil_erro
         int rc_ = (call);        \
         if (rc_) return rc_;     \
     } while (0)
+
+int fil_scene_limits(const json_t *lim, fil_scene *sc, fil_error *err)
+{
+    static const char *const keys[] = {"wall_s", "steps", NULL};
+    if (!json_is_object(lim)) {
+        char text[BASE_DESCRIBE_MAX];
+        base_json_describe(lim, text);
+        return fil_error_set(err, FIL_EINVAL, "limits: %s is not an object", text);
+    }
+    TRY(base_json_keys(lim, "limits", keys, err));
+    TRY(get_number(lim, "limits", "wall_s", 0, 0.0, 1e9, 0, &sc->max_wall_s, err));
+    return get_int(lim, "limits", "steps", 0, 0, 0x7fffffffffffL, &sc->max_steps, err);
+}
 
 static int parse_force(const json_t *v, fil_force_schedule *f, fil_error *err)
 {
@@ -194,8 +196,8 @@ static int parse_force(const json_t *v, fil_force_schedule *f, fil_error *err)
         return rc;
     }
     if (!json_is_array(v) || json_array_size(v) == 0 || json_array_size(v) > FIL_MAX_PHASES) {
-        char text[80];
-        describe(v, text, sizeof text);
+        char text[BASE_DESCRIBE_MAX];
+        base_json_describe(v, text);
         return fil_error_set(err, FIL_EINVAL,
                              "force: %s is neither a number nor a list of 1 to %d {\"t\", \"F\"} phases",
                              text, FIL_MAX_PHASES);
@@ -208,7 +210,7 @@ static int parse_force(const json_t *v, fil_force_schedule *f, fil_error *err)
         json_t *ph = json_array_get(v, (size_t)i);
         if (!json_is_object(ph))
             return fil_error_set(err, FIL_EINVAL, "%s: not an object {\"t\", \"F\"}", path);
-        TRY(check_keys(ph, path, keys, err));
+        TRY(base_json_keys(ph, path, keys, err));
         TRY(get_number(ph, path, "t", 1, 0.0, 1e6, 0, &f->t_start[i], err));
         TRY(get_number(ph, path, "F", 1, 0.0, 1e7, 0, &f->force[i], err));
         if (i == 0 && f->t_start[0] != 0.0)
@@ -222,33 +224,30 @@ static int parse_force(const json_t *v, fil_force_schedule *f, fil_error *err)
 
 static int parse_initial(const json_t *v, fil_initial *in, fil_error *err)
 {
-    static const struct {
-        const char *name;
-        enum fil_shape shape;
-        const char *const keys[8];
-    } shapes[] = {
-        {"straight", FIL_SHAPE_STRAIGHT, {"shape", "noise", "noise_modes", NULL}},
-        {"sine", FIL_SHAPE_SINE, {"shape", "mode", "amplitude", "skew", "noise", "noise_modes", NULL}},
-        {"wavenumber", FIL_SHAPE_WAVENUMBER, {"shape", "k", "amplitude", "noise", "noise_modes", NULL}},
-        {"beam_mode", FIL_SHAPE_BEAM_MODE, {"shape", "mode", "amplitude", "noise", "noise_modes", NULL}},
-        {"hairpin", FIL_SHAPE_HAIRPIN, {"shape", "gap", "fold", NULL}},
-        {"file", FIL_SHAPE_FILE, {"shape", "path", NULL}},
+    /* the fields each shape admits */
+    static const char *const keys[FIL_NSHAPES][8] = {
+        [FIL_SHAPE_STRAIGHT] = {"shape", "noise", "noise_modes", NULL},
+        [FIL_SHAPE_SINE] = {"shape", "mode", "amplitude", "skew", "noise", "noise_modes", NULL},
+        [FIL_SHAPE_WAVENUMBER] = {"shape", "k", "amplitude", "noise", "noise_modes", NULL},
+        [FIL_SHAPE_BEAM_MODE] = {"shape", "mode", "amplitude", "noise", "noise_modes", NULL},
+        [FIL_SHAPE_HAIRPIN] = {"shape", "gap", "fold", NULL},
+        [FIL_SHAPE_FILE] = {"shape", "path", NULL},
     };
     if (!json_is_object(v)) return fil_error_set(err, FIL_EINVAL, "initial: not an object");
     json_t *sh = json_object_get(v, "shape");
     if (!json_is_string(sh))
         return fil_error_set(err, FIL_EINVAL, "initial.shape: missing or not a string");
     const char *name = json_string_value(sh);
-    size_t which = sizeof shapes / sizeof shapes[0];
-    for (size_t i = 0; i < sizeof shapes / sizeof shapes[0]; i++)
-        if (!strcmp(name, shapes[i].name)) which = i;
-    if (which == sizeof shapes / sizeof shapes[0])
-        return fil_error_set(err, FIL_EINVAL,
-                             "initial.shape: \"%s\" is not one of straight, sine, wavenumber, "
-                             "beam_mode, hairpin, file",
-                             name);
-    in->shape = shapes[which].shape;
-    TRY(check_keys(v, "initial", shapes[which].keys, err));
+    int which = base_name_find(shape_names, FIL_NSHAPES, name);
+    if (which < 0) {
+        char list[256] = "";
+        for (size_t i = 0, n = 0; i < FIL_NSHAPES && n < sizeof list; i++)
+            n += (size_t)snprintf(list + n, sizeof list - n, "%s%s", i ? ", " : "", shape_names[i]);
+        return fil_error_set(err, FIL_EINVAL, "initial.shape: \"%s\" is not one of %s", name,
+                             list);
+    }
+    in->shape = (enum fil_shape)which;
+    TRY(base_json_keys(v, "initial", keys[which], err));
     long mode = 1, nm = in->noise_modes;
     int needs_mode = in->shape == FIL_SHAPE_SINE || in->shape == FIL_SHAPE_BEAM_MODE;
     int needs_amp = needs_mode || in->shape == FIL_SHAPE_WAVENUMBER;
@@ -284,16 +283,16 @@ static int parse_resolution(const json_t *v, fil_scene *sc, fil_error *err)
     long M = TOL_M;
     if (json_object_get(v, "tol")) {
         static const char *const keys[] = {"tol", "M", "dt", NULL};
-        TRY(check_keys(v, "resolution", keys, err));
+        TRY(base_json_keys(v, "resolution", keys, err));
         TRY(get_number(v, "resolution", "tol", 1, 0.0, 1e-2, 1, &sc->tol, err));
-        TRY(get_int(v, "resolution", "M", 0, 16, 20000, &M, err));
+        TRY(get_int(v, "resolution", "M", 0, 16, M_MAX, &M, err));
         sc->dt = DT_MAX;
         TRY(get_number(v, "resolution", "dt", 0, 0.0, DT_MAX, 1, &sc->dt, err));
         snprintf(sc->preset, sizeof sc->preset, "tol %g", sc->tol);
     } else {
         static const char *const keys[] = {"M", "dt", NULL};
-        TRY(check_keys(v, "resolution", keys, err));
-        TRY(get_int(v, "resolution", "M", 1, 16, 20000, &M, err));
+        TRY(base_json_keys(v, "resolution", keys, err));
+        TRY(get_int(v, "resolution", "M", 1, 16, M_MAX, &M, err));
         TRY(get_number(v, "resolution", "dt", 1, 0.0, DT_MAX, 1, &sc->dt, err));
         sc->tol = 0.0;
         snprintf(sc->preset, sizeof sc->preset, "custom");
@@ -340,9 +339,8 @@ static int check_resolution(const fil_scene *sc, fil_error *err)
     return FIL_OK;
 }
 
-int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
+int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
 {
-    const json_t *root = json;
     fil_scene_defaults(sc);
     if (!json_is_object(root)) return fil_error_set(err, FIL_EINVAL, "scene: not a JSON object");
     static const char *const keys[] = {"omega",  "force",  "delta",      "epsilon", "p",
@@ -350,7 +348,7 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
                                        "t_end",  "output", "seed",       "limits",  "contact",
                                        "equilibrium", "tension", "refine", "contact_step",
                                        "comment", NULL};
-    TRY(check_keys(root, "", keys, err));
+    TRY(base_json_keys(root, "", keys, err));
     TRY(get_number(root, "", "omega", 1, 0.0, 1e6, 0, &sc->omega, err));
     json_t *f = json_object_get(root, "force");
     if (f) TRY(parse_force(f, &sc->force, err));
@@ -388,17 +386,11 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
     TRY(get_object(root, "output", &out, err));
     if (out) {
         static const char *const okeys[] = {"every", NULL};
-        TRY(check_keys(out, "output", okeys, err));
+        TRY(base_json_keys(out, "output", okeys, err));
         TRY(get_number(out, "output", "every", 0, 0.0, 1e3, 0, &sc->output_every, err));
     }
     TRY(get_int(root, "", "seed", 0, 0, 0x7fffffffL, &sc->seed, err));
-    TRY(get_object(root, "limits", &lim, err));
-    if (lim) {
-        static const char *const lkeys[] = {"wall_s", "steps", NULL};
-        TRY(check_keys(lim, "limits", lkeys, err));
-        TRY(get_number(lim, "limits", "wall_s", 0, 0.0, 1e9, 0, &sc->max_wall_s, err));
-        TRY(get_int(lim, "limits", "steps", 0, 0, 0x7fffffffffffL, &sc->max_steps, err));
-    }
+    if ((lim = json_object_get(root, "limits"))) TRY(fil_scene_limits(lim, sc, err));
     json_t *c = json_object_get(root, "contact");
     if (c) {
         if (!json_is_boolean(c)) return fil_error_set(err, FIL_EINVAL, "contact: not true or false");
@@ -409,18 +401,18 @@ int fil_scene_from_json(const void *json, fil_scene *sc, fil_error *err)
         /* tol is a length since the rest stop became relative: the absolute
          * shape rates of older scenes (10) are out of its range, and said so */
         static const char *const ekeys[] = {"tol", "probe", NULL};
-        TRY(check_keys(eq, "equilibrium", ekeys, err));
+        TRY(base_json_keys(eq, "equilibrium", ekeys, err));
         sc->equilibrium_tol = FIL_REST_TOL;
         TRY(get_number(eq, "equilibrium", "tol", 0, 0.0, 0.1, 1, &sc->equilibrium_tol, err));
         TRY(get_number(eq, "equilibrium", "probe", 0, 0.0, 0.01, 0, &sc->equilibrium_probe, err));
     }
     if (sc->epsilon < 0.0) sc->epsilon = sc->delta;
     TRY(check_resolution(sc, err));
-    if (fil_scene_contact_M(sc) > 20000)
+    if (fil_scene_contact_M(sc) > M_MAX)
         return fil_error_set(err, FIL_EINVAL,
                              "refine: %g stations per epsilon = %g needs M = %d in contact, above "
-                             "20000; lower refine or raise epsilon",
-                             sc->refine, sc->epsilon, fil_scene_contact_M(sc));
+                             "%d; lower refine or raise epsilon",
+                             sc->refine, sc->epsilon, fil_scene_contact_M(sc), M_MAX);
     if (sc->beta * sc->dt > 0.5)
         return fil_error_set(err, FIL_EINVAL,
                              "beta: %g with dt %g exceeds the explicit penalty's limit beta dt <= 0.5",

@@ -26,30 +26,6 @@ void swp_hash(const char *text, char out[17])
     snprintf(out, 17, "%016llx", (unsigned long long)h);
 }
 
-/* The value as short text for messages and labels (exact values are in the
- * scene; 12 digits read better than 0.050000000000000003). */
-static void describe(const json_t *v, char *buf, size_t n)
-{
-    char *text = json_dumps(v, JSON_ENCODE_ANY | JSON_COMPACT | JSON_REAL_PRECISION(12));
-    snprintf(buf, n, "%.60s", text ? text : "?");
-    free(text);
-}
-
-static int check_keys(const json_t *obj, const char *path, const char *const *allowed,
-                      swp_error *err)
-{
-    const char *key;
-    json_t *v;
-    json_object_foreach((json_t *)obj, key, v) {
-        const char *const *a = allowed;
-        while (*a && strcmp(key, *a)) a++;
-        if (!*a)
-            return swp_error_set(err, SWP_EINVAL, "%s%s%s: unknown field", path, *path ? "." : "",
-                                 key);
-    }
-    return SWP_OK;
-}
-
 /* ------------------------------------------------------- value lists */
 
 /* One grid axis: its dotted path and the values it takes. */
@@ -63,8 +39,8 @@ static int range_number(const json_t *r, const char *path, const char *key, doub
 {
     json_t *v = json_object_get(r, key);
     if (!v) return swp_error_set(err, SWP_EINVAL, "%s.%s: missing (required)", path, key);
-    char text[80];
-    describe(v, text, sizeof text);
+    char text[BASE_DESCRIBE_MAX];
+    base_json_describe(v, text);
     if (!json_is_number(v) || !isfinite(json_number_value(v)))
         return swp_error_set(err, SWP_EINVAL, "%s.%s: %s is not a number", path, key, text);
     *out = json_number_value(v);
@@ -77,15 +53,15 @@ static int range_number(const json_t *r, const char *path, const char *key, doub
 static int expand_range(const json_t *r, const char *path, json_t **out, swp_error *err)
 {
     static const char *const keys[] = {"from", "to", "count", "log", NULL};
-    int rc = check_keys(r, path, keys, err);
+    int rc = base_json_keys(r, path, keys, err);
     double from = 0, to = 0;
     if (!rc) rc = range_number(r, path, "from", &from, err);
     if (!rc) rc = range_number(r, path, "to", &to, err);
     if (rc) return rc;
     json_t *c = json_object_get(r, "count"), *lg = json_object_get(r, "log");
-    char text[80];
+    char text[BASE_DESCRIBE_MAX];
     if (!c) return swp_error_set(err, SWP_EINVAL, "%s.count: missing (required)", path);
-    describe(c, text, sizeof text);
+    base_json_describe(c, text);
     if (!json_is_integer(c) || json_integer_value(c) < 1 || json_integer_value(c) > MAX_RUNS)
         return swp_error_set(err, SWP_EINVAL, "%s.count: %s is not an integer in [1, %d]", path,
                              text, MAX_RUNS);
@@ -132,8 +108,8 @@ static int axis_values(const json_t *v, const char *path, json_t **out, swp_erro
         return *out ? SWP_OK : swp_error_set(err, SWP_ENOMEM, "%s: out of memory", path);
     }
     if (json_is_object(v)) return expand_range(v, path, out, err);
-    char text[80];
-    describe(v, text, sizeof text);
+    char text[BASE_DESCRIBE_MAX];
+    base_json_describe(v, text);
     return swp_error_set(err, SWP_EINVAL,
                          "%s: %s is neither a list of values nor a range {\"from\", \"to\", \"count\"}",
                          path, text);
@@ -218,23 +194,12 @@ static int apply_limits(json_t *scene, const json_t *limits)
     return 0;
 }
 
+/* The sweep's limits are a scene's limits object: the scene parser checks them. */
 static int check_limits(const json_t *lim, swp_error *err)
 {
-    if (!json_is_object(lim)) return swp_error_set(err, SWP_EINVAL, "limits: not an object");
-    static const char *const keys[] = {"wall_s", "steps", NULL};
-    int rc = check_keys(lim, "limits", keys, err);
-    if (rc) return rc;
-    json_t *w = json_object_get(lim, "wall_s"), *s = json_object_get(lim, "steps");
-    char text[80];
-    if (w && !(json_is_number(w) && json_number_value(w) >= 0)) {
-        describe(w, text, sizeof text);
-        return swp_error_set(err, SWP_EINVAL, "limits.wall_s: %s is not a number >= 0", text);
-    }
-    if (s && !(json_is_integer(s) && json_integer_value(s) >= 0)) {
-        describe(s, text, sizeof text);
-        return swp_error_set(err, SWP_EINVAL, "limits.steps: %s is not an integer >= 0", text);
-    }
-    return SWP_OK;
+    fil_scene sc;
+    fil_scene_defaults(&sc);
+    return fil_scene_limits(lim, &sc, err);
 }
 
 /* ------------------------------------------------------------ runs */
@@ -316,8 +281,8 @@ static int expand_grid(swp_config *cfg, const json_t *base, const struct axis *a
             rest %= stride;
             int rc = set_path(r->scene, ax[a].path, v, err);
             if (rc) return rc;
-            char text[80];
-            describe(v, text, sizeof text);
+            char text[BASE_DESCRIBE_MAX];
+            base_json_describe(v, text);
             if (len < sizeof r->label)
                 len += (size_t)snprintf(r->label + len, sizeof r->label - len, "%s%s=%s",
                                         a ? " " : "", ax[a].path, text);
@@ -331,7 +296,7 @@ static int parse_root(const json_t *root, swp_config *cfg, swp_error *err)
 {
     static const char *const keys[] = {"base", "grid", "runs", "output", "limits", "comment", NULL};
     if (!json_is_object(root)) return swp_error_set(err, SWP_EINVAL, "config: not a JSON object");
-    int rc = check_keys(root, "", keys, err);
+    int rc = base_json_keys(root, "", keys, err);
     if (rc) return rc;
     const json_t *base = json_object_get(root, "base"), *grid = json_object_get(root, "grid"),
                  *runs = json_object_get(root, "runs"), *out = json_object_get(root, "output"),

@@ -112,7 +112,8 @@ static int fill_result(swp_record *rec, const fil_scene *sc, const fil_result *r
     if (rc == CAT_ENOMEM) return SWP_ENOMEM;
     if (rc) {
         /* the run itself is fine: keep its status, say why it has no class */
-        snprintf(rec->reason, sizeof rec->reason, "classifier: %.480s", cerr.msg);
+        base_error_prefix(&cerr, cerr.code, "classifier");
+        snprintf(rec->reason, sizeof rec->reason, "%s", cerr.msg);
         return SWP_OK;
     }
     cat_run_attach_shape(r, &shape); /* the record now owns curvature and bands */

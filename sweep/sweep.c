@@ -12,7 +12,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <time.h>
 #include <unistd.h>
 
 static const char usage[] =
@@ -52,14 +51,14 @@ struct cli {
 static int fail(const struct cli *c, int code, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 
+/* Only rank 0 speaks: the other ranks hold the same config and would say
+ * the same thing once each. */
 static int fail(const struct cli *c, int code, const char *fmt, ...)
 {
     if (c->rank != 0) return code;
     va_list ap;
     va_start(ap, fmt);
-    fputs("sweep: ", stderr);
-    vfprintf(stderr, fmt, ap);
-    fputc('\n', stderr);
+    cli_vfail(NULL, code, fmt, ap);
     va_end(ap);
     return code;
 }
@@ -140,13 +139,6 @@ static int list_runs(const swp_config *cfg)
         json_decref(o);
     }
     return 0;
-}
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 static void format_duration(double s, char *buf, size_t n)
@@ -271,7 +263,7 @@ static int prepare(const struct cli *c, char **text, swp_config *cfg, swp_store 
     swp_error err = {0};
     if (!(*text = read_file(c->config, &err))) return fail(c, err.code, "%s", err.msg);
     if (swp_config_parse(*text, c->config, cfg, &err))
-        return fail(c, err.code == SWP_EINVAL ? 2 : 1, "%s: %s", c->config, err.msg);
+        return fail(c, base_exit_code(err.code), "%s: %s", c->config, err.msg);
     if (c->output && strlen(c->output) >= sizeof cfg->output - 16)
         return fail(c, 2, "-o: longer than %zu characters", sizeof cfg->output - 17);
     if (c->output) snprintf(cfg->output, sizeof cfg->output, "%s", c->output);
@@ -279,7 +271,7 @@ static int prepare(const struct cli *c, char **text, swp_config *cfg, swp_store 
     int code = check_output(c, cfg->output);
     if (code != -1) return code;
     if (swp_store_open(cfg, c->force, st, &err))
-        return fail(c, err.code == SWP_EINVAL ? 2 : 1, "%s", err.msg);
+        return fail(c, base_exit_code(err.code), "%s", err.msg);
     if (swp_store_count(*st) && strcmp(swp_store_started_by(*st), fil_version()))
         fprintf(stderr,
                 "sweep: warning: this sweep was started by code %s, this is %s: the "
@@ -308,15 +300,15 @@ static int sweep(struct cli *c)
     size_t resumed = st ? swp_store_count(st) : 0;
     struct report rep = {&cfg, c->quiet};
     swp_farm_opts opts = {c->checkpoint_s, report, &rep};
-    double t0 = now_s();
+    double t0 = base_now_s();
     code = 0;
     if (swp_farm_run(&cfg, st, &opts, &err)) code = fail(c, 1, "%s", err.msg);
     if (c->rank == 0) {
         swp_summary sum;
         struct failures f = {&cfg, json_array()};
         if (swp_store_build(st, &sum, note_failure, &f, &err))
-            code = fail(c, err.code == SWP_EINVAL ? 2 : 1, "%s", err.msg);
-        else if (summarise(c, &cfg, &sum, resumed, now_s() - t0, f.list))
+            code = fail(c, base_exit_code(err.code), "%s", err.msg);
+        else if (summarise(c, &cfg, &sum, resumed, base_now_s() - t0, f.list))
             code = fail(c, 1, "stdout: cannot write the summary");
         json_decref(f.list);
     }
@@ -331,10 +323,8 @@ int main(int argc, char **argv)
     struct cli c;
     memset(&c, 0, sizeof c);
     swp_error err = {0};
-    if (swp_mpi_init(&argc, &argv, &c.rank, &c.size, &err)) {
-        fprintf(stderr, "sweep: %s\n", err.msg);
-        return 1;
-    }
+    cli_name("sweep");
+    if (swp_mpi_init(&argc, &argv, &c.rank, &c.size, &err)) return cli_fail(NULL, 1, "%s", err.msg);
     int code = parse_options(argc, argv, &c);
     if (code == -1) code = sweep(&c);
     swp_mpi_finalize();

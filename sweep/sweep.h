@@ -16,26 +16,23 @@
 #include <jansson.h>
 #include <stddef.h>
 
+#include "base.h"
 #include "cat.h"
 #include "fil.h"
 
 /* ---------------------------------------------------------------- errors */
 
+/* The project's one error type and codes (base.h) under this module's prefix. */
 enum swp_code {
-    SWP_OK = 0,
-    SWP_EFAIL = 1,  /* anything that is not the input's fault (MPI, a run's part) */
-    SWP_EINVAL = 2, /* bad input: the config, an option, or a store of another config */
-    SWP_ENOMEM = 3,
-    SWP_EIO = 4,    /* a file could not be read or written */
+    SWP_OK = BASE_OK,
+    SWP_EFAIL = BASE_EFAIL,   /* anything that is not the input's fault (MPI, a run's part) */
+    SWP_EINVAL = BASE_EINVAL, /* bad input: the config, an option, or a store of another config */
+    SWP_ENOMEM = BASE_ENOMEM,
+    SWP_EIO = BASE_EIO,       /* a file could not be read or written */
 };
 
-typedef struct swp_error {
-    int code;
-    char msg[1024];
-} swp_error;
-
-int swp_error_set(swp_error *err, int code, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
+typedef base_error swp_error;
+#define swp_error_set base_error_set
 
 /* --------------------------------------------------- configs (config.c) */
 
@@ -77,7 +74,7 @@ char *swp_config_identity(const char *text);
  * error of a failed run). Every array is malloc'ed and owned. */
 typedef struct swp_record {
     cat_run run;
-    char reason[512];
+    char reason[BASE_MSG_MAX];
 } swp_record;
 
 /* Runs scene `run` with fil_run, classifies its final shape and fills `rec`.

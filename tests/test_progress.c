@@ -25,13 +25,6 @@ static const char fig5a_paper[] =
     " \"amplitude\": 0.05}, \"resolution\": \"paper\", \"t_end\": 0.01,"
     " \"output\": {\"every\": 1e-4}, \"limits\": {\"wall_s\": 5}}";
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static char *scene_file(const char *dir, const char *name, const char *text)
 {
     char *path = malloc(4096);
@@ -165,9 +158,9 @@ START_TEST(bad_run_output_is_refused_before_the_first_step)
         char cmd[8192], *out, *err;
         snprintf(cmd, sizeof cmd, "cd %s && %s run %s -o %s", dir, tu_bin("filament"), scene,
                  cases[i].out);
-        double t0 = now_s();
+        double t0 = base_now_s();
         int rc = tu_run(cmd, &out, &err);
-        double took = now_s() - t0;
+        double took = base_now_s() - t0;
         ck_assert_msg(rc == 2, "-o %s: exit %d (%s)", cases[i].out, rc, err);
         ck_assert_msg(strstr(err, cases[i].needle), "-o %s: '%s' lacks '%s'", cases[i].out, err,
                       cases[i].needle);
@@ -211,9 +204,9 @@ START_TEST(bad_sweep_output_is_refused_before_any_run)
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         char cmd[8192], *out, *err;
         snprintf(cmd, sizeof cmd, "cd %s && %s %s -o %s", dir, tu_bin("sweep"), cfg, cases[i].out);
-        double t0 = now_s();
+        double t0 = base_now_s();
         int rc = tu_run(cmd, &out, &err);
-        double took = now_s() - t0;
+        double took = base_now_s() - t0;
         ck_assert_msg(rc == 2, "-o %s: exit %d (%s)", cases[i].out, rc, err);
         ck_assert_msg(strstr(err, cases[i].needle), "-o %s: '%s' lacks '%s'", cases[i].out, err,
                       cases[i].needle);

@@ -1,0 +1,133 @@
+/* base.h: what the solver, the analysis and the sweep share (prefix base_,
+ * and cli_ for the helpers of the three commands): the one error type and
+ * its codes, the exit code of a code, the monotonic clock, strict JSON
+ * objects, name tables, the vocabulary of run statuses, and the command
+ * line's messages.
+ *
+ * Layering: base/ is the bottom of the tree. It includes nothing of the
+ * project; solver/ (fil.h), analysis/ (cat.h) and sweep/ (sweep.h) include
+ * it and give its error type their own prefix (fil_error, cat_error,
+ * swp_error are one type, and FIL_EINVAL == CAT_EINVAL == SWP_EINVAL). So
+ * the arrows stay sweep -> solver, sweep -> analysis, bench -> solver, and
+ * all of them -> base, with nothing back up (docs/layout.md).
+ *
+ * Conventions: as the libraries above it, nothing here but the cli_
+ * functions prints, and nothing exits. */
+#ifndef BASE_H
+#define BASE_H
+
+#include <jansson.h>
+#include <stdarg.h>
+#include <stddef.h>
+
+/* ---------------------------------------------------------------- errors */
+
+/* Every code means one thing in every folder. */
+enum base_code {
+    BASE_OK = 0,
+    BASE_EFAIL = 1,     /* not the input's fault, and none of the below (MPI, a run's part) */
+    BASE_EINVAL = 2,    /* bad input: a field, an option, a config or an input file */
+    BASE_ENOMEM = 3,    /* allocation failed */
+    BASE_EIO = 4,       /* a file could not be read or written */
+    BASE_ENUMERIC = 5,  /* a numerical routine (root finder, LAPACK) failed */
+    BASE_EFORMAT = 6,   /* not a catalogue, another schema, truncated or corrupt */
+    BASE_ENOTFOUND = 7, /* no such record (a run id in a catalogue) */
+};
+
+/* One size for every message: a sweep's message holds a run's label and the
+ * solver's message about it, which holds a path. */
+#define BASE_MSG_MAX 1024
+
+typedef struct base_error {
+    int code;               /* one of enum base_code */
+    char msg[BASE_MSG_MAX]; /* one line, naming the field or option and its value */
+} base_error;
+
+/* Fills `err` (when not NULL) and returns `code`; printf-style message. */
+int base_error_set(base_error *err, int code, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+/* Puts "<prefix>: " before the message `err` holds and sets `code`;
+ * returns `code`. */
+int base_error_prefix(base_error *err, int code, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+/* The process exit code of a command that failed with `code`: 0 for
+ * BASE_OK, 2 for bad input (EINVAL, EFORMAT, ENOTFOUND), 1 otherwise. */
+int base_exit_code(int code);
+
+/* The code's version string (git describe at build time). */
+const char *base_version(void);
+
+/* Seconds of a monotonic clock (wall time, not CPU time). */
+double base_now_s(void);
+
+/* ------------------------------------------------------------ name tables */
+
+/* The index of `name` in names[0..n-1], or -1. */
+int base_name_find(const char *const *names, int n, const char *name);
+
+/* Where a run ended (docs/scene.md, "Rest and stability"; docs/catalogue.md),
+ * X(ID, "name"): the solver's statuses in the order of enum fil_status. The
+ * catalogue's enum cat_status begins with the same list. Adding a status is
+ * one line here (and its meaning in fil.h and docs/scene.md). */
+#define BASE_RUN_STATUSES(X)     \
+    X(OK, "ok")                  \
+    X(STABLE, "stable")          \
+    X(REST, "rest")              \
+    X(EVOLVING, "evolving")      \
+    X(DIVERGED, "diverged")      \
+    X(TIME_LIMIT, "time_limit")  \
+    X(STEP_LIMIT, "step_limit")
+
+/* ------------------------------------------------------------------- JSON */
+
+/* FIL_EINVAL "<path>.<key>: unknown field" for the first key of `obj` not in
+ * the NULL-terminated `allowed` ("" is the root: "<key>: unknown field"). */
+int base_json_keys(const json_t *obj, const char *path, const char *const *allowed,
+                   base_error *err);
+
+/* The value as short text for messages and labels: compact JSON, 12
+ * significant digits (0.05 rather than 0.050000000000000003), at most 60
+ * characters. */
+#define BASE_DESCRIBE_MAX 64
+void base_json_describe(const json_t *v, char buf[BASE_DESCRIBE_MAX]);
+
+/* ----------------------------------------------------- the command line */
+
+/* For the commands only (filament, catalogue, sweep): every function that
+ * returns an int returns the process exit code. Messages go to stderr as
+ * "<command> <sub>: <message>", results to stdout as JSON. */
+
+/* A subcommand: its name and its function of (argc, argv) from its name on. */
+typedef struct cli_sub {
+    const char *name;
+    int (*fn)(int argc, char **argv);
+} cli_sub;
+
+/* The main of a command with subcommands: --help, --version and dispatch
+ * (exit 2 on a missing or unknown subcommand). Names the command for
+ * cli_fail. */
+int cli_main(const char *command, const char *usage, const cli_sub *subs, size_t nsubs,
+             int argc, char **argv);
+/* Names the command for cli_fail, for a command without cli_main. */
+void cli_name(const char *command);
+
+/* Prints "<command> <sub>: <message>" ("<command>: <message>" when `sub` is
+ * NULL) on stderr and returns `code`. */
+int cli_fail(const char *sub, int code, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+int cli_vfail(const char *sub, int code, const char *fmt, va_list ap)
+    __attribute__((format(printf, 3, 0)));
+/* The end of a getopt switch with a leading ':' in optstring: the message
+ * and exit code 2 for ':' (a missing value) and '?' (an unknown option). */
+int cli_bad_option(const char *sub, int c, char **argv);
+/* Parses `text` as a finite number in [lo, hi] for option `opt` of `sub`;
+ * on failure prints one line naming the option and the value and returns 2. */
+int cli_number(const char *sub, const char *opt, const char *text, double lo, double hi,
+               double *out);
+/* Prints `value` as one line of compact JSON on stdout (keys in insertion
+ * order, 17 significant digits) and drops the reference. Returns 0, or 1 on
+ * error. */
+int cli_print_json(json_t *value);
+
+#endif
