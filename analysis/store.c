@@ -29,8 +29,19 @@ struct cat_catalogue {
     char path[];
 };
 
-/* Errors come back as cat_error; HDF5 must not print its own stack. */
-static void quiet(void) { H5Eset_auto2(H5E_DEFAULT, NULL, NULL); }
+/* Errors come back as cat_error, so HDF5 must not print its own stack: each
+ * public function runs its body with the printer off and gives the caller's
+ * printer back (a program that prints HDF5's errors keeps doing so). */
+#define QUIETLY(call)                                  \
+    do {                                               \
+        H5E_auto2_t fn_;                               \
+        void *data_;                                   \
+        H5Eget_auto2(H5E_DEFAULT, &fn_, &data_);       \
+        H5Eset_auto2(H5E_DEFAULT, NULL, NULL);         \
+        int rc_ = (call);                              \
+        H5Eset_auto2(H5E_DEFAULT, fn_, data_);         \
+        return rc_;                                    \
+    } while (0)
 
 /* ------------------------------------------------------------- types */
 
@@ -285,7 +296,7 @@ static void release(cat_catalogue *c)
     free(c);
 }
 
-int cat_close(cat_catalogue *cat, cat_error *err)
+static int close_catalogue(cat_catalogue *cat, cat_error *err)
 {
     if (!cat) return CAT_OK;
     int rc = CAT_OK;
@@ -311,10 +322,9 @@ static int put_column_docs(hid_t runs)
                            "one row per run: parameters, outcome, final shape class, energies");
 }
 
-int cat_create(const char *path, const char *code_version, const char *config, int overwrite,
-               cat_catalogue **out, cat_error *err)
+static int create(const char *path, const char *code_version, const char *config, int overwrite,
+                  cat_catalogue **out, cat_error *err)
 {
-    quiet();
     *out = NULL;
     code_version = code_version ? code_version : "";
     config = config ? config : "";
@@ -393,11 +403,13 @@ static int check_table_type(const cat_catalogue *c, cat_error *err)
     return rc;
 }
 
+static int read_table(cat_catalogue *cat, cat_row **rows, size_t *n, cat_error *err);
+
 static int load_ids(cat_catalogue *c, cat_error *err)
 {
     cat_row *rows;
     size_t n;
-    int rc = cat_read_table(c, &rows, &n, err);
+    int rc = read_table(c, &rows, &n, err);
     if (rc) return rc;
     c->nrows = 0;
     c->ids_cap = n + 1;
@@ -412,9 +424,8 @@ static int load_ids(cat_catalogue *c, cat_error *err)
     return rc;
 }
 
-int cat_open(const char *path, int writable, cat_catalogue **out, cat_error *err)
+static int open_catalogue(const char *path, int writable, cat_catalogue **out, cat_error *err)
 {
-    quiet();
     *out = NULL;
     if (access(path, F_OK) != 0)
         return cat_error_set(err, CAT_EINVAL, "%s: cannot open (%s)", path, strerror(errno));
@@ -488,7 +499,7 @@ static int absent_defaults(const cat_catalogue *cat, cat_row *rows, size_t n)
     return 0;
 }
 
-int cat_read_table(cat_catalogue *cat, cat_row **rows, size_t *n, cat_error *err)
+static int read_table(cat_catalogue *cat, cat_row **rows, size_t *n, cat_error *err)
 {
     *rows = NULL;
     *n = 0;
@@ -610,7 +621,7 @@ static int check_run(const cat_run *run, cat_error *err)
     return CAT_OK;
 }
 
-int cat_append(cat_catalogue *cat, const cat_run *run, cat_error *err)
+static int append(cat_catalogue *cat, const cat_run *run, cat_error *err)
 {
     if (!cat->writable)
         return cat_error_set(err, CAT_EINVAL, "%s: opened read-only", cat->path);
@@ -654,12 +665,12 @@ int cat_append(cat_catalogue *cat, const cat_run *run, cat_error *err)
     return CAT_OK;
 }
 
-int cat_read_run(cat_catalogue *cat, const char *run_id, cat_run *out, cat_error *err)
+static int read_run(cat_catalogue *cat, const char *run_id, cat_run *out, cat_error *err)
 {
     memset(out, 0, sizeof *out);
     cat_row *rows;
     size_t n;
-    int rc = cat_read_table(cat, &rows, &n, err);
+    int rc = read_table(cat, &rows, &n, err);
     if (rc) return rc;
     size_t i = 0;
     while (i < n && strcmp(rows[i].run_id, run_id)) i++;
@@ -714,4 +725,34 @@ int cat_read_run(cat_catalogue *cat, const char *run_id, cat_run *out, cat_error
                              cat->path, run_id);
     }
     return CAT_OK;
+}
+
+/* ------------------------------------------------------------ the API */
+
+int cat_create(const char *path, const char *code_version, const char *config, int overwrite,
+               cat_catalogue **out, cat_error *err)
+{
+    QUIETLY(create(path, code_version, config, overwrite, out, err));
+}
+
+int cat_open(const char *path, int writable, cat_catalogue **out, cat_error *err)
+{
+    QUIETLY(open_catalogue(path, writable, out, err));
+}
+
+int cat_append(cat_catalogue *cat, const cat_run *run, cat_error *err)
+{
+    QUIETLY(append(cat, run, err));
+}
+
+int cat_close(cat_catalogue *cat, cat_error *err) { QUIETLY(close_catalogue(cat, err)); }
+
+int cat_read_table(cat_catalogue *cat, cat_row **rows, size_t *n, cat_error *err)
+{
+    QUIETLY(read_table(cat, rows, n, err));
+}
+
+int cat_read_run(cat_catalogue *cat, const char *run_id, cat_run *out, cat_error *err)
+{
+    QUIETLY(read_run(cat, run_id, out, err));
 }
