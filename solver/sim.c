@@ -43,13 +43,7 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
     sim->contact_ws = fil_contact_new(n);
     if (!block || !sim->ab || !sim->ipiv || !sim->partner || !sim->partner_dist ||
         !sim->contact_ws || !sim->contact_ab) {
-        free(block);
-        free(sim->ab);
-        free(sim->contact_ab);
-        free(sim->ipiv);
-        free(sim->partner);
-        free(sim->partner_dist);
-        fil_contact_free(sim->contact_ws);
+        fil_sim_free(sim); /* frees what was allocated: the rest is NULL */
         return fil_error_set(err, FIL_ENOMEM, "solver: out of memory at M = %zu", M);
     }
     double **arrays[] = {&sim->x,    &sim->y,     &sim->xo,    &sim->yo,   &sim->Nx,
