@@ -175,7 +175,7 @@ static int check_run(const char *path, struct run *r, const double *et, const do
     return 0;
 }
 
-static int read_run(const char *path, struct run *r)
+static int read_run_file(const char *path, struct run *r)
 {
     memset(r, 0, sizeof *r);
     if (access(path, R_OK)) return cli_fail("movie", 2, "%s: %s", path, strerror(errno));
@@ -210,6 +210,19 @@ static int read_run(const char *path, struct run *r)
     free(et);
     free(ev);
     if (rc) run_free(r);
+    return rc;
+}
+
+/* The messages say what is wrong with the file: HDF5's printer is quiet
+ * while it is read, and the caller's is back afterwards. */
+static int read_run(const char *path, struct run *r)
+{
+    H5E_auto2_t printer;
+    void *printer_data;
+    H5Eget_auto2(H5E_DEFAULT, &printer, &printer_data);
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    int rc = read_run_file(path, r);
+    H5Eset_auto2(H5E_DEFAULT, printer, printer_data);
     return rc;
 }
 
@@ -431,6 +444,20 @@ static int extension_is(const char *path, const char *ext)
     return n > e && !strcasecmp(path + n - e, ext);
 }
 
+/* The tools the movie needs, and its temporary folder. */
+static int prepare(struct movie *m)
+{
+    const char *tools[] = {"gnuplot", "ffmpeg"};
+    for (size_t i = 0; i < 2; i++)
+        if (!in_path(tools[i]))
+            return cli_fail("movie", 1, "%s: not found in PATH (a Debian package that "
+                            "tools/install-deps installs: make deps, as root)", tools[i]);
+    const char *tmpdir = getenv("TMPDIR");
+    snprintf(m->dir, sizeof m->dir, "%s/filament-movie-XXXXXX", tmpdir && *tmpdir ? tmpdir : "/tmp");
+    if (!mkdtemp(m->dir)) return cli_fail("movie", 1, "%s: cannot create (%s)", m->dir, strerror(errno));
+    return 0;
+}
+
 int cli_movie(int argc, char **argv)
 {
     static const struct option opts[] = {{"output", required_argument, 0, 'o'},
@@ -457,8 +484,7 @@ int cli_movie(int argc, char **argv)
         case 'f': force = 1; break;
         case 'j': json = 1; break;
         case 'h': fputs(usage, stdout); return 0;
-        case ':': return cli_fail("movie", 2, "option %s needs a value", argv[optind - 1]);
-        default: return cli_fail("movie", 2, "unknown option '%s' (try --help)", argv[optind - 1]);
+        default: return cli_bad_option("movie", c, argv);
         }
     }
     if (optind != argc - 1) return cli_fail("movie", 2, "expected one RUN.h5 (try --help)");
@@ -473,27 +499,11 @@ int cli_movie(int argc, char **argv)
         m.title = slash ? slash + 1 : path;
     }
     struct run r;
-    /* read_run says what is wrong with the file: HDF5's printer is quiet
-     * while it reads, and back afterwards */
-    H5E_auto2_t printer;
-    void *printer_data;
-    H5Eget_auto2(H5E_DEFAULT, &printer, &printer_data);
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
     int rc = read_run(path, &r);
-    H5Eset_auto2(H5E_DEFAULT, printer, printer_data);
     if (rc) return rc;
-    const char *tools[] = {"gnuplot", "ffmpeg"};
-    for (size_t i = 0; i < 2; i++)
-        if (!in_path(tools[i])) {
-            run_free(&r);
-            return cli_fail("movie", 1, "%s: not found in PATH (a Debian package that "
-                            "tools/install-deps installs: make deps, as root)", tools[i]);
-        }
-    const char *tmpdir = getenv("TMPDIR");
-    snprintf(m.dir, sizeof m.dir, "%s/filament-movie-XXXXXX", tmpdir && *tmpdir ? tmpdir : "/tmp");
-    if (!mkdtemp(m.dir)) {
+    if ((rc = prepare(&m))) {
         run_free(&r);
-        return cli_fail("movie", 1, "%s: cannot create (%s)", m.dir, strerror(errno));
+        return rc;
     }
     snprintf(m.tmp, sizeof m.tmp, "%s.tmp.%ld", m.out, (long)getpid());
     struct sigaction sa = {.sa_handler = on_signal}, old_int, old_term;
