@@ -803,7 +803,7 @@ END_TEST
 
 /* Every `catalogue ...` line in the ```sh blocks of docs/catalogue.md runs
  * against a test catalogue (standing in for runs/catalogue.h5), exits 0 and
- * prints something; the ```python block runs when h5py is installed. */
+ * prints something; the ```python block runs with Debian's python3 and h5py. */
 static char *replace_all(const char *s, const char *from, const char *to)
 {
     size_t n = 0, lf = strlen(from), lt = strlen(to);
@@ -847,22 +847,23 @@ START_TEST(test_docs_examples)
     fclose(doc);
     fclose(py);
     ck_assert_int_ge(ran, 4);
-    const char *pythons[] = {"python3", "/usr/bin/python3"};
-    for (size_t i = 0; i < 2; i++) {
-        char cmd[8192];
-        snprintf(cmd, sizeof cmd, "%s -c 'import h5py' 2>/dev/null", pythons[i]);
-        if (tu_run(cmd, NULL, NULL) != 0) continue;
-        char *text = NULL;
-        snprintf(cmd, sizeof cmd, "cat %s", script);
-        tu_run(cmd, &text, NULL);
-        char *fixed = replace_all(text, "runs/catalogue.h5", path);
-        tu_write(script, fixed);
-        snprintf(cmd, sizeof cmd, "%s %s", pythons[i], script);
-        int rc = tu_run(cmd, &out, &err);
-        ck_assert_msg(rc == 0 && strstr(out, "abc0000000000000"), "python snippet: %s%s", out, err);
-        free(out), free(err), free(text), free(fixed);
-        break;
-    }
+    /* tools/install-deps installs python3-h5py for Debian's own python3 (a
+     * python3 earlier in PATH may be another one): without it the make
+     * target did not do its job, and the snippet is not skipped but fails */
+    const char *python = "/usr/bin/python3";
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "%s -c 'import h5py' 2>/dev/null", python);
+    ck_assert_msg(tu_run(cmd, NULL, NULL) == 0,
+                  "%s cannot import h5py: tools/install-deps installs python3-h5py", python);
+    char *text = NULL;
+    snprintf(cmd, sizeof cmd, "cat %s", script);
+    tu_run(cmd, &text, NULL);
+    char *fixed = replace_all(text, "runs/catalogue.h5", path);
+    tu_write(script, fixed);
+    snprintf(cmd, sizeof cmd, "%s %s", python, script);
+    int rc = tu_run(cmd, &out, &err);
+    ck_assert_msg(rc == 0 && strstr(out, "abc0000000000000"), "python snippet: %s%s", out, err);
+    free(out), free(err), free(text), free(fixed);
     free(path);
     free(dir);
 }
