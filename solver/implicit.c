@@ -39,12 +39,12 @@
  * x_ssss are one-sided windows of 5 and 6 points. */
 #define BAND 2
 #define END_WINDOW 6
-/* The pattern holds, for a station in contact, its partner and the
- * PARTNER_WINDOW stations each side of it, so that it stays valid while the
- * nearest station slides along the other strand; it is rebuilt when a
- * partner leaves its window. Stations with a partner within the search's
- * reach (8 epsilon) are in it before the rule acts on them (4 epsilon). */
-#define PARTNER_WINDOW 2
+/* The pattern holds, for a station with a partner, the PARTNER_WINDOW
+ * stations each side of the partner, so that it stays valid while the
+ * partner slides by PARTNER_WINDOW - SEGMENTS along the other strand (the
+ * closest point uses SEGMENTS stations each side of it); it is rebuilt when
+ * a partner slides further. */
+#define PARTNER_WINDOW 4
 /* Modified Newton: the factorised Jacobian is kept across iterations and
  * steps while Newton contracts by at least NEWTON_RATE per iteration and
  * a0 = (1+2w)/((1+w) dt) stays within A0_DRIFT of the one it was formed
@@ -148,21 +148,48 @@ void fil_implicit_free(fil_sim *sim)
     sim->imp = NULL;
 }
 
-/* the partner whose position enters station i's rule, or -1 */
+/* The station nearest to station i on the other strand, as the search found
+ * it within its reach (8 epsilon), or -1. The rule acts on stations 2..M-2
+ * (sim.c, contact_geometry); beyond 4 epsilon its factor is below 2.4e-4 and
+ * fades, so a pair does not switch it on with a jump. */
 static int partner_of(const fil_sim *sim, size_t i)
 {
-    if (i < 2 || i + 2 > sim->M || sim->contact_q[i] == 0.0) return -1;
-    int j = sim->partner[i], last = (int)sim->M - 2;
-    return j < 2 ? 2 : j > last ? last : j;
+    if (i < 2 || i + 2 > sim->M || !sim->partners_fresh) return -1;
+    return sim->partner[i];
 }
 
-/* the partner station i has in the pattern's sense: any found by the
- * search, clamped like partner_of's, or -1 */
-static int pattern_partner_of(const fil_sim *sim, size_t i)
+/* Station i's closest point on the other strand (appendix A: x(s*), a point
+ * of the curve): the nearest point of the segments within SEGMENTS stations
+ * of its partner j. The nearest station instead, the IMEX step's rule, turns
+ * nu by about h/d (0.1 rad at M = 400, d = 2 epsilon) each time the partner
+ * changes; at folded rest that jump made the step chatter: the error
+ * control held it near 9e-9 (Fig. 5a, t = 4e-4). Returns d, and nu. */
+#define SEGMENTS 2
+static double closest_point(const fil_sim *sim, const double *X, const double *Y, size_t i,
+                            int j, double *nx, double *ny)
 {
-    if (i < 2 || i + 2 > sim->M || sim->partner[i] < 0) return -1;
-    int j = sim->partner[i], last = (int)sim->M - 2;
-    return j < 2 ? 2 : j > last ? last : j;
+    const int M = (int)sim->M;
+    int lo = j - SEGMENTS < 0 ? 0 : j - SEGMENTS, hi = j + SEGMENTS > M ? M : j + SEGMENTS;
+    double best = INFINITY;
+    *nx = *ny = 0.0;
+    for (int k = lo; k < hi; k++) {
+        double ex = X[k + 1] - X[k], ey = Y[k + 1] - Y[k], e2 = ex * ex + ey * ey;
+        double t = e2 > 0 ? ((X[i] - X[k]) * ex + (Y[i] - Y[k]) * ey) / e2 : 0.0;
+        t = t < 0 ? 0 : t > 1 ? 1 : t;
+        double dx = X[k] + t * ex - X[i], dy = Y[k] + t * ey - Y[i];
+        double d2 = dx * dx + dy * dy;
+        if (d2 < best) {
+            best = d2;
+            *nx = dx;
+            *ny = dy;
+        }
+    }
+    double d = sqrt(best);
+    if (d > 0) {
+        *nx /= d;
+        *ny /= d;
+    }
+    return d;
 }
 
 /* The residual of the step's equations at z. */
@@ -197,9 +224,9 @@ static void residual(fil_sim *sim, const double *z, double *R)
         w->couples[i] = 0;
         int j = partner_of(sim, i);
         if (j < 0) continue;
-        double dx = X[j] - X[i], dy = Y[j] - Y[i], d = hypot(dx, dy);
+        double nx, ny, d = closest_point(sim, X, Y, i, j, &nx, &ny);
         if (!(d > 0.0)) continue;
-        double nx = dx / d, ny = dy / d, g = Gx[i] * nx + Gy[i] * ny;
+        double g = Gx[i] * nx + Gy[i] * ny;
         if (!(g > 0.0)) continue;
         double q = fil_contact_power(2.0 * eps / d, sim->p);
         w->Dx[i] = -q * g * nx;
@@ -280,7 +307,7 @@ static int build_pattern(fil_sim *sim)
     struct fil_implicit *w = sim->imp;
     const size_t n = w->n;
     /* the reverse lists: station k is in the partner window of station j */
-    for (size_t i = 0; i < n; i++) w->pattern_partner[i] = pattern_partner_of(sim, i);
+    for (size_t i = 0; i < n; i++) w->pattern_partner[i] = partner_of(sim, i);
     memset(w->rev_start, 0, (n + 1) * sizeof(int));
     for (size_t j = 0; j < n; j++) {
         int p = w->pattern_partner[j];
@@ -364,7 +391,7 @@ static int pattern_current(const fil_sim *sim)
     if (w->pattern_partner[0] == -2) return 0;
     for (size_t i = 0; i < w->n; i++) {
         int j = partner_of(sim, i), k = w->pattern_partner[i];
-        if (j >= 0 && (k < 0 || abs(j - k) > PARTNER_WINDOW)) return 0;
+        if (j >= 0 && (k < 0 || abs(j - k) > PARTNER_WINDOW - SEGMENTS)) return 0;
     }
     return 1;
 }
