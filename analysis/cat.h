@@ -157,6 +157,7 @@ enum cat_status {
     CAT_STATUS_DIVERGED,
     CAT_STATUS_TIME_LIMIT,
     CAT_STATUS_STEP_LIMIT,
+    CAT_STATUS_INTERRUPTED, /* stopped by a signal with a checkpoint (filament run --resume) */
     CAT_STATUS_FAILED,      /* the run did not run (bad scene, out of memory) */
     CAT_STATUS_EQUILIBRIUM, /* legacy: an uncertified rest */
     CAT_NSTATUS

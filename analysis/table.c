@@ -25,7 +25,7 @@ static const cat_column columns[] = {
     NUM(M, CAT_COL_INT, "", "grid intervals (M + 1 stations)"),
     STR(status, "",
         "ok, stable (a certified stable shape), rest, evolving, diverged, time_limit, "
-        "step_limit or failed; equilibrium: an uncertified rest, from catalogues before the "
+        "step_limit, interrupted or failed; equilibrium: an uncertified rest, from catalogues before the "
         "certified stop"),
     {"class", CAT_COL_STRING, offsetof(cat_row, class_name), sizeof(((cat_row *)0)->class_name),
      "", "shape class of the final shape (docs/shapes.md), empty without one", 0},
@@ -82,7 +82,7 @@ const char *cat_row_string(const cat_row *row, const cat_column *col)
 
 static const char *const statuses[CAT_NSTATUS] = {
     "ok",         "stable",     "rest",   "evolving",   "diverged",
-    "time_limit", "step_limit", "failed", "equilibrium"};
+    "time_limit", "step_limit", "interrupted", "failed", "equilibrium"};
 
 const char *cat_status_name(int status)
 {

@@ -1,10 +1,12 @@
-/* filament run SCENE.json -o RUN.h5 [--json] [--force] [--progress-every S] [-q] */
+/* filament run SCENE.json -o RUN.h5 [--json] [--force] [--progress-every S]
+ *              [--checkpoint-every S] [-q];  filament run --resume RUN.h5 [...] */
 #define _GNU_SOURCE
 #include "cli.h"
 #include "fil.h"
 
 #include <getopt.h>
 #include <math.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <stdio.h>
 #include <string.h>
@@ -12,7 +14,8 @@
 
 static const char usage[] =
     "usage: filament run SCENE.json -o RUN.h5 [--json] [--force]\n"
-    "                    [--progress-every SECONDS] [-q]\n"
+    "                    [--progress-every SECONDS] [--checkpoint-every SECONDS] [-q]\n"
+    "       filament run --resume RUN.h5 [-o OUT.h5] [options as above]\n"
     "\n"
     "Runs the scene (docs/scene.md) and writes its trajectory as an H5MD run file\n"
     "(docs/runfile.md): positions and tension at the output times, energy, stretch\n"
@@ -30,6 +33,12 @@ static const char usage[] =
     "  --progress-every S when stderr is not a terminal, a progress line every S\n"
     "                     seconds of wall time (default 10; 0: at every trace\n"
     "                     point, about 1000 a run)\n"
+    "  --checkpoint-every S  every S seconds of wall time (default 60; 0: never)\n"
+    "                     the run file is written as it stands, status\n"
+    "                     \"interrupted\", with a checkpoint of the whole state\n"
+    "  --resume RUN.h5    continue the interrupted run in RUN.h5 (its scene is in\n"
+    "                     it), into RUN.h5 unless -o: it ends bit for bit as the\n"
+    "                     run without the interruption would have\n"
     "  -q, --quiet        no progress at all\n"
     "  -h, --help         this text\n"
     "\n"
@@ -43,6 +52,10 @@ static const char usage[] =
     "left unknown\" for the first 5 s). The step shrinks in contact, so the\n"
     "estimate can grow; with an equilibrium object the run may stop at a\n"
     "certified rest long before t_end.\n"
+    "\n"
+    "SIGINT (Ctrl-C) or SIGTERM: the step under way is finished, the run file\n"
+    "written with status \"interrupted\" and its checkpoint, and the exit code is\n"
+    "128 + the signal's number (130, 143); a second signal ends it at once.\n"
     "\n"
     "A diverging run is a result: status \"diverged\" with the time and reason,\n"
     "exit 0. Bad input exits 2.\n";
@@ -137,17 +150,82 @@ static void progress_line(const fil_progress *p, void *ctx)
     fflush(stderr);
 }
 
+/* SIGINT and SIGTERM ask the run to stop after its step (fil_run_opts.stop);
+ * the handler is reset on the first, so a second one ends the process at
+ * once, as a signal does by default. */
+static volatile sig_atomic_t stop_signal;
+
+static void on_signal(int sig) { stop_signal = sig; }
+
+static void catch_signals(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sa.sa_flags = SA_RESETHAND;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+/* The periodic checkpoint: the run file as it stands. A failure is a
+ * warning (once): the run goes on, and the final write will say more. */
+struct saver {
+    const char *out, *text;
+    const fil_scene *scene;
+    int warned;
+};
+
+static int save_run(const fil_result *so_far, void *ctx, fil_error *unused)
+{
+    (void)unused;
+    struct saver *sv = ctx;
+    fil_error err = {0};
+    if (fil_write_run(sv->out, sv->scene, sv->text, so_far, 1, &err) && !sv->warned) {
+        fprintf(stderr, "filament run: warning: checkpoint not written: %s\n", err.msg);
+        sv->warned = 1;
+    }
+    return 0;
+}
+
+/* The scene and checkpoint of the interrupted run file `path`. */
+static int load_resume(const char *path, fil_scene *scene, char **text, fil_checkpoint **ck)
+{
+    fil_error err = {0};
+    char version[64];
+    int rc = fil_read_checkpoint(path, NULL, 0, text, version, ck, &err);
+    if (rc) return cli_fail("run", rc == FIL_EINVAL ? 2 : 1, "--resume: %s", err.msg);
+    json_error_t jerr;
+    json_t *root = json_loads(*text, 0, &jerr);
+    rc = !root || fil_scene_from_json(root, scene, &err);
+    json_decref(root);
+    if (rc) {
+        free(*text);
+        fil_checkpoint_free(*ck);
+        return cli_fail("run", 2, "--resume: %s: its scene: %s", path, root ? err.msg : jerr.text);
+    }
+    if (strcmp(version, fil_version()))
+        fprintf(stderr,
+                "filament run: warning: %s was checkpointed by code %s, this is %s: the run "
+                "goes on, but not bit for bit as it would have\n",
+                path, version, fil_version());
+    return 0;
+}
+
 int cli_run(int argc, char **argv)
 {
     static const struct option opts[] = {{"output", required_argument, 0, 'o'},
                                          {"json", no_argument, 0, 'j'},
                                          {"force", no_argument, 0, 'f'},
                                          {"progress-every", required_argument, 0, 'p'},
+                                         {"checkpoint-every", required_argument, 0, 'c'},
+                                         {"resume", required_argument, 0, 'r'},
                                          {"quiet", no_argument, 0, 'q'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
-    const char *out = NULL;
+    const char *out = NULL, *resume = NULL;
     int json = 0, force = 0, quiet = 0, c;
+    double every = 60;
     struct progress pr = {.every = 10};
     opterr = 0;
     optind = 1;
@@ -157,41 +235,67 @@ int cli_run(int argc, char **argv)
         case 'j': json = 1; break;
         case 'f': force = 1; break;
         case 'q': quiet = 1; break;
+        case 'r': resume = optarg; break;
         case 'p':
             if (cli_number("--progress-every", optarg, 0, 1e9, &pr.every)) return 2;
+            break;
+        case 'c':
+            if (cli_number("--checkpoint-every", optarg, 0, 1e9, &every)) return 2;
             break;
         case 'h': fputs(usage, stdout); return 0;
         case ':': return cli_fail("run", 2, "option %s needs a value", argv[optind - 1]);
         default: return cli_fail("run", 2, "unknown option '%s' (try --help)", argv[optind - 1]);
         }
     }
-    if (optind != argc - 1) return cli_fail("run", 2, "expected one SCENE.json (try --help)");
-    if (!out) return cli_fail("run", 2, "-o/--output: missing (where to write the run file)");
-    if (cli_check_output("run", out, force)) return 2;
-    const char *path = argv[optind];
-    json_error_t jerr;
-    json_t *root = json_load_file(path, JSON_REJECT_DUPLICATES, &jerr);
-    if (!root)
-        return cli_fail("run", 2, "%s:%d:%d: %s", path, jerr.line, jerr.column, jerr.text);
     fil_scene scene;
     fil_error err = {0};
-    if (fil_scene_from_json(root, &scene, &err)) {
+    fil_checkpoint *ck = NULL;
+    char *text = NULL;
+    if (resume) {
+        if (optind != argc)
+            return cli_fail("run", 2, "--resume takes its scene from %s: no SCENE.json", resume);
+        /* the run's own file is where it goes on, unless told otherwise */
+        if (!out) out = resume;
+        else if (strcmp(out, resume) && cli_check_output("run", out, force)) return 2;
+        if (load_resume(resume, &scene, &text, &ck)) return 2;
+    } else {
+        if (optind != argc - 1) return cli_fail("run", 2, "expected one SCENE.json (try --help)");
+        if (!out) return cli_fail("run", 2, "-o/--output: missing (where to write the run file)");
+        if (cli_check_output("run", out, force)) return 2;
+        const char *path = argv[optind];
+        json_error_t jerr;
+        json_t *root = json_load_file(path, JSON_REJECT_DUPLICATES, &jerr);
+        if (!root)
+            return cli_fail("run", 2, "%s:%d:%d: %s", path, jerr.line, jerr.column, jerr.text);
+        if (fil_scene_from_json(root, &scene, &err)) {
+            json_decref(root);
+            return cli_fail("run", 2, "%s: %s", path, err.msg);
+        }
+        text = json_dumps(root, JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17));
         json_decref(root);
-        return cli_fail("run", 2, "%s: %s", path, err.msg);
     }
-    char *text = json_dumps(root, JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17));
-    json_decref(root);
     fil_result res;
     pr.next_line = pr.every;
     int bar = !quiet && isatty(2);
-    fil_progress_fn show = quiet ? NULL : bar ? progress_bar : progress_line;
-    int rc = fil_run(&scene, &res, show, &pr, &err);
+    struct saver sv = {out, text, &scene, 0};
+    fil_run_opts ro = {.progress = quiet ? NULL : bar ? progress_bar : progress_line,
+                       .ctx = &pr,
+                       .stop = &stop_signal,
+                       .resume = ck,
+                       .checkpoint_every = every,
+                       .save = save_run,
+                       .save_ctx = &sv};
+    catch_signals();
+    int rc = fil_run_with(&scene, &res, &ro, &err);
+    fil_checkpoint_free(ck);
     if (bar) fputc('\n', stderr);
     if (rc) {
         free(text);
         return cli_fail("run", rc == FIL_EINVAL ? 2 : 1, "%s", err.msg);
     }
-    rc = fil_write_run(out, &scene, text, &res, force, &err);
+    /* the output was checked before the run, and checkpoints may have
+     * written it since */
+    rc = fil_write_run(out, &scene, text, &res, 1, &err);
     free(text);
     if (rc) {
         fil_result_free(&res);
@@ -199,6 +303,8 @@ int cli_run(int argc, char **argv)
     }
     if (res.status != FIL_RUN_OK)
         fprintf(stderr, "filament run: %s: %s\n", fil_status_name(res.status), res.reason);
+    if (res.status == FIL_RUN_INTERRUPTED)
+        fprintf(stderr, "filament run: continue with: filament run --resume %s\n", out);
     if (json) {
         json_t *o = json_pack("{ss s:f s:I s:I s:f s:f s:f s:f s:f s:f s:ss:s}", "status",
                               fil_status_name(res.status), "t", res.t, "steps",
@@ -213,6 +319,8 @@ int cli_run(int argc, char **argv)
         json_object_set_new(o, "escapes", json_integer((json_int_t)res.n_escapes));
         rc = cli_print_json(o);
     }
+    /* interrupted: the shell's code of the signal, 128 + its number */
+    if (!rc && res.status == FIL_RUN_INTERRUPTED) rc = 128 + stop_signal;
     fil_result_free(&res);
     return rc;
 }

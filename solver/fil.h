@@ -11,6 +11,7 @@
 #ifndef FIL_H
 #define FIL_H
 
+#include <signal.h>
 #include <stddef.h>
 
 /* ---------------------------------------------------------------- errors */
@@ -191,9 +192,18 @@ enum fil_status {
     FIL_RUN_DIVERGED,     /* NaN/Inf or exploding stretch: see reason */
     FIL_RUN_TIME_LIMIT,   /* limits.wall_s reached */
     FIL_RUN_STEP_LIMIT,   /* limits.steps reached */
+    FIL_RUN_INTERRUPTED,  /* stopped on request (fil_run_opts.stop) with a checkpoint to
+                             continue from; also the status of every periodic checkpoint */
 };
-#define FIL_NSTATUS (FIL_RUN_STEP_LIMIT + 1)
+#define FIL_NSTATUS (FIL_RUN_INTERRUPTED + 1)
 const char *fil_status_name(int status);
+
+/* A run's complete state between two steps (checkpoint.c): everything the
+ * next step depends on, so that a run continued from it ends bit for bit
+ * where the same run without the interruption ends (same binary, same
+ * flags). Opaque; written into the run file by fil_write_run. */
+typedef struct fil_checkpoint fil_checkpoint;
+void fil_checkpoint_free(fil_checkpoint *ck);
 
 typedef struct fil_result {
     int status;              /* enum fil_status */
@@ -228,9 +238,11 @@ typedef struct fil_result {
     double *event_t, *event_dt;
     long *event_M;
     size_t cap_snap, cap_trace, cap_events;
+    fil_checkpoint *checkpoint; /* interrupted: the state to continue from (owned); else NULL */
 } fil_result;
 
 void fil_result_free(fil_result *r);
+
 
 /* What a run reports at each trace point (about 1000 times a run). */
 typedef struct fil_progress {
@@ -251,10 +263,42 @@ typedef void (*fil_progress_fn)(const fil_progress *p, void *ctx);
 int fil_run(const fil_scene *scene, fil_result *result, fil_progress_fn progress, void *ctx,
             fil_error *err);
 
+/* What fil_run_with does beyond the scene. Zero-initialised: fil_run. */
+typedef struct fil_run_opts {
+    fil_progress_fn progress;  /* as for fil_run; may be NULL */
+    void *ctx;
+    /* when *stop becomes nonzero (a signal handler sets it) the run ends after
+     * the step under way: status interrupted, result->checkpoint set; may be NULL */
+    const volatile sig_atomic_t *stop;
+    /* continue this state (fil_read_checkpoint) of the same scene instead of
+     * starting from the initial shape; NULL: start */
+    const fil_checkpoint *resume;
+    /* every checkpoint_every seconds of wall time (0: never), save() gets the
+     * result so far as an interrupted run with its checkpoint, a complete run
+     * file's content (fil_write_run); a nonzero return ends the run with that
+     * error. The run goes on exactly as without. */
+    double checkpoint_every;
+    int (*save)(const fil_result *so_far, void *ctx, fil_error *err);
+    void *save_ctx;
+} fil_run_opts;
+int fil_run_with(const fil_scene *scene, fil_result *result, const fil_run_opts *opts,
+                 fil_error *err);
+
 /* Writes the run file (H5MD 1.1, docs/runfile.md) to a temporary name and
  * renames it; an existing `path` is kept unless `overwrite`. */
 int fil_write_run(const char *path, const fil_scene *scene, const char *scene_json,
                   const fil_result *result, int overwrite, fil_error *err);
+/* The same file as bytes (an HDF5 file image, malloc'ed), for a process that
+ * does not write files itself (a sweep's worker). */
+int fil_run_image(const fil_scene *scene, const char *scene_json, const fil_result *result,
+                  void **image, size_t *len, fil_error *err);
+
+/* The checkpoint of an interrupted run file at `path`, or of its image
+ * (path NULL), with the scene text it belongs to (malloc'ed) and the code
+ * version that wrote it (bit-identity needs the same binary). FIL_EINVAL for
+ * a file that is no run file or has no checkpoint (its status named). */
+int fil_read_checkpoint(const char *path, const void *image, size_t len, char **scene_json,
+                        char code_version[64], fil_checkpoint **ck, fil_error *err);
 
 /* ------------------------------------------- growth rates (growth.c, sec. IV A) */
 

@@ -5,6 +5,8 @@
 
 #include "fil.h"
 
+#include <stdint.h>
+
 /* ---- finite differences (fd.c) ----
  * Second-order derivatives of order 1..4 of a grid function u_i = u(i h),
  * i = 0..M, h = 1/M: central stencils where they fit, and near the ends
@@ -232,6 +234,51 @@ int fil_rest_regrid(fil_rest *r, const fil_sim *sim, fil_error *err);
  * kicked here, through sim's kick force. FIL_OK or an error code. */
 int fil_rest_check(fil_rest *r, fil_sim *sim, const fil_scene *sc, int in_contact,
                    int *verdict, fil_error *err);
+
+/* ---- the run loop's state and its checkpoints (run.c, checkpoint.c) ---- */
+/* The run loop's own state between two steps: with fil_sim, fil_rest and
+ * the result so far, everything the next step depends on. */
+typedef struct fil_loop {
+    double *x2, *y2;       /* x^{n-2}, for the error estimate */
+    size_t n_max;          /* room in x2, y2: the stations of the grid in contact */
+    double dt2;            /* t_{n-1} - t_{n-2} */
+    double E_prev;         /* the error controller: E of the last accepted step */
+    int after_reject;      /* the last candidate was rejected */
+    double h;              /* the last step tried */
+    double h_limit_prev;   /* the limits' last step, from which they grow back */
+    double h_tension;      /* the tension cap, which grows back likewise */
+    double h_want;         /* the step the error control wants */
+    double t_near;         /* the last time a contact search found a pair */
+    double next_trace, next_snap; /* the output schedule */
+    double dt_logged;      /* the step of the last adaptivity event */
+    double stretch;        /* at the last step */
+    double wall_s;         /* wall time of the run up to the checkpoint */
+} fil_loop;
+
+/* A copy of the whole state: sim, rest (skipped when rest->buf is NULL, no
+ * rest stop), the loop and the result so far. FIL_ENOMEM. Every piece of
+ * state is named once, in checkpoint.c's visit_* functions, for taking and
+ * for restoring; a new state block is a new visit_ function there. */
+int fil_checkpoint_take(const fil_sim *sim, const fil_rest *rest, const fil_loop *loop,
+                        const fil_result *r, fil_checkpoint **out);
+/* The state back: sim initialised from the scene on the checkpoint's grid
+ * and overwritten, rest (fil_rest_init'ed by the caller, or with buf NULL),
+ * the loop's values into loop (its x2, y2 allocated by the caller for the
+ * scene's grid in contact) and the result's arrays into a zeroed r. */
+int fil_checkpoint_restore(const fil_checkpoint *ck, const fil_scene *sc, fil_sim *sim,
+                           fil_rest *rest, fil_loop *loop, fil_result *r, fil_error *err);
+/* The result alone (a zeroed r), e.g. for a copy to save while the run goes on. */
+int fil_checkpoint_result(const fil_checkpoint *ck, fil_result *r, fil_error *err);
+/* The checkpoint as the group /checkpoint of an open HDF5 file (an hid_t),
+ * and back: negative or an error code on failure. */
+int fil_checkpoint_put_h5(int64_t file, const fil_checkpoint *ck);
+int fil_checkpoint_get_h5(int64_t file, const char *name, fil_checkpoint **out, fil_error *err);
+/* A dataset of the run file (h5md.c): chunked, with Fletcher-32 checksums;
+ * type an HDF5 type id. Negative on failure. */
+int fil_h5_put_dataset(int64_t loc, const char *name, int64_t type, int rank,
+                       const unsigned long long *dims, const void *data);
+/* A string attribute `name` = value of the object loc. Negative on failure. */
+int fil_h5_put_string(int64_t loc, const char *name, const char *value);
 
 /* ---- initial shapes (initial.c) ---- */
 /* Stations of the initial shape on s_i = i/M, unit length, uniform arc length. */

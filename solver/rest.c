@@ -105,7 +105,8 @@ int fil_rest_init(fil_rest *r, const fil_scene *sc, size_t M_max, fil_error *err
     r->omega = sc->omega;
     r->seed = sc->seed;
     r->window = REST_WINDOW;
-    r->buf = malloc(6 * (M_max + 1) * sizeof(double));
+    /* zeroed: a checkpoint stores the shapes before the first probe sets them */
+    r->buf = calloc(6 * (M_max + 1), sizeof(double));
     if (!r->buf) return fil_error_set(err, FIL_ENOMEM, "rest: out of memory");
     r->n_max = M_max + 1;
     return FIL_OK;

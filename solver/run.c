@@ -17,7 +17,7 @@ const char *fil_status_name(int status)
 {
     static const char *const names[FIL_NSTATUS] = {"ok",       "stable",     "rest",
                                                   "evolving", "diverged",   "time_limit",
-                                                  "step_limit"};
+                                                  "step_limit", "interrupted"};
     return status >= 0 && status < FIL_NSTATUS ? names[status] : "unknown";
 }
 
@@ -160,6 +160,7 @@ void fil_result_free(fil_result *r)
     free(r->probe_amplitude);
     free(r->probe_distance);
     free(r->probe_outcome);
+    fil_checkpoint_free(r->checkpoint);
     memset(r, 0, sizeof *r);
 }
 
@@ -212,14 +213,9 @@ static double contact_step(const fil_sim *sim, const fil_scene *sc)
  * estimate, and CONTROL_GROWTH reaches the largest step in 17 steps */
 #define CONTROL_FIRST 1e-3
 
-typedef struct controller {
-    double tol;
-    double E_prev;      /* E of the last accepted step */
-    int after_reject;   /* the last candidate was rejected */
-} controller;
-
+/* Its state is fil_loop's E_prev and after_reject. */
 /* The step after an accepted one with normalised error E (E <= 1). */
-static double control_accept(controller *c, double h, double E)
+static double control_accept(fil_loop *c, double h, double E)
 {
     E = fmax(E, 1e-10); /* an exact step gives no information on the next */
     double fac = CONTROL_SAFETY * pow(E, -CONTROL_ALPHA) * pow(c->E_prev, CONTROL_BETA);
@@ -231,7 +227,7 @@ static double control_accept(controller *c, double h, double E)
 
 /* The step to retry after a rejected candidate with normalised error E > 1
  * (NaN: a candidate that blew up). */
-static double control_reject(controller *c, double h, double E)
+static double control_reject(fil_loop *c, double h, double E)
 {
     c->after_reject = 1;
     double fac = E > 1.0 ? CONTROL_SAFETY * pow(E, -1.0 / 3.0) : CONTROL_SHRINK;
@@ -361,25 +357,81 @@ static int rest_at_trace(fil_rest *rest, fil_sim *sim, const fil_scene *sc, fil_
     return FIL_OK;
 }
 
+/* The end of a run, or of the copy of one that a checkpoint saves: the
+ * probes' counts, the last trace point and snapshot, time, steps, wall time. */
+static int finish(fil_result *r, fil_sim *sim, const fil_rest *rest, const fil_loop *lp,
+                  double wall_s)
+{
+    r->n_probes = rest->n_probes;
+    r->n_escapes = rest->n_escapes;
+    if (r->status != FIL_RUN_DIVERGED && r->trace_step[r->n_trace - 1] != sim->step &&
+        add_trace(r, sim, lp->stretch, lp->h))
+        return FIL_ENOMEM;
+    /* a diverged state is not a shape: the last snapshot stays the last finite one */
+    if (finite_state(sim) && add_snapshot(r, sim)) return FIL_ENOMEM;
+    r->t = sim->t;
+    r->steps = sim->step;
+    r->wall_s = wall_s;
+    return FIL_OK;
+}
+
+/* A checkpoint handed to opts->save while the run goes on: the result so
+ * far, ended as an interrupted run, on a copy, since ending it adds a trace
+ * point and a snapshot (and may move the snapshots to a finer grid) that
+ * the run itself must not have. Evaluating the copy's last energy writes
+ * only sim's workspace, which the next step computes afresh. */
+static int save_checkpoint(const fil_run_opts *o, fil_sim *sim, const fil_rest *rest,
+                           const fil_loop *lp, const fil_result *r, fil_error *err)
+{
+    fil_result view;
+    memset(&view, 0, sizeof view);
+    fil_checkpoint *ck;
+    if (fil_checkpoint_take(sim, rest, lp, r, &ck))
+        return fil_error_set(err, FIL_ENOMEM, "run: out of memory for a checkpoint");
+    int rc = fil_checkpoint_result(ck, &view, err);
+    if (rc) {
+        fil_checkpoint_free(ck);
+        return rc;
+    }
+    view.checkpoint = ck;
+    view.status = FIL_RUN_INTERRUPTED;
+    view.t_rest = r->t_rest;
+    snprintf(view.reason, sizeof view.reason,
+             "checkpoint at t = %.6g (step %ld), the run still going", sim->t, sim->step);
+    rc = finish(&view, sim, rest, lp, lp->wall_s);
+    if (rc) rc = fil_error_set(err, rc, "run: out of memory for a checkpoint");
+    else rc = o->save(&view, o->save_ctx, err);
+    fil_result_free(&view);
+    return rc;
+}
+
 int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *ctx,
             fil_error *err)
 {
+    fil_run_opts opts = {.progress = progress, .ctx = ctx};
+    return fil_run_with(sc, r, &opts, err);
+}
+
+int fil_run_with(const fil_scene *sc, fil_result *r, const fil_run_opts *opts, fil_error *err)
+{
     memset(r, 0, sizeof *r);
-    const double t0 = now_s();
     const size_t M = (size_t)sc->M, n = M + 1;
-    double *x0 = malloc(2 * n * sizeof(double));
-    if (!x0) return fil_error_set(err, FIL_ENOMEM, "run: out of memory");
-    int rc = fil_initial_shape(&sc->initial, sc->seed, M, x0, x0 + n, err);
-    fil_sim sim;
-    if (!rc) rc = fil_sim_init(&sim, sc, x0, x0 + n, M, err);
-    free(x0);
-    if (rc) return rc;
     const size_t M_contact = (size_t)fil_scene_contact_M(sc), n_max = M_contact + 1;
-    r->M = M;
-    double *x2 = NULL;     /* x^{n-2}, for the error estimate's predictor */
-    fil_rest rest = {0};
     const int stop_at_rest = sc->equilibrium_tol > 0;
-    double t_near = 0.0;   /* the last time a contact search found a pair */
+    fil_sim sim;
+    memset(&sim, 0, sizeof sim);
+    fil_rest rest = {0};
+    fil_loop lp = {.n_max = n_max};
+    int rc = FIL_OK;
+    /* x^{n-2} and t_{n-1} - t_{n-2}; zeroed, as a checkpoint stores them
+     * before the first steps set them */
+    lp.x2 = calloc(2 * n_max, sizeof(double));
+    if (!lp.x2) return fil_error_set(err, FIL_ENOMEM, "run: out of memory");
+    lp.y2 = lp.x2 + n_max;
+    if (stop_at_rest && (rc = fil_rest_init(&rest, sc, M_contact, err))) {
+        free(lp.x2);
+        return rc;
+    }
 
     /* Output is scheduled in time, since the step adapts near contact. */
     const double dt_base = physical_step(sc), dt_min = 1e-6 * dt_base;
@@ -389,46 +441,64 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
                                 : sc->t_end / TRACE_POINTS;
     const double snap_dt = sc->output_every > 0 ? sc->output_every : 2.0 * sc->t_end;
     const double t_tol = 1e-9 * dt_base;
-    double next_trace = trace_dt, next_snap = snap_dt, dt_logged = dt_base;
 
-    double stretch = fil_sim_stretch(&sim);
-    r->max_stretch = stretch;
-    if (add_snapshot(r, &sim) || add_trace(r, &sim, stretch, dt_base)) goto nomem;
-    r->energy_initial = r->energy;
-    r->status = FIL_RUN_OK;
-    if (dt_base < sc->dt && add_event(r, 0.0, dt_base, (long)M)) goto nomem;
-
-    r->t_rest = NAN;
-    if (stop_at_rest) {
-        rc = fil_rest_init(&rest, sc, M_contact, err);
-        if (rc) goto fail;
-        fil_rest_restart(&rest, &sim);
+    if (opts->resume) {
+        rc = fil_checkpoint_restore(opts->resume, sc, &sim, &rest, &lp, r, err);
+        if (rc) {
+            fil_rest_free(&rest);
+            free(lp.x2);
+            return rc;
+        }
+        r->status = FIL_RUN_OK;
+    } else {
+        double *x0 = malloc(2 * n * sizeof(double));
+        if (!x0) rc = fil_error_set(err, FIL_ENOMEM, "run: out of memory");
+        if (!rc) rc = fil_initial_shape(&sc->initial, sc->seed, M, x0, x0 + n, err);
+        if (!rc) rc = fil_sim_init(&sim, sc, x0, x0 + n, M, err);
+        free(x0);
+        if (rc) {
+            fil_rest_free(&rest);
+            free(lp.x2);
+            return rc;
+        }
+        r->M = M;
+        lp.next_trace = trace_dt;
+        lp.next_snap = snap_dt;
+        lp.dt_logged = dt_base;
+        lp.stretch = fil_sim_stretch(&sim);
+        r->max_stretch = lp.stretch;
+        if (add_snapshot(r, &sim) || add_trace(r, &sim, lp.stretch, dt_base)) goto nomem;
+        r->energy_initial = r->energy;
+        r->status = FIL_RUN_OK;
+        if (dt_base < sc->dt && add_event(r, 0.0, dt_base, (long)M)) goto nomem;
+        r->t_rest = NAN;
+        if (stop_at_rest) fil_rest_restart(&rest, &sim);
+        lp.E_prev = 1.0;
+        /* h_limit: the step the limits allow, the scene's step shortened
+         * near contact; the penalty follows it. h: the step taken, h_limit
+         * or, under error control, shorter. */
+        lp.h = lp.h_limit_prev = dt_base;
+        lp.h_tension = INFINITY;
+        lp.h_want = sc->tol > 0 ? CONTROL_FIRST * dt_base : INFINITY;
     }
-    x2 = malloc(2 * n_max * sizeof(double));
-    if (!x2) goto nomem;
-    /* x^{n-2} and t_{n-1} - t_{n-2} */
-    double *y2 = x2 + n_max, dt2 = 0.0;
-    controller ctl = {.tol = sc->tol, .E_prev = 1.0};
-    /* h_limit: the step the limits allow, the scene's step shortened near
-     * contact; the penalty follows it. h: the step taken, h_limit or, under
-     * error control, shorter. */
-    double h = dt_base, h_limit_prev = dt_base, h_tension = INFINITY;
-    double h_want = sc->tol > 0 ? CONTROL_FIRST * dt_base : INFINITY;
+    /* the wall time of a resumed run counts its earlier legs */
+    const double t0 = now_s() - lp.wall_s;
+    double next_save = now_s() + opts->checkpoint_every;
     while (sim.t < sc->t_end - t_tol) {
         double h_limit =
-            fmin(fmin(dt_base, contact_step(&sim, sc)), FIXED_GROWTH * h_limit_prev);
+            fmin(fmin(dt_base, contact_step(&sim, sc)), FIXED_GROWTH * lp.h_limit_prev);
         /* the tension cap grows back as the step limits do, not at once; at
          * fixed steps the penalty follows it like the other limits, under
          * error control it does not: beta jumping with the tension from step
          * to step read as error (3% of the steps rejected) */
-        h_tension = fmin(tension_step(&sim), FIXED_GROWTH * h_tension);
-        if (sc->tol == 0) h_limit = fmin(h_limit, h_tension);
+        lp.h_tension = fmin(tension_step(&sim), FIXED_GROWTH * lp.h_tension);
+        if (sc->tol == 0) h_limit = fmin(h_limit, lp.h_tension);
         /* In contact the error control stands aside: the zipped strands'
          * chatter keeps the estimate near the step's own displacement at any
          * step, so control would only shrink the step (docs/tradeoff.md).
          * The step the control wanted grows back from the last one taken. */
         int controlled = sc->tol > 0 && sim.contact_active == 0;
-        h = fmin(fmin(h_want, h_limit), h_tension);
+        double h = lp.h = fmin(fmin(lp.h_want, h_limit), lp.h_tension);
         if (h < dt_min) {
             r->status = FIL_RUN_DIVERGED;
             snprintf(r->reason, sizeof r->reason,
@@ -437,7 +507,7 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
             break;
         }
         /* land on t_end, without leaving a sliver of rounding for one more step */
-        if (h >= (sc->t_end - sim.t) * (1.0 - 1e-6)) h = sc->t_end - sim.t;
+        if (h >= (sc->t_end - sim.t) * (1.0 - 1e-6)) h = lp.h = sc->t_end - sim.t;
         /* a step shortened near contact keeps beta h, the penalty's
          * relaxation per step, and in contact raises it to FIL_BETA_DT; the
          * error control's shorter steps keep beta */
@@ -447,26 +517,26 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
         rc = fil_sim_solve(&sim, h, err);
         if (rc) goto fail;
         if (controlled && sim.history >= 2) {
-            double E = fil_sim_local_error(&sim, x2, y2, dt2, h) / ctl.tol;
+            double E = fil_sim_local_error(&sim, lp.x2, lp.y2, lp.dt2, h) / sc->tol;
             if (!(E <= 1.0)) {
                 r->steps_rejected++;
-                h_want = control_reject(&ctl, h, E);
+                lp.h_want = control_reject(&lp, h, E);
                 continue;
             }
-            h_want = control_accept(&ctl, h, E);
+            lp.h_want = control_accept(&lp, h, E);
         } else if (sc->tol > 0 && sim.history >= 2) {
-            h_want = CONTROL_GROWTH * h;
+            lp.h_want = CONTROL_GROWTH * h;
         }
-        if (fabs(h / dt_logged - 1.0) > 0.5 && sim.t + h < sc->t_end - t_tol) {
+        if (fabs(h / lp.dt_logged - 1.0) > 0.5 && sim.t + h < sc->t_end - t_tol) {
             if (add_event(r, sim.t, h, (long)sim.M)) goto nomem;
-            dt_logged = h;
+            lp.dt_logged = h;
         }
-        memcpy(x2, sim.xo, (sim.M + 1) * sizeof(double));
-        memcpy(y2, sim.yo, (sim.M + 1) * sizeof(double));
-        dt2 = sim.dt_prev;
+        memcpy(lp.x2, sim.xo, (sim.M + 1) * sizeof(double));
+        memcpy(lp.y2, sim.yo, (sim.M + 1) * sizeof(double));
+        lp.dt2 = sim.dt_prev;
         fil_sim_commit(&sim, h);
-        h_limit_prev = h_limit;
-        stretch = fil_sim_stretch(&sim);
+        lp.h_limit_prev = h_limit;
+        double stretch = lp.stretch = fil_sim_stretch(&sim);
         if (!(stretch <= r->max_stretch)) r->max_stretch = stretch;
         if (!finite_state(&sim) || !(stretch < DIVERGED_STRETCH)) {
             r->status = FIL_RUN_DIVERGED;
@@ -475,8 +545,8 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
                      sim.t, sim.step);
             break;
         }
-        if (in_contact(&sim)) t_near = sim.t;
-        size_t M_want = grid_wanted(&sim, M, M_contact, t_near);
+        if (in_contact(&sim)) lp.t_near = sim.t;
+        size_t M_want = grid_wanted(&sim, M, M_contact, lp.t_near);
         if (M_want != sim.M) {
             rc = fil_sim_remesh(&sim, sc, M_want, err);
             if (rc) goto fail;
@@ -484,8 +554,8 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
             if (stop_at_rest && (rc = fil_rest_regrid(&rest, &sim, err))) goto fail;
         }
         int last = sim.t >= sc->t_end - t_tol;
-        if (sim.t >= next_trace - t_tol || last) {
-            while (next_trace <= sim.t + t_tol) next_trace += trace_dt;
+        if (sim.t >= lp.next_trace - t_tol || last) {
+            while (lp.next_trace <= sim.t + t_tol) lp.next_trace += trace_dt;
             if (add_trace(r, &sim, stretch, h)) goto nomem;
             if (stop_at_rest) {
                 int done = 0;
@@ -495,18 +565,18 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
                 if (rc) goto fail;
                 if (done) break;
                 if (sim.t != t_was) { /* skipped to the next force phase */
-                    while (next_trace <= sim.t + t_tol) next_trace += trace_dt;
-                    while (next_snap <= sim.t + t_tol) next_snap += snap_dt;
+                    while (lp.next_trace <= sim.t + t_tol) lp.next_trace += trace_dt;
+                    while (lp.next_snap <= sim.t + t_tol) lp.next_snap += snap_dt;
                 }
             }
-            if (progress) {
+            if (opts->progress) {
                 fil_progress p = {sim.t, sc->t_end, sim.step, h, r->energy, stretch,
                                   now_s() - t0, stop_at_rest && rest.probing};
-                progress(&p, ctx);
+                opts->progress(&p, opts->ctx);
             }
         }
-        if (!last && sim.t >= next_snap - t_tol) {
-            while (next_snap <= sim.t + t_tol) next_snap += snap_dt;
+        if (!last && sim.t >= lp.next_snap - t_tol) {
+            while (lp.next_snap <= sim.t + t_tol) lp.next_snap += snap_dt;
             if (add_snapshot(r, &sim)) goto nomem;
         }
         if (sc->max_steps > 0 && sim.step >= sc->max_steps && !last) {
@@ -521,6 +591,24 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
                      sc->max_wall_s, sim.t);
             break;
         }
+        if (last) continue;
+        /* here the state is complete between two steps: a checkpoint of it
+         * continues the run exactly */
+        if (opts->stop && *opts->stop) {
+            lp.wall_s = now_s() - t0;
+            if (fil_checkpoint_take(&sim, &rest, &lp, r, &r->checkpoint)) goto nomem;
+            r->status = FIL_RUN_INTERRUPTED;
+            snprintf(r->reason, sizeof r->reason,
+                     "interrupted at t = %.6g (step %ld), with a checkpoint to continue from",
+                     sim.t, sim.step);
+            break;
+        }
+        if (opts->save && opts->checkpoint_every > 0 && now_s() >= next_save) {
+            lp.wall_s = now_s() - t0;
+            rc = save_checkpoint(opts, &sim, &rest, &lp, r, err);
+            if (rc) goto fail;
+            next_save = now_s() + opts->checkpoint_every;
+        }
     }
     if (stop_at_rest && r->status == FIL_RUN_OK) {
         r->status = FIL_RUN_EVOLVING;
@@ -529,26 +617,17 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
         snprintf(r->reason, sizeof r->reason, "t_end reached %s",
                  open ? "during a stability probe" : "still changing");
     }
-    r->n_probes = rest.n_probes;
-    r->n_escapes = rest.n_escapes;
-    if (r->status != FIL_RUN_DIVERGED) {
-        if (r->trace_step[r->n_trace - 1] != sim.step && add_trace(r, &sim, stretch, h)) goto nomem;
-    }
-    /* a diverged state is not a shape: the last snapshot stays the last finite one */
-    if (finite_state(&sim) && add_snapshot(r, &sim)) goto nomem;
-    r->t = sim.t;
-    r->steps = sim.step;
-    r->wall_s = now_s() - t0;
+    if (finish(r, &sim, &rest, &lp, now_s() - t0)) goto nomem;
     fil_sim_free(&sim);
     fil_rest_free(&rest);
-    free(x2);
+    free(lp.x2);
     return FIL_OK;
 nomem:
     rc = fil_error_set(err, FIL_ENOMEM, "run: out of memory for the output");
 fail:
     fil_sim_free(&sim);
     fil_rest_free(&rest);
-    free(x2);
+    free(lp.x2);
     fil_result_free(r);
     return rc;
 }

@@ -103,6 +103,54 @@ void tu_write_positions_h5md(const char *path, size_t nsnap, size_t n, const dou
     ck_assert_int_ge(H5Fclose(f), 0);
 }
 
+void *tu_read_dataset(const char *path, const char *name, size_t *bytes)
+{
+    *bytes = 0;
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (f < 0) return NULL;
+    hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
+    void *buf = NULL;
+    if (d >= 0) {
+        hid_t ft = H5Dget_type(d), t = H5Tget_native_type(ft, H5T_DIR_ASCEND), sp = H5Dget_space(d);
+        size_t n = (size_t)H5Sget_simple_extent_npoints(sp) * H5Tget_size(t);
+        buf = malloc(n + 1);
+        if (buf && H5Dread(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) >= 0) *bytes = n;
+        else {
+            free(buf);
+            buf = NULL;
+        }
+        H5Sclose(sp);
+        H5Tclose(t);
+        H5Tclose(ft);
+        H5Dclose(d);
+    }
+    H5Fclose(f);
+    return buf;
+}
+
+char *tu_read_string_attr(const char *path, const char *obj, const char *attr)
+{
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (f < 0) return NULL;
+    hid_t a = H5Aopen_by_name(f, obj, attr, H5P_DEFAULT, H5P_DEFAULT);
+    char *text = NULL;
+    if (a >= 0) {
+        hid_t t = H5Aget_type(a);
+        size_t n = H5Tget_size(t);
+        text = calloc(n + 1, 1);
+        if (text && H5Aread(a, t, text) < 0) {
+            free(text);
+            text = NULL;
+        }
+        H5Tclose(t);
+        H5Aclose(a);
+    }
+    H5Fclose(f);
+    return text;
+}
+
 const char *tu_final_class(const fil_result *r, double epsilon, int *loops)
 {
     const size_t n = r->M + 1;

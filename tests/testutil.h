@@ -28,6 +28,15 @@ void tu_write(const char *path, const char *text);
 void tu_write_positions_h5md(const char *path, size_t nsnap, size_t n, const double *xy,
                              const double *t);
 
+/* The values of dataset `name` in the HDF5 file `path` in their native type,
+ * malloc'ed, their size in bytes in *bytes; NULL (and *bytes 0) when the
+ * file or the dataset is not there. */
+void *tu_read_dataset(const char *path, const char *name, size_t *bytes);
+
+/* The string attribute `attr` of the object `obj` in the HDF5 file `path`,
+ * malloc'ed; NULL when absent. */
+char *tu_read_string_attr(const char *path, const char *obj, const char *attr);
+
 /* The class name of a run's last snapshot (docs/shapes.md, with the
  * contact radius epsilon), its loop count in *loops; fails the running test
  * when the classifier does. */

@@ -1,0 +1,286 @@
+/* Checkpoints and bit-exact restart (solver/checkpoint.c, docs/runfile.md):
+ * `filament run` stopped by SIGINT or SIGTERM at a random moment writes a
+ * readable run file with status `interrupted`, and `filament run --resume`
+ * ends bit for bit where the same run without the interruption ends - the
+ * independent truth here is that uninterrupted run. At draft (with the
+ * stability probe under way), at standard interrupted on the grid refined
+ * in contact, under error control, and from the periodic checkpoint of a
+ * run killed with SIGKILL. */
+#include "fil_positions.h"
+#include "testutil.h"
+
+#include <check.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+/* Fig. 5a's seed at draft to its first folds, with the rest stop: about
+ * 27000 steps, 4 s of one core. */
+static const char draft_scene[] =
+    "{\"omega\": 2500, \"force\": 0, \"initial\": {\"shape\": \"sine\", \"mode\": 1,"
+    " \"amplitude\": 0.05}, \"resolution\": \"draft\", \"t_end\": 1.6e-4,"
+    " \"output\": {\"every\": 2e-5}, \"equilibrium\": {}}";
+
+/* A hairpin zipping at standard, pulled apart from t = 4e-5: refined to
+ * M = 400 from t = 1.1e-5 to 6.6e-5 (steps 645 to 3989 of 4902), so most of
+ * its 6 s of one core are on the refined grid. */
+static const char standard_scene[] =
+    "{\"omega\": 1000, \"force\": [{\"t\": 0, \"F\": 0}, {\"t\": 4e-5, \"F\": 3000}],"
+    " \"initial\": {\"shape\": \"hairpin\"}, \"resolution\": \"standard\", \"t_end\": 8e-5,"
+    " \"output\": {\"every\": 1e-5}}";
+
+/* Under error control (3327 steps, 8 rejected, 2.6 s) with the rest stop. */
+static const char tol_scene[] =
+    "{\"omega\": 800, \"force\": 100, \"initial\": {\"shape\": \"sine\", \"mode\": 3,"
+    " \"amplitude\": 0.05}, \"resolution\": {\"tol\": 1e-9, \"M\": 100}, \"t_end\": 6e-4,"
+    " \"equilibrium\": {}}";
+
+/* Everything a run's file says about its trajectory, which a resumed run
+ * must reproduce to the bit. */
+static const char *const trajectory[] = {
+    "/particles/filament/position/value", "/particles/filament/position/step",
+    "/particles/filament/position/time",  "/observables/tension/value",
+    "/observables/energy/value",          "/observables/energy/step",
+    "/observables/energy/time",           "/observables/energy_bending/value",
+    "/observables/energy_capillary/value", "/observables/stretch/value",
+    "/observables/dt/value",              "/observables/adaptivity/time",
+    "/observables/adaptivity/dt",         "/observables/adaptivity/M",
+    "/observables/probes/time",           "/observables/probes/distance",
+    "/observables/probes/outcome"};
+
+static void assert_same_trajectory(const char *ref, const char *got)
+{
+    for (size_t k = 0; k < sizeof trajectory / sizeof trajectory[0]; k++) {
+        size_t na, nb;
+        void *a = tu_read_dataset(ref, trajectory[k], &na), *b = tu_read_dataset(got, trajectory[k], &nb);
+        ck_assert_msg(na == nb, "%s: %zu bytes, the uninterrupted run's %zu", trajectory[k], nb, na);
+        ck_assert_msg(na == 0 || memcmp(a, b, na) == 0, "%s differs from the uninterrupted run",
+                      trajectory[k]);
+        free(a);
+        free(b);
+    }
+    char *sa = tu_read_string_attr(ref, "/parameters", "status");
+    char *sb = tu_read_string_attr(got, "/parameters", "status");
+    ck_assert_ptr_nonnull(sa);
+    ck_assert_ptr_nonnull(sb);
+    ck_assert_str_eq(sa, sb);
+    free(sa);
+    free(sb);
+}
+
+static double frand(double lo, double hi) { return lo + (hi - lo) * rand() / (double)RAND_MAX; }
+
+/* Runs `cmd` in the background, sends it `sig` after `delay` seconds, and
+ * returns its exit code (its stderr goes to dir/leg.log). */
+static int run_signalled(const char *dir, const char *cmd, const char *sig, double delay)
+{
+    char full[20000], *out;
+    snprintf(full, sizeof full,
+             "%s 2>>%s/leg.log & p=$!; sleep %.3f; kill -%s $p 2>/dev/null; wait $p; echo $?", cmd,
+             dir, delay, sig);
+    tu_run(full, &out, NULL);
+    int rc = atoi(out);
+    free(out);
+    return rc;
+}
+
+/* A test's folder with the scene and the uninterrupted run, ref.h5: its
+ * wall time and steps. */
+struct setup {
+    char *dir, scene[4200], run[4200], ref[4200];
+    double wall;
+    long ref_steps;
+};
+
+static void set_up(struct setup *c, const char *scene_text)
+{
+    srand((unsigned)time(NULL) ^ (unsigned)getpid());
+    c->dir = tu_tmpdir();
+    snprintf(c->scene, sizeof c->scene, "%s/scene.json", c->dir);
+    snprintf(c->run, sizeof c->run, "%s/run.h5", c->dir);
+    snprintf(c->ref, sizeof c->ref, "%s/ref.h5", c->dir);
+    tu_write(c->scene, scene_text);
+    char cmd[16384], *out, *err;
+    snprintf(cmd, sizeof cmd, "%s run %s -o %s -q --json", tu_bin("filament"), c->scene, c->ref);
+    ck_assert_int_eq(tu_run(cmd, &out, &err), 0);
+    json_t *o = tu_json(out);
+    c->wall = json_real_value(json_object_get(o, "wall_s"));
+    c->ref_steps = (long)json_integer_value(json_object_get(o, "steps"));
+    json_decref(o);
+    free(out);
+    free(err);
+}
+
+/* After an interruption: a readable run file, status interrupted; the grid
+ * of its checkpoint. */
+static long check_interrupted(const char *path)
+{
+    char *status = tu_read_string_attr(path, "/parameters", "status");
+    ck_assert_ptr_nonnull(status);
+    ck_assert_str_eq(status, "interrupted");
+    free(status);
+    fil_positions pos;
+    fil_error err;
+    ck_assert_msg(fil_read_positions(path, -1, &pos, &err) == FIL_OK, "%s", err.msg);
+    ck_assert_uint_ge(pos.n, 101);
+    fil_positions_free(&pos);
+    size_t bytes;
+    long *M = tu_read_dataset(path, "/checkpoint/sim/M", &bytes);
+    ck_assert_uint_eq(bytes, sizeof(long));
+    long m = *M;
+    free(M);
+    return m;
+}
+
+/* The last leg: --resume to the end; the steps it reports. */
+static long resume_to_end(const char *path)
+{
+    char cmd[16384], *out, *err;
+    snprintf(cmd, sizeof cmd, "%s run --resume %s -q --json", tu_bin("filament"), path);
+    int rc = tu_run(cmd, &out, &err);
+    ck_assert_msg(rc == 0, "--resume: exit %d: %s", rc, err);
+    json_t *o = tu_json(out);
+    long steps = (long)json_integer_value(json_object_get(o, "steps"));
+    json_decref(o);
+    free(out);
+    free(err);
+    return steps;
+}
+
+/* The scene interrupted `legs` times by `sig` at random moments, each
+ * resumed; when refined_M > 0, one interruption must fall on that grid (an
+ * attempt whose interruptions all miss it is made again). */
+static void interrupt_and_resume(const char *scene_text, int legs, const char *sig, int sig_code,
+                                 long refined_M, double lo, double hi)
+{
+    struct setup c;
+    set_up(&c, scene_text);
+    char *dir = c.dir, *scene = c.scene, *run = c.run, cmd[16384];
+    const double wall = c.wall;
+    int done = 0;
+    for (int attempt = 0; attempt < 4 && !done; attempt++) {
+        remove(run);
+        int ok = 1, on_refined = refined_M == 0;
+        for (int leg = 0; leg < legs && ok; leg++) {
+            if (leg == 0)
+                snprintf(cmd, sizeof cmd, "%s run %s -o %s -q", tu_bin("filament"), scene, run);
+            else snprintf(cmd, sizeof cmd, "%s run --resume %s -q", tu_bin("filament"), run);
+            double delay = frand(lo, hi) * wall;
+            int rc = run_signalled(dir, cmd, sig, delay);
+            fprintf(stderr, "checkpoint: %s after %.2f s of a %.2f s run: exit %d\n", sig, delay,
+                    wall, rc);
+            /* done before the signal: the machine ran faster than the reference */
+            if (rc == 0) {
+                ok = 0;
+                break;
+            }
+            ck_assert_int_eq(rc, sig_code);
+            on_refined |= check_interrupted(run) == refined_M;
+        }
+        if (!ok || !on_refined) continue;
+        ck_assert_int_eq(resume_to_end(run), c.ref_steps);
+        assert_same_trajectory(c.ref, run);
+        done = 1;
+    }
+    ck_assert_msg(done, "no attempt interrupted the run as asked");
+    free(dir);
+}
+
+START_TEST(sigint_at_draft_twice_then_resume_is_bit_identical)
+{
+    interrupt_and_resume(draft_scene, 2, "INT", 130, 0, 0.1, 0.35);
+}
+END_TEST
+
+START_TEST(sigint_at_standard_refined_in_contact_then_resume_is_bit_identical)
+{
+    interrupt_and_resume(standard_scene, 1, "INT", 130, 400, 0.2, 0.6);
+}
+END_TEST
+
+START_TEST(sigterm_under_error_control_then_resume_is_bit_identical)
+{
+    interrupt_and_resume(tol_scene, 1, "TERM", 143, 0, 0.2, 0.6);
+}
+END_TEST
+
+/* kill -9 leaves the last periodic checkpoint, which goes on exactly; the
+ * checkpoints written before did not disturb the run either. */
+START_TEST(sigkill_resumes_from_the_periodic_checkpoint)
+{
+    struct setup c;
+    set_up(&c, tol_scene);
+    char *dir = c.dir, *scene = c.scene, *run = c.run, cmd[16384];
+    const double wall = c.wall;
+    int done = 0;
+    for (int attempt = 0; attempt < 4 && !done; attempt++) {
+        remove(run);
+        snprintf(cmd, sizeof cmd, "%s run %s -o %s -q --checkpoint-every 0.1", tu_bin("filament"),
+                 scene, run);
+        double delay = frand(0.4, 0.7) * wall;
+        int rc = run_signalled(dir, cmd, "KILL", delay);
+        fprintf(stderr, "checkpoint: KILL after %.2f s of a %.2f s run: exit %d\n", delay, wall,
+                rc);
+        if (rc == 0 || access(run, F_OK)) continue; /* finished, or killed before any checkpoint */
+        ck_assert_int_eq(rc, 137);
+        check_interrupted(run);
+        char *reason = tu_read_string_attr(run, "/parameters", "reason");
+        ck_assert_ptr_nonnull(strstr(reason, "checkpoint at t = "));
+        free(reason);
+        ck_assert_int_eq(resume_to_end(run), c.ref_steps);
+        assert_same_trajectory(c.ref, run);
+        done = 1;
+    }
+    ck_assert_msg(done, "no attempt was killed after a checkpoint and before the end");
+    free(dir);
+}
+END_TEST
+
+START_TEST(resume_refuses_what_it_cannot_continue)
+{
+    char *dir = tu_tmpdir(), scene[4200], cmd[16384], *out, *err;
+    snprintf(scene, sizeof scene, "%s/scene.json", dir);
+    tu_write(scene, "{\"omega\": 50, \"initial\": {\"shape\": \"straight\"}, \"resolution\": \"draft\", \"t_end\": 1e-5}");
+    snprintf(cmd, sizeof cmd, "%s run %s -o %s/done.h5 -q", tu_bin("filament"), scene, dir);
+    ck_assert_int_eq(tu_run(cmd, NULL, NULL), 0);
+    /* a finished run has no checkpoint */
+    snprintf(cmd, sizeof cmd, "%s run --resume %s/done.h5", tu_bin("filament"), dir);
+    ck_assert_int_eq(tu_run(cmd, &out, &err), 2);
+    ck_assert_msg(strstr(err, "status ok, no checkpoint"), "%s", err);
+    free(out);
+    free(err);
+    snprintf(cmd, sizeof cmd, "%s run --resume %s/missing.h5", tu_bin("filament"), dir);
+    ck_assert_int_eq(tu_run(cmd, &out, &err), 2);
+    ck_assert_msg(strstr(err, "missing.h5"), "%s", err);
+    free(out);
+    free(err);
+    snprintf(cmd, sizeof cmd, "%s run --resume %s/done.h5 %s", tu_bin("filament"), dir, scene);
+    ck_assert_int_eq(tu_run(cmd, &out, &err), 2);
+    ck_assert_msg(strstr(err, "no SCENE.json"), "%s", err);
+    free(out);
+    free(err);
+    snprintf(cmd, sizeof cmd, "%s run %s -o %s/x.h5 --checkpoint-every -1", tu_bin("filament"),
+             scene, dir);
+    ck_assert_int_eq(tu_run(cmd, &out, &err), 2);
+    ck_assert_msg(strstr(err, "--checkpoint-every"), "%s", err);
+    free(out);
+    free(err);
+    free(dir);
+}
+END_TEST
+
+Suite *checkpoint_suite(void)
+{
+    Suite *s = suite_create("checkpoint");
+    TCase *tc = tcase_create("checkpoint");
+    tcase_set_timeout(tc, 600);
+    tcase_add_test(tc, resume_refuses_what_it_cannot_continue);
+    tcase_add_test(tc, sigint_at_draft_twice_then_resume_is_bit_identical);
+    tcase_add_test(tc, sigint_at_standard_refined_in_contact_then_resume_is_bit_identical);
+    tcase_add_test(tc, sigterm_under_error_control_then_resume_is_bit_identical);
+    tcase_add_test(tc, sigkill_resumes_from_the_periodic_checkpoint);
+    suite_add_tcase(s, tc);
+    return s;
+}
