@@ -150,24 +150,6 @@ static void progress_line(const fil_progress *p, void *ctx)
     fflush(stderr);
 }
 
-/* SIGINT and SIGTERM ask the run to stop after its step (fil_run_opts.stop);
- * the handler is reset on the first, so a second one ends the process at
- * once, as a signal does by default. */
-static volatile sig_atomic_t stop_signal;
-
-static void on_signal(int sig) { stop_signal = sig; }
-
-static void catch_signals(void)
-{
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sa.sa_flags = SA_RESETHAND;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
-}
-
 /* The periodic checkpoint: the run file as it stands. A failure is a
  * warning (once): the run goes on, and the final write will say more. */
 struct saver {
@@ -278,14 +260,14 @@ int cli_run(int argc, char **argv)
     pr.next_line = pr.every;
     int bar = !quiet && isatty(2);
     struct saver sv = {out, text, &scene, 0};
+    volatile sig_atomic_t *stop_signal = fil_stop_on_signals();
     fil_run_opts ro = {.progress = quiet ? NULL : bar ? progress_bar : progress_line,
                        .ctx = &pr,
-                       .stop = &stop_signal,
+                       .stop = stop_signal,
                        .resume = ck,
                        .checkpoint_every = every,
                        .save = save_run,
                        .save_ctx = &sv};
-    catch_signals();
     int rc = fil_run_with(&scene, &res, &ro, &err);
     fil_checkpoint_free(ck);
     if (bar) fputc('\n', stderr);
@@ -320,7 +302,7 @@ int cli_run(int argc, char **argv)
         rc = cli_print_json(o);
     }
     /* interrupted: the shell's code of the signal, 128 + its number */
-    if (!rc && res.status == FIL_RUN_INTERRUPTED) rc = 128 + stop_signal;
+    if (!rc && res.status == FIL_RUN_INTERRUPTED) rc = 128 + *stop_signal;
     fil_result_free(&res);
     return rc;
 }

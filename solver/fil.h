@@ -284,6 +284,13 @@ typedef struct fil_run_opts {
 int fil_run_with(const fil_scene *scene, fil_result *result, const fil_run_opts *opts,
                  fil_error *err);
 
+/* For a command's main: SIGINT and SIGTERM from now on set the flag this
+ * returns to the signal's number (for fil_run_opts.stop) instead of ending
+ * the process; each handler is reset when it fires, so a second signal ends
+ * the process as by default. The one global of the library: signals are the
+ * process's. */
+volatile sig_atomic_t *fil_stop_on_signals(void);
+
 /* Writes the run file (H5MD 1.1, docs/runfile.md) to a temporary name and
  * renames it; an existing `path` is kept unless `overwrite`. */
 int fil_write_run(const char *path, const fil_scene *scene, const char *scene_json,

@@ -405,6 +405,22 @@ static int save_checkpoint(const fil_run_opts *o, fil_sim *sim, const fil_rest *
     return rc;
 }
 
+static volatile sig_atomic_t stop_signal;
+
+static void on_signal(int sig) { stop_signal = sig; }
+
+volatile sig_atomic_t *fil_stop_on_signals(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sa.sa_flags = SA_RESETHAND;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    return &stop_signal;
+}
+
 int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *ctx,
             fil_error *err)
 {

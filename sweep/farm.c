@@ -11,9 +11,17 @@
  * rarely). So N ranks keep N cores busy.
  *
  * Messages: worker -> 0: REQUEST (empty, once) and RESULT (the run index, then
- * the record's byte image); 0 -> worker: WORK (a run index, or -1: no more).
- * Rank 0 answers a REQUEST with one or two WORKs and a RESULT with one WORK,
- * or nothing while the worker still holds a run. */
+ * the record's byte image); 0 -> worker: WORK (a run index, or -1: no more,
+ * and whether a RESUME follows: the bytes of the run's checkpoint). Rank 0
+ * answers a REQUEST with one or two WORKs and a RESULT with one WORK, or
+ * nothing while the worker still holds a run.
+ *
+ * Stopping (SIGTERM on any rank, a cluster's preemption): every rank's run
+ * ends after its step with a checkpoint. A worker sends it as CHECKPOINT
+ * (the index, then the interrupted run file's bytes), then STOPPED, and
+ * waits for its -1; rank 0 stores the checkpoints beside the parts, hands
+ * out nothing more, and tells every worker that has not stopped STOP, which
+ * the worker hears during its run, so that one signalled rank stops all. */
 #include "sweep.h"
 
 #include <limits.h>
@@ -21,8 +29,20 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
-enum { TAG_REQUEST = 1, TAG_RESULT = 2, TAG_WORK = 3 };
+enum {
+    TAG_REQUEST = 1,
+    TAG_RESULT = 2,
+    TAG_WORK = 3,
+    TAG_CHECKPOINT = 4,
+    TAG_RESUME = 5,
+    TAG_STOP = 6,
+    TAG_STOPPED = 7
+};
+
+/* While it waits for a message, rank 0 looks at its stop flag this often. */
+#define WAIT_POLL_S 0.002
 
 /* A catalogue rebuild may take this share of the time at most, whatever the
  * checkpoint interval asks: with many parts a rebuild takes seconds. */
@@ -79,6 +99,8 @@ struct master {
     int size, active;              /* ranks > 0 not yet told to stop */
     int local;                     /* 1 while rank 0 runs one itself */
     int fatal;                     /* set: hand out nothing more */
+    int stopping;                  /* set: a signal; hand out nothing more, collect checkpoints */
+    size_t interrupted;            /* runs checkpointed */
     swp_error ferr;
     double t0, done_cost, left_cost; /* in swp_run.cost units */
     double last_build, build_s;
@@ -132,13 +154,44 @@ static void finished(struct master *m, size_t i, int rank, const swp_record *rec
     if (m->opts->report) m->opts->report(p, m->opts->ctx);
 }
 
+static void send_fail(struct master *m, int rank)
+{
+    swp_error e;
+    swp_error_set(&e, SWP_EFAIL, "MPI_Send to rank %d failed", rank);
+    fail(m, &e);
+}
+
+/* Run i (or -1) to `rank`, with its checkpoint when the store has one. */
 static void send_work(struct master *m, int rank, long long i)
 {
-    if (MPI_Send(&i, 1, MPI_LONG_LONG, rank, TAG_WORK, MPI_COMM_WORLD) != MPI_SUCCESS) {
-        swp_error e;
-        swp_error_set(&e, SWP_EFAIL, "MPI_Send to rank %d failed", rank);
+    void *image = NULL;
+    size_t len = 0;
+    swp_error e = {0};
+    if (i >= 0 && swp_store_get_checkpoint(m->st, (size_t)i, &image, &len, &e)) fail(m, &e);
+    if (len > INT_MAX) {
+        swp_error_set(&e, SWP_EFAIL, "run %lld: its checkpoint is over 2 GB", i);
         fail(m, &e);
+        free(image);
+        image = NULL;
     }
+    long long msg[2] = {i, image != NULL};
+    if (MPI_Send(msg, 2, MPI_LONG_LONG, rank, TAG_WORK, MPI_COMM_WORLD) != MPI_SUCCESS ||
+        (image && MPI_Send(image, (int)len, MPI_BYTE, rank, TAG_RESUME, MPI_COMM_WORLD) !=
+                      MPI_SUCCESS))
+        send_fail(m, rank);
+    if (image) m->prog.continued++;
+    free(image);
+}
+
+/* From now on nothing is handed out, and every worker still going is told. */
+static void begin_stop(struct master *m)
+{
+    if (m->stopping) return;
+    m->stopping = 1;
+    for (int r = 1; r < m->size; r++)
+        if (!m->ranks[r].stopped &&
+            MPI_Send(NULL, 0, MPI_BYTE, r, TAG_STOP, MPI_COMM_WORLD) != MPI_SUCCESS)
+            send_fail(m, r);
 }
 
 /* Tops `rank` up: to one run, or to AHEAD while the queue holds more runs
@@ -148,7 +201,7 @@ static void hand_out(struct master *m, int rank)
 {
     struct rank_state *r = &m->ranks[rank];
     if (r->stopped) return;
-    for (int k = 0; k < AHEAD && !m->fatal && m->next < m->norder; k++) {
+    for (int k = 0; k < AHEAD && !m->fatal && !m->stopping && m->next < m->norder; k++) {
         int n = holding(r);
         if (n >= AHEAD || (n >= 1 && m->norder - m->next <= (size_t)m->size)) break;
         if (r->held[k] >= 0) continue;
@@ -160,6 +213,41 @@ static void hand_out(struct master *m, int rank)
         m->active--;
         send_work(m, rank, -1);
     }
+}
+
+/* The index a message of `len` bytes in buf begins with, when `rank` holds
+ * that run: its slot, else -1 (a failure). */
+static int held_slot(struct master *m, int rank, const char *buf, int len, long long *i)
+{
+    *i = -1;
+    if ((size_t)len >= sizeof *i) memcpy(i, buf, sizeof *i);
+    for (int k = 0; k < AHEAD; k++)
+        if (*i >= 0 && m->ranks[rank].held[k] == *i) return k;
+    swp_error e;
+    swp_error_set(&e, SWP_EFAIL, "rank %d sent run %lld, which it does not hold", rank, *i);
+    fail(m, &e);
+    return -1;
+}
+
+/* A worker's checkpoint of run i: stored for the next start. */
+static void receive_checkpoint(struct master *m, const MPI_Status *s)
+{
+    int len = 0, rank = s->MPI_SOURCE;
+    MPI_Get_count(s, MPI_BYTE, &len);
+    char *buf = malloc((size_t)len + 1);
+    if (!buf) MPI_Abort(MPI_COMM_WORLD, SWP_ENOMEM);
+    MPI_Recv(buf, len, MPI_BYTE, rank, TAG_CHECKPOINT, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    long long i;
+    int slot = held_slot(m, rank, buf, len, &i);
+    swp_error e = {0};
+    if (slot >= 0) {
+        m->ranks[rank].held[slot] = -1;
+        if (swp_store_put_checkpoint(m->st, (size_t)i, buf + sizeof i, (size_t)len - sizeof i, &e))
+            fail(m, &e);
+        m->interrupted++;
+    }
+    free(buf);
+    begin_stop(m);
 }
 
 static void receive_result(struct master *m, const MPI_Status *s)
@@ -175,19 +263,13 @@ static void receive_result(struct master *m, const MPI_Status *s)
         return;
     }
     MPI_Recv(buf, len, MPI_BYTE, rank, TAG_RESULT, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-    long long i = -1;
-    if ((size_t)len >= sizeof i) memcpy(&i, buf, sizeof i);
+    long long i;
     struct rank_state *r = &m->ranks[rank];
-    int slot = -1;
-    for (int k = 0; k < AHEAD; k++)
-        if (i >= 0 && r->held[k] == i) slot = k;
+    int slot = held_slot(m, rank, buf, len, &i);
     swp_record rec;
-    if (slot < 0) {
-        swp_error_set(&e, SWP_EFAIL, "rank %d sent a record of run %lld it does not hold", rank, i);
+    if (slot >= 0 && swp_record_unpack(buf + sizeof i, (size_t)len - sizeof i, &rec, &e)) {
         fail(m, &e);
-    } else if (swp_record_unpack(buf + sizeof i, (size_t)len - sizeof i, &rec, &e)) {
-        fail(m, &e);
-    } else {
+    } else if (slot >= 0) {
         r->held[slot] = -1;
         finished(m, (size_t)i, rank, &rec);
         swp_record_free(&rec);
@@ -208,14 +290,26 @@ static void checkpoint(struct master *m)
     m->fresh = 0;
 }
 
-/* Answers every message waiting (after waiting for one when `block`). */
+static void sleep_s(double s)
+{
+    struct timespec ts = {0, (long)(s * 1e9)};
+    nanosleep(&ts, NULL);
+}
+
+/* Answers every message waiting (after waiting for one when `block`). The
+ * wait is a poll, not MPI_Probe, so that a signal to rank 0 while it waits
+ * stops the workers. */
 static void service(struct master *m, int block)
 {
     for (;;) {
         MPI_Status s;
         int flag = 0;
-        int rc = block ? MPI_Probe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &s)
-                       : MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &s);
+        if (m->opts->stop && *m->opts->stop) begin_stop(m);
+        int rc = MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &s);
+        if (rc == MPI_SUCCESS && block && !flag) {
+            sleep_s(WAIT_POLL_S);
+            continue;
+        }
         if (rc != MPI_SUCCESS) {
             /* no word from the workers can come any more: give up on them
              * (mpirun ends them when rank 0 exits with an error) */
@@ -225,11 +319,16 @@ static void service(struct master *m, int block)
             m->active = 0;
             break;
         }
-        if (block) flag = 1;
         block = 0;
         if (!flag) break;
         if (s.MPI_TAG == TAG_RESULT) receive_result(m, &s);
+        else if (s.MPI_TAG == TAG_CHECKPOINT) receive_checkpoint(m, &s);
         else MPI_Recv(NULL, 0, MPI_BYTE, s.MPI_SOURCE, s.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        if (s.MPI_TAG == TAG_STOPPED) {
+            /* it runs nothing more: what it held stays unfinished */
+            for (int k = 0; k < AHEAD; k++) m->ranks[s.MPI_SOURCE].held[k] = -1;
+            begin_stop(m);
+        }
         hand_out(m, s.MPI_SOURCE);
     }
     checkpoint(m);
@@ -247,12 +346,26 @@ static void run_local(struct master *m)
     m->local = 1;
     swp_record rec;
     swp_error e = {0};
+    swp_run_opts ro = {m->size > 1 ? poll_messages : NULL, m, m->opts->stop, NULL, 0};
+    void *resume = NULL, *image = NULL;
+    size_t len = 0;
+    if (swp_store_get_checkpoint(m->st, i, &resume, &ro.resume_len, &e)) fail(m, &e);
+    ro.resume = resume;
+    m->prog.continued += resume != NULL;
     /* a run without a record (out of memory) still gets one: the master must
      * hear back about every run it handed out */
-    if (swp_record_make(&m->cfg->runs[i], m->size > 1 ? poll_messages : NULL, m, &rec, &e))
+    if (swp_record_make(&m->cfg->runs[i], &ro, &rec, &image, &len, &e))
         swp_record_failed(&m->cfg->runs[i], e.msg, &rec);
+    free(resume);
     m->local = 0;
-    finished(m, i, 0, &rec);
+    if (image) {
+        if (swp_store_put_checkpoint(m->st, i, image, len, &e)) fail(m, &e);
+        m->interrupted++;
+        begin_stop(m);
+    } else {
+        finished(m, i, 0, &rec);
+    }
+    free(image);
     swp_record_free(&rec);
 }
 
@@ -314,10 +427,12 @@ static int master(const swp_config *cfg, swp_store *st, const swp_farm_opts *opt
     if (rc) m.fatal = 1;
     for (;;) {
         service(&m, 0);
-        if (!m.fatal && m.next < m.norder) run_local(&m);
+        if (!m.fatal && !m.stopping && m.next < m.norder) run_local(&m);
         else if (m.active > 0) service(&m, 1);
         else break;
     }
+    if (opts->interrupted) *opts->interrupted = m.interrupted;
+    if (opts->continued) *opts->continued = m.prog.continued;
     free(m.order);
     free(m.ranks);
     if (!rc && m.fatal) {
@@ -329,57 +444,126 @@ static int master(const swp_config *cfg, swp_store *st, const swp_farm_opts *opt
 
 /* --------------------------------------------------------------- worker */
 
-/* Takes the WORKs that have arrived, waiting for one only when it holds
- * nothing; returns 0 when told to stop with nothing held. */
-static int collect(long long *held, int *nheld, int *stop)
+struct held_run {
+    long long i;
+    void *resume; /* its checkpoint's bytes, or NULL */
+    size_t len;
+};
+
+static void drop(struct held_run *held, int *nheld)
+{
+    for (int k = 0; k < *nheld; k++) free(held[k].resume);
+    *nheld = 0;
+}
+
+/* Takes the WORKs (and their RESUMEs) that have arrived, waiting for one only
+ * when it holds nothing and has not been told -1; returns how many it holds,
+ * -1 on an MPI failure. */
+static int collect(struct held_run *held, int *nheld, int *told)
 {
     for (;;) {
         int flag = 0;
-        if (*nheld == 0 && !*stop) flag = 1;
-        else if (*stop || MPI_Iprobe(0, TAG_WORK, MPI_COMM_WORLD, &flag, MPI_STATUS_IGNORE) != MPI_SUCCESS)
+        if (*nheld == 0 && !*told) flag = 1;
+        else if (*told || MPI_Iprobe(0, TAG_WORK, MPI_COMM_WORLD, &flag, MPI_STATUS_IGNORE) != MPI_SUCCESS)
             flag = 0;
-        if (!flag) return *nheld > 0;
-        long long i;
-        if (MPI_Recv(&i, 1, MPI_LONG_LONG, 0, TAG_WORK, MPI_COMM_WORLD, MPI_STATUS_IGNORE) !=
+        if (!flag) return *nheld;
+        long long msg[2];
+        if (MPI_Recv(msg, 2, MPI_LONG_LONG, 0, TAG_WORK, MPI_COMM_WORLD, MPI_STATUS_IGNORE) !=
             MPI_SUCCESS)
             return -1;
-        if (i < 0) *stop = 1;
-        else if (*nheld < AHEAD) held[(*nheld)++] = i;
+        void *resume = NULL;
+        int len = 0;
+        if (msg[0] >= 0 && msg[1]) {
+            MPI_Status s;
+            if (MPI_Probe(0, TAG_RESUME, MPI_COMM_WORLD, &s) != MPI_SUCCESS) return -1;
+            MPI_Get_count(&s, MPI_BYTE, &len);
+            if (!(resume = malloc((size_t)len + 1))) MPI_Abort(MPI_COMM_WORLD, SWP_ENOMEM);
+            if (MPI_Recv(resume, len, MPI_BYTE, 0, TAG_RESUME, MPI_COMM_WORLD, MPI_STATUS_IGNORE) !=
+                MPI_SUCCESS)
+                return -1;
+        }
+        if (msg[0] < 0) *told = 1;
+        else if (*nheld < AHEAD) held[(*nheld)++] = (struct held_run){msg[0], resume, (size_t)len};
+        else free(resume);
     }
 }
 
-static int worker(const swp_config *cfg)
+/* STOP from rank 0 (another rank was signalled) sets this rank's flag. */
+static void poll_stop(const fil_progress *p, void *ctx)
 {
-    long long held[AHEAD];
-    int nheld = 0, stop = 0, got;
-    MPI_Send(NULL, 0, MPI_BYTE, 0, TAG_REQUEST, MPI_COMM_WORLD);
-    while ((got = collect(held, &nheld, &stop)) > 0) {
-        long long i = held[0];
-        memmove(held, held + 1, (size_t)--nheld * sizeof *held);
-        swp_record rec;
-        swp_error e = {0};
-        char *buf = NULL;
-        size_t len = 0;
-        int rc = swp_record_make(&cfg->runs[i], NULL, NULL, &rec, &e);
-        if (!rc && (rc = swp_record_pack(&rec, &buf, &len, &e)) == SWP_OK && len > INT_MAX - 8)
-            rc = swp_error_set(&e, SWP_ENOMEM, "run %s: record over 2 GB", cfg->runs[i].id);
-        if (!rc) swp_record_free(&rec);
-        if (rc) {
-            free(buf);
-            swp_record_free(&rec);
-            swp_record_failed(&cfg->runs[i], e.msg, &rec);
-            if (swp_record_pack(&rec, &buf, &len, &e)) MPI_Abort(MPI_COMM_WORLD, SWP_ENOMEM);
-        }
-        /* the index first: rank 0 may hold two of ours */
-        char *msg = malloc(len + sizeof i);
-        if (!msg) MPI_Abort(MPI_COMM_WORLD, SWP_ENOMEM);
-        memcpy(msg, &i, sizeof i);
-        memcpy(msg + sizeof i, buf, len);
-        free(buf);
-        rc = MPI_Send(msg, (int)(len + sizeof i), MPI_BYTE, 0, TAG_RESULT, MPI_COMM_WORLD);
-        free(msg);
-        if (rc != MPI_SUCCESS) return SWP_EFAIL;
+    (void)p;
+    volatile sig_atomic_t *stop = ctx;
+    int flag = 0;
+    if (MPI_Iprobe(0, TAG_STOP, MPI_COMM_WORLD, &flag, MPI_STATUS_IGNORE) == MPI_SUCCESS && flag) {
+        MPI_Recv(NULL, 0, MPI_BYTE, 0, TAG_STOP, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        *stop = 1;
     }
+}
+
+/* Sends run i's record, or its checkpoint when it was stopped. */
+static int send_back(const swp_config *cfg, long long i, const swp_run_opts *ro)
+{
+    swp_record rec;
+    swp_error e = {0};
+    char *buf = NULL;
+    void *image = NULL;
+    size_t len = 0;
+    int tag = TAG_RESULT;
+    int rc = swp_record_make(&cfg->runs[i], ro, &rec, &image, &len, &e);
+    if (!rc && image) {
+        tag = TAG_CHECKPOINT;
+        buf = image;
+    } else if (!rc) {
+        rc = swp_record_pack(&rec, &buf, &len, &e);
+        swp_record_free(&rec);
+    }
+    if (!rc && len > INT_MAX - 8)
+        rc = swp_error_set(&e, SWP_ENOMEM, "run %s: record over 2 GB", cfg->runs[i].id);
+    if (rc) {
+        free(buf);
+        tag = TAG_RESULT;
+        swp_record_failed(&cfg->runs[i], e.msg, &rec);
+        if (swp_record_pack(&rec, &buf, &len, &e)) MPI_Abort(MPI_COMM_WORLD, SWP_ENOMEM);
+        swp_record_free(&rec);
+    }
+    /* the index first: rank 0 may hold two of ours */
+    char *msg = malloc(len + sizeof i);
+    if (!msg) MPI_Abort(MPI_COMM_WORLD, SWP_ENOMEM);
+    memcpy(msg, &i, sizeof i);
+    memcpy(msg + sizeof i, buf, len);
+    free(buf);
+    rc = MPI_Send(msg, (int)(len + sizeof i), MPI_BYTE, 0, tag, MPI_COMM_WORLD);
+    free(msg);
+    return rc == MPI_SUCCESS ? SWP_OK : SWP_EFAIL;
+}
+
+static int worker(const swp_config *cfg, volatile sig_atomic_t *stop)
+{
+    struct held_run held[AHEAD];
+    int nheld = 0, told = 0, got;
+    MPI_Send(NULL, 0, MPI_BYTE, 0, TAG_REQUEST, MPI_COMM_WORLD);
+    while ((got = collect(held, &nheld, &told)) > 0) {
+        poll_stop(NULL, (void *)stop);
+        if (*stop) break;
+        struct held_run run = held[0];
+        memmove(held, held + 1, (size_t)--nheld * sizeof *held);
+        swp_run_opts ro = {poll_stop, (void *)stop, stop, run.resume, run.len};
+        int rc = send_back(cfg, run.i, &ro);
+        free(run.resume);
+        if (rc) {
+            drop(held, &nheld);
+            return rc;
+        }
+    }
+    /* stopped with runs still to come: say so, and wait for the -1 */
+    if (got > 0 && MPI_Send(NULL, 0, MPI_BYTE, 0, TAG_STOPPED, MPI_COMM_WORLD) != MPI_SUCCESS)
+        got = -1;
+    while (got >= 0 && !told) {
+        drop(held, &nheld);
+        got = collect(held, &nheld, &told);
+    }
+    drop(held, &nheld);
+    poll_stop(NULL, (void *)stop); /* a STOP sent before the -1 */
     return got < 0 ? SWP_EFAIL : SWP_OK;
 }
 
@@ -389,6 +573,7 @@ int swp_farm_run(const swp_config *cfg, swp_store *st, const swp_farm_opts *opts
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     MPI_Comm_size(MPI_COMM_WORLD, &size);
     if (rank == 0) return master(cfg, st, opts, size, err);
-    int rc = worker(cfg);
+    volatile sig_atomic_t unused = 0;
+    int rc = worker(cfg, opts->stop ? opts->stop : &unused);
     return rc ? swp_error_set(err, rc, "rank %d: MPI communication with rank 0 failed", rank) : rc;
 }

@@ -119,10 +119,27 @@ static int fill_result(swp_record *rec, const fil_scene *sc, const fil_result *r
     return SWP_OK;
 }
 
-int swp_record_make(const swp_run *run, fil_progress_fn progress, void *ctx, swp_record *rec,
-                    swp_error *err)
+/* The checkpoint in `opts`, which must be of this very scene. */
+static int load_checkpoint(const swp_run *run, const swp_run_opts *opts, fil_checkpoint **ck,
+                           fil_error *err)
+{
+    char *text = NULL, version[64];
+    int rc = fil_read_checkpoint(NULL, opts->resume, opts->resume_len, &text, version, ck, err);
+    if (!rc && strcmp(text, run->text)) {
+        fil_checkpoint_free(*ck);
+        *ck = NULL;
+        rc = fil_error_set(err, FIL_EINVAL, "its checkpoint is of another scene");
+    }
+    free(text);
+    return rc;
+}
+
+int swp_record_make(const swp_run *run, const swp_run_opts *opts, swp_record *rec, void **image,
+                    size_t *image_len, swp_error *err)
 {
     memset(rec, 0, sizeof *rec);
+    *image = NULL;
+    *image_len = 0;
     fil_scene sc;
     fil_error ferr = {0};
     /* the config validated this scene; parsing it again is cheap and keeps
@@ -133,12 +150,29 @@ int swp_record_make(const swp_run *run, fil_progress_fn progress, void *ctx, swp
     }
     fill_params(run, &sc, &rec->run.row);
     unreached(&rec->run.row);
-    fil_result res;
-    if (fil_run(&sc, &res, progress, ctx, &ferr)) {
+    fil_run_opts ro = {.progress = opts->progress, .ctx = opts->ctx, .stop = opts->stop};
+    fil_checkpoint *ck = NULL;
+    if (opts->resume && load_checkpoint(run, opts, &ck, &ferr)) {
         set_failed(rec, ferr.msg);
         return SWP_OK;
     }
-    int rc = fill_result(rec, &sc, &res);
+    ro.resume = ck;
+    fil_result res;
+    int failed = fil_run_with(&sc, &res, &ro, &ferr);
+    fil_checkpoint_free(ck);
+    if (failed) {
+        set_failed(rec, ferr.msg);
+        return SWP_OK;
+    }
+    int rc;
+    if (res.status == FIL_RUN_INTERRUPTED) {
+        rc = fil_run_image(&sc, run->text, &res, image, image_len, &ferr);
+        fil_result_free(&res);
+        swp_record_free(rec);
+        return rc ? swp_error_set(err, SWP_ENOMEM, "run %s: its checkpoint: %s", run->id, ferr.msg)
+                  : SWP_OK;
+    }
+    rc = fill_result(rec, &sc, &res);
     fil_result_free(&res);
     if (rc) {
         swp_record_free(rec);

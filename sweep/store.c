@@ -1,6 +1,8 @@
 /* The store of finished runs: the directory <output>.parts holds one small
  * catalogue per finished run, <run_id>.h5, each written under a temporary
- * name and renamed, and sweep.json, the config the runs belong to. The
+ * name and renamed, and sweep.json, the config the runs belong to; a run
+ * stopped by a signal leaves its checkpoint, <run_id>.run.h5 (an interrupted
+ * run file, docs/runfile.md), which the next start continues. The
  * catalogue <output> is only ever built from the parts, under a temporary name
  * renamed over it, in config order: killing the sweep at any moment loses at
  * most the runs in flight, and the catalogue's records do not depend on how
@@ -14,10 +16,12 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #define PATH_LEN (FIL_PATH_MAX + 64)
 #define STAMP "sweep.json"
+#define CHECKPOINT ".run.h5"
 
 struct swp_store {
     const swp_config *cfg;
@@ -35,6 +39,11 @@ size_t swp_store_count(const swp_store *st) { return st->count; }
 static void part_path(const swp_store *st, size_t i, const char *suffix, char *out)
 {
     snprintf(out, PATH_LEN, "%s/%s.h5%s", st->dir, st->cfg->runs[i].id, suffix);
+}
+
+static void checkpoint_path(const swp_store *st, size_t i, const char *suffix, char *out)
+{
+    snprintf(out, PATH_LEN, "%s/%s" CHECKPOINT "%s", st->dir, st->cfg->runs[i].id, suffix);
 }
 
 /* mkdir -p of the directories above `path` (the catalogue's folder). */
@@ -101,7 +110,7 @@ static int ends_with(const char *s, const char *tail)
 static void count_one(const swp_store *st, const char *name, size_t *acc)
 {
     (void)st;
-    *acc += ends_with(name, ".h5");
+    *acc += ends_with(name, ".h5") && !ends_with(name, CHECKPOINT);
 }
 
 static void remove_one(const swp_store *st, const char *name, size_t *acc)
@@ -159,6 +168,52 @@ int swp_store_put(swp_store *st, size_t i, const swp_record *rec, swp_error *err
                              strerror(errno));
     if (!st->have[i]) st->count++;
     st->have[i] = 1;
+    /* the run is done: its checkpoint, if it had one, is spent */
+    checkpoint_path(st, i, "", path);
+    remove(path);
+    return SWP_OK;
+}
+
+int swp_store_put_checkpoint(swp_store *st, size_t i, const void *image, size_t len,
+                             swp_error *err)
+{
+    char tmp[PATH_LEN], path[PATH_LEN];
+    checkpoint_path(st, i, ".tmp", tmp);
+    checkpoint_path(st, i, "", path);
+    FILE *f = fopen(tmp, "wb");
+    int bad = !f || fwrite(image, 1, len, f) != len;
+    if (f && fclose(f)) bad = 1;
+    if (bad || rename(tmp, path)) {
+        int e = errno;
+        remove(tmp);
+        return swp_error_set(err, SWP_EIO, "%s: cannot write the checkpoint (%s)", path,
+                             strerror(e));
+    }
+    return SWP_OK;
+}
+
+int swp_store_get_checkpoint(const swp_store *st, size_t i, void **image, size_t *len,
+                             swp_error *err)
+{
+    char path[PATH_LEN];
+    checkpoint_path(st, i, "", path);
+    *image = NULL;
+    *len = 0;
+    FILE *f = fopen(path, "rb");
+    if (!f) return errno == ENOENT ? SWP_OK
+                                   : swp_error_set(err, SWP_EIO, "%s: cannot read (%s)", path,
+                                                   strerror(errno));
+    long n = fseek(f, 0, SEEK_END) ? -1 : ftell(f);
+    void *buf = n > 0 ? malloc((size_t)n) : NULL;
+    int bad = !buf || fseek(f, 0, SEEK_SET) || fread(buf, 1, (size_t)n, f) != (size_t)n;
+    fclose(f);
+    if (bad) {
+        free(buf);
+        return swp_error_set(err, n > 0 && !buf ? SWP_ENOMEM : SWP_EIO,
+                             "%s: cannot read the checkpoint", path);
+    }
+    *image = buf;
+    *len = (size_t)n;
     return SWP_OK;
 }
 
@@ -239,7 +294,20 @@ static int check_output(const swp_store *st, int force, cat_catalogue **adoptabl
 
 /* One sweep at a time per directory: a second would run the same runs again
  * and both would rename over the catalogue. The kernel drops the lock when
- * the process dies, kill -9 included. */
+ * the process dies, kill -9 included, but the ranks of a killed sweep take a
+ * moment to exit (measured: a second or two after mpirun is killed), so a
+ * held lock is tried again for LOCK_WAIT_S before the start is refused. The
+ * holder writes "pid P on host H" into the lock file, which the refusal
+ * quotes. */
+#define LOCK_WAIT_S 5.0
+#define LOCK_RETRY_S 0.1
+
+static void sleep_s(double s)
+{
+    struct timespec ts = {(time_t)s, (long)((s - (double)(time_t)s) * 1e9)};
+    nanosleep(&ts, NULL);
+}
+
 static int take_lock(swp_store *st, swp_error *err)
 {
     char path[PATH_LEN];
@@ -248,10 +316,34 @@ static int take_lock(swp_store *st, swp_error *err)
     if (st->lock_fd < 0)
         return swp_error_set(err, SWP_EIO, "%s: cannot open (%s)", path, strerror(errno));
     struct flock fl = {.l_type = F_WRLCK, .l_whence = SEEK_SET};
-    if (fcntl(st->lock_fd, F_SETLK, &fl) == 0) return SWP_OK;
-    if (errno == EACCES || errno == EAGAIN)
-        return swp_error_set(err, SWP_EINVAL, "%s: another sweep is running on it", st->dir);
-    return swp_error_set(err, SWP_EIO, "%s: cannot lock (%s)", path, strerror(errno));
+    int rc;
+    for (double waited = 0; (rc = fcntl(st->lock_fd, F_SETLK, &fl)) != 0 && waited < LOCK_WAIT_S;
+         waited += LOCK_RETRY_S) {
+        if (errno != EACCES && errno != EAGAIN) break;
+        sleep_s(LOCK_RETRY_S);
+    }
+    if (rc == 0) {
+        char holder[320], host[256] = "?";
+        gethostname(host, sizeof host - 1);
+        int n = snprintf(holder, sizeof holder, "pid %ld on host %s\n", (long)getpid(), host);
+        /* the note is for people; the lock works without it */
+        ssize_t w = ftruncate(st->lock_fd, 0) == 0 ? pwrite(st->lock_fd, holder, (size_t)n, 0) : -1;
+        (void)w;
+        return SWP_OK;
+    }
+    if (errno != EACCES && errno != EAGAIN)
+        return swp_error_set(err, SWP_EIO, "%s: cannot lock (%s)", path, strerror(errno));
+    char holder[320] = "";
+    ssize_t got = pread(st->lock_fd, holder, sizeof holder - 1, 0);
+    holder[got > 0 ? got : 0] = '\0';
+    holder[strcspn(holder, "\n")] = '\0';
+    struct flock who = {.l_type = F_WRLCK, .l_whence = SEEK_SET};
+    if (!holder[0] && fcntl(st->lock_fd, F_GETLK, &who) == 0 && who.l_type != F_UNLCK)
+        snprintf(holder, sizeof holder, "pid %ld", (long)who.l_pid);
+    return swp_error_set(err, SWP_EINVAL,
+                         "%s: another sweep is running on it (%s), still after %.0f s; wait "
+                         "for it or stop it",
+                         st->dir, holder[0] ? holder : "its process unknown", LOCK_WAIT_S);
 }
 
 /* A parts directory stamped with another config, or parts without a stamp;

@@ -7,6 +7,7 @@
 #include <errno.h>
 #include <getopt.h>
 #include <math.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,6 +28,11 @@ static const char usage[] =
     "\n"
     "Resumable: each finished run is kept in CAT.h5.parts/ at once; run the same\n"
     "command again after a crash or a kill and only the unfinished runs run.\n"
+    "SIGTERM or SIGINT (to any rank or to mpirun): every rank ends its run after\n"
+    "the step under way with a checkpoint (CAT.h5.parts/<run_id>.run.h5), the\n"
+    "catalogue of the finished runs is built, and the exit code is 128 + the\n"
+    "signal's number; the same command continues the checkpointed runs, bit for\n"
+    "bit as they would have gone on.\n"
     "\n"
     "  -o, --output FILE   the catalogue (default: the config's \"output\"). Checked\n"
     "                      before the first run (exit 2): not a folder, and the\n"
@@ -191,10 +197,20 @@ static void note_failure(size_t i, const char *status, const char *reason, void 
                                              reason));
 }
 
+/* SIGTERM (a cluster's preemption) and SIGINT stop the sweep: each rank's
+ * run ends after its step with a checkpoint (swp_farm_opts.stop). */
+static volatile sig_atomic_t *stop_signal;
+
+/* What the farm did besides finishing runs. */
+struct farm_counts {
+    size_t resumed, interrupted, continued;
+};
+
 /* The summary: human lines on stderr, one JSON object on stdout. */
 static int summarise(const struct cli *c, const swp_config *cfg, const swp_summary *sum,
-                     size_t resumed, double wall_s, json_t *failures)
+                     const struct farm_counts *n, double wall_s, json_t *failures)
 {
+    size_t resumed = n->resumed;
     char took[32];
     format_duration(wall_s, took, sizeof took);
     fprintf(stderr, "sweep: %zu/%zu runs in %s (%zu resumed) in %s on %d rank%s\n",
@@ -213,6 +229,15 @@ static int summarise(const struct cli *c, const swp_config *cfg, const swp_summa
         if (sum->cls[k]) fprintf(stderr, " %s %zu", name, sum->cls[k]);
     }
     fputc('\n', stderr);
+    if (n->continued)
+        fprintf(stderr, "sweep: %zu run%s continued from %s checkpoint\n", n->continued,
+                n->continued == 1 ? "" : "s", n->continued == 1 ? "its" : "their");
+    if (n->interrupted || *stop_signal)
+        fprintf(stderr,
+                "sweep: stopped by a signal: %zu run%s checkpointed in %s.parts; the same "
+                "command continues %s\n",
+                n->interrupted, n->interrupted == 1 ? "" : "s", cfg->output,
+                n->interrupted == 1 ? "it" : "them");
     for (size_t i = 0; i < json_array_size(failures); i++) {
         json_t *f = json_array_get(failures, i);
         fprintf(stderr, "sweep: run %lld (%s) %s: %s\n",
@@ -221,11 +246,12 @@ static int summarise(const struct cli *c, const swp_config *cfg, const swp_summa
                 json_string_value(json_object_get(f, "status")),
                 json_string_value(json_object_get(f, "reason")));
     }
-    json_t *o = json_pack("{ss sI sI sI sI si sf so so sO}", "output", cfg->output, "runs",
+    json_t *o = json_pack("{ss sI sI sI sI sI sI si sf so so sO}", "output", cfg->output, "runs",
                           (json_int_t)sum->total, "finished", (json_int_t)sum->finished, "ran",
                           (json_int_t)(sum->finished - resumed), "resumed", (json_int_t)resumed,
-                          "ranks", c->size, "wall_s", wall_s, "status", status, "class", cls,
-                          "failures", failures);
+                          "interrupted", (json_int_t)n->interrupted, "continued",
+                          (json_int_t)n->continued, "ranks", c->size, "wall_s", wall_s, "status",
+                          status, "class", cls, "failures", failures);
     int rc = !o || json_dumpf(o, stdout, JSON_COMPACT | JSON_REAL_PRECISION(17));
     fputc('\n', stdout);
     json_decref(o);
@@ -305,9 +331,10 @@ static int sweep(struct cli *c)
         swp_store_close(st);
         return code;
     }
-    size_t resumed = st ? swp_store_count(st) : 0;
+    struct farm_counts n = {st ? swp_store_count(st) : 0, 0, 0};
     struct report rep = {&cfg, c->quiet};
-    swp_farm_opts opts = {c->checkpoint_s, report, &rep};
+    swp_farm_opts opts = {c->checkpoint_s, report, &rep, stop_signal, &n.interrupted,
+                          &n.continued};
     double t0 = now_s();
     code = 0;
     if (swp_farm_run(&cfg, st, &opts, &err)) code = fail(c, 1, "%s", err.msg);
@@ -316,10 +343,15 @@ static int sweep(struct cli *c)
         struct failures f = {&cfg, json_array()};
         if (swp_store_build(st, &sum, note_failure, &f, &err))
             code = fail(c, err.code == SWP_EINVAL ? 2 : 1, "%s", err.msg);
-        else if (summarise(c, &cfg, &sum, resumed, now_s() - t0, f.list))
+        else if (summarise(c, &cfg, &sum, &n, now_s() - t0, f.list))
             code = fail(c, 1, "stdout: cannot write the summary");
         json_decref(f.list);
     }
+    /* stopped: the shell's code of the signal, 128 + its number (a rank
+     * that rank 0 told to stop, flag 1, and rank 0 when only a worker was
+     * signalled, say SIGTERM's: the preemption's) */
+    if (!code && (*stop_signal || n.interrupted))
+        code = 128 + (*stop_signal > 1 ? *stop_signal : SIGTERM);
     free(text);
     swp_config_free(&cfg);
     swp_store_close(st);
@@ -335,6 +367,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "sweep: %s\n", err.msg);
         return 1;
     }
+    stop_signal = fil_stop_on_signals();
     int code = parse_options(argc, argv, &c);
     if (code == -1) code = sweep(&c);
     swp_mpi_finalize();

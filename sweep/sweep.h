@@ -80,13 +80,27 @@ typedef struct swp_record {
     char reason[512];
 } swp_record;
 
-/* Runs scene `run` with fil_run, classifies its final shape and fills `rec`.
- * A fil_run error is a record with status "failed" and the error as reason;
- * a shape the classifier rejects keeps the run's status, no class, and the
- * classifier's message as reason. The only error is running out of memory.
- * `progress` as for fil_run. */
-int swp_record_make(const swp_run *run, fil_progress_fn progress, void *ctx, swp_record *rec,
-                    swp_error *err);
+/* How swp_record_make runs: progress as for fil_run; stop as
+ * fil_run_opts.stop; resume: the bytes of this run's checkpoint (its
+ * interrupted run file), or NULL to start. */
+typedef struct swp_run_opts {
+    fil_progress_fn progress;
+    void *ctx;
+    const volatile sig_atomic_t *stop;
+    const void *resume;
+    size_t resume_len;
+} swp_run_opts;
+
+/* Runs scene `run` with fil_run_with, classifies its final shape and fills
+ * `rec`. A fil_run error is a record with status "failed" and the error as
+ * reason; a shape the classifier rejects keeps the run's status, no class,
+ * and the classifier's message as reason; a checkpoint that is not this
+ * run's, or that cannot be read, is a record "failed" with the reason. A run
+ * stopped by opts->stop has no record: *image is its interrupted run file
+ * (fil_run_image, malloc'ed), else NULL. The only error is running out of
+ * memory. */
+int swp_record_make(const swp_run *run, const swp_run_opts *opts, swp_record *rec, void **image,
+                    size_t *image_len, swp_error *err);
 /* The record of a run that could not run: status "failed", `why` as reason,
  * its parameters unknown and every quantity NaN or 0. */
 void swp_record_failed(const swp_run *run, const char *why, swp_record *rec);
@@ -111,8 +125,16 @@ int swp_store_has(const swp_store *st, size_t i);
 size_t swp_store_count(const swp_store *st);
 /* The code version (fil_version) that started the sweep in this directory. */
 const char *swp_store_started_by(const swp_store *st);
-/* Writes run i's record as its part (temporary name, then rename). */
+/* Writes run i's record as its part (temporary name, then rename), and
+ * removes its checkpoint. */
 int swp_store_put(swp_store *st, size_t i, const swp_record *rec, swp_error *err);
+/* Run i's checkpoint, the interrupted run file <run_id>.run.h5 beside the
+ * parts: written from its bytes (temporary name, then rename), and read
+ * (*image NULL when there is none). */
+int swp_store_put_checkpoint(swp_store *st, size_t i, const void *image, size_t len,
+                             swp_error *err);
+int swp_store_get_checkpoint(const swp_store *st, size_t i, void **image, size_t *len,
+                             swp_error *err);
 
 typedef struct swp_summary {
     size_t total, finished;          /* runs in the config, of them in the catalogue */
@@ -140,6 +162,7 @@ typedef struct swp_progress {
     size_t total, finished;   /* finished includes the resumed */
     size_t resumed;           /* parts found at the start */
     size_t running, failed, diverged;
+    size_t continued;         /* runs continued from a checkpoint */
     double elapsed_s, eta_s;  /* eta_s < 0: no estimate yet */
     size_t index;             /* the run that just finished */
     int rank;                 /* where it ran */
@@ -150,9 +173,17 @@ typedef struct swp_farm_opts {
     double checkpoint_s;   /* rebuild the catalogue this often (0: only at the end) */
     void (*report)(const swp_progress *p, void *ctx);   /* each finished run (rank 0) */
     void *ctx;
+    /* set by a signal on any rank (SIGTERM: a preemption), and by the farm
+     * when another rank was stopped: every rank ends its run after the step
+     * under way, rank 0 stores the checkpoints, and the farm returns with
+     * *interrupted = the runs checkpointed */
+    volatile sig_atomic_t *stop;
+    size_t *interrupted;
+    size_t *continued;     /* runs continued from a checkpoint (rank 0) */
 } swp_farm_opts;
 
-/* Runs every unfinished run of cfg across the ranks of MPI_COMM_WORLD. Rank 0
+/* Runs every unfinished run of cfg across the ranks of MPI_COMM_WORLD, a run
+ * with a checkpoint in the store continued from it. Rank 0
  * (which passes its store; the others pass NULL) hands out run indices,
  * largest expected cost first, writes the records the others send back, runs
  * simulations itself, answering messages between and during them, and

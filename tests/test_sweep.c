@@ -62,6 +62,8 @@ static json_t *sweep_ok(const char *dir, int np, const char *args)
     return sum;
 }
 
+static double frand_in(double lo, double hi) { return lo + (hi - lo) * rand() / (double)RAND_MAX; }
+
 static long long field(const json_t *o, const char *key)
 {
     return (long long)json_integer_value(json_object_get(o, key));
@@ -291,6 +293,113 @@ START_TEST(kill_and_resume)
 }
 END_TEST
 
+/* Two draft hairpins folding into racquets, 2 to 4 s each: one per rank. */
+static const char two_long_runs[] =
+    "{\"base\": {\"omega\": 2500, \"resolution\": \"draft\", \"t_end\": 1.6e-4,"
+    " \"initial\": {\"shape\": \"hairpin\"}, \"equilibrium\": {}},"
+    " \"grid\": {\"omega\": [1500, 2500]}, \"output\": \"cat.h5\"}";
+
+/* Runs the sweep on 2 ranks in dir and sends SIGTERM after `delay` s to
+ * mpirun (which passes it to the ranks) or to one rank alone (a node's
+ * preemption); the summary's count of runs checkpointed. */
+static long long run_and_term(const char *dir, const char *cfg, double delay, int one_rank)
+{
+    char cmd[8192], *out;
+    snprintf(cmd, sizeof cmd,
+             "cd %s && { mpirun -np 2 %s -q %s > term.json 2>term.err & pid=$!; sleep %.3f; "
+             "kill -TERM %s 2>/dev/null; wait $pid; echo $?; }",
+             dir, tu_bin("sweep"), cfg, delay, one_rank ? "$(pgrep -P $pid | head -1)" : "$pid");
+    tu_run(cmd, &out, NULL);
+    int rc = atoi(out);
+    free(out);
+    char path[4096];
+    snprintf(path, sizeof path, "%s/term.json", dir);
+    FILE *f = fopen(path, "r");
+    json_error_t jerr;
+    json_t *sum = f ? json_loadf(f, 0, &jerr) : NULL;
+    if (f) fclose(f);
+    long long n = sum ? field(sum, "interrupted") : 0;
+    fprintf(stderr, "sigterm: after %.2f s to %s: exit %d, %lld checkpointed\n", delay,
+            one_rank ? "one rank" : "mpirun", rc, n);
+    /* stopped with runs in flight: never a clean exit */
+    if (n > 0) ck_assert_int_ne(rc, 0);
+    json_decref(sum);
+    return n;
+}
+
+START_TEST(sigterm_checkpoints_and_resume_continues)
+{
+    char *dir = tu_tmpdir(), *cfg = write_config(dir, "long.json", two_long_runs);
+    char args[4096], cmd[8192], *out;
+    snprintf(args, sizeof args, "-q %s -o whole.h5", cfg);
+    json_t *sum = sweep_ok(dir, 2, args);
+    double whole = json_real_value(json_object_get(sum, "wall_s"));
+    json_decref(sum);
+    srand((unsigned)time(NULL) ^ (unsigned)getpid());
+    long long checkpointed = 0;
+    for (int round = 0; round < 4 && checkpointed == 0; round++) {
+        long long n = run_and_term(dir, cfg, frand_in(0.3, 0.6) * whole, round % 2);
+        if (n == 0) continue;
+        checkpointed = n;
+        /* each run in flight left an interrupted run file beside the parts */
+        snprintf(cmd, sizeof cmd, "ls %s/cat.h5.parts/*.run.h5", dir);
+        ck_assert_int_eq(tu_run(cmd, &out, NULL), 0);
+        int files = 0;
+        for (char *line = strtok(out, "\n"); line; line = strtok(NULL, "\n"), files++) {
+            char *status = tu_read_string_attr(line, "/parameters", "status");
+            ck_assert_msg(status && !strcmp(status, "interrupted"), "%s: %s", line, status);
+            free(status);
+        }
+        free(out);
+        ck_assert_int_eq(files, n);
+    }
+    ck_assert_msg(checkpointed > 0, "no SIGTERM came while runs were in flight");
+    snprintf(args, sizeof args, "-q %s", cfg);
+    sum = sweep_ok(dir, 2, args);
+    ck_assert_int_eq(field(sum, "finished"), 2);
+    ck_assert_int_eq(field(sum, "continued"), checkpointed);
+    ck_assert_int_eq(field(sum, "interrupted"), 0);
+    json_decref(sum);
+    /* continued, they end as the runs of the uninterrupted sweep, to the bit */
+    assert_same_records(dir, "whole.h5", "cat.h5");
+    snprintf(cmd, sizeof cmd, "ls %s/cat.h5.parts/*.run.h5 2>/dev/null | wc -l", dir);
+    tu_run(cmd, &out, NULL);
+    ck_assert_int_eq(atoi(out), 0);
+    free(out);
+    free(cfg);
+    free(dir);
+}
+END_TEST
+
+/* A second sweep on the same output waits a few seconds for the first (a
+ * run of minutes, stopped at the end), then names it. */
+START_TEST(the_lock_names_its_holder)
+{
+    char *dir = tu_tmpdir(), *cfg = write_config(dir, "long.json",
+                                                 "{\"base\": {\"omega\": 2500, \"resolution\": "
+                                                 "\"draft\", \"t_end\": 0.01, \"initial\": "
+                                                 "{\"shape\": \"hairpin\"}}, \"output\": \"cat.h5\"}");
+    char cmd[8192], *out, *err;
+    snprintf(cmd, sizeof cmd,
+             "cd %s && { %s -q %s >/dev/null 2>&1 & pid=$!; sleep 0.5; "
+             "%s -q %s; echo \"rc=$? pid=$pid\"; kill -TERM $pid; wait $pid; }",
+             dir, tu_bin("sweep"), cfg, tu_bin("sweep"), cfg);
+    tu_run(cmd, &out, &err);
+    int rc = -1, pid = -1;
+    char *tail = strstr(out, "rc=");
+    ck_assert_ptr_nonnull(tail);
+    ck_assert_int_eq(sscanf(tail, "rc=%d pid=%d", &rc, &pid), 2);
+    ck_assert_int_eq(rc, 2);
+    char want[64];
+    snprintf(want, sizeof want, "(pid %d on host ", pid);
+    ck_assert_msg(strstr(err, "another sweep is running on it") && strstr(err, want), "%s", err);
+    free(out);
+    free(err);
+    free(cfg);
+    free(dir);
+}
+END_TEST
+
 /* Each bad config: exit 2, the message names the field, cat.h5 untouched. */
 START_TEST(bad_configs_touch_nothing)
 {
@@ -475,6 +584,8 @@ Suite *sweep_suite(void)
     tcase_add_test(t, grid_expansion_and_ids);
     tcase_add_test(t, ranks_give_identical_records);
     tcase_add_test(t, kill_and_resume);
+    tcase_add_test(t, sigterm_checkpoints_and_resume_continues);
+    tcase_add_test(t, the_lock_names_its_holder);
     tcase_add_test(t, bad_configs_touch_nothing);
     tcase_add_test(t, diverged_and_failed_runs_are_records);
     tcase_add_test(t, force_and_adoption_reuse_runs);
