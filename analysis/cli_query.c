@@ -1,6 +1,7 @@
 /* catalogue query | show | export: reading the table. */
 #define _GNU_SOURCE
 #include "cat_cli.h"
+#include "fil.h"
 
 #include <errno.h>
 #include <getopt.h>
@@ -83,7 +84,9 @@ static const char export_usage[] =
     "values are empty fields.\n"
     "\n"
     "  --csv            the format (the only one so far; required)\n"
-    "  -o, --output F   write F instead of stdout; refused if F exists\n"
+    "  -o, --output F   write F instead of stdout; checked before the table is\n"
+    "                   read: refused (exit 2) if its folder is missing or not\n"
+    "                   writable, if F is a folder, or if F exists\n"
     "  --force          overwrite F\n"
     "  --where EXPR     only the rows for which EXPR holds (see query --help)\n"
     "  -h, --help       this text\n";
@@ -127,6 +130,10 @@ int cli_export(int argc, char **argv)
     int rc = parse_table_args("export", export_usage, argc, argv, &a);
     if (rc) return rc < 0 ? 0 : rc;
     if (!a.csv) return cli_fail("export", 2, "no format: --csv is required (try --help)");
+    /* before reading and filtering the table, however short that is */
+    fil_error ferr = {0};
+    if (a.output && fil_check_output(a.output, a.force, &ferr))
+        return cli_fail("export", 2, "%s", ferr.msg);
     cat_row *rows;
     size_t n;
     if ((rc = cli_load_rows("export", argv[optind], a.where, &rows, &n))) return rc;

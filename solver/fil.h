@@ -295,6 +295,11 @@ volatile sig_atomic_t *fil_stop_on_signals(void);
  * renames it; an existing `path` is kept unless `overwrite`. */
 int fil_write_run(const char *path, const fil_scene *scene, const char *scene_json,
                   const fil_result *result, int overwrite, fil_error *err);
+/* An output path checked before any work, as every command does: its folder
+ * missing or not writable, a folder at the path, or an existing file unless
+ * `force`, are FIL_EINVAL with the path and the reason. */
+int fil_check_output(const char *path, int force, fil_error *err);
+
 /* The same file as bytes (an HDF5 file image, malloc'ed), for a process that
  * does not write files itself (a sweep's worker). */
 int fil_run_image(const fil_scene *scene, const char *scene_json, const fil_result *result,

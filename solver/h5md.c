@@ -5,6 +5,7 @@
 #include <hdf5.h>
 #include <stdlib.h>
 #include <errno.h>
+#include <sys/stat.h>
 #include <stdio.h>
 #include <string.h>
 #include <unistd.h>
@@ -188,6 +189,37 @@ static herr_t write_file(hid_t file, const fil_scene *sc, const char *scene_json
     st |= write_parameters(file, sc, scene_json, r);
     if (r->checkpoint && fil_checkpoint_put_h5(file, r->checkpoint) < 0) st = -1;
     return st;
+}
+
+int fil_check_output(const char *path, int force, fil_error *err)
+{
+    if (!*path) return fil_error_set(err, FIL_EINVAL, "-o: an empty path");
+    char dir[FIL_PATH_MAX];
+    if (strlen(path) >= sizeof dir)
+        return fil_error_set(err, FIL_EINVAL, "%.60s...: longer than %zu characters", path,
+                             sizeof dir - 1);
+    snprintf(dir, sizeof dir, "%s", path);
+    char *slash = strrchr(dir, '/');
+    if (!slash) snprintf(dir, sizeof dir, ".");
+    else if (slash == dir) slash[1] = '\0'; /* "/name" is in "/" */
+    else *slash = '\0';
+    struct stat sb;
+    if (stat(dir, &sb))
+        return fil_error_set(err, FIL_EINVAL, "%s: its folder %s %s", path, dir,
+                             errno == ENOENT ? "does not exist" : strerror(errno));
+    if (!S_ISDIR(sb.st_mode))
+        return fil_error_set(err, FIL_EINVAL, "%s: %s is not a folder", path, dir);
+    if (access(dir, W_OK | X_OK))
+        return fil_error_set(err, FIL_EINVAL, "%s: its folder %s is not writable (%s)", path,
+                             dir, strerror(errno));
+    if (stat(path, &sb) == 0) {
+        if (S_ISDIR(sb.st_mode)) return fil_error_set(err, FIL_EINVAL, "%s: is a folder", path);
+        if (!force)
+            return fil_error_set(err, FIL_EINVAL, "%s: exists (use --force to overwrite)", path);
+    } else if (errno != ENOENT) {
+        return fil_error_set(err, FIL_EINVAL, "%s: %s", path, strerror(errno));
+    }
+    return FIL_OK;
 }
 
 int fil_write_run(const char *path, const fil_scene *sc, const char *scene_json,

@@ -784,6 +784,17 @@ START_TEST(test_cli_show_export)
     while (fgets(line, sizeof line, f)) lines++;
     fclose(f);
     ck_assert_int_eq(lines, NRUNS + 1);
+    /* the output is checked before the table is read: a missing catalogue
+     * with a bad output is refused for the output, naming it */
+    const char *bad_outputs[][2] = {{"%s/none/x.csv", "does not exist"}, {"%s", "is a folder"}};
+    for (size_t k = 0; k < 2; k++) {
+        char bad[4200];
+        snprintf(bad, sizeof bad, bad_outputs[k][0], dir);
+        snprintf(args, sizeof args, "export %s/missing.h5 --csv -o %s", dir, bad);
+        ck_assert_int_eq(catalogue(args, &out, &err), 2);
+        ck_assert_msg(strstr(err, bad) && strstr(err, bad_outputs[k][1]), "%s", err);
+        free(out), free(err);
+    }
     snprintf(args, sizeof args, "export %s", path);
     ck_assert_int_eq(catalogue(args, &out, &err), 2);
     ck_assert_ptr_nonnull(strstr(err, "--csv"));
