@@ -77,7 +77,8 @@ int base_name_find(const char *const *names, int n, const char *name);
     X(EVOLVING, "evolving")      \
     X(DIVERGED, "diverged")      \
     X(TIME_LIMIT, "time_limit")  \
-    X(STEP_LIMIT, "step_limit")
+    X(STEP_LIMIT, "step_limit")  \
+    X(INTERRUPTED, "interrupted")
 
 /* ------------------------------------------------------------------- JSON */
 
