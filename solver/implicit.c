@@ -259,7 +259,14 @@ static void residual(fil_sim *sim, const double *z, double *R)
         double bend = 4.0 * (sim->xss[i] * sim->xssss[i] + sim->yss[i] * sim->yssss[i]) +
                       3.0 * (sim->xsss[i] * sim->xsss[i] + sim->ysss[i] * sim->ysss[i]);
         double g2 = sim->xs[i] * sim->xs[i] + sim->ys[i] * sim->ys[i];
-        double rhs = -bend + beta * (1.0 - g2) - omega * C[i] * k2 -
+        /* The penalty's target is the central difference's |x_s|^2 on a
+         * curve parametrised by arc length, (sin(k h)/(k h))^2 = 1 -
+         * (k h)^2/3 + O(h^4), not 1: a seed's bends (k h = 0.27 on a sine of
+         * mode 2 and amplitude 0.2 at M = 100, |x_s|^2 = 0.977 there), held
+         * to 1 at beta = 1e10, drew a tension of 1e8 and the first Newton
+         * step failed at any step size. */
+        double target = 1.0 - k2 * h * h / 3.0;
+        double rhs = -bend + beta * (target - g2) - omega * C[i] * k2 -
                      (sim->xs[i] * w->Exs[i] + sim->ys[i] * w->Eys[i]);
         double lhs = ih2 * (S[i - 1] - 2.0 * S[i] + S[i + 1]) - k2 * S[i];
         for (int side = -1; side <= 1; side += 2) {

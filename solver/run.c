@@ -452,7 +452,7 @@ int fil_run_with(const fil_scene *sc, fil_result *r, const fil_run_opts *opts, f
                                 : sc->t_end / TRACE_POINTS;
     /* the implicit step has no stability bound: the error control and the
      * trace interval bound it */
-    const int implicit = sim.imp != NULL;
+    const int implicit = sc->integrator == FIL_INTEGRATOR_IMPLICIT;
     const double dt_base = implicit ? fmin(sc->dt, trace_dt) : physical_step(sc);
     const double dt_min = 1e-6 * dt_base;
     const double snap_dt = sc->output_every > 0 ? sc->output_every : 2.0 * sc->t_end;

@@ -73,9 +73,14 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
     sim->e[1] = e ? e[1] : len > 0 ? ey / len : 0.0;
     sim->t = t;
     sim->contact_nearest = INFINITY;
+    /* the implicit step's penalty has another target and a beta the
+     * explicit tension's cannot take (implicit.c): its first tension has none */
+    const int implicit = scene->integrator == FIL_INTEGRATOR_IMPLICIT;
+    if (implicit) sim->beta = 0.0;
     fil_sim_forces(sim, sim->x, sim->y, t, sim->Nx, sim->Ny);
+    sim->beta = scene->beta;
     memcpy(sim->So, sim->S, n * sizeof(double));
-    if (scene->integrator == FIL_INTEGRATOR_IMPLICIT) {
+    if (implicit) {
         rc = fil_implicit_new(sim, err);
         if (rc) {
             fil_sim_free(sim);

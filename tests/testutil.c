@@ -172,3 +172,13 @@ const char *tu_final_class(const fil_result *r, double epsilon, int *loops)
     free(x);
     return name;
 }
+
+void tu_run_scene(const char *text, fil_result *r)
+{
+    json_t *root = tu_json(text);
+    fil_scene sc;
+    fil_error err = {0};
+    ck_assert_msg(fil_scene_from_json(root, &sc, &err) == FIL_OK, "scene refused: %s", err.msg);
+    json_decref(root);
+    ck_assert_msg(fil_run(&sc, r, NULL, NULL, &err) == FIL_OK, "run failed: %s", err.msg);
+}

@@ -37,6 +37,10 @@ void *tu_read_dataset(const char *path, const char *name, size_t *bytes);
  * malloc'ed; NULL when absent. */
 char *tu_read_string_attr(const char *path, const char *obj, const char *attr);
 
+/* Parses the scene `text` and runs it into r (fil_run, no progress); fails
+ * the running test when either is refused. */
+void tu_run_scene(const char *text, fil_result *r);
+
 /* The class name of a run's last snapshot (docs/shapes.md, with the
  * contact radius epsilon), its loop count in *loops; fails the running test
  * when the classifier does. */

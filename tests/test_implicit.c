@@ -1,0 +1,139 @@
+/* The implicit integrator (solver/implicit.c; docs/model.md, "Implicit
+ * steps"): exact equilibria stay exact, the same semi-discrete problem as the
+ * IMEX step, Newton's convergence, and the scenes whose step the explicit
+ * terms bounded (issue: steps limited by accuracy). */
+#include "fil.h"
+#include "testutil.h"
+
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+
+/* eq. T0 holds along a straight filament under pull (Omega and F both on):
+ * the tension the Newton step solves for is the straight state's, station by
+ * station. */
+START_TEST(straight_filament_keeps_eq_T0)
+{
+    fil_result r;
+    tu_run_scene("{\"omega\": 500, \"force\": 100, \"initial\": {\"shape\": \"straight\"},"
+                 " \"resolution\": {\"tol\": 1e-6, \"M\": 100, \"integrator\": \"implicit\"},"
+                 " \"t_end\": 1e-4}",
+                 &r);
+    ck_assert_int_eq(r.status, FIL_RUN_OK);
+    const size_t n = r.M + 1;
+    const double *T = r.snap_tension + n * (r.n_snap - 1);
+    double worst = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        double T0 = fil_straight_tension((double)i / (double)r.M, 500, 100, 0.01);
+        worst = fmax(worst, fabs(T[i] - T0) / (100 + 500));
+    }
+    ck_assert_msg(worst < 1e-8, "tension off eq. T0 by %g of F + Omega", worst);
+    ck_assert_msg(r.max_stretch < 1e-12, "stretch %g", r.max_stretch);
+    fil_result_free(&r);
+}
+END_TEST
+
+/* A free beam relaxes to straight with steps that grow with the relaxation:
+ * issue "steps limited by accuracy" measured 1e7 steps (175 s) to t = 0.5
+ * with the IMEX step. The bending energy falls, to rounding. */
+START_TEST(free_relaxation_takes_few_steps)
+{
+    fil_result r;
+    tu_run_scene("{\"omega\": 0, \"initial\": {\"shape\": \"sine\", \"mode\": 2, \"amplitude\": 0.2},"
+                 " \"resolution\": {\"tol\": 1e-6, \"M\": 100, \"integrator\": \"implicit\"},"
+                 " \"t_end\": 0.5}",
+                 &r);
+    ck_assert_int_eq(r.status, FIL_RUN_OK);
+    ck_assert_msg(r.steps < 5000, "%ld steps", r.steps);
+    /* the bending energy: the total holds T (|x_s|^2 - 1) too, and the
+     * seed's discrete |x_s|^2 differs from 1 by 1e-2 (implicit.c) */
+    ck_assert_msg(r.energy_bending < 1e-9 && r.trace_bending[0] > 1.0, "bending energy %g from %g",
+                  r.energy_bending, r.trace_bending[0]);
+    for (size_t k = 1; k < r.n_trace; k++)
+        ck_assert_msg(r.trace_bending[k] <= r.trace_bending[k - 1] + 1e-12,
+                      "bending energy rose at t = %g", r.trace_t[k]);
+    /* Newton with a Jacobian that is right converges in one or two
+     * iterations a step; a wrong one contracts slowly */
+    ck_assert_msg(r.newton_iterations < 3 * r.steps, "%ld iterations for %ld steps",
+                  r.newton_iterations, r.steps);
+    fil_result_free(&r);
+}
+END_TEST
+
+/* The two strong pulls of the issue: the IMEX step tore them at steps 3 and
+ * 1. The second needs the end layer of width F^-1/2 = 0.01 resolved: at
+ * M = 100 it is one cell and the ends stretch by 20% (docs/model.md). */
+START_TEST(strong_pulls_hold)
+{
+    static const char *const scenes[] = {
+        "{\"omega\": 2000, \"force\": 1e4, \"initial\": {\"shape\": \"sine\", \"mode\": 2,"
+        " \"amplitude\": 0.05}, \"resolution\": {\"tol\": 1e-6, \"M\": 100, \"integrator\":"
+        " \"implicit\"}, \"t_end\": 1e-4}",
+        "{\"omega\": 0, \"force\": 1e4, \"initial\": {\"shape\": \"sine\", \"mode\": 1,"
+        " \"amplitude\": 0.3}, \"resolution\": {\"tol\": 1e-6, \"M\": 200, \"integrator\":"
+        " \"implicit\"}, \"t_end\": 1e-4}",
+    };
+    for (size_t k = 0; k < sizeof scenes / sizeof scenes[0]; k++) {
+        fil_result r;
+        tu_run_scene(scenes[k], &r);
+        ck_assert_msg(r.status == FIL_RUN_OK, "pull %zu: %s (%s)", k, fil_status_name(r.status),
+                      r.reason);
+        ck_assert_msg(r.max_stretch < 0.05, "pull %zu: stretch %g", k, r.max_stretch);
+        ck_assert_msg(r.energy < r.energy_initial, "pull %zu: energy %g from %g", k, r.energy,
+                      r.energy_initial);
+        fil_result_free(&r);
+    }
+}
+END_TEST
+
+/* The implicit and the IMEX step integrate the same equations on the same
+ * grid: on Fig. 5a's seed up to t = 5e-5 (growth, before contact) the
+ * implicit step at tol 1e-9 and the IMEX step at dt = 1e-9, both at
+ * M = 200, agree to the effect of their penalties, which differ in strength
+ * and target (implicit.c). Measured: 0.14% of the deflection and 0.3% of
+ * the energy's change apart, against 0.66% between the IMEX step at M = 100
+ * and 200, the spatial error; the growth e^(sigma t) ~ e^3 by then
+ * amplifies any change of the tension. A wrong sign or term anywhere
+ * would be an O(1) difference. */
+START_TEST(agrees_with_imex_before_contact)
+{
+    fil_result a, b;
+    tu_run_scene("{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1,"
+                 " \"amplitude\": 0.05}, \"resolution\": {\"tol\": 1e-9, \"M\": 200,"
+                 " \"integrator\": \"implicit\"}, \"t_end\": 5e-5}",
+                 &a);
+    tu_run_scene("{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1,"
+                 " \"amplitude\": 0.05}, \"resolution\": {\"M\": 200, \"dt\": 1e-9},"
+                 " \"t_end\": 5e-5}",
+                 &b);
+    ck_assert_int_eq(a.status, FIL_RUN_OK);
+    ck_assert_int_eq(b.status, FIL_RUN_OK);
+    ck_assert_int_eq(a.M, b.M);
+    const size_t n = a.M + 1;
+    const double *pa = a.snap_xy + 2 * n * (a.n_snap - 1), *pb = b.snap_xy + 2 * n * (b.n_snap - 1);
+    double d2 = 0.0, y2 = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        d2 += pow(pa[2 * i] - pb[2 * i], 2) + pow(pa[2 * i + 1] - pb[2 * i + 1], 2);
+        y2 += pow(pb[2 * i + 1] - pb[1], 2);
+    }
+    double rel = sqrt(d2 / y2);
+    ck_assert_msg(rel < 5e-3, "shapes differ by %g of the deflection", rel);
+    ck_assert_msg(fabs(a.energy - b.energy) < 1e-2 * fabs(b.energy - b.energy_initial),
+                  "energies %.10g and %.10g", a.energy, b.energy);
+    fil_result_free(&a);
+    fil_result_free(&b);
+}
+END_TEST
+
+Suite *implicit_suite(void)
+{
+    Suite *s = suite_create("implicit");
+    TCase *tc = tcase_create("implicit");
+    tcase_set_timeout(tc, 600);
+    tcase_add_test(tc, straight_filament_keeps_eq_T0);
+    tcase_add_test(tc, free_relaxation_takes_few_steps);
+    tcase_add_test(tc, strong_pulls_hold);
+    tcase_add_test(tc, agrees_with_imex_before_contact);
+    suite_add_tcase(s, tc);
+    return s;
+}
