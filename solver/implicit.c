@@ -45,6 +45,19 @@
  * closest point uses SEGMENTS stations each side of it); it is rebuilt when
  * a partner slides further. */
 #define PARTNER_WINDOW 4
+/* A partner further than PATTERN_REACH epsilon (factor q below 2e-6) does
+ * not make the pattern be rebuilt: stations near the search's reach come
+ * and go from step to step, and rebuilding for them (with a new Jacobian)
+ * took half the steps at folded rest. Its entries are missing from the
+ * Jacobian until the next rebuild, which Newton does not notice. */
+#define PATTERN_REACH 6.0
+/* A station between two strands has its nearest station on one or the
+ * other from step to step (measured at folded rest: a station at 2.5
+ * epsilon from both, the ends near a strand's two sides), and a station on
+ * a tight bend finds it on either side of the bend: the pattern keeps up
+ * to PATTERN_SET partners per station, so that such a flip rebuilds it
+ * once, not every step. */
+#define PATTERN_SET 3
 /* Modified Newton: the factorised Jacobian is kept across iterations and
  * steps while Newton contracts by at least NEWTON_RATE per iteration and
  * a0 = (1+2w)/((1+w) dt) stays within A0_DRIFT of the one it was formed
@@ -68,7 +81,8 @@ struct fil_implicit {
     int *Ap, *Ai, nnz, cap;
     double *Ax;
     int *color, ncolor;          /* colour of each station's columns */
-    int *pattern_partner;        /* the partners the pattern was built for */
+    int *pattern_partner;        /* the partners the pattern holds: PATTERN_SET per station,
+                                    -1 for none (the first entry -2: no pattern yet) */
     int *rev_start, *rev;        /* stations whose pattern partner window holds station k:
                                     rev[rev_start[k] .. rev_start[k+1]-1] */
     int *mark, *list;
@@ -94,11 +108,11 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->z = xcalloc(5 * nz + 12 * n, sizeof(double));
     w->couples = xcalloc(n, 1);
     w->color = xcalloc(n, sizeof(int));
-    w->pattern_partner = xcalloc(n, sizeof(int));
+    w->pattern_partner = xcalloc(PATTERN_SET * n, sizeof(int));
     w->mark = xcalloc(n, sizeof(int));
     w->list = xcalloc(n, sizeof(int));
     w->rev_start = xcalloc(n + 1, sizeof(int));
-    w->rev = xcalloc((2 * PARTNER_WINDOW + 1) * n, sizeof(int));
+    w->rev = xcalloc(PATTERN_SET * (2 * PARTNER_WINDOW + 1) * n, sizeof(int));
     w->Ap = xcalloc(nz + 1, sizeof(int));
     if (!w->z || !w->couples || !w->color || !w->pattern_partner || !w->mark || !w->list || !w->Ap ||
         !w->rev_start || !w->rev) {
@@ -121,6 +135,7 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->Dx = p += n;
     w->Dy = p += n;
     w->b = p += n; /* 2n */
+    for (size_t i = 0; i < PATTERN_SET * n; i++) w->pattern_partner[i] = -1;
     w->pattern_partner[0] = -2; /* no pattern yet */
     klu_defaults(&w->common);
     sim->imp = w;
@@ -281,6 +296,14 @@ static void residual(fil_sim *sim, const double *z, double *R)
     R[3 * M + 2] = S[M] - omega * C[M] - w->F * (u1[0] * sim->xs[M] + u1[1] * sim->ys[M]);
 }
 
+/* whether a station's pattern set holds partner j's closest-point stations */
+static int covered(const int *set, int j)
+{
+    for (int e = 0; e < PATTERN_SET; e++)
+        if (set[e] >= 0 && abs(j - set[e]) <= PARTNER_WINDOW - SEGMENTS) return 1;
+    return 0;
+}
+
 /* The stations whose rows station k's unknowns enter: k-BAND..k+BAND, the end
  * windows, and the stations whose rule takes k as the partner and their
  * neighbours (their Delta is in the neighbours' tension rows). Calls
@@ -313,10 +336,18 @@ static int build_pattern(fil_sim *sim)
 {
     struct fil_implicit *w = sim->imp;
     const size_t n = w->n;
-    /* the reverse lists: station k is in the partner window of station j */
-    for (size_t i = 0; i < n; i++) w->pattern_partner[i] = partner_of(sim, i);
+    /* each station's partner joins its set unless the set covers it, the
+     * oldest entry leaving a full set */
+    if (w->pattern_partner[0] == -2) w->pattern_partner[0] = -1;
+    for (size_t i = 0; i < n; i++) {
+        int j = partner_of(sim, i), *set = w->pattern_partner + PATTERN_SET * i;
+        if (j < 0 || covered(set, j)) continue;
+        memmove(set, set + 1, (PATTERN_SET - 1) * sizeof(int));
+        set[PATTERN_SET - 1] = j;
+    }
+    /* the reverse lists: station k is in a partner window of station j */
     memset(w->rev_start, 0, (n + 1) * sizeof(int));
-    for (size_t j = 0; j < n; j++) {
+    for (size_t j = 0; j < PATTERN_SET * n; j++) {
         int p = w->pattern_partner[j];
         if (p < 0) continue;
         for (int k = p - PARTNER_WINDOW; k <= p + PARTNER_WINDOW; k++)
@@ -324,11 +355,11 @@ static int build_pattern(fil_sim *sim)
     }
     for (size_t k = 0; k < n; k++) w->rev_start[k + 1] += w->rev_start[k];
     for (size_t k = 0; k < n; k++) w->mark[k] = w->rev_start[k];
-    for (size_t j = 0; j < n; j++) {
+    for (size_t j = 0; j < PATTERN_SET * n; j++) {
         int p = w->pattern_partner[j];
         if (p < 0) continue;
         for (int k = p - PARTNER_WINDOW; k <= p + PARTNER_WINDOW; k++)
-            if (k >= 0 && k < (int)n) w->rev[w->mark[k]++] = (int)j;
+            if (k >= 0 && k < (int)n) w->rev[w->mark[k]++] = (int)(j / PATTERN_SET);
     }
     /* columns: for station k, each of its 3 unknowns has rows 3i..3i+2 for
      * every touched station i (deduplicated with a mark) */
@@ -396,9 +427,12 @@ static int pattern_current(const fil_sim *sim)
 {
     const struct fil_implicit *w = sim->imp;
     if (w->pattern_partner[0] == -2) return 0;
+    const double reach = PATTERN_REACH * sim->epsilon;
     for (size_t i = 0; i < w->n; i++) {
-        int j = partner_of(sim, i), k = w->pattern_partner[i];
-        if (j >= 0 && (k < 0 || abs(j - k) > PARTNER_WINDOW - SEGMENTS)) return 0;
+        int j = partner_of(sim, i);
+        if (j >= 0 && sim->partner_dist[i] < reach &&
+            !covered(w->pattern_partner + PATTERN_SET * i, j))
+            return 0;
     }
     return 1;
 }
@@ -486,7 +520,7 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
         w->z[3 * i + 2] = (1.0 + w_) * sim->S[i] - w_ * sim->So[i];
     }
     if (!pattern_current(sim)) {
-        int rc = build_pattern(sim);
+            int rc = build_pattern(sim);
         if (rc) return fil_error_set(err, rc, "implicit: the Jacobian's pattern failed");
     }
     int fresh = 0; /* the Jacobian was formed in this step */
@@ -521,7 +555,7 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
             return FIL_OK;
         }
         if (!isfinite(upd) || (!first && rate > NEWTON_DIVERGE)) break;
-        if (!first && rate > NEWTON_RATE) {
+            if (!first && rate > NEWTON_RATE) {
             /* a chord that contracts slowly (the Jacobian of the contact
              * rule changes fast with the gap): form it at this iterate */
             if (fresh >= NEWTON_REFORM) break;
