@@ -44,7 +44,7 @@
  * partner slides by PARTNER_WINDOW - SEGMENTS along the other strand (the
  * closest point uses SEGMENTS stations each side of it); it is rebuilt when
  * a partner slides further. */
-#define PARTNER_WINDOW 4
+#define PARTNER_WINDOW 3
 /* A partner further than PATTERN_REACH epsilon (factor q below 2e-6) does
  * not make the pattern be rebuilt: stations near the search's reach come
  * and go from step to step, and rebuilding for them (with a new Jacobian)
@@ -174,12 +174,13 @@ static int partner_of(const fil_sim *sim, size_t i)
 }
 
 /* Station i's closest point on the other strand (appendix A: x(s*), a point
- * of the curve): the nearest point of the segments within SEGMENTS stations
- * of its partner j. The nearest station instead, the IMEX step's rule, turns
+ * of the curve): the nearest point of the SEGMENTS segments each side of its
+ * partner j, the nearest station (on strands smooth at the scale h < d, the
+ * closest point lies on a segment at the nearest station). The nearest station instead, the IMEX step's rule, turns
  * nu by about h/d (0.1 rad at M = 400, d = 2 epsilon) each time the partner
  * changes; at folded rest that jump made the step chatter: the error
  * control held it near 9e-9 (Fig. 5a, t = 4e-4). Returns d, and nu. */
-#define SEGMENTS 2
+#define SEGMENTS 1
 static double closest_point(const fil_sim *sim, const double *X, const double *Y, size_t i,
                             int j, double *nx, double *ny)
 {
