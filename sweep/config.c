@@ -233,6 +233,11 @@ static int finish_run(swp_config *cfg, size_t i, const json_t *limits, swp_error
     if (sc.max_steps > 0 && (double)sc.max_steps < steps) steps = (double)sc.max_steps;
     r->cost = steps * (sc.M + 1.0) * (sc.M + 1.0) * (1.0 + pow(sc.omega / 500.0, 1.5));
     r->t_end = sc.t_end;
+    r->omega = sc.omega;
+    r->M = sc.M;
+    r->force = 0;
+    for (int k = 0; k < sc.force.n; k++)
+        if (fabs(sc.force.force[k]) > r->force) r->force = fabs(sc.force.force[k]);
     return SWP_OK;
 }
 

@@ -25,6 +25,7 @@
 #include "sweep.h"
 
 #include <limits.h>
+#include <math.h>
 #include <mpi.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -87,6 +88,7 @@ int swp_mpi_share(int *code, char **text, swp_error *err)
 
 struct rank_state {
     long long held[AHEAD]; /* handed out, no record yet; -1: free slot */
+    double since;          /* MPI_Wtime when it began the run under way */
     int stopped;           /* told -1 */
 };
 
@@ -98,11 +100,14 @@ struct master {
     struct rank_state *ranks;
     int size, active;              /* ranks > 0 not yet told to stop */
     int local;                     /* 1 while rank 0 runs one itself */
+    size_t local_i;                /* which, since when */
+    double local_since;
     int fatal;                     /* set: hand out nothing more */
     int stopping;                  /* set: a signal; hand out nothing more, collect checkpoints */
     size_t interrupted;            /* runs checkpointed */
     swp_error ferr;
-    double t0, done_cost, left_cost; /* in swp_run.cost units */
+    double t0;
+    swp_eta eta;
     double last_build, build_s;
     size_t fresh;                  /* parts since the last rebuild */
     swp_progress prog;
@@ -128,25 +133,41 @@ static void refresh_running(struct master *m)
     m->prog.running = busy;
 }
 
+/* The seconds left from `now`: the expected wall time (eta.c) of the queue
+ * and of what each rank holds less what it has run of it, shared by the
+ * ranks, and no less than the longest a rank has still to run; -1 before
+ * the first run's record. */
+static double time_left(const struct master *m, double now)
+{
+    if (m->eta.n == 0) return -1;
+    double sum = 0, tail = 0;
+    for (size_t k = m->next; k < m->norder; k++) sum += swp_eta_run_s(&m->eta, m->order[k]);
+    for (int r = 0; r < m->size; r++) {
+        double held = r == 0 && m->local ? swp_eta_run_s(&m->eta, m->local_i) : 0;
+        double since = r == 0 ? m->local_since : m->ranks[r].since;
+        for (int k = 0; r > 0 && k < AHEAD; k++)
+            if (m->ranks[r].held[k] >= 0) held += swp_eta_run_s(&m->eta, (size_t)m->ranks[r].held[k]);
+        double left = held > 0 ? fmax(held - (now - since), 0) : 0;
+        sum += left;
+        tail = fmax(tail, left);
+    }
+    return fmax(sum / m->size, tail);
+}
+
 /* Run i's record is in: store it, count it, tell the caller. */
 static void finished(struct master *m, size_t i, int rank, const swp_record *rec)
 {
     swp_error e = {0};
     if (!m->fatal && swp_store_put(m->st, i, rec, &e)) fail(m, &e);
     m->fresh++;
-    /* a run that stopped early (diverged, failed) did that part of its work */
-    const swp_run *run = &m->cfg->runs[i];
-    double reached = rec->run.row.t_final / run->t_end;
-    m->done_cost += run->cost * (reached >= 0 && reached < 1 ? reached : reached >= 1 ? 1 : 0);
-    m->left_cost -= run->cost;
+    swp_eta_add(&m->eta, i, rec->run.row.wall_s);
     swp_progress *p = &m->prog;
     p->finished++;
     int status = cat_status_from_name(rec->run.row.status);
     p->failed += status == CAT_STATUS_FAILED;
     p->diverged += status == CAT_STATUS_DIVERGED;
     p->elapsed_s = MPI_Wtime() - m->t0;
-    p->eta_s = m->done_cost > 0 ? p->elapsed_s * (m->left_cost > 0 ? m->left_cost : 0) / m->done_cost
-                                : -1;
+    p->eta_s = time_left(m, MPI_Wtime());
     p->index = i;
     p->rank = rank;
     p->rec = rec;
@@ -201,6 +222,7 @@ static void hand_out(struct master *m, int rank)
 {
     struct rank_state *r = &m->ranks[rank];
     if (r->stopped) return;
+    if (holding(r) == 0) r->since = MPI_Wtime();
     for (int k = 0; k < AHEAD && !m->fatal && !m->stopping && m->next < m->norder; k++) {
         int n = holding(r);
         if (n >= AHEAD || (n >= 1 && m->norder - m->next <= (size_t)m->size)) break;
@@ -271,6 +293,9 @@ static void receive_result(struct master *m, const MPI_Status *s)
         fail(m, &e);
     } else if (slot >= 0) {
         r->held[slot] = -1;
+        /* it began the run it still holds when it sent this record: at the
+         * latest now, which rank 0 polls (the estimate errs long) */
+        r->since = MPI_Wtime();
         finished(m, (size_t)i, rank, &rec);
         swp_record_free(&rec);
     }
@@ -344,6 +369,8 @@ static void run_local(struct master *m)
 {
     size_t i = m->order[m->next++];
     m->local = 1;
+    m->local_i = i;
+    m->local_since = MPI_Wtime();
     swp_record rec;
     swp_error e = {0};
     swp_run_opts ro = {m->size > 1 ? poll_messages : NULL, m, m->opts->stop, NULL, 0};
@@ -394,7 +421,6 @@ static int make_queue(struct master *m, swp_error *err)
     for (size_t i = 0; i < cfg->n; i++) {
         if (swp_store_has(m->st, i)) continue;
         q[m->norder++] = (struct queued){cfg->runs[i].cost, i};
-        m->left_cost += cfg->runs[i].cost;
     }
     qsort(q, m->norder, sizeof *q, by_cost);
     for (size_t k = 0; k < m->norder; k++) m->order[k] = q[k].i;
@@ -423,6 +449,7 @@ static int master(const swp_config *cfg, swp_store *st, const swp_farm_opts *opt
         for (int k = 0; k < AHEAD; k++) m.ranks[r].held[k] = -1;
     }
     int rc = make_queue(&m, err);
+    if (!rc) rc = swp_eta_init(&m.eta, cfg, err);
     /* without a queue the workers still need their stop */
     if (rc) m.fatal = 1;
     for (;;) {
@@ -435,6 +462,7 @@ static int master(const swp_config *cfg, swp_store *st, const swp_farm_opts *opt
     if (opts->continued) *opts->continued = m.prog.continued;
     free(m.order);
     free(m.ranks);
+    swp_eta_free(&m.eta);
     if (!rc && m.fatal) {
         *err = m.ferr;
         rc = m.ferr.code ? m.ferr.code : SWP_EFAIL;

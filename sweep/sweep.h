@@ -43,10 +43,12 @@ typedef struct swp_run {
     json_t *scene;      /* the complete scene (owned) */
     char *text;         /* its canonical JSON: sorted keys, compact, 17 digits */
     char id[17];        /* swp_hash(text) */
-    double cost;        /* expected cost, for scheduling only: steps x (M+1)^2 x
+    double cost;        /* expected cost, for scheduling and as the time-left
+                           fit's offset (eta.c): steps x (M+1)^2 x
                            (1 + (Omega/500)^1.5), the last for the short steps of
                            folded shapes in contact (measured, docs/sweep.md) */
     double t_end;
+    double omega, force, M; /* the time-left fit's features (eta.c); force: the largest |F| */
     char label[192];    /* "omega=500 initial.mode=7" (grid) or "runs[2]" */
 } swp_run;
 
@@ -146,6 +148,28 @@ int swp_store_build(swp_store *st, swp_summary *sum,
                     void (*note)(size_t i, const char *status, const char *reason, void *ctx),
                     void *ctx, swp_error *err);
 void swp_store_close(swp_store *st);
+
+/* -------------------------------------------- the time left (eta.c) */
+
+/* Each run's wall time expected from the runs finished so far: log(wall /
+ * swp_run.cost) fitted on log(1 + Omega), F and log M (eta.c says why). */
+#define SWP_ETA_NFEAT 3
+typedef struct swp_eta {
+    const swp_config *cfg;
+    size_t n;                     /* finished runs in the fit */
+    double *x, *y;                /* their features and log(wall_s / cost) */
+    double b0, b[SWP_ETA_NFEAT];  /* intercept, slopes on the standardised features */
+    double mean[SWP_ETA_NFEAT], scale[SWP_ETA_NFEAT];
+    double lo[SWP_ETA_NFEAT], hi[SWP_ETA_NFEAT];  /* the finished runs' range */
+    double smear;                 /* mean exp(residual) */
+} swp_eta;
+
+int swp_eta_init(swp_eta *e, const swp_config *cfg, swp_error *err);
+void swp_eta_free(swp_eta *e);
+/* Run i finished in wall_s seconds (a record without a wall time is skipped). */
+void swp_eta_add(swp_eta *e, size_t i, double wall_s);
+/* The wall seconds run i is expected to take; -1 before any run finished. */
+double swp_eta_run_s(const swp_eta *e, size_t i);
 
 /* ------------------------------------------------- the farm (farm.c, MPI) */
 
