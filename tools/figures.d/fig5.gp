@@ -32,10 +32,22 @@ if (panel ne "d") {
     set origin 0, 1 - top / height
     set size 1, (top - 30) / height
     set xlabel sprintf("time t / %s  [ζL^4/B]", tunit)
+    # where the caller names a rise of the first run's energy (rise_t0 to
+    # rise_t1, the why in rise_note), an arrow to its top with the rise
+    # measured on the trace
+    if (exists("rise_note")) {
+        stats energy(1) u ($1 >= rise_t0 && $1 <= rise_t1 ? $1 : NaN):2 nooutput
+        set arrow 1 from graph 0.42, graph 0.62 to first STATS_pos_max_y / tscale, first STATS_max_y \
+            lw 1.5 lc rgb "#444444" front
+        set label 1 sprintf("E rises by %.0f: %s", STATS_max_y - STATS_min_y, rise_note) \
+            at graph 0.42, graph 0.62 offset char 0.5, 0.5 left font ",11" front
+    }
     plot for [i = 1:nc] energy(i) u ($1 / tscale):2 w l ls i t word(titles, i), \
          for [i = 1:nc] marks(i) u ($3 / tscale):4 w p ls i pt 6 ps 2 lw 1.5 notitle, \
          for [i = 1:nc] marks(i) u ($3 / tscale):4:(sprintf("%d", $1)) w labels \
              offset char 1.2, 1 tc ls i font ",11" notitle
+    unset arrow 1
+    unset label 1
 } else {
     # the run rests between the two windows (the solver skips to the change of force)
     set origin 0, 1 - top / height
