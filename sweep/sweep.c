@@ -149,10 +149,12 @@ static int list_runs(const swp_config *cfg)
 
 static void format_duration(double s, char *buf, size_t n)
 {
+    /* whole seconds first: 299.7 s is 5m00s, not 4m60s */
+    double r = round(s);
     if (s < 0) snprintf(buf, n, "?");
-    else if (s < 60) snprintf(buf, n, "%.0fs", s);
-    else if (s < 3600) snprintf(buf, n, "%.0fm%02.0fs", floor(s / 60), fmod(s, 60));
-    else snprintf(buf, n, "%.0fh%02.0fm", floor(s / 3600), floor(fmod(s, 3600) / 60));
+    else if (r < 60) snprintf(buf, n, "%.0fs", r);
+    else if (r < 3600) snprintf(buf, n, "%.0fm%02.0fs", floor(r / 60), fmod(r, 60));
+    else snprintf(buf, n, "%.0fh%02.0fm", floor(r / 3600), floor(fmod(r, 3600) / 60));
 }
 
 struct report {
