@@ -22,10 +22,17 @@
  * y. The prior cost is the offset, so with slopes 0 (fewer than MIN_FIT runs,
  * a feature that does not vary yet, or the ridge on little data) the estimate
  * is the a-priori cost's shape scaled by what the runs so far took: the
- * estimate the sweep had before, without its t_end. A prediction is
- * exp(fit) times the mean of exp(residual) (Duan's smearing): run costs
- * scatter by a factor of 10 at one (Omega, F, M) (a hairpin is in contact from
- * its start), and exp(fit) alone is their geometric mean, below their sum. */
+ * estimate the sweep had before, without its t_end.
+ *
+ * Run costs scatter by a factor of 10 at one (Omega, F, M) (a hairpin is in
+ * contact from its start, a sine seed at low Omega takes long to certify its
+ * rest), so a run is expected to take exp(fit) times each finished run's
+ * exp(residual) in turn, averaged (Duan's smearing; exp(fit) alone is the
+ * geometric mean, below the sum), and a run under way for `age` seconds
+ * the same average over the residuals that take it past its age, less the
+ * age: on configs/eta-grid.json the sweep ended on a sine run at Omega = 700
+ * of 26.6 s among neighbours of 3 to 13 s, and an expected time less its age
+ * put the time left at 3 s when 12 were left. */
 #include "sweep.h"
 
 #include <gsl/gsl_linalg.h>
@@ -54,7 +61,8 @@ int swp_eta_init(swp_eta *e, const swp_config *cfg, swp_error *err)
     e->cfg = cfg;
     e->x = malloc((cfg->n + 1) * SWP_ETA_NFEAT * sizeof *e->x);
     e->y = malloc((cfg->n + 1) * sizeof *e->y);
-    if (!e->x || !e->y) {
+    e->ratio = malloc((cfg->n + 1) * sizeof *e->ratio);
+    if (!e->x || !e->y || !e->ratio) {
         swp_eta_free(e);
         return swp_error_set(err, SWP_ENOMEM, "out of memory for the time-left fit");
     }
@@ -65,10 +73,11 @@ void swp_eta_free(swp_eta *e)
 {
     free(e->x);
     free(e->y);
+    free(e->ratio);
     memset(e, 0, sizeof *e);
 }
 
-/* The fit over the e->n points: mean, scale, slopes, smearing. */
+/* The fit over the e->n points: mean, scale, range, slopes, residuals. */
 static void refit(swp_eta *e)
 {
     const size_t n = e->n;
@@ -107,15 +116,13 @@ static void refit(swp_eta *e)
         gsl_linalg_cholesky_svx(&A.matrix, &B.vector);
         memcpy(e->b, rhs, sizeof rhs);
     }
-    double smear = 0;
     for (size_t k = 0; k < n; k++) {
         double fit = e->b0;
         for (int j = 0; j < SWP_ETA_NFEAT; j++)
             if (e->scale[j] > 0)
                 fit += e->b[j] * (e->x[k * SWP_ETA_NFEAT + j] - e->mean[j]) / e->scale[j];
-        smear += exp(e->y[k] - fit) / (double)n;
+        e->ratio[k] = exp(e->y[k] - fit);
     }
-    e->smear = smear;
 }
 
 void swp_eta_add(swp_eta *e, size_t i, double wall_s)
@@ -129,7 +136,7 @@ void swp_eta_add(swp_eta *e, size_t i, double wall_s)
     refit(e);
 }
 
-double swp_eta_run_s(const swp_eta *e, size_t i)
+double swp_eta_left_s(const swp_eta *e, size_t i, double age)
 {
     if (e->n == 0) return -1;
     const swp_run *r = &e->cfg->runs[i];
@@ -138,5 +145,14 @@ double swp_eta_run_s(const swp_eta *e, size_t i)
     for (int j = 0; j < SWP_ETA_NFEAT; j++)
         if (e->scale[j] > 0)
             fit += e->b[j] * (fmin(fmax(z[j], e->lo[j]), e->hi[j]) - e->mean[j]) / e->scale[j];
-    return exp(fit) * e->smear * r->cost;
+    double p = exp(fit) * r->cost, sum = 0;
+    size_t m = 0;
+    for (size_t k = 0; k < e->n; k++)
+        if (p * e->ratio[k] > age) {
+            sum += p * e->ratio[k] - age;
+            m++;
+        }
+    /* older than any finished run took, for its fit: no data says how much
+     * longer; as long again as it has run */
+    return m ? sum / (double)m : age;
 }

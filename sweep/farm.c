@@ -84,11 +84,12 @@ int swp_mpi_share(int *code, char **text, swp_error *err)
 
 /* --------------------------------------------------------------- master */
 
-#define AHEAD 2 /* runs a worker holds: the one it runs and the next */
+#define AHEAD 2 /* runs a worker holds: the one it runs and the next (receive_result counts on two) */
 
 struct rank_state {
     long long held[AHEAD]; /* handed out, no record yet; -1: free slot */
-    double since;          /* MPI_Wtime when it began the run under way */
+    long long current;     /* the held run under way (-1: none), since when */
+    double since;
     int stopped;           /* told -1 */
 };
 
@@ -134,20 +135,21 @@ static void refresh_running(struct master *m)
 }
 
 /* The seconds left from `now`: the expected wall time (eta.c) of the queue
- * and of what each rank holds less what it has run of it, shared by the
- * ranks, and no less than the longest a rank has still to run; -1 before
- * the first run's record. */
+ * and of what each rank holds (the run under way given how long it has
+ * run), shared by the ranks, and no less than the longest a rank has still
+ * to run; -1 before the first run's record. */
 static double time_left(const struct master *m, double now)
 {
     if (m->eta.n == 0) return -1;
     double sum = 0, tail = 0;
-    for (size_t k = m->next; k < m->norder; k++) sum += swp_eta_run_s(&m->eta, m->order[k]);
+    for (size_t k = m->next; k < m->norder; k++) sum += swp_eta_left_s(&m->eta, m->order[k], 0);
     for (int r = 0; r < m->size; r++) {
-        double held = r == 0 && m->local ? swp_eta_run_s(&m->eta, m->local_i) : 0;
-        double since = r == 0 ? m->local_since : m->ranks[r].since;
+        const struct rank_state *rs = &m->ranks[r];
+        double left = r == 0 && m->local ? swp_eta_left_s(&m->eta, m->local_i, now - m->local_since) : 0;
         for (int k = 0; r > 0 && k < AHEAD; k++)
-            if (m->ranks[r].held[k] >= 0) held += swp_eta_run_s(&m->eta, (size_t)m->ranks[r].held[k]);
-        double left = held > 0 ? fmax(held - (now - since), 0) : 0;
+            if (rs->held[k] >= 0)
+                left += swp_eta_left_s(&m->eta, (size_t)rs->held[k],
+                                       rs->held[k] == rs->current ? now - rs->since : 0);
         sum += left;
         tail = fmax(tail, left);
     }
@@ -222,13 +224,18 @@ static void hand_out(struct master *m, int rank)
 {
     struct rank_state *r = &m->ranks[rank];
     if (r->stopped) return;
-    if (holding(r) == 0) r->since = MPI_Wtime();
+    int idle = holding(r) == 0;
     for (int k = 0; k < AHEAD && !m->fatal && !m->stopping && m->next < m->norder; k++) {
         int n = holding(r);
         if (n >= AHEAD || (n >= 1 && m->norder - m->next <= (size_t)m->size)) break;
         if (r->held[k] >= 0) continue;
         r->held[k] = (long long)m->order[m->next++];
         send_work(m, rank, r->held[k]);
+        if (idle) {
+            r->current = r->held[k];
+            r->since = MPI_Wtime();
+            idle = 0;
+        }
     }
     if (holding(r) == 0) {
         r->stopped = 1;
@@ -295,6 +302,7 @@ static void receive_result(struct master *m, const MPI_Status *s)
         r->held[slot] = -1;
         /* it began the run it still holds when it sent this record: at the
          * latest now, which rank 0 polls (the estimate errs long) */
+        r->current = r->held[1 - slot];
         r->since = MPI_Wtime();
         finished(m, (size_t)i, rank, &rec);
         swp_record_free(&rec);
@@ -446,6 +454,7 @@ static int master(const swp_config *cfg, swp_store *st, const swp_farm_opts *opt
     if (!m.ranks) MPI_Abort(MPI_COMM_WORLD, SWP_ENOMEM);
     for (int r = 0; r < size; r++) {
         m.ranks[r].stopped = 0;
+        m.ranks[r].current = -1;
         for (int k = 0; k < AHEAD; k++) m.ranks[r].held[k] = -1;
     }
     int rc = make_queue(&m, err);

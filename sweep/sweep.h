@@ -158,18 +158,19 @@ typedef struct swp_eta {
     const swp_config *cfg;
     size_t n;                     /* finished runs in the fit */
     double *x, *y;                /* their features and log(wall_s / cost) */
+    double *ratio;                /* exp(residual) of each */
     double b0, b[SWP_ETA_NFEAT];  /* intercept, slopes on the standardised features */
     double mean[SWP_ETA_NFEAT], scale[SWP_ETA_NFEAT];
     double lo[SWP_ETA_NFEAT], hi[SWP_ETA_NFEAT];  /* the finished runs' range */
-    double smear;                 /* mean exp(residual) */
 } swp_eta;
 
 int swp_eta_init(swp_eta *e, const swp_config *cfg, swp_error *err);
 void swp_eta_free(swp_eta *e);
 /* Run i finished in wall_s seconds (a record without a wall time is skipped). */
 void swp_eta_add(swp_eta *e, size_t i, double wall_s);
-/* The wall seconds run i is expected to take; -1 before any run finished. */
-double swp_eta_run_s(const swp_eta *e, size_t i);
+/* The wall seconds run i is expected to take after it has run `age` seconds
+ * (0: not begun); -1 before any run finished. */
+double swp_eta_left_s(const swp_eta *e, size_t i, double age);
 
 /* ------------------------------------------------- the farm (farm.c, MPI) */
 

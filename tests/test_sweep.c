@@ -577,12 +577,14 @@ END_TEST
 
 /* The time left learns each run's cost from the finished ones (sweep/eta.c):
  * nothing before the first, the a-priori cost's shape scaled after it, and
- * no slope beyond the finished runs' Omega, and after the grid less its
+ * no slope beyond the finished runs' Omega, after the grid less its
  * Omega = 1000 column, that column within 25% of a
  * law the a-priori cost does not have: wall ~ (1 + F/300) / Omega, where the
  * cost grows as Omega^1.5 and does not see F. Measured: 0.85 and 0.81 of the
  * law (the ridge, and the cost's 1 + (Omega/500)^1.5 against log(1 + Omega));
- * the scale from the first run alone gives 0.16 and 0.08. */
+ * the scale from the first run alone gives 0.16 and 0.08; and a run under
+ * way has what its longer finished peers took left, less its age, or, past
+ * all of them, as long again as it has run. */
 static double eta_law(const swp_run *r) { return 10 / r->omega * (1 + r->force / 300); }
 
 START_TEST(time_left_learns_from_finished_runs)
@@ -598,24 +600,30 @@ START_TEST(time_left_learns_from_finished_runs)
     ck_assert_int_eq(cfg.n, 16);
     swp_eta e;
     ck_assert_int_eq(swp_eta_init(&e, &cfg, &err), SWP_OK);
-    ck_assert(swp_eta_run_s(&e, 0) < 0);
+    ck_assert(swp_eta_left_s(&e, 0, 0) < 0);
     swp_eta_add(&e, 15, 0); /* a failed run: no wall time, no point */
-    ck_assert(swp_eta_run_s(&e, 0) < 0);
+    ck_assert(swp_eta_left_s(&e, 0, 0) < 0);
     swp_eta_add(&e, 15, eta_law(&cfg.runs[15]));
     for (size_t i = 0; i < cfg.n; i++) /* one point: the cost's shape, scaled */
-        ck_assert_double_eq_tol(swp_eta_run_s(&e, i) / eta_law(&cfg.runs[15]),
+        ck_assert_double_eq_tol(swp_eta_left_s(&e, i, 0) / eta_law(&cfg.runs[15]),
                                 cfg.runs[i].cost / cfg.runs[15].cost, 1e-9);
     for (size_t i = 12; i < 15; i++) swp_eta_add(&e, i, eta_law(&cfg.runs[i]));
     /* Omega 2500 and 3000 only (the queue's first): Omega = 200 takes the
      * correction at 2500, with the cost's shape below it, not the slope */
-    ck_assert_double_eq_tol(swp_eta_run_s(&e, 0) / swp_eta_run_s(&e, 12),
+    ck_assert_double_eq_tol(swp_eta_left_s(&e, 0, 0) / swp_eta_left_s(&e, 12, 0),
                             cfg.runs[0].cost / cfg.runs[12].cost, 1e-9);
     for (size_t i = 0; i < 12; i++)
         if (cfg.runs[i].omega != 1000) swp_eta_add(&e, i, eta_law(&cfg.runs[i]));
     for (size_t i = 6; i < 8; i++) {
-        double ratio = swp_eta_run_s(&e, i) / eta_law(&cfg.runs[i]);
+        double ratio = swp_eta_left_s(&e, i, 0) / eta_law(&cfg.runs[i]);
         ck_assert_msg(fabs(ratio - 1) < 0.25, "run %zu (%s): %g of the law", i, cfg.runs[i].label, ratio);
     }
+    /* a run under way: what is left of it, and past every finished run's
+     * ratio to its fit, as long again as it has run */
+    double full = swp_eta_left_s(&e, 6, 0);
+    ck_assert(swp_eta_left_s(&e, 6, 0.1 * full) < full);
+    ck_assert(swp_eta_left_s(&e, 6, 0.1 * full) > 0.5 * full);
+    ck_assert_double_eq(swp_eta_left_s(&e, 6, 100 * full), 100 * full);
     swp_eta_free(&e);
     swp_config_free(&cfg);
 }
