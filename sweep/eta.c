@@ -14,7 +14,7 @@
  * outside the finished runs' range of a feature takes the correction at the
  * range's edge: the queue runs the largest a-priori cost first, so the first
  * records are all at the largest Omega, and a slope from Omega = 2500 and
- * 3000 carried to 200 once predicted 3.6e5 hours for a 10-minute sweep (on
+ * 3000 carried to 200 once predicted 3.6e5 hours for an 8-minute sweep (on
  * configs/eta-grid.json). Beyond the data the a-priori cost's own shape
  * carries the estimate. Fitting the
  * log cost per unit of simulated time and the log time reached separately,
