@@ -151,6 +151,8 @@ void fil_sim_free(fil_sim *sim);
  * -x_ssss, with T = S - Omega C) at (x, y), time t; the tension goes in sim->T. */
 void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, double *Nx,
                     double *Ny);
+/* The derivatives of orders 1-4 of (x, y) into sim->xs .. sim->yssss. */
+void fil_sim_derivatives(fil_sim *sim, const double *x, const double *y);
 /* One IMEX step of size dt: backward Euler first, then variable-step BDF2.
  * fil_sim_step is fil_sim_solve, which leaves the candidate x^{n+1} in
  * sim->bx, sim->by and the state untouched, then fil_sim_commit, which makes

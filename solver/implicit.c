@@ -221,14 +221,7 @@ static void residual(fil_sim *sim, const double *z, double *R)
         Y[i] = z[3 * i + 1];
         S[i] = z[3 * i + 2];
     }
-    fil_fd_apply(fd, 1, X, sim->xs);
-    fil_fd_apply(fd, 1, Y, sim->ys);
-    fil_fd_apply(fd, 2, X, sim->xss);
-    fil_fd_apply(fd, 2, Y, sim->yss);
-    fil_fd_apply(fd, 3, X, sim->xsss);
-    fil_fd_apply(fd, 3, Y, sim->ysss);
-    fil_fd_apply(fd, 4, X, sim->xssss);
-    fil_fd_apply(fd, 4, Y, sim->yssss);
+    fil_sim_derivatives(sim, X, Y);
     fil_fd_apply(fd, 1, S, sim->Ss);
     /* G, and the rule's Delta where it closes */
     double *Gx = sim->bx, *Gy = sim->by; /* free: the candidate is in w->z */

@@ -373,11 +373,8 @@ static void kick_force(fil_sim *sim)
     fil_fd_apply(&sim->fd, 1, sim->kick_fy, sim->by);
 }
 
-void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, double *Nx,
-                    double *Ny)
+void fil_sim_derivatives(fil_sim *sim, const double *x, const double *y)
 {
-    const size_t M = sim->M, n = M + 1;
-    const double omega = sim->omega, beta = sim->beta;
     const fil_fd *fd = &sim->fd;
     fil_fd_apply(fd, 1, x, sim->xs);
     fil_fd_apply(fd, 1, y, sim->ys);
@@ -387,6 +384,15 @@ void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, do
     fil_fd_apply(fd, 3, y, sim->ysss);
     fil_fd_apply(fd, 4, x, sim->xssss);
     fil_fd_apply(fd, 4, y, sim->yssss);
+}
+
+void fil_sim_forces(fil_sim *sim, const double *x, const double *y, double t, double *Nx,
+                    double *Ny)
+{
+    const size_t M = sim->M, n = M + 1;
+    const double omega = sim->omega, beta = sim->beta;
+    const fil_fd *fd = &sim->fd;
+    fil_sim_derivatives(sim, x, y);
     const double *C = sim->kernel.C;
     if (omega != 0.0) {
         fil_kernel_apply(&sim->kernel, x, y, sim->xs, sim->ys, sim->xss, sim->yss, sim->Kx,
