@@ -21,7 +21,8 @@
  * components. It is formed by finite differences with the columns grouped so
  * that no two in a group touch the same row (Curtis, Powell and Reid), about
  * 30 residuals per Jacobian, and factorised by KLU (SuiteSparse), whose
- * symbolic analysis is kept while the pairs do not change. */
+ * symbolic analysis is kept while the pairs do not change. Jacobian and
+ * pattern are kept across steps while Newton contracts. */
 #include "fil_internal.h"
 
 #include <klu.h>
@@ -40,24 +41,20 @@
 #define BAND 2
 #define END_WINDOW 6
 /* The pattern holds, for a station with a partner, the PARTNER_WINDOW
- * stations each side of the partner, so that it stays valid while the
+ * stations each side of the partner, so that it stays exact while the
  * partner slides by PARTNER_WINDOW - SEGMENTS along the other strand (the
- * closest point uses SEGMENTS stations each side of it); it is rebuilt when
- * a partner slides further. */
-#define PARTNER_WINDOW 3
-/* A partner further than PATTERN_REACH epsilon (factor q below 2e-6) does
- * not make the pattern be rebuilt: stations near the search's reach come
- * and go from step to step, and rebuilding for them (with a new Jacobian)
- * took half the steps at folded rest. Its entries are missing from the
- * Jacobian until the next rebuild, which Newton does not notice. */
-#define PATTERN_REACH 6.0
-/* A station between two strands has its nearest station on one or the
- * other from step to step (measured at folded rest: a station at 2.5
- * epsilon from both, the ends near a strand's two sides), and a station on
- * a tight bend finds it on either side of the bend: the pattern keeps up
- * to PATTERN_SET partners per station, so that such a flip rebuilds it
- * once, not every step. */
-#define PATTERN_SET 3
+ * closest point uses SEGMENTS stations each side of it). It is brought up to
+ * date only when a Jacobian is formed: between two, a partner that slid
+ * further, or a new pair, leaves entries missing from the kept Jacobian, and
+ * Newton, which contracts more slowly then, forms a new one. Rebuilding it
+ * (and forming a Jacobian) in every step whose partners had moved did so at
+ * two thirds of the steps of Fig. 5a's folding: 24.3 s to t = 4e-4 against
+ * 5.9 s, energy equal to 1e-6. With the stale pattern allowed, the window is
+ * narrow: at 2 (one partner per station) Fig. 5a to t = 2e-3 took 10.3 s,
+ * at 3 (and up to three partners per station, which the per-step rebuild
+ * needed) 40.5 s, the same 4e3 steps; at 1 the closest point left the
+ * window at the first slide and the step collapsed at t = 1.9e-4. */
+#define PARTNER_WINDOW 2
 /* Modified Newton: the factorised Jacobian is kept across iterations and
  * steps while Newton contracts by at least NEWTON_RATE per iteration and
  * a0 = (1+2w)/((1+w) dt) stays within A0_DRIFT of the one it was formed
@@ -81,8 +78,8 @@ struct fil_implicit {
     int *Ap, *Ai, nnz, cap;
     double *Ax;
     int *color, ncolor;          /* colour of each station's columns */
-    int *pattern_partner;        /* the partners the pattern holds: PATTERN_SET per station,
-                                    -1 for none (the first entry -2: no pattern yet) */
+    int *pattern_partner;        /* the partner the pattern holds for each station, -1 for none */
+    int have_pattern;
     int *rev_start, *rev;        /* stations whose pattern partner window holds station k:
                                     rev[rev_start[k] .. rev_start[k+1]-1] */
     int *mark, *list;
@@ -108,11 +105,11 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->z = xcalloc(5 * nz + 12 * n, sizeof(double));
     w->couples = xcalloc(n, 1);
     w->color = xcalloc(n, sizeof(int));
-    w->pattern_partner = xcalloc(PATTERN_SET * n, sizeof(int));
+    w->pattern_partner = xcalloc(n, sizeof(int));
     w->mark = xcalloc(n, sizeof(int));
     w->list = xcalloc(n, sizeof(int));
     w->rev_start = xcalloc(n + 1, sizeof(int));
-    w->rev = xcalloc(PATTERN_SET * (2 * PARTNER_WINDOW + 1) * n, sizeof(int));
+    w->rev = xcalloc((2 * PARTNER_WINDOW + 1) * n, sizeof(int));
     w->Ap = xcalloc(nz + 1, sizeof(int));
     if (!w->z || !w->couples || !w->color || !w->pattern_partner || !w->mark || !w->list || !w->Ap ||
         !w->rev_start || !w->rev) {
@@ -135,8 +132,7 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->Dx = p += n;
     w->Dy = p += n;
     w->b = p += n; /* 2n */
-    for (size_t i = 0; i < PATTERN_SET * n; i++) w->pattern_partner[i] = -1;
-    w->pattern_partner[0] = -2; /* no pattern yet */
+    for (size_t i = 0; i < n; i++) w->pattern_partner[i] = -1;
     klu_defaults(&w->common);
     sim->imp = w;
     return FIL_OK;
@@ -290,12 +286,11 @@ static void residual(fil_sim *sim, const double *z, double *R)
     R[3 * M + 2] = S[M] - omega * C[M] - w->F * (u1[0] * sim->xs[M] + u1[1] * sim->ys[M]);
 }
 
-/* whether a station's pattern set holds partner j's closest-point stations */
-static int covered(const int *set, int j)
+/* whether the pattern holds station i's partner j's closest-point stations */
+static int covered(const struct fil_implicit *w, size_t i, int j)
 {
-    for (int e = 0; e < PATTERN_SET; e++)
-        if (set[e] >= 0 && abs(j - set[e]) <= PARTNER_WINDOW - SEGMENTS) return 1;
-    return 0;
+    int p = w->pattern_partner[i];
+    return p >= 0 && abs(j - p) <= PARTNER_WINDOW - SEGMENTS;
 }
 
 /* The stations whose rows station k's unknowns enter: k-BAND..k+BAND, the end
@@ -330,18 +325,13 @@ static int build_pattern(fil_sim *sim)
 {
     struct fil_implicit *w = sim->imp;
     const size_t n = w->n;
-    /* each station's partner joins its set unless the set covers it, the
-     * oldest entry leaving a full set */
-    if (w->pattern_partner[0] == -2) w->pattern_partner[0] = -1;
     for (size_t i = 0; i < n; i++) {
-        int j = partner_of(sim, i), *set = w->pattern_partner + PATTERN_SET * i;
-        if (j < 0 || covered(set, j)) continue;
-        memmove(set, set + 1, (PATTERN_SET - 1) * sizeof(int));
-        set[PATTERN_SET - 1] = j;
+        int j = partner_of(sim, i);
+        if (j >= 0 && !covered(w, i, j)) w->pattern_partner[i] = j;
     }
-    /* the reverse lists: station k is in a partner window of station j */
+    /* the reverse lists: station k is in the partner window of station j */
     memset(w->rev_start, 0, (n + 1) * sizeof(int));
-    for (size_t j = 0; j < PATTERN_SET * n; j++) {
+    for (size_t j = 0; j < n; j++) {
         int p = w->pattern_partner[j];
         if (p < 0) continue;
         for (int k = p - PARTNER_WINDOW; k <= p + PARTNER_WINDOW; k++)
@@ -349,11 +339,11 @@ static int build_pattern(fil_sim *sim)
     }
     for (size_t k = 0; k < n; k++) w->rev_start[k + 1] += w->rev_start[k];
     for (size_t k = 0; k < n; k++) w->mark[k] = w->rev_start[k];
-    for (size_t j = 0; j < PATTERN_SET * n; j++) {
+    for (size_t j = 0; j < n; j++) {
         int p = w->pattern_partner[j];
         if (p < 0) continue;
         for (int k = p - PARTNER_WINDOW; k <= p + PARTNER_WINDOW; k++)
-            if (k >= 0 && k < (int)n) w->rev[w->mark[k]++] = (int)(j / PATTERN_SET);
+            if (k >= 0 && k < (int)n) w->rev[w->mark[k]++] = (int)j;
     }
     /* columns: for station k, each of its 3 unknowns has rows 3i..3i+2 for
      * every touched station i (deduplicated with a mark) */
@@ -410,7 +400,7 @@ static int build_pattern(fil_sim *sim)
         if (c + 1 > w->ncolor) w->ncolor = c + 1;
     }
     free(used);
-    w->a0_J = 0.0;
+    w->have_pattern = 1;
     if (w->num) klu_free_numeric(&w->num, &w->common);
     if (w->sym) klu_free_symbolic(&w->sym, &w->common);
     w->sym = klu_analyze((int)w->nz, w->Ap, w->Ai, &w->common);
@@ -420,21 +410,23 @@ static int build_pattern(fil_sim *sim)
 static int pattern_current(const fil_sim *sim)
 {
     const struct fil_implicit *w = sim->imp;
-    if (w->pattern_partner[0] == -2) return 0;
-    const double reach = PATTERN_REACH * sim->epsilon;
+    if (!w->have_pattern) return 0;
     for (size_t i = 0; i < w->n; i++) {
         int j = partner_of(sim, i);
-        if (j >= 0 && sim->partner_dist[i] < reach &&
-            !covered(w->pattern_partner + PATTERN_SET * i, j))
-            return 0;
+        if (j >= 0 && !covered(w, i, j)) return 0;
     }
     return 1;
 }
 
-/* J = dR/dz at w->z (R0 = R(z) given) by grouped forward differences. */
+/* J = dR/dz at w->z (R0 = R(z) given) by grouped forward differences, on
+ * the pattern of the current partners. */
 static int jacobian(fil_sim *sim)
 {
     struct fil_implicit *w = sim->imp;
+    if (!pattern_current(sim)) {
+        int rc = build_pattern(sim);
+        if (rc) return rc;
+    }
     const size_t n = w->n;
     double S_scale = 1.0;
     for (size_t i = 0; i < n; i++) S_scale = fmax(S_scale, fabs(w->z[3 * i + 2]));
@@ -513,14 +505,11 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
         w->z[3 * i + 1] = (1.0 + w_) * sim->y[i] - w_ * sim->yo[i];
         w->z[3 * i + 2] = (1.0 + w_) * sim->S[i] - w_ * sim->So[i];
     }
-    if (!pattern_current(sim)) {
-            int rc = build_pattern(sim);
-        if (rc) return fil_error_set(err, rc, "implicit: the Jacobian's pattern failed");
-    }
     int fresh = 0; /* the Jacobian was formed in this step */
     if (w->a0_J == 0.0 || fabs(a0 / w->a0_J - 1.0) > A0_DRIFT || w->steps_J >= REUSE_STEPS) {
         residual(sim, w->z, w->R0);
-        if (jacobian(sim)) return fil_error_set(err, FIL_ENUMERIC, "implicit: KLU failed");
+        int rc = jacobian(sim);
+        if (rc) return fil_error_set(err, rc, "implicit: the Jacobian failed at t = %g", sim->t);
         fresh = 1;
     }
     double prev = INFINITY;
@@ -554,7 +543,8 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
              * rule changes fast with the gap): form it at this iterate */
             if (fresh >= NEWTON_REFORM) break;
             residual(sim, w->z, w->R0);
-            if (jacobian(sim)) return fil_error_set(err, FIL_ENUMERIC, "implicit: KLU failed");
+            int rc = jacobian(sim);
+        if (rc) return fil_error_set(err, rc, "implicit: the Jacobian failed at t = %g", sim->t);
             fresh++;
             prev = INFINITY;
             continue;
