@@ -49,6 +49,7 @@ typedef struct fil_kernel {
     double *c;  /* c(s_i) */
     double *C;  /* C(s_i), C' = c */
     double *L;  /* int' log|s'-s| ds' at s_i (singular part of the energy) */
+    double E_arc; /* the part of the energy's sum that depends on s alone (kernel.c) */
     double q_s[FIL_KERNEL_NQ], q_w[FIL_KERNEL_NQ]; /* Gauss rule on [-delta, 0] */
     /* fil_kernel_apply's workspace (kernel.c): padded, aligned arrays of np
      * entries, np = M + 1 rounded up to the vector width */
@@ -71,9 +72,15 @@ void fil_kernel_apply(const fil_kernel *k, const double *x, const double *y, con
 void fil_kernel_apply_direct(const fil_kernel *k, const double *x, const double *y,
                              const double *xs, const double *ys, const double *xss,
                              const double *yss, double *Kx, double *Ky);
-/* int_0^1 int' log R(s,s') ds' ds (the capillary energy without Omega/2). */
+/* int_0^1 int' log R(s,s') ds' ds (the capillary energy without Omega/2).
+ * Writes k's workspace, as fil_kernel_apply does. */
 double fil_kernel_log_energy(const fil_kernel *k, const double *x, const double *y,
                              const double *xs, const double *ys);
+/* The same by the plain O(M^2) loop with a log per pair: the benchmark's
+ * measure of the speed-up, and the value of states the fast sum declines;
+ * the two agree within 1e-12 (measured: docs/performance.md). */
+double fil_kernel_log_energy_direct(const fil_kernel *k, const double *x, const double *y,
+                                    const double *xs, const double *ys);
 
 /* ---- the simulation (sim.c: state and forces; imex.c: time step) ---- */
 /* The arc-length penalty's relaxation per step, beta dt, of the draft and
