@@ -1,5 +1,6 @@
 /* The solver against independent truth: exact finite differences on
- * polynomials, the vector kernel against the plain loop, the free-free beam
+ * polynomials, the vector kernel and energy against plain loops, the
+ * straight filament's energy against its closed form, the free-free beam
  * rates, eq. T0 against the tension equation solved by quadrature, the exact
  * linear growth rates, energy decay, convergence orders, symmetry and
  * invariance. */
@@ -68,7 +69,48 @@ START_TEST(fd_second_order_on_sine)
 }
 END_TEST
 
-/* ---- the capillary kernel: the vector code against the plain loop ---- */
+/* ---- the capillary kernel and energy: the vector code against plain loops ---- */
+
+/* A shape on M intervals and its first two derivatives, in one allocation
+ * with room for `extra` more arrays of M + 1 (a[6], a[7], ...). */
+typedef struct grid_shape {
+    size_t M;
+    double *a, *x, *y, *xs, *ys, *xss, *yss;
+} grid_shape;
+
+static void grid_shape_make(grid_shape *g, const fil_initial *init, size_t M, size_t extra)
+{
+    const size_t n = M + 1;
+    g->M = M;
+    g->a = malloc((6 + extra) * n * sizeof *g->a);
+    ck_assert_ptr_nonnull(g->a);
+    g->x = g->a, g->y = g->a + n, g->xs = g->a + 2 * n, g->ys = g->a + 3 * n;
+    g->xss = g->a + 4 * n, g->yss = g->a + 5 * n;
+    fil_error err;
+    ck_assert_int_eq(fil_initial_shape(init, 1, M, g->x, g->y, &err), FIL_OK);
+    fil_fd fd;
+    fil_fd_init(&fd, M);
+    fil_fd_apply(&fd, 1, g->x, g->xs);
+    fil_fd_apply(&fd, 1, g->y, g->ys);
+    fil_fd_apply(&fd, 2, g->x, g->xss);
+    fil_fd_apply(&fd, 2, g->y, g->yss);
+}
+
+/* The shapes both are checked on: the straight filament, whose energy is
+ * known (straight_filament_energy_is_analytic) and whose K vanishes, sines,
+ * folds down to a gap of half a diameter, random modes. */
+static const struct {
+    const char *name;
+    fil_initial init;
+} test_shapes[] = {
+    {"straight", {.shape = FIL_SHAPE_STRAIGHT}},
+    {"sine 0.05 sin(pi s)", {.shape = FIL_SHAPE_SINE, .mode = 1, .amplitude = 0.05}},
+    {"sine 7 pi, skewed", {.shape = FIL_SHAPE_SINE, .mode = 7, .amplitude = 0.03, .skew = 0.3}},
+    {"hairpin gap 0.02", {.shape = FIL_SHAPE_HAIRPIN, .gap = 0.02, .fold = 0.5}},
+    {"hairpin gap 0.005, off-centre", {.shape = FIL_SHAPE_HAIRPIN, .gap = 0.005, .fold = 0.3}},
+    {"noise, 8 modes of 0.05", {.shape = FIL_SHAPE_STRAIGHT, .noise = 0.05, .noise_modes = 8}},
+};
+enum { N_TEST_SHAPES = sizeof test_shapes / sizeof test_shapes[0] };
 
 /* max |K - K_direct| / max |K_direct| over both components, for the shape
  * `init` on M intervals in the domain `domain`. */
@@ -76,22 +118,14 @@ static double kernel_disagreement(const fil_initial *init, size_t M,
                                   enum fil_kernel_domain domain)
 {
     const size_t n = M + 1;
-    double *a = malloc(10 * n * sizeof *a);
-    ck_assert_ptr_nonnull(a);
-    double *x = a, *y = a + n, *xs = a + 2 * n, *ys = a + 3 * n, *xss = a + 4 * n,
-           *yss = a + 5 * n, *Kx = a + 6 * n, *Ky = a + 7 * n, *Rx = a + 8 * n, *Ry = a + 9 * n;
+    grid_shape g;
+    grid_shape_make(&g, init, M, 4);
+    double *Kx = g.a + 6 * n, *Ky = g.a + 7 * n, *Rx = g.a + 8 * n, *Ry = g.a + 9 * n;
     fil_error err;
-    ck_assert_int_eq(fil_initial_shape(init, 1, M, x, y, &err), FIL_OK);
-    fil_fd fd;
-    fil_fd_init(&fd, M);
-    fil_fd_apply(&fd, 1, x, xs);
-    fil_fd_apply(&fd, 1, y, ys);
-    fil_fd_apply(&fd, 2, x, xss);
-    fil_fd_apply(&fd, 2, y, yss);
     fil_kernel k;
     ck_assert_int_eq(fil_kernel_init(&k, M, 0.01, domain, &err), FIL_OK);
-    fil_kernel_apply(&k, x, y, xs, ys, xss, yss, Kx, Ky);
-    fil_kernel_apply_direct(&k, x, y, xs, ys, xss, yss, Rx, Ry);
+    fil_kernel_apply(&k, g.x, g.y, g.xs, g.ys, g.xss, g.yss, Kx, Ky);
+    fil_kernel_apply_direct(&k, g.x, g.y, g.xs, g.ys, g.xss, g.yss, Rx, Ry);
     double diff = 0, size = 0;
     for (size_t i = 0; i < n; i++) {
         double d = fmax(fabs(Kx[i] - Rx[i]), fabs(Ky[i] - Ry[i]));
@@ -99,7 +133,7 @@ static double kernel_disagreement(const fil_initial *init, size_t M,
         size = fmax(size, fmax(fabs(Rx[i]), fabs(Ry[i])));
     }
     fil_kernel_free(&k);
-    free(a);
+    free(g.a);
     ck_assert(size > 0);
     return diff / size;
 }
@@ -109,23 +143,150 @@ START_TEST(vector_kernel_matches_plain_loop)
     /* the vector path is whichever the build targets (-march=native in make
      * test, the portable one under make asan); grids whose M + 1 is odd and
      * not a multiple of any vector width exercise the tails */
-    static const struct { const char *name; fil_initial init; } shapes[] = {
-        {"sine 0.05 sin(pi s)", {.shape = FIL_SHAPE_SINE, .mode = 1, .amplitude = 0.05}},
-        {"sine 7 pi, skewed",
-         {.shape = FIL_SHAPE_SINE, .mode = 7, .amplitude = 0.03, .skew = 0.3}},
-        {"hairpin gap 0.02", {.shape = FIL_SHAPE_HAIRPIN, .gap = 0.02, .fold = 0.5}},
-        {"hairpin gap 0.005, off-centre",
-         {.shape = FIL_SHAPE_HAIRPIN, .gap = 0.005, .fold = 0.3}},
-    };
     static const size_t Ms[] = {200, 257, 1000};
     static const enum fil_kernel_domain domains[] = {FIL_KERNEL_TANGENT, FIL_KERNEL_UNIT};
-    for (size_t sh = 0; sh < sizeof shapes / sizeof shapes[0]; sh++)
+    /* from 1: K of the straight filament is rounding alone */
+    for (size_t sh = 1; sh < N_TEST_SHAPES; sh++)
         for (size_t m = 0; m < sizeof Ms / sizeof Ms[0]; m++)
             for (size_t d = 0; d < 2; d++) {
-                double e = kernel_disagreement(&shapes[sh].init, Ms[m], domains[d]);
+                double e = kernel_disagreement(&test_shapes[sh].init, Ms[m], domains[d]);
                 ck_assert_msg(e <= 1e-12, "%s, M = %zu, %s domain: %.2e of max |K|",
-                              shapes[sh].name, Ms[m], d ? "unit" : "tangent", e);
+                              test_shapes[sh].name, Ms[m], d ? "unit" : "tangent", e);
             }
+}
+END_TEST
+
+/* u log u - u and its antiderivative u^2/2 log u - 3u^2/4 */
+static long double log_phi(long double u) { return u * logl(u) - u; }
+static long double log_psi(long double u) { return u * u / 2 * logl(u) - 0.75L * u * u; }
+
+/* eq. Energy's int_0^1 int' log R(s, s') ds' ds as docs/model.md writes it,
+ * by a plain double loop in long double, from nothing of the library's but
+ * the shape: log|s' - s| integrated exactly over the primed domain
+ * [-delta, s - delta] U [s + delta, 1 + delta]; log(R/|s' - s|) by the
+ * trapezoid rule on the grid, log|x_s| on the diagonal, and on the tangent
+ * extensions (the tangent domain) by Gauss-Legendre. */
+static double plain_log_energy(const grid_shape *g, double delta,
+                               enum fil_kernel_domain domain)
+{
+    const size_t M = g->M;
+    const long double h = 1.0L / M;
+    gsl_integration_glfixed_table *t = gsl_integration_glfixed_table_alloc(FIL_KERNEL_NQ);
+    ck_assert_ptr_nonnull(t);
+    long double total = 0;
+    for (size_t i = 0; i <= M; i++) {
+        const long double si = i * h, xi = g->x[i], yi = g->y[i];
+        long double acc = 0;
+        for (size_t j = 0; j <= M; j++) {
+            long double wj = (j == 0 || j == M) ? h / 2 : h, r2;
+            if (j == i)
+                r2 = (long double)g->xs[i] * g->xs[i] + (long double)g->ys[i] * g->ys[i];
+            else
+                r2 = ((g->x[j] - xi) * (g->x[j] - xi) + (g->y[j] - yi) * (g->y[j] - yi)) /
+                     ((j * h - si) * (j * h - si));
+            acc += wj * logl(r2) / 2;
+        }
+        for (size_t q = 0; domain == FIL_KERNEL_TANGENT && q < FIL_KERNEL_NQ; q++) {
+            double u, w;
+            gsl_integration_glfixed_point(-delta, 0.0, q, &u, &w, t);
+            /* s' = u before the start, 1 - u past the end */
+            long double lx = g->x[0] + u * g->xs[0] - xi, ly = g->y[0] + u * g->ys[0] - yi;
+            long double rx = g->x[M] - u * g->xs[M] - xi, ry = g->y[M] - u * g->ys[M] - yi;
+            acc += w * logl((lx * lx + ly * ly) / ((u - si) * (u - si))) / 2;
+            acc += w * logl((rx * rx + ry * ry) / ((1 - u - si) * (1 - u - si))) / 2;
+        }
+        long double primed = log_phi(si + delta) + log_phi(1 + delta - si) - 2 * log_phi(delta);
+        total += ((i == 0 || i == M) ? h / 2 : h) * (acc + primed);
+    }
+    gsl_integration_glfixed_table_free(t);
+    return (double)total;
+}
+
+static double fast_log_energy(const grid_shape *g, double delta, enum fil_kernel_domain domain)
+{
+    fil_kernel k;
+    fil_error err;
+    ck_assert_int_eq(fil_kernel_init(&k, g->M, delta, domain, &err), FIL_OK);
+    double e = fil_kernel_log_energy(&k, g->x, g->y, g->xs, g->ys);
+    fil_kernel_free(&k);
+    return e;
+}
+
+START_TEST(fast_energy_matches_plain_double_loop)
+{
+    /* test_shapes on grids whose M + 1 takes every residue of the vector
+     * widths (the masked tiles) from the scenes' smallest M, 16, and on the
+     * kernel test's grids; a log per pair against one per tile's product,
+     * so within rounding */
+    static const size_t Ms[] = {16, 17, 18, 19, 20, 21, 22, 23, 200, 257, 1000};
+    for (size_t sh = 0; sh < N_TEST_SHAPES; sh++)
+        for (size_t m = 0; m < sizeof Ms / sizeof Ms[0]; m++) {
+            grid_shape g;
+            grid_shape_make(&g, &test_shapes[sh].init, Ms[m], 0);
+            for (int d = 0; d < 2; d++) {
+                enum fil_kernel_domain domain = d ? FIL_KERNEL_UNIT : FIL_KERNEL_TANGENT;
+                double fast = fast_log_energy(&g, 0.01, domain);
+                double plain = plain_log_energy(&g, 0.01, domain);
+                double e = fabs(fast - plain) / fabs(plain);
+                ck_assert_msg(e <= 1e-12, "%s, M = %zu, %s domain: %.17g against %.17g (%.2e)",
+                              test_shapes[sh].name, Ms[m], d ? "unit" : "tangent", fast, plain,
+                              e);
+            }
+            free(g.a);
+        }
+}
+END_TEST
+
+START_TEST(straight_filament_energy_is_analytic)
+{
+    /* R = |s' - s| on a straight filament, so the energy is int_0^1 L(s) ds,
+     * L(s) = phi(s + delta) + phi(1 + delta - s) - 2 phi(delta), phi = u log u - u:
+     * I = 2 (psi(1 + delta) - psi(delta)) - 2 phi(delta), -3/2 as delta -> 0.
+     * The trapezoid rule on the smooth L differs from it by
+     * h^2/12 (L'(1) - L'(0)) + O(h^4), L'(1) - L'(0) = 2 log((1 + delta)/delta);
+     * what is left was 1.1e-9 at M = 400, 6.8e-11 at 800, 4.2e-12 at 1600. */
+    const size_t M = 1600;
+    const double delta = 0.01, h = 1.0 / M;
+    fil_initial straight = {.shape = FIL_SHAPE_STRAIGHT};
+    grid_shape g;
+    grid_shape_make(&g, &straight, M, 0);
+    double I = (double)(2 * (log_psi(1 + delta) - log_psi(delta)) - 2 * log_phi(delta));
+    double euler_maclaurin = h * h / 12 * 2 * log((1 + delta) / delta);
+    for (int d = 0; d < 2; d++) {
+        double E = fast_log_energy(&g, delta, d ? FIL_KERNEL_UNIT : FIL_KERNEL_TANGENT);
+        ck_assert_msg(fabs(E - I - euler_maclaurin) < 1e-11, "%s domain: %.15g against %.15g",
+                      d ? "unit" : "tangent", E, I + euler_maclaurin);
+    }
+    ck_assert(fabsl(2 * log_psi(1) + 1.5L) < 1e-18L); /* I at delta = 0: int int log|s' - s| */
+    free(g.a);
+}
+END_TEST
+
+START_TEST(degenerate_energy_is_the_plain_loops)
+{
+    /* states the fast sum does not vouch for take the plain loop's value:
+     * two stations at one point (log 0), a NaN, a filament 1e20 long */
+    const size_t M = 200, n = M + 1;
+    fil_initial sine = {.shape = FIL_SHAPE_SINE, .mode = 3, .amplitude = 0.05};
+    fil_kernel k;
+    fil_error err;
+    ck_assert_int_eq(fil_kernel_init(&k, M, 0.01, FIL_KERNEL_TANGENT, &err), FIL_OK);
+    for (int c = 0; c < 3; c++) {
+        grid_shape g;
+        grid_shape_make(&g, &sine, M, 0);
+        if (c == 0) g.x[101] = g.x[100], g.y[101] = g.y[100];
+        if (c == 1) g.y[57] = NAN;
+        if (c == 2)
+            for (size_t i = 0; i < n; i++) g.x[i] *= 1e20, g.xs[i] *= 1e20;
+        double fast = fil_kernel_log_energy(&k, g.x, g.y, g.xs, g.ys);
+        double plain = fil_kernel_log_energy_direct(&k, g.x, g.y, g.xs, g.ys);
+        ck_assert_msg(memcmp(&fast, &plain, sizeof fast) == 0, "case %d: %.17g against %.17g",
+                      c, fast, plain);
+        ck_assert(c != 0 || fast == -INFINITY);
+        ck_assert(c != 1 || isnan(fast));
+        free(g.a);
+    }
+    fil_kernel_free(&k);
 }
 END_TEST
 
@@ -603,6 +764,9 @@ Suite *solver_suite(void)
     suite_add_tcase(s, fd);
     TCase *kernel = tcase_create("kernel");
     tcase_add_test(kernel, vector_kernel_matches_plain_loop);
+    tcase_add_test(kernel, fast_energy_matches_plain_double_loop);
+    tcase_add_test(kernel, straight_filament_energy_is_analytic);
+    tcase_add_test(kernel, degenerate_energy_is_the_plain_loops);
     suite_add_tcase(s, kernel);
     TCase *phys = tcase_create("physics");
     tcase_set_timeout(phys, 600);
