@@ -2,6 +2,7 @@
  * on a compactly folded filament (an accordion of zipped legs at gap
  * 2 epsilon) at M = 200 .. 8000, with time/M normalised to M = 200: flat for
  * O(M), growing like M for O(M^2). Plain text on stdout. */
+#include "bench.h"
 #include "fil_internal.h"
 
 #include <math.h>
@@ -10,30 +11,11 @@
 #include <string.h>
 #include <time.h>
 
-static const double PI = 3.14159265358979323846;
 enum { LEGS = 10 };
 static const double EPS = 0.01;
 
 typedef int finder(fil_contact *, const double *, const double *, size_t, double, double, double,
                    int *, double *, double *, fil_error *);
-
-/* Unit-length accordion by its tangent angle: LEGS straight legs joined by
- * half turns of diameter g, alternately counter-clockwise and clockwise, so
- * the legs stack at spacing g; midpoint rule, stations exactly h apart. */
-static void accordion(size_t M, double *x, double *y)
-{
-    double h = 1.0 / (double)M, g = 2 * EPS, turn = PI * g / 2;
-    double leg = (1 - (LEGS - 1) * turn) / LEGS;
-    x[0] = y[0] = 0;
-    for (size_t i = 0; i < M; i++) {
-        double s = ((double)i + 0.5) * h, period = leg + turn;
-        int k = (int)(s / period);
-        double u = s - k * period, theta = k % 2 ? PI : 0;
-        if (u > leg && k < LEGS - 1) theta += (k % 2 ? -1 : 1) * (u - leg) / (g / 2);
-        x[i + 1] = x[i] + h * cos(theta);
-        y[i + 1] = y[i] + h * sin(theta);
-    }
-}
 
 static double now(void)
 {
@@ -83,7 +65,7 @@ int main(void)
     for (size_t k = 0; k < nM; k++) {
         size_t M = Ms[k], n = M + 1, contacts = 0;
         double h = 1.0 / (double)M, min_dist, min_dist_b;
-        accordion(M, x, y);
+        accordion(M, LEGS, 2 * EPS, x, y);
         double tt = time_call(fil_contact_find, w, x, y, n, h, partner, dist, &min_dist);
         double tb = time_call(fil_contact_find_brute, NULL, x, y, n, h, partner_b, dist_b,
                               &min_dist_b);

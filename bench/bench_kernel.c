@@ -3,28 +3,19 @@
  * M = 200 .. 4000, counted as (M+1)^2 per call; their agreement on several
  * shapes; and this core's measured limits, to say how far the kernel is from
  * them. Plain text on stdout; exit 1 if the two disagree beyond 1e-12. */
+#include "bench.h"
 #include "fil_internal.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 static const double TOLERANCE = 1e-12; /* of max |K|: fil_internal.h, tests/test_solver.c */
 enum { ROUNDS = 10 };                  /* timing rounds; the best counts */
 /* nominal flops of one counted interaction, the division counted as one: the
  * difference (2), |d|^2 (3), 1/|d|^2 (1), the two components (2), the sum (1) */
 static const double FLOPS_PER_PAIR = 9.0;
-
-/* This thread's CPU time: the machine may be shared, and time spent
- * descheduled is not the code's. */
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 /* ---- the machine: throughput of the core's widest fused multiply-add and
  * division, from loops of independent operations ---- */
@@ -48,12 +39,12 @@ static double fma_lanes_per_second(void)
     b += 0.999999;
     c += 1e-7;
     const long reps = 5000000;
-    double t0 = now();
+    double t0 = bench_now();
     for (long r = 0; r < reps; r++) {
 #pragma GCC unroll 16
         for (int k = 0; k < CHAINS; k++) a[k] = a[k] * b + c;
     }
-    double t = now() - t0, sink = 0;
+    double t = bench_now() - t0, sink = 0;
     for (int k = 0; k < CHAINS; k++) sink += a[k][0];
     if (!(sink > 0)) fprintf(stderr, "bench_kernel: FMA loop lost its values\n");
     return (double)reps * CHAINS * VW / t;
@@ -66,12 +57,12 @@ static double divisions_per_second(void)
     for (int k = 0; k < CHAINS; k++) a[k] = (vd){0} + 1.0 + 1e-3 * k;
     one += 1.0;
     const long reps = 500000;
-    double t0 = now();
+    double t0 = bench_now();
     for (long r = 0; r < reps; r++) {
 #pragma GCC unroll 16
         for (int k = 0; k < CHAINS; k++) a[k] = one / a[k];
     }
-    double t = now() - t0, sink = 0;
+    double t = bench_now() - t0, sink = 0;
     for (int k = 0; k < CHAINS; k++) sink += a[k][0];
     if (!(sink > 0)) fprintf(stderr, "bench_kernel: division loop lost its values\n");
     return (double)reps * CHAINS * VW / t;
@@ -84,9 +75,9 @@ static double clock_estimate(void)
     const long reps = 20000000;
     volatile unsigned long long seed = 0x9E3779B97F4A7C15ull;
     unsigned long long x = seed, m = seed | 1;
-    double t0 = now();
+    double t0 = bench_now();
     for (long r = 0; r < reps; r++) x *= m;
-    double t = now() - t0;
+    double t = bench_now() - t0;
     seed = x;
     return 3.0 * (double)reps / t;
 }
@@ -159,16 +150,11 @@ static double disagreement(const problem *p)
     return diff / size;
 }
 
-/* Seconds per call over a batch of at least 20 ms. */
-static double time_batch(kernel_fn *f, problem *p)
+/* bench_batch's call: part 1 the plain loop, 0 the vector kernel */
+static void call(void *arg, int direct)
 {
-    long reps = 0;
-    double t0 = now(), t;
-    do {
-        run(f, p, p->Kx, p->Ky);
-        reps++;
-    } while ((t = now() - t0) < 0.02);
-    return t / (double)reps;
+    problem *p = arg;
+    run(direct ? fil_kernel_apply_direct : fil_kernel_apply, p, p->Kx, p->Ky);
 }
 
 int main(void)
@@ -236,8 +222,8 @@ int main(void)
          * slows both alike, and the best batch is the one it spared */
         double td = INFINITY, tf = INFINITY;
         for (int r = 0; r < ROUNDS; r++) {
-            td = fmin(td, time_batch(fil_kernel_apply_direct, &p));
-            tf = fmin(tf, time_batch(fil_kernel_apply, &p));
+            td = fmin(td, bench_batch(call, &p, 1));
+            tf = fmin(tf, bench_batch(call, &p, 0));
         }
         double pairs = (double)(Ms[m] + 1) * (double)(Ms[m] + 1), rate = pairs / tf;
         printf("%6zu %12.1f %12.1f %12.3g %12.3g %8.1f %9.1f %8.1f %11.2f\n", Ms[m], 1e6 * td,

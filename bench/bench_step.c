@@ -12,6 +12,7 @@
  *   rest      step - fil_sim_forces - implicit: right-hand sides, end rows,
  *             history
  * Times are CPU time, the best of ten interleaved rounds. Plain text on stdout. */
+#include "bench.h"
 #include "fil_internal.h"
 
 #include <lapacke.h>
@@ -19,18 +20,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 enum { KL = 3, KU = 3, LDAB = 2 * KL + KU + 1 }; /* imex.c's band storage */
-
-/* This thread's CPU time: the machine may be shared, and time spent
- * descheduled is not the code's. */
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 static void die(const char *what, const fil_error *err)
 {
@@ -47,12 +38,13 @@ typedef struct parts {
 
 enum part { STEP, FORCES, KERNEL, DGTSV, DGBTRS, DGBTRF, NPARTS };
 
-static void call(parts *p, enum part which)
+static void call(void *arg, int which)
 {
+    parts *p = arg;
     fil_sim *sim = p->sim;
     const size_t M = sim->M, n = M + 1;
     fil_error err;
-    switch (which) {
+    switch ((enum part)which) {
     case STEP:
         if (fil_sim_step(sim, p->dt, &err)) die("step", &err);
         break;
@@ -101,18 +93,6 @@ static void call(parts *p, enum part which)
     }
 }
 
-/* Seconds per call over a batch of at least 20 ms. */
-static double time_batch(parts *p, enum part which)
-{
-    long reps = 0;
-    double t0 = now(), t;
-    do {
-        call(p, which);
-        reps++;
-    } while ((t = now() - t0) < 0.02);
-    return t / (double)reps;
-}
-
 int main(void)
 {
     const size_t Ms[] = {200, 600, 2000};
@@ -157,7 +137,7 @@ int main(void)
         double t[NPARTS];
         for (int k = 0; k < NPARTS; k++) t[k] = INFINITY;
         for (int r = 0; r < 10; r++)
-            for (int k = 0; k < NPARTS; k++) t[k] = fmin(t[k], time_batch(&p, (enum part)k));
+            for (int k = 0; k < NPARTS; k++) t[k] = fmin(t[k], bench_batch(call, &p, k));
         if (!isfinite(sim.x[M / 2] + sim.y[M / 2])) die("the scene diverged", NULL);
         double step = t[STEP], tension = t[FORCES] - t[KERNEL];
         double implicit = t[DGBTRS] + (sim.tension_implicit ? t[DGBTRF] : 0);
