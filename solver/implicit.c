@@ -73,7 +73,7 @@ struct fil_implicit {
     double *Ex, *Ey, *Exs, *Eys; /* extrapolated explicit force and its s-derivative */
     double *Dx, *Dy;             /* the rule's correction Delta */
     double *b;                   /* BDF history part of the right-hand side, 2n */
-    unsigned char *couples;      /* station's Delta enters the tension */
+    double *couples;             /* the weight with which a station's Delta enters the tension */
     /* Jacobian in compressed columns */
     int *Ap, *Ai, nnz, cap;
     double *Ax;
@@ -103,7 +103,7 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->n = n;
     w->nz = nz;
     w->z = xcalloc(5 * nz + 12 * n, sizeof(double));
-    w->couples = xcalloc(n, 1);
+    w->couples = xcalloc(n, sizeof(double));
     w->color = xcalloc(n, sizeof(int));
     w->pattern_partner = xcalloc(n, sizeof(int));
     w->mark = xcalloc(n, sizeof(int));
@@ -177,6 +177,8 @@ static int partner_of(const fil_sim *sim, size_t i)
  * changes; at folded rest that jump made the step chatter: the error
  * control held it near 9e-9 (Fig. 5a, t = 4e-4). Returns d, and nu. */
 #define SEGMENTS 1
+#define COUPLE_LO 0.8
+#define COUPLE_HI 1.2
 static double closest_point(const fil_sim *sim, const double *X, const double *Y, size_t i,
                             int j, double *nx, double *ny)
 {
@@ -226,7 +228,7 @@ static void residual(fil_sim *sim, const double *z, double *R)
         Gx[i] = sim->Ss[i] * sim->xs[i] + a * sim->xss[i] + w->Ex[i];
         Gy[i] = sim->Ss[i] * sim->ys[i] + a * sim->yss[i] + w->Ey[i];
         w->Dx[i] = w->Dy[i] = 0.0;
-        w->couples[i] = 0;
+        w->couples[i] = 0.0;
         int j = partner_of(sim, i);
         if (j < 0) continue;
         double nx, ny, d = closest_point(sim, X, Y, i, j, &nx, &ny);
@@ -237,7 +239,13 @@ static void residual(fil_sim *sim, const double *z, double *R)
         w->Dx[i] = -q * g * nx;
         w->Dy[i] = -q * g * ny;
         double k2 = sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i];
-        w->couples[i] = k2 * eps * eps <= 1.0; /* as tension_couples (sim.c) */
+        /* as tension_couples (sim.c), a tight bend (k epsilon > 1) keeps the
+         * plain tension, but with a weight that falls from 1 to 0 between
+         * (k epsilon)^2 = 0.8 and 1.2: the switch made the new state jump
+         * when a zipping bend crossed it, the error estimate stayed near 1
+         * at any step and the step collapsed (Fig. 5a at tol 1e-6 with the
+         * rest stop, t = 1.98e-4) */
+        w->couples[i] = fmin(1.0, fmax(0.0, (COUPLE_HI - k2 * eps * eps) / (COUPLE_HI - COUPLE_LO)));
     }
     const double a0 = w->a0, ih2 = 1.0 / (h * h);
     for (size_t i = 2; i + 2 <= M; i++) {
@@ -276,8 +284,8 @@ static void residual(fil_sim *sim, const double *z, double *R)
         double lhs = ih2 * (S[i - 1] - 2.0 * S[i] + S[i + 1]) - k2 * S[i];
         for (int side = -1; side <= 1; side += 2) {
             size_t j = i + side;
-            if (!w->couples[j]) continue;
-            lhs += side * (sim->xs[i] * w->Dx[j] + sim->ys[i] * w->Dy[j]) / (2.0 * h);
+            if (w->couples[j] == 0.0) continue;
+            lhs += side * w->couples[j] * (sim->xs[i] * w->Dx[j] + sim->ys[i] * w->Dy[j]) / (2.0 * h);
         }
         R[3 * i + 2] = h * h * (lhs - rhs);
     }
