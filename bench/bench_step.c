@@ -113,8 +113,7 @@ int main(void)
         sc.initial.shape = FIL_SHAPE_SINE;
         sc.initial.mode = 1;
         sc.initial.amplitude = 0.05;
-        sc.M = (int)M;
-        sc.dt = dts[m];
+        fil_scene_fixed_step(&sc, (int)M, dts[m]);
         sc.beta = fmin(5e6, 0.05 / sc.dt);
         sc.epsilon = sc.delta;
         double *xy = malloc(2 * n * sizeof(double));

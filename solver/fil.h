@@ -198,9 +198,14 @@ int fil_scene_limits(const json_t *limits, fil_scene *scene, fil_error *err);
  * contact is off. */
 int fil_scene_contact_M(const fil_scene *scene);
 
-/* Resolution presets: fills M, dt, beta, refine, contact_step and tension for
- * "draft", "standard", "paper". */
+/* Resolution presets: fills M, dt, tol, integrator, beta, refine,
+ * contact_step and tension for "draft", "standard", "paper". */
 int fil_preset(const char *name, fil_scene *scene, fil_error *err);
+
+/* The IMEX step at a fixed dt on M intervals, as resolution {"M", "dt"}:
+ * what code that sets M and dt itself starts from (the default scene is the
+ * standard preset, the implicit step under an error tolerance). */
+void fil_scene_fixed_step(fil_scene *scene, int M, double dt);
 
 /* ---------------------------------------------------- runs (run.c, h5md.c) */
 

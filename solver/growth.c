@@ -148,8 +148,7 @@ int fil_growth_measure(fil_growth *g, fil_error *err)
     sc.delta = g->delta;
     sc.epsilon = g->delta;
     sc.kernel_domain = g->kernel_domain;
-    sc.M = g->M;
-    sc.dt = g->dt;
+    fil_scene_fixed_step(&sc, g->M, g->dt);
     sc.beta = 5e6 * g->dt <= 0.05 ? 5e6 : 0.05 / g->dt; /* the paper's penalty */
     sc.tension_implicit = 0;                             /* and its explicit tension */
     sc.initial.shape = FIL_SHAPE_WAVENUMBER;

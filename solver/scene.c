@@ -67,21 +67,32 @@ void fil_scene_defaults(fil_scene *sc)
  * contact rule's work leaves at finer grids (docs/validation.md, section 4).
  * The draft preset does not refine (it is the quick look). */
 #define REFINE 4.0
-/* The contact step (scene.contact_step): at 0.5 Fig. 5a's accordion is the
- * one of 0.25 to 5e-4 in energy with 1.8 times fewer steps; at 1 it folds
- * into another (docs/scene.md). The standard preset takes 0.5; the others,
- * and the resolutions a user sets by M and dt or by tol, keep 0.25. */
-#define CONTACT_STEP_FAST 0.5
+/* The IMEX step's contact step (scene.contact_step; the implicit step has
+ * none): at 0.5 Fig. 5a's accordion is the one of 0.25 to 5e-4 in energy
+ * with 1.8 times fewer steps, at 1 it folds into another (docs/scene.md);
+ * the presets keep 0.25. */
 #define CONTACT_STEP_SAFE 0.25
+/* The standard preset is the implicit step at STANDARD_TOL: on Fig. 5a's
+ * scene without a stop it is 23 times faster than paper to t = 2e-3 (10.3 s
+ * against 239 CPU s, energy 0.18% above paper's) and its folded rest takes
+ * 2e3 steps per 1e-3 (docs/tradeoff.md). At tol 1e-4 the same run took
+ * longer (18 s: larger steps that Newton refused 134 times). The implicit
+ * step needs h <= epsilon/4 in contact: at epsilon/2 and epsilon (M = 200
+ * and 100 in contact) Fig. 5a's ends entered a strand at first contact and
+ * the step collapsed at t = 1.1e-4. The draft preset, the quick look at
+ * M = 100, therefore stays the IMEX step. */
+#define STANDARD_TOL 1e-5
 static const struct preset {
     const char *name;
     int M;
-    double dt, beta, refine, contact_step;
+    double dt, tol, beta, refine, contact_step;
     int tension_implicit;
+    enum fil_integrator integrator;
 } presets[] = {
-    {"draft", 100, 5e-8, BETA_DT / 5e-8, 0.0, CONTACT_STEP_SAFE, 1},
-    {"standard", 200, 2e-8, BETA_DT / 2e-8, REFINE, CONTACT_STEP_FAST, 1},
-    {"paper", 600, 1e-8, 5e6, REFINE, CONTACT_STEP_SAFE, 0},
+    {"draft", 100, 5e-8, 0.0, BETA_DT / 5e-8, 0.0, CONTACT_STEP_SAFE, 1, FIL_INTEGRATOR_IMEX},
+    {"standard", 200, DT_MAX, STANDARD_TOL, IMPLICIT_BETA, REFINE, CONTACT_STEP_SAFE, 1,
+     FIL_INTEGRATOR_IMPLICIT},
+    {"paper", 600, 1e-8, 0.0, 5e6, REFINE, CONTACT_STEP_SAFE, 0, FIL_INTEGRATOR_IMEX},
 };
 
 int fil_scene_contact_M(const fil_scene *sc)
@@ -98,12 +109,12 @@ int fil_preset(const char *name, fil_scene *sc, fil_error *err)
         snprintf(sc->preset, sizeof sc->preset, "%s", name);
         sc->M = presets[i].M;
         sc->dt = presets[i].dt;
-        sc->tol = 0.0;
+        sc->tol = presets[i].tol;
         sc->beta = presets[i].beta;
         sc->refine = presets[i].refine;
         sc->contact_step = presets[i].contact_step;
         sc->tension_implicit = presets[i].tension_implicit;
-        sc->integrator = FIL_INTEGRATOR_IMEX;
+        sc->integrator = presets[i].integrator;
         return FIL_OK;
     }
     return fil_error_set(err, FIL_EINVAL,
@@ -305,30 +316,40 @@ static int parse_resolution(const json_t *v, fil_scene *sc, fil_error *err)
                              "resolution: neither a preset name nor an object {\"M\", \"dt\"} "
                              "or {\"tol\", \"M\"}");
     long M = TOL_M;
-    if (json_object_get(v, "tol")) {
-        static const char *const keys[] = {"tol", "M", "dt", "integrator", NULL};
-        TRY(base_json_keys(v, "resolution", keys, err));
-        TRY(get_number(v, "resolution", "tol", 1, 0.0, 1e-2, 1, &sc->tol, err));
-        TRY(get_int(v, "resolution", "M", 0, 16, M_MAX, &M, err));
-        sc->dt = DT_MAX;
-        TRY(get_number(v, "resolution", "dt", 0, 0.0, DT_MAX, 1, &sc->dt, err));
-        TRY(get_integrator(v, sc, err));
-        snprintf(sc->preset, sizeof sc->preset, "tol %g%s", sc->tol,
-                 sc->integrator == FIL_INTEGRATOR_IMPLICIT ? " implicit" : "");
-    } else {
+    if (!json_object_get(v, "tol")) {
         static const char *const keys[] = {"M", "dt", NULL};
         TRY(base_json_keys(v, "resolution", keys, err));
         TRY(get_int(v, "resolution", "M", 1, 16, M_MAX, &M, err));
         TRY(get_number(v, "resolution", "dt", 1, 0.0, DT_MAX, 1, &sc->dt, err));
-        sc->tol = 0.0;
-        snprintf(sc->preset, sizeof sc->preset, "custom");
+        fil_scene_fixed_step(sc, (int)M, sc->dt);
+        return FIL_OK;
     }
-    sc->M = (int)M;
-    sc->beta = sc->integrator == FIL_INTEGRATOR_IMPLICIT ? IMPLICIT_BETA : BETA_DT / sc->dt;
+    static const char *const keys[] = {"tol", "M", "dt", "integrator", NULL};
+    TRY(base_json_keys(v, "resolution", keys, err));
+    TRY(get_number(v, "resolution", "tol", 1, 0.0, 1e-2, 1, &sc->tol, err));
+    TRY(get_int(v, "resolution", "M", 0, 16, M_MAX, &M, err));
+    double dt = DT_MAX, tol = sc->tol;
+    TRY(get_number(v, "resolution", "dt", 0, 0.0, DT_MAX, 1, &dt, err));
+    fil_scene_fixed_step(sc, (int)M, dt);
+    sc->tol = tol;
+    TRY(get_integrator(v, sc, err));
+    if (sc->integrator == FIL_INTEGRATOR_IMPLICIT) sc->beta = IMPLICIT_BETA;
+    snprintf(sc->preset, sizeof sc->preset, "tol %g%s", sc->tol,
+             sc->integrator == FIL_INTEGRATOR_IMPLICIT ? " implicit" : "");
+    return FIL_OK;
+}
+
+void fil_scene_fixed_step(fil_scene *sc, int M, double dt)
+{
+    snprintf(sc->preset, sizeof sc->preset, "custom");
+    sc->M = M;
+    sc->dt = dt;
+    sc->tol = 0.0;
+    sc->integrator = FIL_INTEGRATOR_IMEX;
+    sc->beta = BETA_DT / dt;
     sc->refine = REFINE;
     sc->contact_step = CONTACT_STEP_SAFE;
     sc->tension_implicit = 1;
-    return FIL_OK;
 }
 
 /* Refuses scenes outside the model: a fastest wavelength 2 pi/k* shorter than

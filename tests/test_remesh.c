@@ -74,6 +74,7 @@ START_TEST(remeshing_carries_the_state)
 {
     fil_scene sc;
     fig5a_scene(&sc, "standard", 1.0);
+    fil_scene_fixed_step(&sc, 200, 2e-8); /* the IMEX step's state is remeshed */
     const size_t M = 200;
     double *xy = malloc(2 * (M + 1) * sizeof(double));
     fil_error err;

@@ -297,8 +297,7 @@ static void scene_for(fil_scene *sc, double omega, double force, size_t M, doubl
     fil_scene_defaults(sc);
     sc->omega = omega;
     sc->force.force[0] = force;
-    sc->M = (int)M;
-    sc->dt = dt;
+    fil_scene_fixed_step(sc, (int)M, dt);
     sc->beta = 5e6 * dt <= 0.05 ? 5e6 : 0.05 / dt;
     sc->epsilon = sc->delta;
 }

@@ -152,7 +152,8 @@ START_TEST(tolerance_scenes)
     ck_assert(sc.dt == 5e-8 && sc.beta * sc.dt == 0.25);
     ck_assert_int_eq(parse("{\"omega\": 0, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1,"
                            " \"resolution\": \"standard\"}", &sc, &err), FIL_OK);
-    ck_assert(sc.tol == 0.0);
+    ck_assert(sc.tol == 1e-5 && sc.integrator == FIL_INTEGRATOR_IMPLICIT);
+    ck_assert_str_eq(sc.preset, "standard");
     static const struct { const char *resolution, *extra, *needle; } bad[] = {
         {"{\"tol\": 0}", "", "resolution.tol: 0 is out of range"},
         {"{\"tol\": 0.5}", "", "resolution.tol: 0.5 is out of range"},
