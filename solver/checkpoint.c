@@ -8,9 +8,14 @@
  * restoring copies it back. Nothing is recomputed on restore, since what the
  * next step reads was computed at the last one (the forces, the tension and
  * the contact search's state at x^n) and evaluating it again would move the
- * contact search's state. The one thing not stored is the implicit
- * operator's LU factors: they are factorised again, by the same LAPACK call
- * on the same matrix, hence to the same bits.
+ * contact search's state. Not stored are two factorisations, made again
+ * from what is stored by the same call on the same matrix, hence to the
+ * same bits: the LU of the IMEX step's implicit operator (LAPACK, sim->ab),
+ * and the implicit integrator's kept Jacobian (KLU, on the pattern built
+ * from the stored partners, with the stored values). The kept Jacobian is
+ * state like the rest: formed afresh at a resume, it led Newton to another
+ * iterate, and Fig. 5a's seed to t = 1.6e-4 at tol 1e-5 (M = 100, 1022
+ * steps) resumed from step 953 ended 1.4e-5 off in energy.
  *
  * In the run file the checkpoint is the group /checkpoint, one dataset per
  * piece under the names used here (docs/runfile.md). */
@@ -22,8 +27,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* the format of /checkpoint; a reader refuses another */
-#define CHECKPOINT_FORMAT 1
+/* the format of /checkpoint; a reader refuses another (2: the implicit
+ * step's kept Jacobian and the Newton counters, which a checkpoint of
+ * format 1 lacks) */
+#define CHECKPOINT_FORMAT 2
 
 enum ck_type { CK_DOUBLE, CK_LONG, CK_INT };
 
@@ -184,8 +191,30 @@ static void visit_sim(struct pass *p, fil_sim *sim)
     dbl(p, "sim/kick_c", sim->kick.c, FIL_KICK_MODES);
     dbl(p, "sim/kick_force", &sim->kick.force, 1);
     dbl(p, "sim/kick_until", &sim->kick.until, 1);
-    /* the LU of the implicit operator is factorised again (see the top) */
+    /* the LU of the IMEX step's implicit operator is factorised again (see the top) */
     if (p->restore) sim->a0_factored = NAN;
+}
+
+/* The implicit step's kept Jacobian (implicit.c): the partners its pattern
+ * holds, the a0 and age that decide when Newton forms a new one, its values
+ * and the counters. A restore builds the pattern from the stored partners
+ * before it reads the values, whose number the pattern gives, and KLU
+ * factorises them again (see the top). */
+static void visit_implicit(struct pass *p, fil_sim *sim)
+{
+    if (!sim->imp) return;
+    fil_implicit_kept k;
+    fil_implicit_kept_state(sim, &k);
+    field(p, "implicit/pattern_partner", CK_INT, k.pattern_partner, k.n);
+    integer(p, "implicit/have_pattern", k.have_pattern);
+    dbl(p, "implicit/a0_J", k.a0_J, 1);
+    lng(p, "implicit/steps_J", k.steps_J);
+    lng(p, "implicit/newton_iterations", k.newton_iterations);
+    lng(p, "implicit/jacobians", k.jacobians);
+    if (p->restore && !p->rc) p->rc = fil_implicit_restore_pattern(sim, p->err);
+    fil_implicit_kept_state(sim, &k);
+    dbl(p, "implicit/Ax", k.Ax, k.nnz);
+    if (p->restore && !p->rc) p->rc = fil_implicit_refactor(sim, p->err);
 }
 
 /* The rest detector and the stability probe (rest.c): the windows, the
@@ -245,6 +274,9 @@ static void visit_loop(struct pass *p, fil_loop *l)
 static void visit_result(struct pass *p, fil_result *r)
 {
     lng(p, "result/steps_rejected", &r->steps_rejected);
+    lng(p, "result/newton_iterations", &r->newton_iterations);
+    lng(p, "result/jacobians", &r->jacobians);
+    lng(p, "result/newton_failures", &r->newton_failures);
     dbl(p, "result/energy_initial", &r->energy_initial, 1);
     dbl(p, "result/energy", &r->energy, 1);
     dbl(p, "result/energy_bending", &r->energy_bending, 1);
@@ -293,6 +325,7 @@ int fil_checkpoint_take(const fil_sim *sim, const fil_rest *rest, const fil_loop
     if (!p.ck) return FIL_ENOMEM;
     /* taking only reads: the casts serve the visitors' two directions */
     visit_sim(&p, (fil_sim *)sim);
+    visit_implicit(&p, (fil_sim *)sim);
     visit_rest(&p, (fil_rest *)rest);
     visit_loop(&p, (fil_loop *)loop);
     visit_result(&p, (fil_result *)r);
@@ -346,6 +379,7 @@ int fil_checkpoint_restore(const fil_checkpoint *ck, const fil_scene *sc, fil_si
     if (rc) return rc;
     struct pass p = {(fil_checkpoint *)ck, 1, FIL_OK, err};
     visit_sim(&p, sim);
+    visit_implicit(&p, sim);
     visit_rest(&p, rest);
     visit_loop(&p, loop);
     if (!p.rc) visit_result(&p, r);

@@ -189,6 +189,27 @@ void fil_implicit_commit(fil_sim *sim);
 void fil_implicit_explicit_part(fil_sim *sim);
 /* Newton iterations and Jacobians so far. */
 void fil_implicit_stats(const fil_sim *sim, long *iterations, long *jacobians);
+/* What of the implicit step outlives a step, for checkpoint.c, which names
+ * each piece: pointers into the workspace. The kept Jacobian is its pattern,
+ * given by the partner each station's rows hold (have_pattern: there is
+ * one), and its nnz values Ax on that pattern; a0_J (0: none kept) and
+ * steps_J decide when Newton forms a new one. */
+typedef struct fil_implicit_kept {
+    size_t n; /* stations, the length of pattern_partner */
+    int *pattern_partner, *have_pattern;
+    double *a0_J;
+    long *steps_J, *newton_iterations, *jacobians;
+    double *Ax;
+    size_t nnz;
+} fil_implicit_kept;
+void fil_implicit_kept_state(fil_sim *sim, fil_implicit_kept *k);
+/* A restore, after pattern_partner and have_pattern: the pattern they give,
+ * built as it was, not brought up to date with the partners now, which sets
+ * the number of values Ax (fil_implicit_kept_state again); then, after Ax,
+ * the kept Jacobian factorised again. Errors: FIL_EINVAL (a pattern partner
+ * off the grid), FIL_ENOMEM, FIL_ENUMERIC. */
+int fil_implicit_restore_pattern(fil_sim *sim, fil_error *err);
+int fil_implicit_refactor(fil_sim *sim, fil_error *err);
 
 typedef struct fil_energy {
     double total, bending, capillary, tension, work;

@@ -320,15 +320,13 @@ static int covered(const struct fil_implicit *w, size_t i, int j)
     } while (0)
 
 /* The stations a station's rows depend on, as the transpose of FOR_TOUCHED:
- * built as lists per column station. */
-static int build_pattern(fil_sim *sim)
+ * built as lists per column station, for the partners pattern_partner holds
+ * (a restored checkpoint builds the pattern it had), and its colours and
+ * symbolic analysis. */
+static int pattern_from_partners(fil_sim *sim)
 {
     struct fil_implicit *w = sim->imp;
     const size_t n = w->n;
-    for (size_t i = 0; i < n; i++) {
-        int j = partner_of(sim, i);
-        if (j >= 0 && !covered(w, i, j)) w->pattern_partner[i] = j;
-    }
     /* the reverse lists: station k is in the partner window of station j */
     memset(w->rev_start, 0, (n + 1) * sizeof(int));
     for (size_t j = 0; j < n; j++) {
@@ -405,6 +403,17 @@ static int build_pattern(fil_sim *sim)
     if (w->sym) klu_free_symbolic(&w->sym, &w->common);
     w->sym = klu_analyze((int)w->nz, w->Ap, w->Ai, &w->common);
     return w->sym ? FIL_OK : FIL_ENUMERIC;
+}
+
+/* The pattern brought up to date with the current partners. */
+static int build_pattern(fil_sim *sim)
+{
+    struct fil_implicit *w = sim->imp;
+    for (size_t i = 0; i < w->n; i++) {
+        int j = partner_of(sim, i);
+        if (j >= 0 && !covered(w, i, j)) w->pattern_partner[i] = j;
+    }
+    return pattern_from_partners(sim);
 }
 
 static int pattern_current(const fil_sim *sim)
@@ -586,4 +595,43 @@ void fil_implicit_stats(const fil_sim *sim, long *iterations, long *jacobians)
     const struct fil_implicit *w = sim->imp;
     *iterations = w ? w->newton_iterations : 0;
     *jacobians = w ? w->jacobians : 0;
+}
+
+void fil_implicit_kept_state(fil_sim *sim, fil_implicit_kept *k)
+{
+    struct fil_implicit *w = sim->imp;
+    k->n = w->n;
+    k->pattern_partner = w->pattern_partner;
+    k->have_pattern = &w->have_pattern;
+    k->a0_J = &w->a0_J;
+    k->steps_J = &w->steps_J;
+    k->newton_iterations = &w->newton_iterations;
+    k->jacobians = &w->jacobians;
+    k->Ax = w->Ax;
+    k->nnz = (size_t)w->nnz;
+}
+
+int fil_implicit_restore_pattern(fil_sim *sim, fil_error *err)
+{
+    struct fil_implicit *w = sim->imp;
+    /* the partners index the pattern's lists: a file's are checked first */
+    for (size_t i = 0; i < w->n; i++)
+        if (w->pattern_partner[i] < -1 || w->pattern_partner[i] >= (int)w->n)
+            return fil_error_set(err, FIL_EINVAL, "implicit: station %zu's pattern partner %d is "
+                                 "off the grid of %zu stations", i, w->pattern_partner[i], w->n);
+    if (!w->have_pattern) return FIL_OK;
+    int rc = pattern_from_partners(sim);
+    return rc ? fil_error_set(err, rc, "implicit: the restored pattern failed") : FIL_OK;
+}
+
+int fil_implicit_refactor(fil_sim *sim, fil_error *err)
+{
+    struct fil_implicit *w = sim->imp;
+    if (!w->have_pattern) {
+        if (w->a0_J == 0.0) return FIL_OK;
+        return fil_error_set(err, FIL_EINVAL, "implicit: a kept Jacobian without a pattern");
+    }
+    w->num = klu_factor(w->Ap, w->Ai, w->Ax, w->sym, &w->common);
+    return w->num ? FIL_OK : fil_error_set(err, FIL_ENUMERIC, "implicit: the restored Jacobian "
+                                           "failed to factorise");
 }
