@@ -28,8 +28,8 @@
 #include <string.h>
 
 /* the format of /checkpoint; a reader refuses another (2: the implicit
- * step's kept Jacobian and the Newton counters, which a checkpoint of
- * format 1 lacks) */
+ * step's kept Jacobian, the contact partners and the Newton counters, which
+ * a checkpoint of format 1 lacks) */
 #define CHECKPOINT_FORMAT 2
 
 enum ck_type { CK_DOUBLE, CK_LONG, CK_INT };
@@ -184,6 +184,12 @@ static void visit_sim(struct pass *p, fil_sim *sim)
     dbl(p, "sim/So", sim->So, n);
     dbl(p, "sim/x_searched", sim->x_searched, n);
     dbl(p, "sim/y_searched", sim->y_searched, n);
+    /* the implicit step's rule reads the partners, when they are from a
+     * search at x^n: the search on restore would find them fresh where the
+     * run had skipped it (Fig. 5a's seed resumed at step 155, pairs 5
+     * epsilon apart, ended 7.9e-7 off in energy) */
+    field(p, "sim/partner", CK_INT, sim->partner, n);
+    integer(p, "sim/partners_fresh", &sim->partners_fresh);
     dbl(p, "sim/contact_margin", &sim->contact_margin, 1);
     dbl(p, "sim/contact_nearest", &sim->contact_nearest, 1);
     integer(p, "sim/contact_active", &sim->contact_active);
