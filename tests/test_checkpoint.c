@@ -4,8 +4,9 @@
  * ends bit for bit where the same run without the interruption ends - the
  * independent truth here is that uninterrupted run. At draft (with the
  * stability probe under way), at standard interrupted on the grid refined
- * in contact, under error control, and from the periodic checkpoint of a
- * run killed with SIGKILL. */
+ * in contact, under error control, under the implicit integrator (with the
+ * contact search skipped, and in contact with a kept Jacobian), and from
+ * the periodic checkpoint of a run killed with SIGKILL. */
 #include "fil_positions.h"
 #include "testutil.h"
 
@@ -36,6 +37,22 @@ static const char tol_scene[] =
     "{\"omega\": 800, \"force\": 100, \"initial\": {\"shape\": \"sine\", \"mode\": 3,"
     " \"amplitude\": 0.05}, \"resolution\": {\"tol\": 1e-9, \"M\": 100}, \"t_end\": 6e-4,"
     " \"equilibrium\": {}}";
+
+/* Fig. 5a's seed under the implicit integrator, approaching contact at
+ * M = 200 (1018 steps, 0.42 s): at 940 of the steps the contact search was
+ * skipped (the nearest pair, stations just beyond the search's 4 epsilon of
+ * arc length, 4.2 to 4.5 epsilon apart, could not have come within 4), so
+ * the step's rule had no partners. */
+static const char implicit_approach_scene[] =
+    "{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05},"
+    " \"resolution\": {\"tol\": 1e-5, \"M\": 200, \"integrator\": \"implicit\"}, \"t_end\": 7e-5}";
+
+/* The same to its first contact (1018 steps, 0.5 s): refined to M = 400 at
+ * step 797 (t = 7.8e-5), where most of the wall time goes and Newton's kept
+ * Jacobian holds pairs. */
+static const char implicit_contact_scene[] =
+    "{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05},"
+    " \"resolution\": {\"tol\": 1e-5, \"M\": 100, \"integrator\": \"implicit\"}, \"t_end\": 1e-4}";
 
 /* Everything a run's file says about its trajectory, which a resumed run
  * must reproduce to the bit. */
@@ -87,11 +104,11 @@ static int run_signalled(const char *dir, const char *cmd, const char *sig, doub
 }
 
 /* A test's folder with the scene and the uninterrupted run, ref.h5: its
- * wall time and steps. */
+ * wall time and what it printed. */
 struct setup {
     char *dir, scene[4200], run[4200], ref[4200];
     double wall;
-    long ref_steps;
+    json_t *ref_json;
 };
 
 static void set_up(struct setup *c, const char *scene_text)
@@ -105,17 +122,20 @@ static void set_up(struct setup *c, const char *scene_text)
     char cmd[16384], *out, *err;
     snprintf(cmd, sizeof cmd, "%s run %s -o %s -q --json", tu_bin("filament"), c->scene, c->ref);
     ck_assert_int_eq(tu_run(cmd, &out, &err), 0);
-    json_t *o = tu_json(out);
-    c->wall = json_real_value(json_object_get(o, "wall_s"));
-    c->ref_steps = (long)json_integer_value(json_object_get(o, "steps"));
-    json_decref(o);
+    c->ref_json = tu_json(out);
+    c->wall = json_real_value(json_object_get(c->ref_json, "wall_s"));
     free(out);
     free(err);
 }
 
-/* After an interruption: a readable run file, status interrupted; the grid
- * of its checkpoint. */
-static long check_interrupted(const char *path)
+static void tear_down(struct setup *c)
+{
+    json_decref(c->ref_json);
+    free(c->dir);
+}
+
+/* After an interruption: a readable run file, status interrupted. */
+static void check_interrupted(const char *path)
 {
     char *status = tu_read_string_attr(path, "/parameters", "status");
     ck_assert_ptr_nonnull(status);
@@ -126,34 +146,91 @@ static long check_interrupted(const char *path)
     ck_assert_msg(fil_read_positions(path, -1, &pos, &err) == FIL_OK, "%s", err.msg);
     ck_assert_uint_ge(pos.n, 101);
     fil_positions_free(&pos);
-    size_t bytes;
-    long *M = tu_read_dataset(path, "/checkpoint/sim/M", &bytes);
-    ck_assert_uint_eq(bytes, sizeof(long));
-    long m = *M;
-    free(M);
-    return m;
 }
 
-/* The last leg: --resume to the end; the steps it reports. */
-static long resume_to_end(const char *path)
+/* The piece /checkpoint/NAME of an interrupted run file, malloc'ed: *n
+ * values of `size` bytes. */
+static void *checkpoint_item(const char *path, const char *name, size_t size, size_t *n)
+{
+    char full[200];
+    snprintf(full, sizeof full, "/checkpoint/%s", name);
+    size_t bytes;
+    void *v = tu_read_dataset(path, full, &bytes);
+    ck_assert_msg(v && bytes % size == 0, "%s: no %s", path, full);
+    *n = bytes / size;
+    return v;
+}
+
+/* Where an interruption is to land, judged on its run file. */
+typedef int landing(const char *path);
+
+/* on the grid in contact, M = 400 in the scenes here */
+static int on_refined_grid(const char *path)
+{
+    size_t n;
+    long *M = checkpoint_item(path, "sim/M", sizeof *M, &n);
+    int yes = *M == 400;
+    free(M);
+    return yes;
+}
+
+/* with the implicit step's Jacobian kept for the next step */
+static int jacobian_kept(const char *path)
+{
+    size_t n;
+    double *a0_J = checkpoint_item(path, "implicit/a0_J", sizeof *a0_J, &n);
+    int yes = *a0_J > 0;
+    free(a0_J);
+    return yes;
+}
+
+/* with a kept Jacobian and partners from a search skipped at the last step */
+static int partners_not_searched(const char *path)
+{
+    size_t n;
+    int *fresh = checkpoint_item(path, "sim/partners_fresh", sizeof *fresh, &n);
+    int yes = !*fresh && jacobian_kept(path);
+    free(fresh);
+    return yes;
+}
+
+/* in contact, with a kept Jacobian whose pattern holds pairs */
+static int in_contact_with_a_kept_jacobian(const char *path)
+{
+    size_t n;
+    int *partner = checkpoint_item(path, "implicit/pattern_partner", sizeof *partner, &n);
+    int pairs = 0;
+    for (size_t i = 0; i < n; i++) pairs += partner[i] >= 0;
+    free(partner);
+    return pairs > 0 && on_refined_grid(path) && jacobian_kept(path);
+}
+
+/* The last leg: --resume to the end, which prints what the uninterrupted
+ * run printed, but for its wall time and file name. */
+static void resume_to_end(const char *path, json_t *ref)
 {
     char cmd[16384], *out, *err;
     snprintf(cmd, sizeof cmd, "%s run --resume %s -q --json", tu_bin("filament"), path);
     int rc = tu_run(cmd, &out, &err);
     ck_assert_msg(rc == 0, "--resume: exit %d: %s", rc, err);
     json_t *o = tu_json(out);
-    long steps = (long)json_integer_value(json_object_get(o, "steps"));
+    const char *key;
+    json_t *v;
+    json_object_foreach(ref, key, v) {
+        if (!strcmp(key, "wall_s") || !strcmp(key, "output")) continue;
+        ck_assert_msg(json_equal(v, json_object_get(o, key)), "--resume printed another %s: %s",
+                      key, out);
+    }
     json_decref(o);
     free(out);
     free(err);
-    return steps;
 }
 
 /* The scene interrupted `legs` times by `sig` at random moments, each
- * resumed; when refined_M > 0, one interruption must fall on that grid (an
- * attempt whose interruptions all miss it is made again). */
+ * resumed; when `where` is given, one interruption must land there (an
+ * attempt whose interruptions all miss is made again). */
 static void interrupt_and_resume(const char *scene_text, int legs, const char *sig, int sig_code,
-                                 long refined_M, double lo, double hi)
+                                 landing *where, double lo, double hi)
 {
     struct setup c;
     set_up(&c, scene_text);
@@ -162,7 +239,7 @@ static void interrupt_and_resume(const char *scene_text, int legs, const char *s
     int done = 0;
     for (int attempt = 0; attempt < 4 && !done; attempt++) {
         remove(run);
-        int ok = 1, on_refined = refined_M == 0;
+        int ok = 1, landed = !where;
         for (int leg = 0; leg < legs && ok; leg++) {
             if (leg == 0)
                 snprintf(cmd, sizeof cmd, "%s run %s -o %s -q", tu_bin("filament"), scene, run);
@@ -177,32 +254,44 @@ static void interrupt_and_resume(const char *scene_text, int legs, const char *s
                 break;
             }
             ck_assert_int_eq(rc, sig_code);
-            on_refined |= check_interrupted(run) == refined_M;
+            check_interrupted(run);
+            landed |= where && where(run);
         }
-        if (!ok || !on_refined) continue;
-        ck_assert_int_eq(resume_to_end(run), c.ref_steps);
+        if (!ok || !landed) continue;
+        resume_to_end(run, c.ref_json);
         assert_same_trajectory(c.ref, run);
         done = 1;
     }
     ck_assert_msg(done, "no attempt interrupted the run as asked");
-    free(dir);
+    tear_down(&c);
 }
 
 START_TEST(sigint_at_draft_twice_then_resume_is_bit_identical)
 {
-    interrupt_and_resume(draft_scene, 2, "INT", 130, 0, 0.1, 0.35);
+    interrupt_and_resume(draft_scene, 2, "INT", 130, NULL, 0.1, 0.35);
 }
 END_TEST
 
 START_TEST(sigint_at_standard_refined_in_contact_then_resume_is_bit_identical)
 {
-    interrupt_and_resume(standard_scene, 1, "INT", 130, 400, 0.2, 0.6);
+    interrupt_and_resume(standard_scene, 1, "INT", 130, on_refined_grid, 0.2, 0.6);
 }
 END_TEST
 
 START_TEST(sigterm_under_error_control_then_resume_is_bit_identical)
 {
-    interrupt_and_resume(tol_scene, 1, "TERM", 143, 0, 0.2, 0.6);
+    interrupt_and_resume(tol_scene, 1, "TERM", 143, NULL, 0.2, 0.6);
+}
+END_TEST
+
+/* The implicit step reads what its last step left: the partners and
+ * whether the search ran, and the Jacobian Newton kept (its pattern, its
+ * values, its a0 and age). */
+START_TEST(sigint_under_the_implicit_integrator_then_resume_is_bit_identical)
+{
+    interrupt_and_resume(implicit_approach_scene, 1, "INT", 130, partners_not_searched, 0.3, 0.7);
+    interrupt_and_resume(implicit_contact_scene, 1, "INT", 130, in_contact_with_a_kept_jacobian,
+                         0.5, 0.85);
 }
 END_TEST
 
@@ -229,12 +318,12 @@ START_TEST(sigkill_resumes_from_the_periodic_checkpoint)
         char *reason = tu_read_string_attr(run, "/parameters", "reason");
         ck_assert_ptr_nonnull(strstr(reason, "checkpoint at t = "));
         free(reason);
-        ck_assert_int_eq(resume_to_end(run), c.ref_steps);
+        resume_to_end(run, c.ref_json);
         assert_same_trajectory(c.ref, run);
         done = 1;
     }
     ck_assert_msg(done, "no attempt was killed after a checkpoint and before the end");
-    free(dir);
+    tear_down(&c);
 }
 END_TEST
 
@@ -280,6 +369,7 @@ Suite *checkpoint_suite(void)
     tcase_add_test(tc, sigint_at_draft_twice_then_resume_is_bit_identical);
     tcase_add_test(tc, sigint_at_standard_refined_in_contact_then_resume_is_bit_identical);
     tcase_add_test(tc, sigterm_under_error_control_then_resume_is_bit_identical);
+    tcase_add_test(tc, sigint_under_the_implicit_integrator_then_resume_is_bit_identical);
     tcase_add_test(tc, sigkill_resumes_from_the_periodic_checkpoint);
     suite_add_tcase(s, tc);
     return s;
