@@ -42,8 +42,8 @@
 #define END_WINDOW 6
 /* The pattern holds, for a station with a partner, the PARTNER_WINDOW
  * stations each side of the partner, so that it stays exact while the
- * partner slides by PARTNER_WINDOW - SEGMENTS along the other strand (the
- * closest point uses SEGMENTS stations each side of it). It is brought up to
+ * partner slides by PARTNER_WINDOW - CLOSEST_REACH along the other strand
+ * (the closest point reads CLOSEST_REACH stations each side of it). It is brought up to
  * date only when a Jacobian is formed: between two, a partner that slid
  * further, or a new pair, leaves entries missing from the kept Jacobian, and
  * Newton, which contracts more slowly then, forms a new one. Rebuilding it
@@ -55,6 +55,7 @@
  * needed) 40.5 s, the same 4e3 steps; at 1 the closest point left the
  * window at the first slide and the step collapsed at t = 1.9e-4. */
 #define PARTNER_WINDOW 2
+#define CLOSEST_REACH 1
 /* Modified Newton: the factorised Jacobian is kept across iterations and
  * steps while Newton contracts by at least NEWTON_RATE per iteration and
  * a0 = (1+2w)/((1+w) dt) stays within A0_DRIFT of the one it was formed
@@ -159,51 +160,96 @@ void fil_implicit_free(fil_sim *sim)
     sim->imp = NULL;
 }
 
-/* The station nearest to station i on the other strand, as the search found
- * it within its reach (8 epsilon), or -1. The rule acts on stations 2..M-2
- * (sim.c, contact_geometry); beyond 4 epsilon its factor is below 2.4e-4 and
- * fades, so a pair does not switch it on with a jump. */
+/* The station nearest to station i on the other strand, as the last search
+ * found it within its reach (8 epsilon), or -1. The rule acts on stations
+ * 2..M-2 (sim.c, contact_geometry), and its closest point reads the
+ * CLOSEST_REACH stations each side of the partner, which therefore lies
+ * within 2 + CLOSEST_REACH .. M-2-CLOSEST_REACH (closest_point). The
+ * partners of a search that was skipped since (sim.c, contact_possible: no
+ * pair within 4 epsilon, and nothing moved enough to make one) are kept:
+ * the rule is zero beyond 4 epsilon (taper), so they change nothing, and
+ * the state does not depend on whether the search ran. */
 static int partner_of(const fil_sim *sim, size_t i)
 {
-    if (i < 2 || i + 2 > sim->M || !sim->partners_fresh) return -1;
-    return sim->partner[i];
+    if (i < 2 || i + 2 > sim->M) return -1;
+    int j = sim->partner[i], last = (int)sim->M - 2 - CLOSEST_REACH;
+    if (j < 0) return -1;
+    return j < 2 + CLOSEST_REACH ? 2 + CLOSEST_REACH : j > last ? last : j;
 }
 
 /* Station i's closest point on the other strand (appendix A: x(s*), a point
- * of the curve): the nearest point of the SEGMENTS segments each side of its
- * partner j, the nearest station (on strands smooth at the scale h < d, the
- * closest point lies on a segment at the nearest station). The nearest station instead, the IMEX step's rule, turns
- * nu by about h/d (0.1 rad at M = 400, d = 2 epsilon) each time the partner
- * changes; at folded rest that jump made the step chatter: the error
- * control held it near 9e-9 (Fig. 5a, t = 4e-4). Returns d, and nu. */
-#define SEGMENTS 1
+ * of the curve): the nearest point of the parabola through the partner j
+ * and its two neighbours (on strands smooth at the scale h < d, the closest
+ * point lies within a cell of the nearest station). Measured choices:
+ * - The nearest station itself, the IMEX step's rule, turns nu by about h/d
+ *   (0.1 rad at M = 400, d = 2 epsilon) each time the partner changes; at
+ *   folded rest that jump made the step chatter: the error control held it
+ *   near 9e-9 (Fig. 5a, t = 4e-4).
+ * - The nearest point of the two segments at j jumps from one segment to
+ *   the other for a station on the inner side of their corner: Newton's
+ *   tension at such a station flipped by 1 to 4 between two values and
+ *   never contracted, and the step stayed near 1e-9 (the default grid's
+ *   Omega = 3000, F = 600, sine 1 at t = 6.6e-4). On the parabola nu turns
+ *   smoothly.
+ * - As in the IMEX step (sim.c, contact_geometry), the other strand ends at
+ *   stations 2 and M-2, the last that forces move: a station held off the
+ *   tip, which the end conditions place as the straight continuation of the
+ *   strand and which therefore does not yield, was pushed ever harder as
+ *   the tip rotated into it, and the step collapsed (Fig. 5a at tol 1e-6
+ *   with the rest stop, the tip at 1.57 epsilon from station 380 at
+ *   t = 1.97e-4, in 3 of 4 runs).
+ * The parameter u in [-1, 1] (CLOSEST_REACH = 1 cell each side of c = j) takes CLOSEST_ITERATIONS
+ * Newton iterations from the chord's projection: a fixed count keeps d and
+ * nu smooth functions of the positions. Returns d, and nu. */
+#define CLOSEST_ITERATIONS 4
 #define COUPLE_LO 0.8
 #define COUPLE_HI 1.2
-static double closest_point(const fil_sim *sim, const double *X, const double *Y, size_t i,
-                            int j, double *nx, double *ny)
+static double closest_point(const double *X, const double *Y, size_t i, int c, double gap,
+                            double *nx, double *ny)
 {
-    const int M = (int)sim->M;
-    int lo = j - SEGMENTS < 0 ? 0 : j - SEGMENTS, hi = j + SEGMENTS > M ? M : j + SEGMENTS;
-    double best = INFINITY;
-    *nx = *ny = 0.0;
-    for (int k = lo; k < hi; k++) {
-        double ex = X[k + 1] - X[k], ey = Y[k + 1] - Y[k], e2 = ex * ex + ey * ey;
-        double t = e2 > 0 ? ((X[i] - X[k]) * ex + (Y[i] - Y[k]) * ey) / e2 : 0.0;
-        t = t < 0 ? 0 : t > 1 ? 1 : t;
-        double dx = X[k] + t * ex - X[i], dy = Y[k] + t * ey - Y[i];
-        double d2 = dx * dx + dy * dy;
-        if (d2 < best) {
-            best = d2;
-            *nx = dx;
-            *ny = dy;
-        }
+    /* the point must itself be gap stations or more from i along the arc,
+     * as the search's partners are (4 epsilon): the parabola reaches a cell
+     * closer than the partner, and there, on the same strand, the rule
+     * acted along it (a pull of F = 1e4 at M = 100 tore at its 34th step) */
+    double lo = -1.0, hi = 1.0;
+    if (c > (int)i) lo = fmax(lo, (double)i + gap - c);
+    else hi = fmin(hi, (double)i - gap - c);
+    const double ax = X[c] - X[i], ay = Y[c] - Y[i];
+    const double bx = 0.5 * (X[c + 1] - X[c - 1]), by = 0.5 * (Y[c + 1] - Y[c - 1]);
+    const double cx = 0.5 * (X[c + 1] - 2.0 * X[c] + X[c - 1]),
+                 cy = 0.5 * (Y[c + 1] - 2.0 * Y[c] + Y[c - 1]);
+    const double b2 = bx * bx + by * by;
+    double u = b2 > 0.0 ? -(ax * bx + ay * by) / b2 : 0.0;
+    u = fmin(hi, fmax(lo, u));
+    for (int k = 0; k < CLOSEST_ITERATIONS; k++) {
+        double rx = ax + u * (bx + u * cx), ry = ay + u * (by + u * cy);
+        double tx = bx + 2.0 * u * cx, ty = by + 2.0 * u * cy;
+        double f1 = rx * tx + ry * ty, f2 = tx * tx + ty * ty + 2.0 * (rx * cx + ry * cy);
+        if (!(f2 > 0.0)) break;
+        u = fmin(hi, fmax(lo, u - f1 / f2));
     }
-    double d = sqrt(best);
-    if (d > 0) {
-        *nx /= d;
-        *ny /= d;
-    }
+    double dx = ax + u * (bx + u * cx), dy = ay + u * (by + u * cy), d = hypot(dx, dy);
+    *nx = d > 0.0 ? dx / d : 0.0;
+    *ny = d > 0.0 ? dy / d : 0.0;
     return d;
+}
+
+/* The rule's reach: its factor q = (2 epsilon/d)^p is taken down smoothly
+ * to 0 between TAPER_FROM and FIL_CONTACT_RANGE epsilon, where it is below
+ * 7.7e-3 (p = 12), so that a pair neither switches the rule on with a jump
+ * (the factor at 4 epsilon is 2.4e-4 of a closing force that can be 1e4)
+ * nor acts further out: there the nearest station 4 epsilon away in arc
+ * length is on the same strand (a straight filament's partners are at
+ * 4 epsilon + h), and the rule, acting along the strand, stretched a
+ * straight filament under Omega = 500, F = 100 by 4e-7 and tore a pull of
+ * F = 1e4 at its 34th step. */
+#define TAPER_FROM 3.0
+static double taper(double r)
+{
+    if (r <= TAPER_FROM) return 1.0;
+    if (r >= FIL_CONTACT_RANGE) return 0.0;
+    double u = (FIL_CONTACT_RANGE - r) / (FIL_CONTACT_RANGE - TAPER_FROM);
+    return u * u * (3.0 - 2.0 * u);
 }
 
 /* The residual of the step's equations at z. */
@@ -231,11 +277,12 @@ static void residual(fil_sim *sim, const double *z, double *R)
         w->couples[i] = 0.0;
         int j = partner_of(sim, i);
         if (j < 0) continue;
-        double nx, ny, d = closest_point(sim, X, Y, i, j, &nx, &ny);
+        double nx, ny, d = closest_point(X, Y, i, j, FIL_CONTACT_RANGE * eps / h, &nx, &ny);
         if (!(d > 0.0)) continue;
         double g = Gx[i] * nx + Gy[i] * ny;
         if (!(g > 0.0)) continue;
-        double q = fil_contact_power(2.0 * eps / d, sim->p);
+        double q = fil_contact_power(2.0 * eps / d, sim->p) * taper(d / eps);
+        if (q == 0.0) continue;
         w->Dx[i] = -q * g * nx;
         w->Dy[i] = -q * g * ny;
         double k2 = sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i];
@@ -298,7 +345,7 @@ static void residual(fil_sim *sim, const double *z, double *R)
 static int covered(const struct fil_implicit *w, size_t i, int j)
 {
     int p = w->pattern_partner[i];
-    return p >= 0 && abs(j - p) <= PARTNER_WINDOW - SEGMENTS;
+    return p >= 0 && abs(j - p) <= PARTNER_WINDOW - CLOSEST_REACH;
 }
 
 /* The stations whose rows station k's unknowns enter: k-BAND..k+BAND, the end

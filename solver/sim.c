@@ -46,6 +46,7 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
         fil_sim_free(sim); /* frees what was allocated: the rest is NULL */
         return fil_error_set(err, FIL_ENOMEM, "solver: out of memory at M = %zu", M);
     }
+    for (size_t i = 0; i < n; i++) sim->partner[i] = -1; /* no search yet: no partners */
     double **arrays[] = {&sim->x,    &sim->y,     &sim->xo,    &sim->yo,   &sim->Nx,
                          &sim->Ny,   &sim->Nxo,   &sim->Nyo,   &sim->T,    &sim->xs,
                          &sim->ys,   &sim->xss,   &sim->yss,   &sim->xsss, &sim->ysss,
