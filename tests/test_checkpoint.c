@@ -32,7 +32,7 @@ static const char standard_scene[] =
     " \"initial\": {\"shape\": \"hairpin\"}, \"resolution\": \"standard\", \"t_end\": 8e-5,"
     " \"output\": {\"every\": 1e-5}}";
 
-/* Under error control (3327 steps, 8 rejected, 2.6 s) with the rest stop. */
+/* Under error control (3327 steps, 8 rejected, 0.3 s) with the rest stop. */
 static const char tol_scene[] =
     "{\"omega\": 800, \"force\": 100, \"initial\": {\"shape\": \"sine\", \"mode\": 3,"
     " \"amplitude\": 0.05}, \"resolution\": {\"tol\": 1e-9, \"M\": 100}, \"t_end\": 6e-4,"
@@ -306,7 +306,7 @@ START_TEST(sigkill_resumes_from_the_periodic_checkpoint)
     int done = 0;
     for (int attempt = 0; attempt < 4 && !done; attempt++) {
         remove(run);
-        snprintf(cmd, sizeof cmd, "%s run %s -o %s -q --checkpoint-every 0.1", tu_bin("filament"),
+        snprintf(cmd, sizeof cmd, "%s run %s -o %s -q --checkpoint-every 0.03", tu_bin("filament"),
                  scene, run);
         double delay = frand(0.4, 0.7) * wall;
         int rc = run_signalled(dir, cmd, "KILL", delay);

@@ -174,38 +174,36 @@ END_TEST
 
 START_TEST(the_standard_grid_in_contact_is_converged)
 {
-    /* Fig. 5a's scene to equilibrium at the standard preset, refined in
-     * contact to h = epsilon/refine: at refine = 4 (the preset) and 6 (the
-     * paper's h) the folded accordion is the same state, within 0.1% in
-     * energy and with the same lobes; at refine = 3 the grid under-resolves
-     * the contact rule and keeps another state, about 90 lower
-     * (docs/validation.md, section 4). */
-    const double refine[] = {4, 6, 3};
+    /* Fig. 5a's scene to t = 1e-3 at the standard preset (the implicit
+     * step), refined in contact to h = epsilon/refine: at refine = 3, 4 (the
+     * preset) and 6 (the paper's h) the same accordion of six loops, the
+     * energy converging as h falls (measured: -2726.11, -2729.79, -2732.44;
+     * the paper's scheme at M = 600: -2734.54 at t = 2e-3). The IMEX step at
+     * refine 3 kept another state, 3% lower (docs/validation.md, section 4):
+     * its rule took the nearest station for the closest point. */
+    const double refine[] = {3, 4, 6};
     double energy[3];
-    int loops[3];
     for (int k = 0; k < 3; k++) {
         fil_scene sc;
         fil_error err;
         ck_assert_int_eq(parse("{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1,"
-                               " \"amplitude\": 0.05}, \"resolution\": \"standard\","
-                               " \"equilibrium\": {}, \"t_end\": 1e-3}",
+                               " \"amplitude\": 0.05}, \"resolution\": \"standard\", \"t_end\": 1e-3}",
                                &sc, &err),
                          FIL_OK);
         sc.refine = refine[k];
         fil_result r;
         ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
-        ck_assert_msg(r.status == FIL_RUN_STABLE, "refine %g: %s", refine[k], r.reason);
+        ck_assert_msg(r.status == FIL_RUN_OK, "refine %g: %s", refine[k], r.reason);
         ck_assert_uint_eq(r.M, (size_t)(100 * refine[k]));
         energy[k] = r.energy;
-        ck_assert_str_eq(tu_final_class(&r, sc.epsilon, &loops[k]), "accordion");
+        int loops;
+        ck_assert_str_eq(tu_final_class(&r, sc.epsilon, &loops), "accordion");
+        ck_assert_msg(loops == 6, "refine %g: %d loops", refine[k], loops);
         fil_result_free(&r);
     }
-    ck_assert_msg(fabs(energy[0] / energy[1] - 1) < 1e-3 && loops[0] == loops[1],
-                  "refine 4: %g (%d loops), refine 6: %g (%d loops)", energy[0], loops[0],
-                  energy[1], loops[1]);
-    ck_assert_msg(energy[2] < energy[0] - 50 && loops[2] != loops[0],
-                  "refine 3: %g (%d loops), refine 4: %g (%d loops)", energy[2], loops[2],
-                  energy[0], loops[0]);
+    ck_assert_msg(fabs(energy[1] / energy[2] - 1) < 1.5e-3 &&
+                      fabs(energy[0] - energy[2]) > 1.5 * fabs(energy[1] - energy[2]),
+                  "energies at refine 3, 4, 6: %.2f %.2f %.2f", energy[0], energy[1], energy[2]);
 }
 END_TEST
 

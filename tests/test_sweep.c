@@ -293,9 +293,9 @@ START_TEST(kill_and_resume)
 }
 END_TEST
 
-/* Two draft hairpins folding into racquets, 2 to 4 s each: one per rank. */
+/* Two draft hairpins folding, about 1 s each: one per rank. */
 static const char two_long_runs[] =
-    "{\"base\": {\"omega\": 2500, \"resolution\": \"draft\", \"t_end\": 1.6e-4,"
+    "{\"base\": {\"omega\": 2500, \"resolution\": \"draft\", \"t_end\": 1e-3,"
     " \"initial\": {\"shape\": \"hairpin\"}, \"equilibrium\": {}},"
     " \"grid\": {\"omega\": [1500, 2500]}, \"output\": \"cat.h5\"}";
 
