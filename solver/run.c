@@ -523,9 +523,17 @@ int fil_run_with(const fil_scene *sc, fil_result *r, const fil_run_opts *opts, f
                      sim.step, h == h_limit ? ", near contact" : "");
             break;
         }
-        /* an implicit step ends with the probe's kick, which is explicit */
-        if (implicit && sim.t < sim.kick.until && sim.kick.until - sim.t < h)
+        /* an implicit step ends with the probe's kick, which is explicit, on
+         * its end exactly, and a step that would end within 1e-6 of a step
+         * short of it lands there too: a step of the kick's 5e-6 left ended
+         * 4e-19 (rounding) below it, with the kick still on, the next step
+         * was that sliver and the controller, growing from it, could not
+         * reach the step floor again (the default grid's hairpin at
+         * Omega = 3000, F = 0, t = 2.69e-3) */
+        if (implicit && sim.t < sim.kick.until && sim.kick.until - sim.t <= h * (1.0 + 1e-6)) {
             h = sim.kick.until - sim.t;
+            while (sim.t + h < sim.kick.until) h = nextafter(h, INFINITY);
+        }
         /* land on t_end, without leaving a sliver of rounding for one more step */
         if (h >= (sc->t_end - sim.t) * (1.0 - 1e-6)) h = lp.h = sc->t_end - sim.t;
         /* a step shortened near contact keeps beta h, the penalty's
