@@ -63,6 +63,19 @@ START_TEST(runs_stably_at_the_extremes)
         {"a hairpin of gap 0.04 zipping at Omega = 3500",
          "{\"omega\": 3500, \"initial\": {\"shape\": \"hairpin\", \"gap\": 0.04},"
          " \"resolution\": \"standard\", \"t_end\": 5e-5}", 0.05},
+        /* issue "steps limited by accuracy": pulls of 1e4 on hairpins and on
+         * a folded accordion hold at the standard preset (the implicit
+         * step; measured stretch 2.2%, 2.2%, 1.6%) */
+        {"F = 1e4 on a hairpin at Omega = 1e4",
+         "{\"omega\": 1e4, \"force\": 1e4, \"initial\": {\"shape\": \"hairpin\"},"
+         " \"resolution\": \"standard\", \"t_end\": 1e-4}", 0.05},
+        {"F = 1e4 on a hairpin at Omega = 0",
+         "{\"omega\": 0, \"force\": 1e4, \"initial\": {\"shape\": \"hairpin\"},"
+         " \"resolution\": \"standard\", \"t_end\": 1e-4}", 0.05},
+        {"F = 1e4 from t = 5e-5 on the accordion of Omega = 1e4",
+         "{\"omega\": 1e4, \"force\": [{\"t\": 0, \"F\": 0}, {\"t\": 5e-5, \"F\": 1e4}],"
+         " \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.01},"
+         " \"resolution\": \"standard\", \"t_end\": 1e-4}", 0.05},
         {"M = 4000, Omega = 2500",
          "{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05},"
          " \"resolution\": {\"M\": 4000, \"dt\": 1e-8}, \"t_end\": 1e-7}", 1e-4},
