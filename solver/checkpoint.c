@@ -189,7 +189,6 @@ static void visit_sim(struct pass *p, fil_sim *sim)
      * run had skipped it (Fig. 5a's seed resumed at step 155, pairs 5
      * epsilon apart, ended 7.9e-7 off in energy) */
     field(p, "sim/partner", CK_INT, sim->partner, n);
-    integer(p, "sim/partners_fresh", &sim->partners_fresh);
     dbl(p, "sim/contact_margin", &sim->contact_margin, 1);
     dbl(p, "sim/contact_nearest", &sim->contact_nearest, 1);
     integer(p, "sim/contact_active", &sim->contact_active);

@@ -129,8 +129,6 @@ typedef struct fil_sim {
     double *contact_nx, *contact_ny, *contact_q; /* nu and (2 eps/d)^p; q = 0: no partner */
     double *contact_ab;          /* the tension's band matrix in contact */
     double *x_searched, *y_searched; /* positions at the last search */
-    int partners_fresh;          /* partner[] is from a search at the current state (the
-                                    search is skipped while no pair can be near) */
     double contact_margin;       /* how much closer a pair may come before the next search */
     double contact_nearest;      /* nearest pair at the last search (INFINITY when none was
                                     within its reach); below FIL_CONTACT_RANGE epsilon the

@@ -184,14 +184,12 @@ static int contact_geometry(fil_sim *sim, const double *x, const double *y)
     const double eps = sim->epsilon, reach = FIL_CONTACT_RANGE * eps;
     double min_d = INFINITY;
     memset(sim->contact_q, 0, n * sizeof(double));
-    sim->partners_fresh = 0;
     if (!contact_possible(sim, x, y)) return 0;
     if (fil_contact_find(sim->contact_ws, x, y, n, sim->h, reach, CONTACT_REACH * eps,
                          sim->partner, sim->partner_dist, &min_d, NULL) != FIL_OK) {
         sim->contact_margin = 0.0; /* non-finite positions: the run loop declares divergence */
         return 0;
     }
-    sim->partners_fresh = 1;
     sim->contact_margin = (isfinite(min_d) ? min_d : CONTACT_REACH * eps) - reach;
     sim->contact_nearest = min_d;
     memcpy(sim->x_searched, x, n * sizeof(double));

@@ -184,13 +184,14 @@ static int jacobian_kept(const char *path)
     return yes;
 }
 
-/* with a kept Jacobian and partners from a search skipped at the last step */
+/* with a kept Jacobian, away from contact, where the search is skipped
+ * while nothing moves enough to make a pair (sim.c, contact_possible) */
 static int partners_not_searched(const char *path)
 {
     size_t n;
-    int *fresh = checkpoint_item(path, "sim/partners_fresh", sizeof *fresh, &n);
-    int yes = !*fresh && jacobian_kept(path);
-    free(fresh);
+    double *margin = checkpoint_item(path, "sim/contact_margin", sizeof *margin, &n);
+    int yes = *margin > 0.0 && jacobian_kept(path);
+    free(margin);
     return yes;
 }
 
