@@ -416,8 +416,9 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     if (res) TRY(parse_resolution(res, sc, err));
     if (sc->tol > 0 && json_object_get(root, "beta"))
         return fil_error_set(err, FIL_EINVAL,
-                             "beta: not with resolution.tol (beta = %g/dt, dt its largest step)",
-                             BETA_DT);
+                             "beta: not with an error tolerance (resolution %s: the IMEX step's "
+                             "beta is %g/dt, dt its largest step; the implicit step's %g)",
+                             sc->preset, BETA_DT, IMPLICIT_BETA);
     TRY(get_number(root, "", "beta", 0, 0.0, 1e12, 0, &sc->beta, err));
     json_t *ten = json_object_get(root, "tension");
     if (ten) {

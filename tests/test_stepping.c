@@ -160,7 +160,7 @@ START_TEST(tolerance_scenes)
         {"{\"tol\": \"tight\"}", "", "resolution.tol: \"tight\" is not a number"},
         {"{\"tol\": 1e-8, \"steps\": 3}", "", "resolution.steps: unknown field"},
         {"{\"tol\": 1e-8, \"M\": 8}", "", "resolution.M: 8 is out of range"},
-        {"{\"tol\": 1e-8}", ", \"beta\": 1e6", "beta: not with resolution.tol"},
+        {"{\"tol\": 1e-8}", ", \"beta\": 1e6", "beta: not with an error tolerance (resolution tol 1e-08"},
         {"{\"M\": 200}", "", "resolution.dt: missing"},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
