@@ -293,9 +293,12 @@ START_TEST(kill_and_resume)
 }
 END_TEST
 
-/* Two draft hairpins folding, about 1 s each: one per rank. */
+/* Two draft hairpins folding, one per rank: Omega = 1500 certified at rest
+ * in about 1 s, 2500 still folding at t_end after about 2.3 s (at t_end =
+ * 1e-3 both took 0.6 s and a SIGTERM at 0.3 to 0.6 of the whole sweep came
+ * after them) */
 static const char two_long_runs[] =
-    "{\"base\": {\"omega\": 2500, \"resolution\": \"draft\", \"t_end\": 1e-3,"
+    "{\"base\": {\"omega\": 2500, \"resolution\": \"draft\", \"t_end\": 2e-3,"
     " \"initial\": {\"shape\": \"hairpin\"}, \"equilibrium\": {}},"
     " \"grid\": {\"omega\": [1500, 2500]}, \"output\": \"cat.h5\"}";
 
