@@ -75,6 +75,8 @@ struct fil_implicit {
     double *Dx, *Dy;             /* the rule's correction Delta */
     double *b;                   /* BDF history part of the right-hand side, 2n */
     double *couples;             /* the weight with which a station's Delta enters the tension */
+    double *Px, *Py;             /* the ends' contact, as a force density on the other strand */
+    double tip_f[2][2];          /* the contact force on each end (a point force, eqs. bcs1) */
     /* Jacobian in compressed columns */
     int *Ap, *Ai, nnz, cap;
     double *Ax;
@@ -103,7 +105,7 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     if (!w) return fil_error_set(err, FIL_ENOMEM, "implicit: out of memory");
     w->n = n;
     w->nz = nz;
-    w->z = xcalloc(5 * nz + 12 * n, sizeof(double));
+    w->z = xcalloc(5 * nz + 14 * n, sizeof(double));
     w->couples = xcalloc(n, sizeof(double));
     w->color = xcalloc(n, sizeof(int));
     w->pattern_partner = xcalloc(n, sizeof(int));
@@ -133,6 +135,8 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->Dx = p += n;
     w->Dy = p += n;
     w->b = p += n; /* 2n */
+    w->Px = p += 2 * n;
+    w->Py = p += n;
     for (size_t i = 0; i < n; i++) w->pattern_partner[i] = -1;
     klu_defaults(&w->common);
     sim->imp = w;
@@ -171,9 +175,12 @@ void fil_implicit_free(fil_sim *sim)
  * the state does not depend on whether the search ran. */
 static int partner_of(const fil_sim *sim, size_t i)
 {
-    if (i < 2 || i + 2 > sim->M) return -1;
-    int j = sim->partner[i], last = (int)sim->M - 2 - CLOSEST_REACH;
+    const int M = (int)sim->M, j = sim->partner[i];
     if (j < 0) return -1;
+    if (i == 0 || i == sim->M) /* an end sees the whole other strand, its tip too */
+        return j < CLOSEST_REACH ? CLOSEST_REACH : j > M - CLOSEST_REACH ? M - CLOSEST_REACH : j;
+    if (i < 2 || i + 2 > sim->M) return -1;
+    const int last = M - 2 - CLOSEST_REACH;
     return j < 2 + CLOSEST_REACH ? 2 + CLOSEST_REACH : j > last ? last : j;
 }
 
@@ -205,7 +212,7 @@ static int partner_of(const fil_sim *sim, size_t i)
 #define COUPLE_LO 0.8
 #define COUPLE_HI 1.2
 static double closest_point(const double *X, const double *Y, size_t i, int c, double gap,
-                            double *nx, double *ny)
+                            double *nx, double *ny, double *u_at)
 {
     /* the point must itself be gap stations or more from i along the arc,
      * as the search's partners are (4 epsilon): the parabola reaches a cell
@@ -229,6 +236,7 @@ static double closest_point(const double *X, const double *Y, size_t i, int c, d
         u = fmin(hi, fmax(lo, u - f1 / f2));
     }
     double dx = ax + u * (bx + u * cx), dy = ay + u * (by + u * cy), d = hypot(dx, dy);
+    *u_at = u;
     *nx = d > 0.0 ? dx / d : 0.0;
     *ny = d > 0.0 ? dy / d : 0.0;
     return d;
@@ -250,6 +258,56 @@ static double taper(double r)
     if (r >= FIL_CONTACT_RANGE) return 0.0;
     double u = (FIL_CONTACT_RANGE - r) / (FIL_CONTACT_RANGE - TAPER_FROM);
     return u * u * (3.0 - 2.0 * u);
+}
+
+/* The contact of an end: a point force in the end conditions (eqs. bcs0-bcs1
+ * take it beside the end force), not appendix A's rule, which acts on a
+ * force density and has none to act on at an end. The tip pushes off the
+ * nearest point of the other strand, found as for the rule, with
+ * (2 epsilon/d)^6 - 1)^2 B/epsilon^2 inside 2 epsilon (zero and flat at
+ * 2 epsilon, where the rule's stations rest; the bending force of a bend of
+ * the filament's own radius at 1.7 epsilon), and the strand takes the
+ * opposite force at that point, spread over its three stations by the
+ * parabola's weights (a station of an end region passes it to that end's
+ * point force). */
+#define TIP_POWER 6
+static double tip_push(double d, double eps)
+{
+    if (!(d > 0.0) || d >= 2.0 * eps) return 0.0;
+    double u = fil_contact_power(2.0 * eps / d, TIP_POWER) - 1.0;
+    return u * u / (eps * eps);
+}
+
+static void tip_contact(fil_sim *sim, const double *X, const double *Y)
+{
+    struct fil_implicit *w = sim->imp;
+    const size_t M = sim->M, n = M + 1;
+    const double eps = sim->epsilon, h = sim->h;
+    memset(w->Px, 0, 2 * n * sizeof(double)); /* Px, Py */
+    memset(w->tip_f, 0, sizeof w->tip_f);
+    for (int e = 0; e < 2; e++) {
+        size_t t = e ? M : 0;
+        int c = partner_of(sim, t);
+        if (c < 0) continue;
+        double nx, ny, u, d = closest_point(X, Y, t, c, FIL_CONTACT_RANGE * eps / h, &nx, &ny, &u);
+        double f = tip_push(d, eps);
+        if (f == 0.0) continue;
+        w->tip_f[e][0] -= f * nx;
+        w->tip_f[e][1] -= f * ny;
+        const double weight[3] = {0.5 * u * (u - 1.0), 1.0 - u * u, 0.5 * u * (u + 1.0)};
+        for (int m = 0; m < 3; m++) {
+            size_t k = (size_t)c - 1 + (size_t)m;
+            double fx = weight[m] * f * nx, fy = weight[m] * f * ny;
+            if (k < 2 || k + 2 > M) {
+                int end = k < 2 ? 0 : 1;
+                w->tip_f[end][0] += fx;
+                w->tip_f[end][1] += fy;
+            } else {
+                w->Px[k] += fx / h;
+                w->Py[k] += fy / h;
+            }
+        }
+    }
 }
 
 /* The residual of the step's equations at z. */
@@ -275,9 +333,10 @@ static void residual(fil_sim *sim, const double *z, double *R)
         Gy[i] = sim->Ss[i] * sim->ys[i] + a * sim->yss[i] + w->Ey[i];
         w->Dx[i] = w->Dy[i] = 0.0;
         w->couples[i] = 0.0;
+        if (i < 2 || i + 2 > M) continue; /* the ends' contact: tip_contact */
         int j = partner_of(sim, i);
         if (j < 0) continue;
-        double nx, ny, d = closest_point(X, Y, i, j, FIL_CONTACT_RANGE * eps / h, &nx, &ny);
+        double nx, ny, u, d = closest_point(X, Y, i, j, FIL_CONTACT_RANGE * eps / h, &nx, &ny, &u);
         if (!(d > 0.0)) continue;
         double g = Gx[i] * nx + Gy[i] * ny;
         if (!(g > 0.0)) continue;
@@ -294,16 +353,21 @@ static void residual(fil_sim *sim, const double *z, double *R)
          * rest stop, t = 1.98e-4) */
         w->couples[i] = fmin(1.0, fmax(0.0, (COUPLE_HI - k2 * eps * eps) / (COUPLE_HI - COUPLE_LO)));
     }
+    tip_contact(sim, X, Y);
     const double a0 = w->a0, ih2 = 1.0 / (h * h);
     for (size_t i = 2; i + 2 <= M; i++) {
-        R[3 * i] = a0 * X[i] - w->b[i] + sim->xssss[i] - Gx[i] - w->Dx[i];
-        R[3 * i + 1] = a0 * Y[i] - w->b[n + i] + sim->yssss[i] - Gy[i] - w->Dy[i];
+        R[3 * i] = a0 * X[i] - w->b[i] + sim->xssss[i] - Gx[i] - w->Dx[i] - w->Px[i];
+        R[3 * i + 1] = a0 * Y[i] - w->b[n + i] + sim->yssss[i] - Gy[i] - w->Dy[i] - w->Py[i];
     }
-    /* eqs. bcs0-bcs1 with the tangent of the new state */
+    /* eqs. bcs0-bcs1 with the tangent of the new state; the force on each
+     * end is the end force and its contact */
+    double end_f[2][2];
+    for (int e = 0; e < 2; e++)
+        for (int c = 0; c < 2; c++) end_f[e][c] = w->F * sim->end_dir[e][c] + w->tip_f[e][c];
     const double s2 = fil_end_row_scale(sim, 2, a0), s3 = fil_end_row_scale(sim, 3, a0);
     double b0[2], b1[2];
-    fil_end_normal(sim->xs[0], sim->ys[0], sim->end_dir[0], w->F, b0);
-    fil_end_normal(sim->xs[M], sim->ys[M], sim->end_dir[1], w->F, b1);
+    fil_end_normal(sim->xs[0], sim->ys[0], end_f[0], 1.0, b0);
+    fil_end_normal(sim->xs[M], sim->ys[M], end_f[1], 1.0, b1);
     R[0] = s2 * sim->xss[0];
     R[1] = s2 * sim->yss[0];
     R[3] = s3 * (sim->xsss[0] - b0[0]);
@@ -334,11 +398,12 @@ static void residual(fil_sim *sim, const double *z, double *R)
             if (w->couples[j] == 0.0) continue;
             lhs += side * w->couples[j] * (sim->xs[i] * w->Dx[j] + sim->ys[i] * w->Dy[j]) / (2.0 * h);
         }
+        lhs += (sim->xs[i] * (w->Px[i + 1] - w->Px[i - 1]) +
+                sim->ys[i] * (w->Py[i + 1] - w->Py[i - 1])) / (2.0 * h);
         R[3 * i + 2] = h * h * (lhs - rhs);
     }
-    const double *u0 = sim->end_dir[0], *u1 = sim->end_dir[1];
-    R[2] = S[0] - omega * C[0] + w->F * (u0[0] * sim->xs[0] + u0[1] * sim->ys[0]);
-    R[3 * M + 2] = S[M] - omega * C[M] - w->F * (u1[0] * sim->xs[M] + u1[1] * sim->ys[M]);
+    R[2] = S[0] - omega * C[0] + end_f[0][0] * sim->xs[0] + end_f[0][1] * sim->ys[0];
+    R[3 * M + 2] = S[M] - omega * C[M] - end_f[1][0] * sim->xs[M] - end_f[1][1] * sim->ys[M];
 }
 
 /* whether the pattern holds station i's partner j's closest-point stations */
@@ -349,9 +414,12 @@ static int covered(const struct fil_implicit *w, size_t i, int j)
 }
 
 /* The stations whose rows station k's unknowns enter: k-BAND..k+BAND, the end
- * windows, and the stations whose rule takes k as the partner and their
- * neighbours (their Delta is in the neighbours' tension rows). Calls
- * visit(i) for each, possibly more than once. */
+ * windows, the stations whose rule takes k as the partner and their
+ * neighbours (their Delta is in the neighbours' tension rows), and for an
+ * end with a partner p, when k is that end or in p's window, p's window
+ * and a station each side (the end's push on the other strand, in their
+ * force rows and their neighbours' tension rows). Runs BODY with `touched`
+ * set to each, possibly more than once. */
 #define FOR_TOUCHED(sim, k, BODY)                                                          \
     do {                                                                                   \
         const long M_ = (long)(sim)->M, k_ = (long)(k);                                    \
@@ -367,7 +435,16 @@ static int covered(const struct fil_implicit *w, size_t i, int j)
         const struct fil_implicit *w_ = (sim)->imp;                                        \
         for (int r_ = w_->rev_start[k_]; r_ < w_->rev_start[k_ + 1]; r_++) {               \
             long j_ = w_->rev[r_];                                                         \
-            for (long i_ = j_ - 1; i_ <= j_ + 1; i_++) {                                   \
+            for (long i_ = j_ > 0 ? j_ - 1 : 0; i_ <= j_ + 1 && i_ <= M_; i_++) {          \
+                long touched = i_;                                                         \
+                BODY;                                                                      \
+            }                                                                              \
+        }                                                                                  \
+        for (int e_ = 0; e_ < 2; e_++) {                                                   \
+            long t_ = e_ ? M_ : 0, p_ = w_->pattern_partner[t_];                           \
+            if (p_ < 0 || (k_ != t_ && labs(k_ - p_) > PARTNER_WINDOW)) continue;          \
+            long a_ = p_ - PARTNER_WINDOW - 1, b_ = p_ + PARTNER_WINDOW + 1;               \
+            for (long i_ = a_ < 0 ? 0 : a_; i_ <= b_ && i_ <= M_; i_++) {                  \
                 long touched = i_;                                                         \
                 BODY;                                                                      \
             }                                                                              \

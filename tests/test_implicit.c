@@ -125,6 +125,56 @@ START_TEST(agrees_with_imex_before_contact)
 }
 END_TEST
 
+/* The closest approach, over every snapshot, of two stations more than
+ * 5 epsilon apart in arc length, ends included. */
+static double closest_far_pair(const fil_result *r, double epsilon)
+{
+    const size_t n = r->M + 1;
+    const size_t gap = (size_t)ceil(5.0 * epsilon * (double)r->M);
+    double closest = INFINITY;
+    for (size_t k = 0; k < r->n_snap; k++) {
+        const double *p = r->snap_xy + 2 * n * k;
+        for (size_t i = 0; i < n; i++)
+            for (size_t j = i + gap + 1; j < n; j++)
+                closest = fmin(closest, hypot(p[2 * i] - p[2 * j], p[2 * i + 1] - p[2 * j + 1]));
+    }
+    return closest;
+}
+
+/* Ends in contact like every other station (issue "steps limited by
+ * accuracy"): two scenes of the default grid at the standard preset with
+ * the certified stop. While the ends took no contact force, the sine seed
+ * of mode 7 at Omega = 2000 had its free tip rotate into the strand it lies
+ * along, and the step collapsed at t = 4.4e-4; the hairpin at Omega = 100
+ * had its two tips meet at 1.49 epsilon, in 29 of 43 snapshots closer than
+ * 1.5 epsilon. Both must reach a rest or t_end (the hairpin below
+ * Omega_c still slides at t = 5e-3: its energy falls by 1e-3 in 1e-3),
+ * with no pair (ends included) closer than 1.5 epsilon, the
+ * regularisation's 2 epsilon less a quarter: measured 1.75 and 1.98
+ * epsilon with the ends' contact (implicit.c). */
+START_TEST(ends_keep_out_of_strands)
+{
+    static const char *const scenes[] = {
+        "{\"omega\": 2000, \"initial\": {\"shape\": \"sine\", \"mode\": 7, \"amplitude\": 0.02},"
+        " \"resolution\": \"standard\", \"equilibrium\": {}, \"t_end\": 5e-3,"
+        " \"output\": {\"every\": 5e-5}}",
+        "{\"omega\": 100, \"initial\": {\"shape\": \"hairpin\"}, \"resolution\": \"standard\","
+        " \"equilibrium\": {}, \"t_end\": 5e-3, \"output\": {\"every\": 5e-5}}",
+    };
+    for (size_t k = 0; k < sizeof scenes / sizeof scenes[0]; k++) {
+        fil_result r;
+        tu_run_scene(scenes[k], &r);
+        ck_assert_msg(r.status == FIL_RUN_STABLE || r.status == FIL_RUN_EVOLVING,
+                      "scene %zu: %s (%s)", k, fil_status_name(r.status), r.reason);
+        double closest = closest_far_pair(&r, 0.01);
+        ck_assert_msg(closest >= 0.015, "scene %zu: a pair came within %g epsilon", k,
+                      closest / 0.01);
+        ck_assert_msg(closest < 0.03, "scene %zu: no contact (%g epsilon)", k, closest / 0.01);
+        fil_result_free(&r);
+    }
+}
+END_TEST
+
 Suite *implicit_suite(void)
 {
     Suite *s = suite_create("implicit");
@@ -134,6 +184,7 @@ Suite *implicit_suite(void)
     tcase_add_test(tc, free_relaxation_takes_few_steps);
     tcase_add_test(tc, strong_pulls_hold);
     tcase_add_test(tc, agrees_with_imex_before_contact);
+    tcase_add_test(tc, ends_keep_out_of_strands);
     suite_add_tcase(s, tc);
     return s;
 }
