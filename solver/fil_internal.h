@@ -235,6 +235,13 @@ int fil_resample(const double *u, size_t M, double *out, size_t M_new, fil_error
  * backward Euler. On failure sim is unchanged. */
 int fil_sim_remesh(fil_sim *sim, const fil_scene *scene, size_t M_new, fil_error *err);
 
+/* Whether a contact search found two stations close enough for the grid in
+ * contact (remesh.c, REFINE_RANGE); also where the penalty stiffens. */
+int fil_sim_in_contact(const fil_sim *sim);
+/* The grid sim should be on: M_contact in contact, back to M_base a while
+ * (COARSEN_AFTER) after the last contact at t_near, else its own. */
+size_t fil_grid_wanted(const fil_sim *sim, size_t M_base, size_t M_contact, double t_near);
+
 /* The state restarted from the positions (x, y) on M_new intervals at the
  * same time and pulling direction; no past states, so the next step is
  * backward Euler. On failure sim is unchanged. */
@@ -291,7 +298,7 @@ int fil_rest_regrid(fil_rest *r, const fil_sim *sim, fil_error *err);
 int fil_rest_check(fil_rest *r, fil_sim *sim, const fil_scene *sc, int in_contact,
                    int *verdict, fil_error *err);
 
-/* ---- the run loop's state and its checkpoints (run.c, checkpoint.c) ---- */
+/* ---- the run loop's state and its checkpoints (run.c, step.c, checkpoint.c) ---- */
 /* The run loop's own state between two steps: with fil_sim, fil_rest and
  * the result so far, everything the next step depends on. */
 typedef struct fil_loop {
@@ -310,6 +317,48 @@ typedef struct fil_loop {
     double stretch;        /* at the last step */
     double wall_s;         /* wall time of the run up to the checkpoint */
 } fil_loop;
+
+/* ---- one step (step.c): step control, stepper, evolve; run.c drives ---- */
+/* The step to try and why: h_limit is the step the limits allow (the
+ * scene's step shortened near contact and by the tension time, growing back
+ * from the last), which the IMEX step's penalty follows; h is h_limit or,
+ * under the error control, shorter; controlled: the control judges it. */
+typedef struct fil_step_size {
+    double h, h_limit;
+    int controlled;
+} fil_step_size;
+/* The run's largest step: the scene's dt under the physical times (IMEX),
+ * or under the trace interval trace_dt (implicit). */
+double fil_step_base(const fil_scene *sc, double trace_dt);
+/* The step control's state at t = 0 for the largest step dt_base. */
+void fil_step_start(const fil_scene *sc, fil_loop *lp, double dt_base);
+/* The step the limits and the error control allow now (lp: h, h_tension). */
+void fil_step_limits(const fil_scene *sc, const fil_sim *sim, fil_loop *lp, double dt_base,
+                     fil_step_size *s);
+/* s->h landed on the end of the probe's kick (implicit) and on t_end. */
+void fil_step_land(const fil_scene *sc, const fil_sim *sim, fil_loop *lp, fil_step_size *s);
+/* The candidate of a step s->h and the error control's verdict: *accepted,
+ * or a rejection counted in r and a shorter step wished in lp. */
+int fil_step_try(const fil_scene *sc, fil_sim *sim, fil_loop *lp, fil_result *r,
+                 const fil_step_size *s, int *accepted, fil_error *err);
+/* The accepted candidate becomes the state. */
+void fil_step_commit(fil_sim *sim, fil_loop *lp, const fil_step_size *s);
+/* The PI controller on the normalised error E of a step h (lp: E_prev,
+ * after_reject): the next step after an accepted one (E <= 1), or the step
+ * to retry after a rejected one (E > 1; NaN: a candidate that blew up). */
+double fil_control_accept(fil_loop *c, double h, double E);
+double fil_control_reject(fil_loop *c, double h, double E);
+
+/* ---- the result as it grows (result.c) ---- */
+/* The state as the next snapshot, on the run's finest grid r->M: when sim's
+ * grid is finer, the snapshots before are resampled to it once; a coarser
+ * state is resampled up. FIL_ENOMEM. */
+int fil_result_add_snapshot(fil_result *r, const fil_sim *sim);
+/* A trace point: energies of sim's state, the stretch and the step dt. */
+int fil_result_add_trace(fil_result *r, fil_sim *sim, double stretch, double dt);
+/* An adaptivity event: time, step and grid after a change. */
+int fil_result_add_event(fil_result *r, double t, double dt, long M);
+int fil_result_add_probe(fil_result *r, const fil_probe *p);
 
 /* A copy of the whole state: sim, rest (skipped when rest->buf is NULL, no
  * rest stop), the loop and the result so far. FIL_ENOMEM. Every piece of

@@ -67,3 +67,27 @@ int fil_sim_remesh(fil_sim *sim, const fil_scene *scene, size_t M_new, fil_error
     free(xy);
     return rc;
 }
+
+/* Grid refinement near contact (scene.refine): the grid is refined when a
+ * contact search finds two stations closer than REFINE_RANGE epsilon, where
+ * the regularisation begins to act (its factor is 1 - 0.008 at p = 12), and
+ * coarsened back once none has been that close for COARSEN_AFTER, so that a
+ * pair hovering at the range does not remesh every step. Not at the search's
+ * own range of 4 epsilon: a bend of radius below about 2.5 epsilon brings
+ * stations 4 epsilon apart in arc length within it. Searches are skipped
+ * only while no pair can be within 4 epsilon, so a skipped search is no
+ * contact. */
+#define REFINE_RANGE 3.0
+#define COARSEN_AFTER 1e-5
+int fil_sim_in_contact(const fil_sim *sim)
+{
+    return sim->contact_nearest < REFINE_RANGE * sim->epsilon;
+}
+
+size_t fil_grid_wanted(const fil_sim *sim, size_t M_base, size_t M_contact, double t_near)
+{
+    if (sim->M < M_contact && fil_sim_in_contact(sim)) return M_contact;
+    if (sim->M > M_base && !fil_sim_in_contact(sim) && sim->t - t_near >= COARSEN_AFTER)
+        return M_base;
+    return sim->M;
+}
