@@ -194,7 +194,15 @@ static int load_resume(const char *path, fil_scene *scene, char **text, fil_chec
     return 0;
 }
 
-int cli_run(int argc, char **argv)
+struct args {
+    const char *out, *resume;
+    int json, force, quiet;
+    double checkpoint_every;
+    volatile sig_atomic_t *stop; /* the signal that stopped the run, or 0 */
+};
+
+/* The options into a and pr->every; -1 to go on, else the exit code. */
+static int parse_args(int argc, char **argv, struct args *a, struct progress *pr)
 {
     static const struct option opts[] = {{"output", required_argument, 0, 'o'},
                                          {"json", no_argument, 0, 'j'},
@@ -205,109 +213,126 @@ int cli_run(int argc, char **argv)
                                          {"quiet", no_argument, 0, 'q'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
-    const char *out = NULL, *resume = NULL;
-    int json = 0, force = 0, quiet = 0, c;
-    double every = 60;
-    struct progress pr = {.every = 10};
+    int c;
     opterr = 0;
     optind = 1;
     while ((c = getopt_long(argc, argv, ":o:qh", opts, NULL)) != -1) {
         switch (c) {
-        case 'o': out = optarg; break;
-        case 'j': json = 1; break;
-        case 'f': force = 1; break;
-        case 'q': quiet = 1; break;
-        case 'r': resume = optarg; break;
+        case 'o': a->out = optarg; break;
+        case 'j': a->json = 1; break;
+        case 'f': a->force = 1; break;
+        case 'q': a->quiet = 1; break;
+        case 'r': a->resume = optarg; break;
         case 'p':
-            if (cli_number("run", "--progress-every", optarg, 0, 1e9, &pr.every)) return 2;
+            if (cli_number("run", "--progress-every", optarg, 0, 1e9, &pr->every)) return 2;
             break;
         case 'c':
-            if (cli_number("run", "--checkpoint-every", optarg, 0, 1e9, &every)) return 2;
+            if (cli_number("run", "--checkpoint-every", optarg, 0, 1e9, &a->checkpoint_every))
+                return 2;
             break;
         case 'h': fputs(usage, stdout); return 0;
-        case ':': return cli_fail("run", 2, "option %s needs a value", argv[optind - 1]);
-        default: return cli_fail("run", 2, "unknown option '%s' (try --help)", argv[optind - 1]);
+        default: return cli_bad_option("run", c, argv);
         }
     }
-    fil_scene scene;
-    fil_error err = {0};
-    fil_checkpoint *ck = NULL;
-    char *text = NULL;
-    if (resume) {
+    return -1;
+}
+
+/* The scene and its text, from SCENE.json or from the run file to resume
+ * (with its checkpoint); the output checked. 0 or the exit code. */
+static int load_scene(int argc, char **argv, struct args *a, fil_scene *scene, char **text,
+                      fil_checkpoint **ck)
+{
+    if (a->resume) {
         if (optind != argc)
-            return cli_fail("run", 2, "--resume takes its scene from %s: no SCENE.json", resume);
+            return cli_fail("run", 2, "--resume takes its scene from %s: no SCENE.json",
+                            a->resume);
         /* the run's own file is where it goes on, unless told otherwise */
-        if (!out) out = resume;
-        else if (strcmp(out, resume) && cli_check_output("run", out, force)) return 2;
-        if (load_resume(resume, &scene, &text, &ck)) return 2;
-    } else {
-        if (optind != argc - 1) return cli_fail("run", 2, "expected one SCENE.json (try --help)");
-        if (!out) return cli_fail("run", 2, "-o/--output: missing (where to write the run file)");
-        if (cli_check_output("run", out, force)) return 2;
-        const char *path = argv[optind];
-        json_error_t jerr;
-        json_t *root = json_load_file(path, JSON_REJECT_DUPLICATES, &jerr);
-        if (!root)
-            return cli_fail("run", 2, "%s:%d:%d: %s", path, jerr.line, jerr.column, jerr.text);
-        if (fil_scene_from_json(root, &scene, &err)) {
-            json_decref(root);
-            return cli_fail("run", 2, "%s: %s", path, err.msg);
-        }
-        text = json_dumps(root, JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17));
-        json_decref(root);
+        if (!a->out) a->out = a->resume;
+        else if (strcmp(a->out, a->resume) && cli_check_output("run", a->out, a->force))
+            return 2;
+        return load_resume(a->resume, scene, text, ck) ? 2 : 0;
     }
-    fil_result res;
-    pr.next_line = pr.every;
-    int bar = !quiet && isatty(2);
-    struct saver sv = {out, text, &scene, 0};
-    volatile sig_atomic_t *stop_signal = fil_stop_on_signals();
-    fil_run_opts ro = {.progress = quiet ? NULL : bar ? progress_bar : progress_line,
-                       .ctx = &pr,
-                       .stop = stop_signal,
+    if (optind != argc - 1) return cli_fail("run", 2, "expected one SCENE.json (try --help)");
+    if (!a->out) return cli_fail("run", 2, "-o/--output: missing (where to write the run file)");
+    if (cli_check_output("run", a->out, a->force)) return 2;
+    fil_error err = {0};
+    int rc = fil_scene_load(argv[optind], scene, text, &err);
+    return rc ? cli_fail("run", base_exit_code(rc), "%s", err.msg) : 0;
+}
+
+/* The run's summary object on stdout (--json). */
+static int print_summary(const fil_result *res, const char *out)
+{
+    json_t *o = json_pack("{ss s:f s:I s:I s:f s:f s:f s:f s:f s:f s:ss:s}", "status",
+                          fil_status_name(res->status), "t", res->t, "steps",
+                          (json_int_t)res->steps, "steps_rejected",
+                          (json_int_t)res->steps_rejected, "energy", res->energy,
+                          "energy_initial", res->energy_initial, "energy_bending",
+                          res->energy_bending, "energy_capillary", res->energy_capillary,
+                          "max_stretch", res->max_stretch, "wall_s", res->wall_s, "reason",
+                          res->reason, "output", out);
+    json_object_set_new(o, "t_rest", isnan(res->t_rest) ? json_null() : json_real(res->t_rest));
+    json_object_set_new(o, "probes", json_integer((json_int_t)res->n_probes));
+    json_object_set_new(o, "escapes", json_integer((json_int_t)res->n_escapes));
+    if (res->newton_iterations > 0) {
+        json_object_set_new(o, "newton_iterations", json_integer(res->newton_iterations));
+        json_object_set_new(o, "jacobians", json_integer(res->jacobians));
+        json_object_set_new(o, "newton_failures", json_integer(res->newton_failures));
+    }
+    return cli_print_json(o);
+}
+
+/* The run, with progress and checkpoints, into *res; 0 or the exit code. */
+static int run_scene(const struct args *a, const fil_scene *scene, const char *text,
+                     fil_checkpoint *ck, struct progress *pr, fil_result *res)
+{
+    int bar = !a->quiet && isatty(2);
+    struct saver sv = {a->out, text, scene, 0};
+    pr->next_line = pr->every;
+    fil_run_opts ro = {.progress = a->quiet ? NULL : bar ? progress_bar : progress_line,
+                       .ctx = pr,
+                       .stop = a->stop,
                        .resume = ck,
-                       .checkpoint_every = every,
+                       .checkpoint_every = a->checkpoint_every,
                        .save = save_run,
                        .save_ctx = &sv};
-    int rc = fil_run_with(&scene, &res, &ro, &err);
-    fil_checkpoint_free(ck);
+    fil_error err = {0};
+    int rc = fil_run_with(scene, res, &ro, &err);
     if (bar) fputc('\n', stderr);
-    if (rc) {
-        free(text);
-        return cli_fail("run", base_exit_code(rc), "%s", err.msg);
-    }
+    if (rc) return cli_fail("run", base_exit_code(rc), "%s", err.msg);
     /* the output was checked before the run, and checkpoints may have
      * written it since */
-    rc = fil_write_run(out, &scene, text, &res, 1, &err);
-    free(text);
+    rc = fil_write_run(a->out, scene, text, res, 1, &err);
     if (rc) {
-        fil_result_free(&res);
+        fil_result_free(res);
         return cli_fail("run", base_exit_code(rc), "%s", err.msg);
     }
+    return 0;
+}
+
+int cli_run(int argc, char **argv)
+{
+    struct args a = {.checkpoint_every = 60};
+    struct progress pr = {.every = 10};
+    int rc = parse_args(argc, argv, &a, &pr);
+    if (rc >= 0) return rc;
+    fil_scene scene;
+    fil_checkpoint *ck = NULL;
+    char *text = NULL;
+    if ((rc = load_scene(argc, argv, &a, &scene, &text, &ck))) return rc;
+    fil_result res;
+    a.stop = fil_stop_on_signals();
+    rc = run_scene(&a, &scene, text, ck, &pr, &res);
+    fil_checkpoint_free(ck);
+    free(text);
+    if (rc) return rc;
     if (res.status != FIL_RUN_OK)
         fprintf(stderr, "filament run: %s: %s\n", fil_status_name(res.status), res.reason);
     if (res.status == FIL_RUN_INTERRUPTED)
-        fprintf(stderr, "filament run: continue with: filament run --resume %s\n", out);
-    if (json) {
-        json_t *o = json_pack("{ss s:f s:I s:I s:f s:f s:f s:f s:f s:f s:ss:s}", "status",
-                              fil_status_name(res.status), "t", res.t, "steps",
-                              (json_int_t)res.steps, "steps_rejected",
-                              (json_int_t)res.steps_rejected, "energy", res.energy, "energy_initial",
-                              res.energy_initial, "energy_bending", res.energy_bending,
-                              "energy_capillary", res.energy_capillary, "max_stretch",
-                              res.max_stretch, "wall_s", res.wall_s, "reason", res.reason,
-                              "output", out);
-        json_object_set_new(o, "t_rest", isnan(res.t_rest) ? json_null() : json_real(res.t_rest));
-        json_object_set_new(o, "probes", json_integer((json_int_t)res.n_probes));
-        json_object_set_new(o, "escapes", json_integer((json_int_t)res.n_escapes));
-        if (res.newton_iterations > 0) {
-            json_object_set_new(o, "newton_iterations", json_integer(res.newton_iterations));
-            json_object_set_new(o, "jacobians", json_integer(res.jacobians));
-            json_object_set_new(o, "newton_failures", json_integer(res.newton_failures));
-        }
-        rc = cli_print_json(o);
-    }
+        fprintf(stderr, "filament run: continue with: filament run --resume %s\n", a.out);
+    if (a.json) rc = print_summary(&res, a.out);
     /* interrupted: the shell's code of the signal, 128 + its number */
-    if (!rc && res.status == FIL_RUN_INTERRUPTED) rc = 128 + *stop_signal;
+    if (!rc && res.status == FIL_RUN_INTERRUPTED) rc = 128 + *a.stop;
     fil_result_free(&res);
     return rc;
 }

@@ -188,8 +188,11 @@ void fil_scene_defaults(fil_scene *scene);
  * out-of-range values give FIL_EINVAL with the JSON path of the field in the
  * message, e.g. "initial.mode: -1 is not >= 1". */
 int fil_scene_from_json(const json_t *json, fil_scene *scene, fil_error *err);
-/* The same for the scene file at `path` (JSON syntax errors as path:line:column). */
-int fil_scene_load(const char *path, fil_scene *scene, fil_error *err);
+/* The same for the scene file at `path`, its messages after the path (JSON
+ * syntax errors as path:line:column). With `text`, *text is the scene as
+ * compact JSON with sorted keys and every digit, as a run file keeps it
+ * (malloc'ed; NULL on failure). */
+int fil_scene_load(const char *path, fil_scene *scene, char **text, fil_error *err);
 /* A scene's "limits" object {"wall_s", "steps"} into scene->max_wall_s and
  * scene->max_steps; the sweep's limits are checked with it too. */
 int fil_scene_limits(const json_t *limits, fil_scene *scene, fil_error *err);

@@ -386,6 +386,23 @@ static int check_resolution(const fil_scene *sc, fil_error *err)
     return FIL_OK;
 }
 
+/* A field that is one of two words: *which is 0 for words[0], 1 for
+ * words[1], unchanged when the field is absent. */
+static int get_word(const json_t *obj, const char *key, const char *const words[2], int *which,
+                    fil_error *err)
+{
+    json_t *v = json_object_get(obj, key);
+    if (!v) return FIL_OK;
+    const char *s = json_is_string(v) ? json_string_value(v) : "";
+    for (int i = 0; i < 2; i++)
+        if (!strcmp(s, words[i])) {
+            *which = i;
+            return FIL_OK;
+        }
+    return fil_error_set(err, FIL_EINVAL, "%s: must be \"%s\" or \"%s\"", key, words[0],
+                         words[1]);
+}
+
 int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
 {
     fil_scene_defaults(sc);
@@ -402,13 +419,11 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     TRY(get_number(root, "", "delta", 0, 0.0, 0.25, 1, &sc->delta, err));
     TRY(get_number(root, "", "epsilon", 0, 0.0, 0.25, 1, &sc->epsilon, err));
     TRY(get_number(root, "", "p", 0, 0.0, 64.0, 1, &sc->p, err));
-    json_t *kd = json_object_get(root, "kernel_domain");
-    if (kd) {
-        const char *s = json_is_string(kd) ? json_string_value(kd) : "";
-        if (!strcmp(s, "tangent")) sc->kernel_domain = FIL_KERNEL_TANGENT;
-        else if (!strcmp(s, "unit")) sc->kernel_domain = FIL_KERNEL_UNIT;
-        else return fil_error_set(err, FIL_EINVAL, "kernel_domain: must be \"tangent\" or \"unit\"");
-    }
+    static const char *const domains[] = {"tangent", "unit"}, *const tensions[] = {"explicit",
+                                                                                   "implicit"};
+    int domain = sc->kernel_domain == FIL_KERNEL_UNIT;
+    TRY(get_word(root, "kernel_domain", domains, &domain, err));
+    sc->kernel_domain = domain ? FIL_KERNEL_UNIT : FIL_KERNEL_TANGENT;
     json_t *in = json_object_get(root, "initial");
     if (!in) return fil_error_set(err, FIL_EINVAL, "initial: missing (required)");
     TRY(parse_initial(in, &sc->initial, err));
@@ -420,13 +435,7 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
                              "beta is %g/dt, dt its largest step; the implicit step's %g)",
                              sc->preset, BETA_DT, IMPLICIT_BETA);
     TRY(get_number(root, "", "beta", 0, 0.0, 1e12, 0, &sc->beta, err));
-    json_t *ten = json_object_get(root, "tension");
-    if (ten) {
-        const char *s = json_is_string(ten) ? json_string_value(ten) : "";
-        if (!strcmp(s, "implicit")) sc->tension_implicit = 1;
-        else if (!strcmp(s, "explicit")) sc->tension_implicit = 0;
-        else return fil_error_set(err, FIL_EINVAL, "tension: must be \"implicit\" or \"explicit\"");
-    }
+    TRY(get_word(root, "tension", tensions, &sc->tension_implicit, err));
     TRY(get_number(root, "", "refine", 0, 0.0, 16.0, 0, &sc->refine, err));
     TRY(get_number(root, "", "contact_step", 0, 0.0, 1.0, 1, &sc->contact_step, err));
     TRY(get_number(root, "", "t_end", 1, 0.0, 1e3, 1, &sc->t_end, err));
@@ -468,14 +477,19 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     return FIL_OK;
 }
 
-int fil_scene_load(const char *path, fil_scene *sc, fil_error *err)
+int fil_scene_load(const char *path, fil_scene *sc, char **text, fil_error *err)
 {
+    if (text) *text = NULL;
     json_error_t jerr;
     json_t *root = json_load_file(path, JSON_REJECT_DUPLICATES, &jerr);
     if (!root)
         return fil_error_set(err, FIL_EINVAL, "%s:%d:%d: %s", path, jerr.line, jerr.column,
                              jerr.text);
     int rc = fil_scene_from_json(root, sc, err);
+    if (rc) base_error_prefix(err, rc, "%s", path);
+    else if (text && !(*text = json_dumps(root, JSON_SORT_KEYS | JSON_COMPACT |
+                                                    JSON_REAL_PRECISION(17))))
+        rc = fil_error_set(err, FIL_ENOMEM, "%s: out of memory for its text", path);
     json_decref(root);
     return rc;
 }

@@ -403,7 +403,7 @@ START_TEST(paper_scenes_load)
     for (size_t i = 0; i < g.gl_pathc; i++) {
         fil_scene sc;
         fil_error err = {0};
-        ck_assert_msg(fil_scene_load(g.gl_pathv[i], &sc, &err) == FIL_OK, "%s: %s",
+        ck_assert_msg(fil_scene_load(g.gl_pathv[i], &sc, NULL, &err) == FIL_OK, "%s: %s",
                       g.gl_pathv[i], err.msg);
         ck_assert(sc.omega > 0 && sc.t_end > 0);
     }
@@ -413,8 +413,22 @@ START_TEST(paper_scenes_load)
     tu_write(path, "{\"omega\": 1,");
     fil_scene sc;
     fil_error err = {0};
-    ck_assert_int_eq(fil_scene_load(path, &sc, &err), FIL_EINVAL);
+    ck_assert_int_eq(fil_scene_load(path, &sc, NULL, &err), FIL_EINVAL);
     ck_assert_ptr_nonnull(strstr(err.msg, "broken.json:"));
+    /* a bad field: the path, then the field */
+    snprintf(path, sizeof path, "%s/bad.json", dir);
+    tu_write(path, "{\"omega\": -1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1}");
+    char *text = (char *)"unchanged";
+    ck_assert_int_eq(fil_scene_load(path, &sc, &text, &err), FIL_EINVAL);
+    ck_assert_ptr_null(text);
+    ck_assert_msg(strstr(err.msg, "bad.json: omega") != NULL, "%s", err.msg);
+    /* the text a run file keeps: sorted keys, compact, every digit */
+    snprintf(path, sizeof path, "%s/good.json", dir);
+    tu_write(path, "{\"t_end\": 0.1, \"initial\": {\"shape\": \"straight\"}, \"omega\": 1}");
+    ck_assert_int_eq(fil_scene_load(path, &sc, &text, &err), FIL_OK);
+    ck_assert_str_eq(text, "{\"initial\":{\"shape\":\"straight\"},\"omega\":1,"
+                           "\"t_end\":0.10000000000000001}");
+    free(text);
     free(dir);
 }
 END_TEST
