@@ -92,6 +92,10 @@ double fil_kernel_log_energy_direct(const fil_kernel *k, const double *x, const 
  * (beyond it its factor differs from 1 by less than 2^-p). */
 #define FIL_CONTACT_RANGE 4.0
 #define FIL_KICK_MODES 8
+/* The IMEX step's operator a0 I + D^4 (imex.c) in LAPACK's band storage:
+ * the end rows' one-sided windows reach three stations off the diagonal, and
+ * the LU's fill-in takes KL more rows. */
+enum { FIL_IMEX_KL = 3, FIL_IMEX_KU = 3, FIL_IMEX_LDAB = 2 * FIL_IMEX_KL + FIL_IMEX_KU + 1 };
 typedef struct fil_sim {
     /* parameters, from the scene */
     size_t M;
@@ -118,7 +122,8 @@ typedef struct fil_sim {
     double *bx, *by;             /* right-hand sides of the implicit solve */
     fil_fd fd;
     fil_kernel kernel;
-    /* implicit operator a0 I + D^4 with end rows, LAPACK band LU */
+    /* implicit operator a0 I + D^4 with end rows, LAPACK band LU (FIL_IMEX_LDAB
+     * rows per station) */
     double *ab;
     int *ipiv;
     double a0_factored;

@@ -17,7 +17,7 @@
 #include <math.h>
 #include <string.h>
 
-enum { KL = 3, KU = 3, LDAB = 2 * KL + KU + 1 };
+enum { KL = FIL_IMEX_KL, KU = FIL_IMEX_KU, LDAB = FIL_IMEX_LDAB };
 
 static void put(double *ab, size_t i, size_t j, double v) { ab[(KL + KU + i - j) + j * LDAB] = v; }
 

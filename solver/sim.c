@@ -9,7 +9,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { N_ARRAYS = 39 };
+/* The tension's band matrix in contact (tension_with_contact): S_{i-2} ..
+ * S_{i+2}, in LAPACK's band storage with room for the LU's fill-in. */
+enum { TENSION_KL = 2, TENSION_KU = 2, TENSION_LD = 2 * TENSION_KL + TENSION_KU + 1 };
+/* solve_tension's three diagonals, in sim->tri */
+#define TRI_ARRAYS 3
 
 int fil_sim_init(fil_sim *sim, const fil_scene *scene, const double *x0, const double *y0,
                  size_t M, fil_error *err)
@@ -33,11 +37,23 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
     sim->contact = scene->contact;
     sim->tension_implicit = scene->tension_implicit;
     const size_t n = M + 1;
-    double *block = calloc(N_ARRAYS * n, sizeof(double));
+    /* the workspace of one array of n per station each, in one block; tri is
+     * last, with the room of TRI_ARRAYS */
+    double **arrays[] = {&sim->x,    &sim->y,     &sim->xo,    &sim->yo,   &sim->Nx,
+                         &sim->Ny,   &sim->Nxo,   &sim->Nyo,   &sim->T,    &sim->xs,
+                         &sim->ys,   &sim->xss,   &sim->yss,   &sim->xsss, &sim->ysss,
+                         &sim->xssss, &sim->yssss, &sim->Kx,   &sim->Ky,   &sim->Kxs,
+                         &sim->Kys,  &sim->S,     &sim->rhs,   &sim->diag, &sim->bx,
+                         &sim->by,   &sim->So,    &sim->x_searched, &sim->y_searched,
+                         &sim->Ss,   &sim->contact_nx, &sim->contact_ny, &sim->contact_q,
+                         &sim->kick_fx, &sim->kick_fy, &sim->tri};
+    const size_t na = sizeof arrays / sizeof arrays[0];
+    double *block = calloc((na - 1 + TRI_ARRAYS) * n, sizeof(double));
     sim->block = block;
-    sim->ab = calloc(10 * n, sizeof(double));
-    sim->ipiv = calloc(2 * n, sizeof(int));
-    sim->contact_ab = calloc(7 * n, sizeof(double));
+    sim->ab = calloc(FIL_IMEX_LDAB * n, sizeof(double));
+    /* the IMEX operator's n pivots, then from n on the tension's M - 1 */
+    sim->ipiv = calloc(n + n, sizeof(int));
+    sim->contact_ab = calloc(TENSION_LD * n, sizeof(double));
     sim->partner = calloc(n, sizeof(int));
     sim->partner_dist = calloc(n, sizeof(double));
     sim->contact_ws = fil_contact_new(n);
@@ -47,17 +63,7 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
         return fil_error_set(err, FIL_ENOMEM, "solver: out of memory at M = %zu", M);
     }
     for (size_t i = 0; i < n; i++) sim->partner[i] = -1; /* no search yet: no partners */
-    double **arrays[] = {&sim->x,    &sim->y,     &sim->xo,    &sim->yo,   &sim->Nx,
-                         &sim->Ny,   &sim->Nxo,   &sim->Nyo,   &sim->T,    &sim->xs,
-                         &sim->ys,   &sim->xss,   &sim->yss,   &sim->xsss, &sim->ysss,
-                         &sim->xssss, &sim->yssss, &sim->Kx,   &sim->Ky,   &sim->Kxs,
-                         &sim->Kys,  &sim->S,     &sim->rhs,   &sim->diag, &sim->bx,
-                         &sim->by,   &sim->So,    &sim->x_searched, &sim->y_searched,
-                         &sim->Ss,   &sim->contact_nx, &sim->contact_ny, &sim->contact_q,
-                         &sim->kick_fx, &sim->kick_fy, &sim->tri};
-    size_t na = sizeof arrays / sizeof arrays[0];
     for (size_t a = 0; a < na; a++) *arrays[a] = block + a * n;
-    /* tri needs 3 arrays (sub, main, super diagonals): it is last, with room */
     fil_fd_init(&sim->fd, M);
     int rc = fil_kernel_init(&sim->kernel, M, scene->delta,
                              scene->kernel_domain, err);
@@ -312,10 +318,9 @@ static int tension_with_contact(fil_sim *sim, const double *Nx, const double *Ny
         any = 1;
     }
     if (!any) return 0;
-    enum { KL = 2, KU = 2, LD = 2 * KL + KU + 1 };
     double *ab = sim->contact_ab, *b = sim->S + 1;
-    memset(ab, 0, LD * m * sizeof(double));
-#define AB(r, col) ab[(KL + KU + (r) - (col)) + (col) * LD]
+    memset(ab, 0, TENSION_LD * m * sizeof(double));
+#define AB(r, col) ab[(TENSION_KL + TENSION_KU + (r) - (col)) + (col) * TENSION_LD]
     for (size_t k = 0; k < m; k++) {
         size_t i = k + 1;
         double coef[5] = {0, ih2, -2.0 * ih2 - sim->diag[i], ih2, 0}; /* S_{i-2} .. S_{i+2} */
@@ -344,8 +349,8 @@ static int tension_with_contact(fil_sim *sim, const double *Nx, const double *Ny
         b[k] = rhs;
     }
 #undef AB
-    lapack_int info = LAPACKE_dgbsv_work(LAPACK_COL_MAJOR, (lapack_int)m, KL, KU, 1, ab, LD,
-                                         sim->ipiv + M + 1, b, (lapack_int)m);
+    lapack_int info = LAPACKE_dgbsv_work(LAPACK_COL_MAJOR, (lapack_int)m, TENSION_KL, TENSION_KU,
+                                         1, ab, TENSION_LD, sim->ipiv + M + 1, b, (lapack_int)m);
     if (info != 0) {
         solve_tension(sim, sim->S[0], sim->S[M]); /* singular: the plain tension stands */
         return 0;
