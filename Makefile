@@ -23,9 +23,11 @@ CFLAGS  ?= $(OPT) -g
 CFLAGS  += -std=c11 -D_XOPEN_SOURCE=700 -Wall -Wextra -Werror -Wshadow \
            -Ibase -Isolver -Ianalysis -Isweep
 DEPS_OK := $(BUILD)/.deps-ok
-# KLU (SuiteSparse) has no pkg-config file in Debian 12
+# KLU (SuiteSparse) and HDF5's high-level library (H5LT, in hdf5's folder)
+# have no pkg-config file in Debian 12
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKGS)) -I/usr/include/suitesparse
-PKG_LIBS   = $(shell pkg-config --libs $(PKGS)) -lklu -lm
+PKG_LIBS   = $(shell pkg-config --libs-only-L hdf5) -lhdf5_hl $(shell pkg-config --libs $(PKGS)) \
+             -lklu -lm
 CHECK_CFLAGS = $(shell pkg-config --cflags check)
 CHECK_LIBS   = $(shell pkg-config --libs check)
 VERSION := $(shell git describe --always --dirty 2>/dev/null || echo unknown)

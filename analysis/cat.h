@@ -244,9 +244,15 @@ int cat_append(cat_catalogue *cat, const cat_run *run, cat_error *err);
 int cat_close(cat_catalogue *cat, cat_error *err);
 
 size_t cat_count(const cat_catalogue *cat);
-/* Provenance: pointers valid until cat_close. */
+/* Provenance: pointers valid until cat_close. config is the configuration
+ * the runs belong to (a sweep's config text); run_info, NULL when absent,
+ * what the writer says of the file's one run (docs/catalogue.md). */
 const char *cat_code_version(const cat_catalogue *cat);
 const char *cat_config(const cat_catalogue *cat);
+const char *cat_run_info(const cat_catalogue *cat);
+/* Sets the root attribute run_info, once, in a catalogue open for writing
+ * (at most 60000 bytes). */
+int cat_set_run_info(cat_catalogue *cat, const char *text, cat_error *err);
 /* Every row, in file order (malloc'ed, *rows NULL when empty). */
 int cat_read_table(cat_catalogue *cat, cat_row **rows, size_t *n, cat_error *err);
 /* One run's row and arrays (CAT_ENOTFOUND when no row has that run_id). */

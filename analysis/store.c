@@ -22,6 +22,7 @@ struct cat_catalogue {
     int writable;
     size_t nrows;
     char *code_version, *config;
+    char *run_info; /* NULL: none (a catalogue of many runs) */
     /* run_ids of the rows as 64-bit keys (16 hex digits, one to one),
      * sorted: membership by bsearch, as sweep/store.c indexes its runs */
     uint64_t *ids;
@@ -32,15 +33,13 @@ struct cat_catalogue {
 /* Errors come back as cat_error, so HDF5 must not print its own stack: each
  * public function runs its body with the printer off and gives the caller's
  * printer back (a program that prints HDF5's errors keeps doing so). */
-#define QUIETLY(call)                                  \
-    do {                                               \
-        H5E_auto2_t fn_;                               \
-        void *data_;                                   \
-        H5Eget_auto2(H5E_DEFAULT, &fn_, &data_);       \
-        H5Eset_auto2(H5E_DEFAULT, NULL, NULL);         \
-        int rc_ = (call);                              \
-        H5Eset_auto2(H5E_DEFAULT, fn_, data_);         \
-        return rc_;                                    \
+#define QUIETLY(call)                \
+    do {                             \
+        base_h5_printer printer_;    \
+        base_h5_quiet(&printer_);    \
+        int rc_ = (call);            \
+        base_h5_restore(&printer_);  \
+        return rc_;                  \
     } while (0)
 
 /* ------------------------------------------------------------- types */
@@ -120,14 +119,7 @@ static hid_t band_type(int in_file)
 
 static int put_string_attr(hid_t loc, const char *name, const char *text)
 {
-    size_t len = strlen(text);
-    hid_t t = string_type(len ? len : 1, H5T_STR_NULLPAD), sp = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(loc, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
-    herr_t st = a < 0 ? -1 : H5Awrite(a, t, len ? text : "");
-    if (a >= 0) H5Aclose(a);
-    H5Sclose(sp);
-    H5Tclose(t);
-    return st < 0 ? -1 : 0;
+    return base_h5_put_string(loc, ".", name, text);
 }
 
 static int put_int_attr(hid_t loc, const char *name, int value)
@@ -173,31 +165,14 @@ static char *get_string_attr(hid_t loc, const char *name)
 
 /* -------------------------------------------------------------- arrays */
 
-/* A chunked, checksummed dataset of `rank` dims (dim 0 may be 0) written
- * from `data`, with units and a description as attributes. */
+/* A checksummed dataset of `rank` dims (dim 0 may be 0) written from
+ * `data`, one snapshot a chunk, with units and a description as attributes. */
 static int put_array(hid_t loc, const char *name, hid_t ftype, hid_t mtype, int rank,
                      const hsize_t *dims, const void *data, const char *units, const char *doc)
 {
-    hsize_t maxdims[3], chunk[3];
-    for (int i = 0; i < rank; i++) {
-        maxdims[i] = dims[i];
-        chunk[i] = dims[i] ? dims[i] : 1;
-    }
-    /* An empty dataset still needs a chunk; it gets an extendable first axis. */
-    if (!dims[0]) maxdims[0] = H5S_UNLIMITED;
-    /* One snapshot (or 65536 rows) per chunk keeps chunks well under 4 GB. */
-    chunk[0] = rank == 3 ? 1 : (chunk[0] > 65536 ? 65536 : chunk[0]);
-    hid_t sp = H5Screate_simple(rank, dims, maxdims), dcpl = H5Pcreate(H5P_DATASET_CREATE);
-    H5Pset_chunk(dcpl, rank, chunk);
-    H5Pset_fletcher32(dcpl);
-    hid_t d = H5Dcreate2(loc, name, ftype, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
-    int rc = d < 0 ? -1 : 0;
-    if (!rc && dims[0] && H5Dwrite(d, mtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) rc = -1;
-    if (!rc && units) rc = put_string_attr(d, "units", units);
-    if (!rc) rc = put_string_attr(d, "description", doc);
-    if (d >= 0) H5Dclose(d);
-    H5Pclose(dcpl);
-    H5Sclose(sp);
+    int rc = base_h5_put_dataset(loc, name, ftype, mtype, rank, dims, rank == 3 ? 1 : 0, data);
+    if (!rc && units) rc = base_h5_put_string(loc, name, "units", units);
+    if (!rc) rc = base_h5_put_string(loc, name, "description", doc);
     return rc;
 }
 
@@ -292,6 +267,7 @@ static void release(cat_catalogue *c)
     if (c->file >= 0) H5Fclose(c->file);
     free(c->code_version);
     free(c->config);
+    free(c->run_info);
     free(c->ids);
     free(c);
 }
@@ -346,13 +322,8 @@ static int create(const char *path, const char *code_version, const char *config
     strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", gmtime(&now));
     c->row_mem = row_type(0);
     c->row_file = row_type(1);
-    hsize_t zero = 0, unlimited = H5S_UNLIMITED, chunk = TABLE_CHUNK;
-    hid_t sp = H5Screate_simple(1, &zero, &unlimited), dcpl = H5Pcreate(H5P_DATASET_CREATE);
-    H5Pset_chunk(dcpl, 1, &chunk);
-    H5Pset_fletcher32(dcpl);
-    c->runs = H5Dcreate2(c->file, "runs", c->row_file, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
-    H5Pclose(dcpl);
-    H5Sclose(sp);
+    hsize_t zero = 0;
+    c->runs = base_h5_create_dataset(c->file, "runs", c->row_file, 1, &zero, TABLE_CHUNK);
     c->group = H5Gcreate2(c->file, "run", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     c->code_version = strdup(code_version);
     c->config = strdup(config);
@@ -466,6 +437,7 @@ static int open_catalogue(const char *path, int writable, cat_catalogue **out, c
         c->config = get_string_attr(c->file, "config");
         if (!c->code_version) c->code_version = strdup("");
         if (!c->config) c->config = strdup("");
+        c->run_info = get_string_attr(c->file, "run_info");
         rc = load_ids(c, err);
     }
     if (rc) {
@@ -481,6 +453,20 @@ static int open_catalogue(const char *path, int writable, cat_catalogue **out, c
 size_t cat_count(const cat_catalogue *cat) { return cat->nrows; }
 const char *cat_code_version(const cat_catalogue *cat) { return cat->code_version; }
 const char *cat_config(const cat_catalogue *cat) { return cat->config; }
+const char *cat_run_info(const cat_catalogue *cat) { return cat->run_info; }
+
+static int set_run_info(cat_catalogue *c, const char *text, cat_error *err)
+{
+    if (!c->writable) return cat_error_set(err, CAT_EINVAL, "%s: not open for writing", c->path);
+    if (c->run_info) return cat_error_set(err, CAT_EINVAL, "%s: has its run_info", c->path);
+    if (strlen(text) > MAX_ATTR_TEXT)
+        return cat_error_set(err, CAT_EINVAL, "run_info: %zu bytes, at most %d fit an attribute",
+                             strlen(text), MAX_ATTR_TEXT);
+    if (put_string_attr(c->file, "run_info", text) || H5Fflush(c->file, H5F_SCOPE_GLOBAL) < 0)
+        return cat_error_set(err, CAT_EIO, "%s: cannot write run_info", c->path);
+    if (!(c->run_info = strdup(text))) return cat_error_set(err, CAT_ENOMEM, "out of memory");
+    return CAT_OK;
+}
 
 /* The value of an optional column a catalogue lacks, in every row: NaN for
  * the quantities it did not record; counts stay 0 (the rows come zeroed). */
@@ -746,6 +732,11 @@ int cat_append(cat_catalogue *cat, const cat_run *run, cat_error *err)
 }
 
 int cat_close(cat_catalogue *cat, cat_error *err) { QUIETLY(close_catalogue(cat, err)); }
+
+int cat_set_run_info(cat_catalogue *cat, const char *text, cat_error *err)
+{
+    QUIETLY(set_run_info(cat, text, err));
+}
 
 int cat_read_table(cat_catalogue *cat, cat_row **rows, size_t *n, cat_error *err)
 {

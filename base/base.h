@@ -19,6 +19,7 @@
 #include <jansson.h>
 #include <stdarg.h>
 #include <stddef.h>
+#include <stdint.h>
 
 /* ---------------------------------------------------------------- errors */
 
@@ -92,6 +93,43 @@ int base_json_keys(const json_t *obj, const char *path, const char *const *allow
  * characters. */
 #define BASE_DESCRIBE_MAX 64
 void base_json_describe(const json_t *v, char buf[BASE_DESCRIBE_MAX]);
+
+/* ------------------------------------------------------------------ HDF5 */
+
+/* What the run files and the catalogue share (base/h5.c). HDF5's ids and
+ * sizes by their C types (hid_t is int64_t, hsize_t unsigned long long), so
+ * that this header needs no hdf5.h. Negative returns are failures. */
+
+/* HDF5's error printer, saved: the libraries report failures in their
+ * error type, so each public call that touches HDF5 runs with the printer
+ * off and gives the caller's back (a program that prints HDF5's errors
+ * keeps doing so). */
+typedef struct base_h5_printer {
+    int (*fn)(int64_t, void *);
+    void *data;
+} base_h5_printer;
+void base_h5_quiet(base_h5_printer *saved);
+void base_h5_restore(const base_h5_printer *saved);
+
+#define BASE_H5_MAX_RANK 3
+/* The first axis's chunk when the caller leaves it to the writer: the whole
+ * axis up to this many rows, which keeps chunks well under HDF5's 4 GB. */
+#define BASE_H5_CHUNK_ROWS 65536
+/* A dataset of `rank` (<= BASE_H5_MAX_RANK) axes, chunked with Fletcher-32
+ * checksums, so that damaged data fails to read instead of returning wrong
+ * numbers: a chunk is the whole of every axis but the first, of which it
+ * takes chunk0 rows (0: the whole axis, up to BASE_H5_CHUNK_ROWS). An empty
+ * first axis (dims[0] = 0) is extendable. The dataset's id, to close. */
+int64_t base_h5_create_dataset(int64_t loc, const char *name, int64_t file_type, int rank,
+                               const unsigned long long *dims, unsigned long long chunk0);
+/* The same, written from `data` (of HDF5 type mem_type) and closed; 0 or -1. */
+int base_h5_put_dataset(int64_t loc, const char *name, int64_t file_type, int64_t mem_type,
+                        int rank, const unsigned long long *dims, unsigned long long chunk0,
+                        const void *data);
+/* The string attribute `name` = value of the object `object` of loc ("."
+ * for loc itself), by H5LT: a scalar, NUL-terminated fixed-length string.
+ * 0 or -1. */
+int base_h5_put_string(int64_t loc, const char *object, const char *name, const char *value);
 
 /* ----------------------------------------------------- the command line */
 

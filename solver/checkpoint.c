@@ -412,7 +412,7 @@ int fil_checkpoint_put_h5(int64_t file, const fil_checkpoint *ck)
     herr_t st = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_INT, &format);
     if (a >= 0) H5Aclose(a);
     H5Sclose(space);
-    st |= fil_h5_put_string(g, "code_version", ck->version);
+    st |= base_h5_put_string(g, ".", "code_version", ck->version);
     /* one group per state block, one dataset per piece */
     for (size_t i = 0; i < ck->n && st >= 0; i++) {
         const struct ck_item *it = &ck->item[i];
@@ -425,7 +425,8 @@ int fil_checkpoint_put_h5(int64_t file, const fil_checkpoint *ck)
                         ? H5Gopen2(g, group, H5P_DEFAULT)
                         : H5Gcreate2(g, group, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
         unsigned long long dim = it->n;
-        st = sub < 0 ? -1 : fil_h5_put_dataset(sub, slash + 1, h5_type(it->type), 1, &dim, it->data);
+        hid_t type = h5_type(it->type);
+        st = sub < 0 ? -1 : base_h5_put_dataset(sub, slash + 1, type, type, 1, &dim, 0, it->data);
         if (sub >= 0) H5Gclose(sub);
     }
     H5Gclose(g);
@@ -523,13 +524,10 @@ static char *parameter(hid_t file, const char *name)
     return text;
 }
 
-int fil_read_checkpoint(const char *path, const void *image, size_t len, char **scene_json,
-                        char code_version[64], fil_checkpoint **ck, fil_error *err)
+static int read_checkpoint(const char *path, const void *image, size_t len, char **scene_json,
+                           char code_version[64], fil_checkpoint **ck, fil_error *err)
 {
-    *scene_json = NULL;
-    *ck = NULL;
     const char *name = path ? path : "run file image";
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
     hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
     if (!path) {
         /* the core driver reads the image in place of a file */
@@ -559,5 +557,17 @@ int fil_read_checkpoint(const char *path, const void *image, size_t len, char **
     } else {
         free(scene);
     }
+    return rc;
+}
+
+int fil_read_checkpoint(const char *path, const void *image, size_t len, char **scene_json,
+                        char code_version[64], fil_checkpoint **ck, fil_error *err)
+{
+    *scene_json = NULL;
+    *ck = NULL;
+    base_h5_printer printer;
+    base_h5_quiet(&printer);
+    int rc = read_checkpoint(path, image, len, scene_json, code_version, ck, err);
+    base_h5_restore(&printer);
     return rc;
 }

@@ -217,12 +217,10 @@ static int read_run_file(const char *path, struct run *r)
  * while it is read, and the caller's is back afterwards. */
 static int read_run(const char *path, struct run *r)
 {
-    H5E_auto2_t printer;
-    void *printer_data;
-    H5Eget_auto2(H5E_DEFAULT, &printer, &printer_data);
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    base_h5_printer printer;
+    base_h5_quiet(&printer);
     int rc = read_run_file(path, r);
-    H5Eset_auto2(H5E_DEFAULT, printer, printer_data);
+    base_h5_restore(&printer);
     return rc;
 }
 

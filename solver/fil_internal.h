@@ -383,12 +383,6 @@ int fil_checkpoint_result(const fil_checkpoint *ck, fil_result *r, fil_error *er
  * and back: negative or an error code on failure. */
 int fil_checkpoint_put_h5(int64_t file, const fil_checkpoint *ck);
 int fil_checkpoint_get_h5(int64_t file, const char *name, fil_checkpoint **out, fil_error *err);
-/* A dataset of the run file (h5md.c): chunked, with Fletcher-32 checksums;
- * type an HDF5 type id. Negative on failure. */
-int fil_h5_put_dataset(int64_t loc, const char *name, int64_t type, int rank,
-                       const unsigned long long *dims, const void *data);
-/* A string attribute `name` = value of the object loc. Negative on failure. */
-int fil_h5_put_string(int64_t loc, const char *name, const char *value);
 
 /* ---- initial shapes (initial.c) ---- */
 /* Stations of the initial shape on s_i = i/M, unit length, uniform arc length. */

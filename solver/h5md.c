@@ -10,41 +10,17 @@
 #include <string.h>
 #include <unistd.h>
 
-/* fil_internal.h names HDF5's ids and sizes by their C types */
-_Static_assert(sizeof(hid_t) == sizeof(int64_t), "hid_t is int64_t");
-_Static_assert(sizeof(hsize_t) == sizeof(unsigned long long), "hsize_t is unsigned long long");
-
-/* A dataset, chunked (one chunk per leading index, whole otherwise) with
- * Fletcher-32 checksums. */
-int fil_h5_put_dataset(int64_t loc, const char *name, int64_t type, int rank,
-                       const unsigned long long *dims, const void *data)
+/* A dataset of the run file: a time series chunked one element of its
+ * leading index at a time, whole otherwise. */
+static herr_t put_dataset(hid_t loc, const char *name, hid_t type, int rank, const hsize_t *dims,
+                          const void *data)
 {
-    hsize_t chunk[3];
-    for (int d = 0; d < rank; d++) chunk[d] = dims[d] ? dims[d] : 1;
-    if (rank > 1) chunk[0] = 1;
-    hid_t space = H5Screate_simple(rank, dims, NULL);
-    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
-    H5Pset_chunk(dcpl, rank, chunk);
-    H5Pset_fletcher32(dcpl);
-    hid_t ds = H5Dcreate2(loc, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
-    herr_t st = ds < 0 ? -1 : H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
-    if (ds >= 0) H5Dclose(ds);
-    H5Pclose(dcpl);
-    H5Sclose(space);
-    return st;
+    return base_h5_put_dataset(loc, name, type, type, rank, dims, rank > 1 ? 1 : 0, data);
 }
 
-int fil_h5_put_string(int64_t loc, const char *name, const char *value)
+static herr_t put_string(hid_t loc, const char *name, const char *value)
 {
-    hid_t type = H5Tcopy(H5T_C_S1);
-    H5Tset_size(type, strlen(value) + 1);
-    hid_t space = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(loc, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
-    herr_t st = a < 0 ? -1 : H5Awrite(a, type, value);
-    if (a >= 0) H5Aclose(a);
-    H5Sclose(space);
-    H5Tclose(type);
-    return st;
+    return base_h5_put_string(loc, ".", name, value);
 }
 
 static herr_t put_attr(hid_t loc, const char *name, hid_t type, hsize_t n, const void *value)
@@ -70,14 +46,10 @@ static herr_t put_series(hid_t parent, const char *name, size_t n, const long *s
     hid_t g = H5Gcreate2(parent, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     if (g < 0) return -1;
     hsize_t dn = n;
-    herr_t st = fil_h5_put_dataset(g, "step", H5T_NATIVE_LONG, 1, &dn, step);
-    st |= fil_h5_put_dataset(g, "time", H5T_NATIVE_DOUBLE, 1, &dn, t);
-    st |= fil_h5_put_dataset(g, "value", H5T_NATIVE_DOUBLE, rank, vdims, value);
-    hid_t v = H5Dopen2(g, "value", H5P_DEFAULT);
-    if (v >= 0) {
-        st |= fil_h5_put_string(v, "unit", unit);
-        H5Dclose(v);
-    }
+    herr_t st = put_dataset(g, "step", H5T_NATIVE_LONG, 1, &dn, step);
+    st |= put_dataset(g, "time", H5T_NATIVE_DOUBLE, 1, &dn, t);
+    st |= put_dataset(g, "value", H5T_NATIVE_DOUBLE, rank, vdims, value);
+    st |= base_h5_put_string(g, "value", "unit", unit);
     H5Gclose(g);
     return st;
 }
@@ -104,14 +76,14 @@ static herr_t write_parameters(hid_t file, const fil_scene *sc, const char *scen
     st |= put_attr(g, "seed", H5T_NATIVE_LONG, 1, &sc->seed);
     st |= put_attr(g, "force_t_start", H5T_NATIVE_DOUBLE, (hsize_t)sc->force.n, sc->force.t_start);
     st |= put_attr(g, "force", H5T_NATIVE_DOUBLE, (hsize_t)sc->force.n, sc->force.force);
-    st |= fil_h5_put_string(g, "kernel_domain",
+    st |= put_string(g, "kernel_domain",
                           sc->kernel_domain == FIL_KERNEL_UNIT ? "unit" : "tangent");
-    st |= fil_h5_put_string(g, "preset", sc->preset);
-    st |= fil_h5_put_string(g, "initial_shape", fil_shape_name(sc->initial.shape));
-    st |= fil_h5_put_string(g, "scene", scene_json ? scene_json : "");
-    st |= fil_h5_put_string(g, "code_version", fil_version());
-    st |= fil_h5_put_string(g, "status", fil_status_name(r->status));
-    st |= fil_h5_put_string(g, "reason", r->reason);
+    st |= put_string(g, "preset", sc->preset);
+    st |= put_string(g, "initial_shape", fil_shape_name(sc->initial.shape));
+    st |= put_string(g, "scene", scene_json ? scene_json : "");
+    st |= put_string(g, "code_version", fil_version());
+    st |= put_string(g, "status", fil_status_name(r->status));
+    st |= put_string(g, "reason", r->reason);
     st |= put_double(g, "wall_s", r->wall_s);
     st |= put_double(g, "max_stretch", r->max_stretch);
     st |= put_double(g, "equilibrium_tol", sc->equilibrium_tol);
@@ -131,11 +103,11 @@ static herr_t write_file(hid_t file, const fil_scene *sc, const char *scene_json
     int version[2] = {1, 1};
     st |= put_attr(h5md, "version", H5T_NATIVE_INT, 2, version);
     hid_t author = H5Gcreate2(h5md, "author", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    st |= fil_h5_put_string(author, "name", "filament");
+    st |= put_string(author, "name", "filament");
     H5Gclose(author);
     hid_t creator = H5Gcreate2(h5md, "creator", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    st |= fil_h5_put_string(creator, "name", "filament (floating-filament self-folding solver)");
-    st |= fil_h5_put_string(creator, "version", fil_version());
+    st |= put_string(creator, "name", "filament (floating-filament self-folding solver)");
+    st |= put_string(creator, "version", fil_version());
     H5Gclose(creator);
     H5Gclose(h5md);
 
@@ -145,7 +117,7 @@ static herr_t write_file(hid_t file, const fil_scene *sc, const char *scene_json
     hid_t box = H5Gcreate2(fil, "box", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     int dim = 2;
     st |= put_attr(box, "dimension", H5T_NATIVE_INT, 1, &dim);
-    st |= fil_h5_put_string(box, "boundary", "none");
+    st |= put_string(box, "boundary", "none");
     H5Gclose(box);
     hsize_t pdims[3] = {ns, nst, 2};
     st |= put_series(fil, "position", ns, r->snap_step, r->snap_t, 3, pdims, r->snap_xy,
@@ -168,19 +140,19 @@ static herr_t write_file(hid_t file, const fil_scene *sc, const char *scene_json
     if (r->n_events) {
         hid_t log = H5Gcreate2(obs, "adaptivity", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
         hsize_t ne = r->n_events;
-        st |= fil_h5_put_dataset(log, "time", H5T_NATIVE_DOUBLE, 1, &ne, r->event_t);
-        st |= fil_h5_put_dataset(log, "dt", H5T_NATIVE_DOUBLE, 1, &ne, r->event_dt);
-        st |= fil_h5_put_dataset(log, "M", H5T_NATIVE_LONG, 1, &ne, r->event_M);
+        st |= put_dataset(log, "time", H5T_NATIVE_DOUBLE, 1, &ne, r->event_t);
+        st |= put_dataset(log, "dt", H5T_NATIVE_DOUBLE, 1, &ne, r->event_dt);
+        st |= put_dataset(log, "M", H5T_NATIVE_LONG, 1, &ne, r->event_M);
         H5Gclose(log);
     }
     if (r->n_probe_log) {
         hid_t log = H5Gcreate2(obs, "probes", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
         hsize_t np = r->n_probe_log;
-        st |= fil_h5_put_dataset(log, "time", H5T_NATIVE_DOUBLE, 1, &np, r->probe_t);
-        st |= fil_h5_put_dataset(log, "duration", H5T_NATIVE_DOUBLE, 1, &np, r->probe_duration);
-        st |= fil_h5_put_dataset(log, "amplitude", H5T_NATIVE_DOUBLE, 1, &np, r->probe_amplitude);
-        st |= fil_h5_put_dataset(log, "distance", H5T_NATIVE_DOUBLE, 1, &np, r->probe_distance);
-        st |= fil_h5_put_dataset(log, "outcome", H5T_NATIVE_INT, 1, &np, r->probe_outcome);
+        st |= put_dataset(log, "time", H5T_NATIVE_DOUBLE, 1, &np, r->probe_t);
+        st |= put_dataset(log, "duration", H5T_NATIVE_DOUBLE, 1, &np, r->probe_duration);
+        st |= put_dataset(log, "amplitude", H5T_NATIVE_DOUBLE, 1, &np, r->probe_amplitude);
+        st |= put_dataset(log, "distance", H5T_NATIVE_DOUBLE, 1, &np, r->probe_distance);
+        st |= put_dataset(log, "outcome", H5T_NATIVE_INT, 1, &np, r->probe_outcome);
         H5Gclose(log);
     }
     H5Gclose(obs);
@@ -227,16 +199,13 @@ int fil_write_run(const char *path, const fil_scene *sc, const char *scene_json,
         return fil_error_set(err, FIL_EINVAL, "%s: exists (use --force to overwrite)", path);
     char tmp[FIL_PATH_MAX + 32];
     snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
-    /* failures are reported in err: HDF5's printer is quiet for this call
-     * only, and the caller's printer is back afterwards */
-    H5E_auto2_t printer;
-    void *printer_data;
-    H5Eget_auto2(H5E_DEFAULT, &printer, &printer_data);
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    /* failures are reported in err */
+    base_h5_printer printer;
+    base_h5_quiet(&printer);
     hid_t file = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     herr_t st = file < 0 ? -1 : write_file(file, sc, scene_json, r);
     if (file >= 0) st |= H5Fclose(file);
-    H5Eset_auto2(H5E_DEFAULT, printer, printer_data);
+    base_h5_restore(&printer);
     if (file < 0) return fil_error_set(err, FIL_EIO, "%s: cannot create the run file", tmp);
     if (st < 0) {
         remove(tmp);
@@ -254,12 +223,9 @@ int fil_write_run(const char *path, const fil_scene *sc, const char *scene_json,
 /* The core driver without a backing store keeps the file in memory. */
 #define IMAGE_INCREMENT (1 << 20)
 
-int fil_run_image(const fil_scene *sc, const char *scene_json, const fil_result *r,
-                  void **image, size_t *len, fil_error *err)
+static int run_image(const fil_scene *sc, const char *scene_json, const fil_result *r,
+                     void **image, size_t *len, fil_error *err)
 {
-    *image = NULL;
-    *len = 0;
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
     hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
     H5Pset_fapl_core(fapl, IMAGE_INCREMENT, 0);
     hid_t file = H5Fcreate("run-image.h5", H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
@@ -279,4 +245,16 @@ int fil_run_image(const fil_scene *sc, const char *scene_json, const fil_result 
     *image = buf;
     *len = (size_t)n;
     return FIL_OK;
+}
+
+int fil_run_image(const fil_scene *sc, const char *scene_json, const fil_result *r,
+                  void **image, size_t *len, fil_error *err)
+{
+    *image = NULL;
+    *len = 0;
+    base_h5_printer printer;
+    base_h5_quiet(&printer);
+    int rc = run_image(sc, scene_json, r, image, len, err);
+    base_h5_restore(&printer);
+    return rc;
 }

@@ -183,12 +183,10 @@ int fil_read_positions(const char *path, long snapshot, fil_positions *out, fil_
     FILE *f = fopen(path, "rb");
     if (!f) return fil_error_set(err, FIL_EIO, "%s: cannot open (%s)", path, strerror(errno));
     /* errors come back as fil_error: HDF5's own printer is off for the call */
-    H5E_auto2_t printer;
-    void *printer_data;
-    H5Eget_auto2(H5E_DEFAULT, &printer, &printer_data);
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    base_h5_printer printer;
+    base_h5_quiet(&printer);
     int rc = H5Fis_hdf5(path) > 0 ? read_h5md(path, snapshot, &p, err) : read_csv(f, path, &p, err);
-    H5Eset_auto2(H5E_DEFAULT, printer, printer_data);
+    base_h5_restore(&printer);
     fclose(f);
     if (!rc && p.n < FIL_POSITIONS_MIN)
         rc = fil_error_set(err, FIL_EINVAL, "%s: %zu stations, at least %d needed", path, p.n,

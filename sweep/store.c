@@ -145,8 +145,9 @@ int swp_store_put(swp_store *st, size_t i, const swp_record *rec, swp_error *err
     char tmp[PATH_LEN], path[PATH_LEN];
     part_path(st, i, ".tmp", tmp);
     part_path(st, i, "", path);
-    /* the part's provenance is its own scene, and why it stopped: the table
-     * of runs has no column for the reason */
+    /* the part's config is the sweep's, as the catalogue's; its run_info is
+     * its own scene and why it stopped: the table of runs has no column for
+     * the reason */
     json_t *info = json_pack("{sI ss ss sO}", "index", (json_int_t)i, "label", run->label,
                              "reason", rec->reason, "scene", run->scene);
     char *text = info ? json_dumps(info, JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17))
@@ -155,7 +156,8 @@ int swp_store_put(swp_store *st, size_t i, const swp_record *rec, swp_error *err
     if (!text) return swp_error_set(err, SWP_ENOMEM, "run %zu: out of memory", i);
     cat_catalogue *cat = NULL;
     cat_error cerr = {0};
-    int rc = cat_create(tmp, fil_version(), text, 1, &cat, &cerr);
+    int rc = cat_create(tmp, fil_version(), st->cfg->raw, 1, &cat, &cerr);
+    if (!rc) rc = cat_set_run_info(cat, text, &cerr);
     free(text);
     if (!rc) rc = cat_append(cat, &rec->run, &cerr);
     if (cat && cat_close(cat, rc ? NULL : &cerr) && !rc) rc = cerr.code ? cerr.code : CAT_EIO;
@@ -442,7 +444,8 @@ static int copy_part(const swp_store *st, size_t i, cat_catalogue *cat, swp_summ
         sum->cls[c < 0 ? CAT_NCLASSES : c]++;
         sum->finished++;
         if (note && (s == CAT_STATUS_DIVERGED || s == CAT_STATUS_FAILED)) {
-            json_t *info = json_loads(cat_config(part), 0, NULL);
+            const char *text = cat_run_info(part);
+            json_t *info = text ? json_loads(text, 0, NULL) : NULL;
             const char *why = json_string_value(json_object_get(info, "reason"));
             note(i, run.row.status, why ? why : "", ctx);
             json_decref(info);

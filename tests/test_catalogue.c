@@ -126,6 +126,32 @@ static int catalogue(const char *args, char **out, char **err)
 
 /* ------------------------------------------------------------ library */
 
+/* A one-run catalogue's run_info (a sweep's part) beside the config, set
+ * once, read back; refused when the file is read-only. */
+START_TEST(test_run_info)
+{
+    char *dir = tu_tmpdir(), path[4200];
+    snprintf(path, sizeof path, "%s/part.h5", dir);
+    cat_catalogue *cat;
+    cat_error err = {0};
+    const char *info = "{\"index\":3,\"reason\":\"stretch exceeded 0.2\"}";
+    ck_assert_int_eq(cat_create(path, "v-test", config_text, 0, &cat, &err), CAT_OK);
+    ck_assert_msg(cat_set_run_info(cat, info, &err) == CAT_OK, "%s", err.msg);
+    ck_assert_int_eq(cat_set_run_info(cat, info, &err), CAT_EINVAL);
+    fake f;
+    fake_run(0, &f);
+    ck_assert_int_eq(cat_append(cat, &f.run, &err), CAT_OK);
+    fake_free(&f);
+    ck_assert_int_eq(cat_close(cat, &err), CAT_OK);
+    ck_assert_msg(cat_open(path, 0, &cat, &err) == CAT_OK, "%s", err.msg);
+    ck_assert_str_eq(cat_config(cat), config_text);
+    ck_assert_str_eq(cat_run_info(cat), info);
+    ck_assert_int_eq(cat_set_run_info(cat, "{}", &err), CAT_EINVAL);
+    cat_close(cat, NULL);
+    free(dir);
+}
+END_TEST
+
 START_TEST(test_round_trip)
 {
     char *path = make_catalogue(NULL);
@@ -135,6 +161,7 @@ START_TEST(test_round_trip)
     ck_assert_int_eq(cat_count(cat), NRUNS);
     ck_assert_str_eq(cat_code_version(cat), "v-test");
     ck_assert_str_eq(cat_config(cat), config_text);
+    ck_assert_ptr_null(cat_run_info(cat)); /* a catalogue of many runs has none */
     cat_row *rows;
     size_t n;
     ck_assert_int_eq(cat_read_table(cat, &rows, &n, &err), CAT_OK);
@@ -885,6 +912,7 @@ Suite *catalogue_suite(void)
     Suite *s = suite_create("catalogue");
     TCase *lib = tcase_create("library");
     tcase_add_test(lib, test_round_trip);
+    tcase_add_test(lib, test_run_info);
     tcase_add_test(lib, test_append_checks);
     tcase_add_test(lib, test_run_ids_distinct);
     tcase_add_test(lib, test_interrupted_append);
