@@ -338,6 +338,12 @@ START_TEST(positions_from_run_files)
     H5Fclose(H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
     ck_assert_int_eq(fil_read_positions(path, -1, &p, &err), FIL_EINVAL);
     ck_assert_ptr_nonnull(strstr(err.msg, "no dataset /particles/filament/position/value"));
+    /* nor by the checkpoint's reader, which switched the printer off for good */
+    char *scene_text, version[64];
+    fil_checkpoint *ck;
+    ck_assert_int_eq(fil_read_checkpoint(path, NULL, 0, &scene_text, version, &ck, &err),
+                     FIL_EINVAL);
+    ck_assert_ptr_nonnull(strstr(err.msg, "not a run file"));
     ck_assert_int_eq(prints, 0);
     H5E_auto2_t fn;
     void *data;
