@@ -251,7 +251,7 @@ static void visit_rest(struct pass *p, fil_rest *r)
     dbl(p, "rest/shapes", r->buf, 4 * r->n_max);
 }
 
-/* The run loop (run.c): the predictor's past state, the error controller,
+/* The run loop (run.c, step.c): the predictor's past state, the error controller,
  * the step limits that grow back, the output schedule. */
 static void visit_loop(struct pass *p, fil_loop *l)
 {

@@ -46,7 +46,7 @@ void fil_scene_defaults(fil_scene *sc)
 #define BETA_DT FIL_BETA_DT
 /* The largest step a scene admits. With an error tolerance
  * (resolution.tol) dt is the largest step, by default DT_MAX, so that the
- * physical and contact limits (run.c) bound the step; beta = BETA_DT/dt
+ * physical and contact limits (step.c) bound the step; beta = BETA_DT/dt
  * there as for {M, dt}. An explicit beta is refused: at the default dt it
  * would mean nothing. */
 #define DT_MAX 1e-3

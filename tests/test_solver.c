@@ -754,6 +754,70 @@ START_TEST(critical_omega_of_fig3b)
 }
 END_TEST
 
+/* ---- the step control (step.c) ---- */
+
+/* The PI controller's bounds: growth at most 1.5 per step and none right
+ * after a rejection, a cut of at most 5, Gustafsson's factors in between. */
+START_TEST(pi_controller_keeps_its_bounds)
+{
+    fil_loop c = {.E_prev = 1.0};
+    const double h = 1e-6;
+    /* an exact step: the largest growth, and E is floored so it says no more */
+    ck_assert_double_eq_tol(fil_control_accept(&c, h, 0.0), 1.5 * h, 1e-20);
+    c.E_prev = 1.0;
+    ck_assert_double_eq_tol(fil_control_accept(&c, h, 1.0), 0.9 * h, 1e-20);
+    /* E = 0.5 after E_prev = 1: 0.9 0.5^(-0.7/3) */
+    ck_assert_double_eq_tol(fil_control_accept(&c, h, 0.5), 0.9 * pow(0.5, -0.7 / 3) * h, 1e-18);
+    ck_assert(c.E_prev == 0.5 && !c.after_reject);
+    /* a rejection: 0.9 E^(-1/3), at most a cut by 5, 5 for a blown-up step */
+    ck_assert_double_eq_tol(fil_control_reject(&c, h, 8.0), 0.45 * h, 1e-18);
+    ck_assert(c.after_reject);
+    ck_assert_double_eq_tol(fil_control_reject(&c, h, 1e6), 0.2 * h, 1e-20);
+    ck_assert_double_eq_tol(fil_control_reject(&c, h, NAN), 0.2 * h, 1e-20);
+    /* and then no growth, however small the error */
+    ck_assert(fil_control_accept(&c, h, 1e-9) <= h);
+    ck_assert(!c.after_reject);
+    ck_assert(fil_control_accept(&c, h, 1e-9) > h);
+}
+END_TEST
+
+/* Landing: a step that would end within 1e-6 of t_end ends on it, and an
+ * implicit step that would end within 1e-6 of the probe's kick ends at or
+ * just past it (never a rounding below), so no sliver is left. */
+START_TEST(steps_land_on_t_end_and_on_the_kick)
+{
+    fil_scene sc;
+    fil_scene_defaults(&sc); /* the standard preset: the implicit step */
+    ck_assert_int_eq(sc.integrator, FIL_INTEGRATOR_IMPLICIT);
+    sc.t_end = 1e-3;
+    fil_sim sim;
+    memset(&sim, 0, sizeof sim);
+    fil_loop lp = {0};
+    sim.t = 1e-3 - 1e-7;
+    fil_step_size st = {.h = 1e-7 * (1 - 1e-7), .h_limit = 1e-6};
+    fil_step_land(&sc, &sim, &lp, &st);
+    ck_assert(st.h == sc.t_end - sim.t && lp.h == st.h);
+    st.h = 0.9e-7;
+    fil_step_land(&sc, &sim, &lp, &st);
+    ck_assert(st.h == 0.9e-7);
+    /* the kick ends at 0.3 + 1e-7 * 3: awkward in binary */
+    sim.t = 0.3;
+    sim.kick.until = 0.3 + 3e-7;
+    sc.t_end = 1.0;
+    st.h = 3e-7 * (1 - 1e-7);
+    fil_step_land(&sc, &sim, &lp, &st);
+    ck_assert(sim.t + st.h >= sim.kick.until && st.h <= 3e-7 * (1 + 1e-9));
+    st.h = 2e-7;
+    fil_step_land(&sc, &sim, &lp, &st);
+    ck_assert(st.h == 2e-7);
+    /* the IMEX step does not land on the kick */
+    sc.integrator = FIL_INTEGRATOR_IMEX;
+    st.h = 3e-7 * (1 - 1e-7);
+    fil_step_land(&sc, &sim, &lp, &st);
+    ck_assert(st.h == 3e-7 * (1 - 1e-7));
+}
+END_TEST
+
 Suite *solver_suite(void)
 {
     Suite *s = suite_create("solver");
@@ -767,6 +831,10 @@ Suite *solver_suite(void)
     tcase_add_test(kernel, straight_filament_energy_is_analytic);
     tcase_add_test(kernel, degenerate_energy_is_the_plain_loops);
     suite_add_tcase(s, kernel);
+    TCase *step = tcase_create("step");
+    tcase_add_test(step, pi_controller_keeps_its_bounds);
+    tcase_add_test(step, steps_land_on_t_end_and_on_the_kick);
+    suite_add_tcase(s, step);
     TCase *phys = tcase_create("physics");
     tcase_set_timeout(phys, 600);
     tcase_add_test(phys, beam_modes_decay_at_free_free_rates);
