@@ -76,8 +76,7 @@ static herr_t write_parameters(hid_t file, const fil_scene *sc, const char *scen
     st |= put_attr(g, "seed", H5T_NATIVE_LONG, 1, &sc->seed);
     st |= put_attr(g, "force_t_start", H5T_NATIVE_DOUBLE, (hsize_t)sc->force.n, sc->force.t_start);
     st |= put_attr(g, "force", H5T_NATIVE_DOUBLE, (hsize_t)sc->force.n, sc->force.force);
-    st |= put_string(g, "kernel_domain",
-                          sc->kernel_domain == FIL_KERNEL_UNIT ? "unit" : "tangent");
+    st |= put_string(g, "kernel_domain", sc->kernel_domain == FIL_KERNEL_UNIT ? "unit" : "tangent");
     st |= put_string(g, "preset", sc->preset);
     st |= put_string(g, "initial_shape", fil_shape_name(sc->initial.shape));
     st |= put_string(g, "scene", scene_json ? scene_json : "");
