@@ -5,6 +5,8 @@
 #ifndef BENCH_H
 #define BENCH_H
 
+#include "fil_internal.h"
+
 #include <math.h>
 #include <stddef.h>
 #include <time.h>
@@ -51,6 +53,19 @@ static inline void accordion(size_t M, int legs, double gap, double *x, double *
         x[i + 1] = x[i] + h * cos(theta);
         y[i + 1] = y[i] + h * sin(theta);
     }
+}
+
+/* The kernel's inputs x_s and x_ss of a shape on M intervals, by the
+ * solver's finite differences. */
+static inline void bench_derivatives(size_t M, const double *x, const double *y, double *xs,
+                                     double *ys, double *xss, double *yss)
+{
+    fil_fd fd;
+    fil_fd_init(&fd, M);
+    fil_fd_apply(&fd, 1, x, xs);
+    fil_fd_apply(&fd, 1, y, ys);
+    fil_fd_apply(&fd, 2, x, xss);
+    fil_fd_apply(&fd, 2, y, yss);
 }
 
 #endif

@@ -115,6 +115,8 @@ static void problem_init(problem *p, size_t M, enum fil_kernel_domain domain)
         if (!(*arrays[a] = malloc(n * sizeof(double)))) die("out of memory", NULL);
     fil_fd_init(&p->fd, M);
     if (fil_kernel_init(&p->k, M, 0.01, domain, &err)) die("kernel", &err);
+    /* the direct sum's speed and agreement; the tree's are bench_tree's */
+    p->k.sum = FIL_KERNEL_SUM_DIRECT;
 }
 
 static void problem_free(problem *p)

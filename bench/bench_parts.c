@@ -72,12 +72,7 @@ static void state_init(state *p, size_t M, int folded)
         fil_initial sine = {.shape = FIL_SHAPE_SINE, .mode = 1, .amplitude = 0.05};
         if (fil_initial_shape(&sine, 1, M, p->x, p->y, &err)) die("shape", &err);
     }
-    fil_fd fd;
-    fil_fd_init(&fd, M);
-    fil_fd_apply(&fd, 1, p->x, p->xs);
-    fil_fd_apply(&fd, 1, p->y, p->ys);
-    fil_fd_apply(&fd, 2, p->x, p->xss);
-    fil_fd_apply(&fd, 2, p->y, p->yss);
+    bench_derivatives(M, p->x, p->y, p->xs, p->ys, p->xss, p->yss);
     if (fil_kernel_init(&p->k, M, EPS, FIL_KERNEL_TANGENT, &err)) die("kernel", &err);
 }
 

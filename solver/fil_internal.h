@@ -41,6 +41,12 @@ void fil_fd_stencil(const fil_fd *fd, int m, size_t i, size_t *first, size_t *np
  * (FIL_KERNEL_TANGENT, the paper's limits), or D = [0, 1] (FIL_KERNEL_UNIT). */
 #define FIL_KERNEL_NQ 8 /* Gauss-Legendre points on each tangent extension */
 
+/* How fil_kernel_apply sums the pairs: by the measured cost of each
+ * (FIL_KERNEL_SUM_AUTO, the default), or always directly or by the tree
+ * (the benchmarks' and tests' comparisons). */
+enum fil_kernel_sum { FIL_KERNEL_SUM_AUTO, FIL_KERNEL_SUM_DIRECT, FIL_KERNEL_SUM_TREE };
+typedef struct fil_tree fil_tree;
+
 typedef struct fil_kernel {
     size_t M;
     double h, delta;
@@ -55,6 +61,9 @@ typedef struct fil_kernel {
      * entries, np = M + 1 rounded up to the vector width */
     size_t np;
     double *work;
+    /* the fast summation (tree.c), NULL below FIL_TREE_MIN_POINTS stations */
+    enum fil_kernel_sum sum;
+    fil_tree *tree;
 } fil_kernel;
 
 int fil_kernel_init(fil_kernel *k, size_t M, double delta, enum fil_kernel_domain domain,
@@ -81,6 +90,33 @@ double fil_kernel_log_energy(const fil_kernel *k, const double *x, const double 
  * the two agree within 1e-12 (measured: docs/performance.md). */
 double fil_kernel_log_energy_direct(const fil_kernel *k, const double *x, const double *y,
                                     const double *xs, const double *ys);
+
+/* Whether the last fil_kernel_apply summed the pairs by the tree. */
+int fil_kernel_used_tree(const fil_kernel *k);
+
+/* ---- the fast summation of the kernel's pair sum (tree.c) ----
+ * S_i = sum_{j != i} (x_j - x_i)/|x_j - x_i|^2 by a dual-tree multipole
+ * method: a binary tree of consecutive stations in blocks of `block`, the
+ * far field by expansions, the near field as a list of station ranges
+ * summed directly by the kernel's tiles. Agrees with the direct sum within
+ * 1e-10 of max |K| (measured: docs/performance.md). Below
+ * FIL_TREE_MIN_POINTS stations the direct sum always wins (measured). */
+#define FIL_TREE_MIN_POINTS 1200
+fil_tree *fil_tree_new(size_t n, size_t block);
+void fil_tree_free(fil_tree *t);
+/* Bounds the nodes at positions (x, y) (padded to a whole block) and plans
+ * the sum: 1 when it is estimated cheaper than the direct sum or `force`,
+ * 0 when not, -1 out of memory. */
+int fil_tree_plan(fil_tree *t, const double *x, const double *y, int force);
+/* The plan's near field: pairs of station ranges [r[0], r[1]) x [r[2], r[3]),
+ * a range with itself when r[0] == r[2]. */
+size_t fil_tree_near(const fil_tree *t, const size_t (**ranges)[4]);
+/* The plan's near-field pairs, M2L interactions and expanded stations. */
+void fil_tree_counts(const fil_tree *t, double *near_pairs, double *far, double *exp_points);
+/* Adds the far field of the plan to (sx, sy), padded as (x, y). */
+void fil_tree_far(fil_tree *t, const double *x, const double *y, double *sx, double *sy);
+int fil_tree_last_used(const fil_tree *t);
+void fil_tree_set_used(fil_tree *t, int used);
 
 /* ---- the simulation (sim.c: state and forces; imex.c: time step) ---- */
 /* The arc-length penalty's relaxation per step, beta dt, of the draft and

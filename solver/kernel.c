@@ -132,6 +132,12 @@ int fil_kernel_init(fil_kernel *k, size_t M, double delta, enum fil_kernel_domai
         return fil_error_set(err, FIL_ENOMEM, "kernel: out of memory at M = %zu", M);
     }
     memset(k->work, 0, WS_ARRAYS * k->np * sizeof(double));
+    k->sum = FIL_KERNEL_SUM_AUTO;
+    k->tree = NULL;
+    if (n >= FIL_TREE_MIN_POINTS && !(k->tree = fil_tree_new(n, VW))) {
+        fil_kernel_free(k);
+        return fil_error_set(err, FIL_ENOMEM, "kernel: out of memory for the tree at M = %zu", M);
+    }
     /* the subtraction -x_s(s_i)/(s'-s_i) over the whole domain: the grid's W and,
      * for the tangent extensions, their Gauss sums (independent of the shape) */
     double *weight = ws(k, WS_WEIGHT), *sub = ws(k, WS_SUB);
@@ -151,6 +157,8 @@ void fil_kernel_free(fil_kernel *k)
 {
     free(k->W);
     free(k->work);
+    fil_tree_free(k->tree);
+    k->tree = NULL;
     k->W = k->c = k->C = k->L = k->work = NULL;
 }
 
@@ -439,6 +447,62 @@ static inline __attribute__((always_inline)) void pair_pass(const fil_kernel *k,
     }
 }
 
+/* The tree's near field (tree.c): for each pair of station ranges the
+ * tiles of pair_pass, each pair once, rows and columns past n masked; a
+ * range with itself as pair_pass does the whole. Sums into WS_SX, WS_SY,
+ * which the caller has cleared. */
+static void near_pass(const fil_kernel *k, const size_t (*r)[4], size_t count)
+{
+    const size_t n = k->M + 1, last = k->np - VW;
+    double *sx = ws(k, WS_SX), *sy = ws(k, WS_SY);
+    const vl lane = LANE_INDEX, tail = lane < (long long)(n - last), none = (vl){0};
+    for (size_t c = 0; c < count; c++) {
+        const size_t a0 = r[c][0], a1 = r[c][1], b0 = r[c][2], b1 = r[c][3];
+        const int self = a0 == b0;
+        for (size_t I = a0; I < a1; I += VW) {
+            vd ax[VW], ay[VW];
+            vl mask[VW];
+            for (int b = 0; b < VW; b++) ax[b] = ay[b] = (vd){0};
+            for (size_t j = self ? I : b0; j < b1; j += VW) {
+                for (int b = 0; b < VW; b++) {
+                    mask[b] = j == I ? (vl)(lane > b) : ~none;
+                    if (j == last) mask[b] &= tail;
+                    if (I == last && I + (size_t)b >= n) mask[b] = none;
+                }
+                if (j == I || j == last || I == last)
+                    pass_tile(PASS_FORCE, k, I, j, mask, ax, ay, NULL);
+                else
+                    pass_tile(PASS_FORCE, k, I, j, NULL, ax, ay, NULL);
+            }
+            *(vd *)(sx + I) += row_sums(ax);
+            *(vd *)(sy + I) += row_sums(ay);
+        }
+    }
+}
+
+/* The pair sums S into WS_SX, WS_SY from the workspace's positions: by the
+ * tree where it plans to be cheaper (or is asked for), else directly. */
+static void pair_sums(const fil_kernel *k)
+{
+    int tree = 0;
+    if (k->tree && k->sum != FIL_KERNEL_SUM_DIRECT)
+        tree = fil_tree_plan(k->tree, ws(k, WS_X), ws(k, WS_Y), k->sum == FIL_KERNEL_SUM_TREE) == 1;
+    if (k->tree) fil_tree_set_used(k->tree, tree);
+    if (!tree) {
+        pair_pass(k, PASS_FORCE, NULL);
+        return;
+    }
+    double *sx = ws(k, WS_SX), *sy = ws(k, WS_SY);
+    memset(sx, 0, k->np * sizeof(double));
+    memset(sy, 0, k->np * sizeof(double));
+    const size_t(*ranges)[4];
+    size_t count = fil_tree_near(k->tree, &ranges);
+    near_pass(k, ranges, count);
+    fil_tree_far(k->tree, ws(k, WS_X), ws(k, WS_Y), sx, sy);
+}
+
+int fil_kernel_used_tree(const fil_kernel *k) { return k->tree && fil_tree_last_used(k->tree); }
+
 /* The points off the grid, the tangent extensions' Gauss points: left and
  * right of each Gauss node in turn (2 q and 2 q + 1), with its weight.
  * Returns how many (none in the unit domain). */
@@ -469,7 +533,7 @@ void fil_kernel_apply(const fil_kernel *k, const double *restrict x, const doubl
     const double h = k->h;
     const double *in[] = {x, y, xs, ys, xss, yss};
     for (int a = WS_X; a <= WS_YSS; a++) memcpy(ws(k, a), in[a], n * sizeof(double));
-    pair_pass(k, PASS_FORCE, NULL);
+    pair_sums(k);
     double ox[2 * FIL_KERNEL_NQ], oy[2 * FIL_KERNEL_NQ], ow[2 * FIL_KERNEL_NQ];
     const size_t no = extension_points(k, x, y, xs, ys, ox, oy, ow);
     const vl lane = LANE_INDEX;

@@ -1,0 +1,426 @@
+/* The capillary kernel's pair sum by a dual-tree fast multipole method, for
+ * long filaments (docs/performance.md, "A fast summation").
+ *
+ * The O(M^2) part of K[x] (eq. filpos) is S_i = sum_{j != i} (x_j - x_i) /
+ * |x_j - x_i|^2, in complex numbers z = x + i y the conjugate of
+ * g(z_i) = sum_j 1/(z_j - z_i): the field of 2D point vortices, the gradient
+ * of the logarithmic potential. The stations are clustered by index, which
+ * along a filament is clustering in the plane: a binary tree of consecutive
+ * blocks of stations (kernel.c's vector blocks), each node bounded by a
+ * circle. Two nodes interact
+ *   - through expansions when r_A + r_B <= theta |c_A - c_B|: A's multipole
+ *     (Laurent) expansion of order P becomes a local (Taylor) expansion at B
+ *     and B's at A (M2L), each a real P x P matrix of binomials times a
+ *     complex vector once scaled by the radii;
+ *   - directly otherwise when both are leaves: kernel.c's tiles (the near
+ *     field, antisymmetric, each pair once), which also take each leaf with
+ *     itself.
+ * The traversal of pairs of nodes is Dehnen's (falcON) dual walk: O(M)
+ * interactions for a filament. Each node's multipole is summed from its own
+ * stations and each local expansion evaluated at its own stations (P2M and
+ * L2P on vectors of stations at every level, M log M) rather than shifted
+ * between levels: at M = 8000, 8 levels, that costs a few percent of the sum
+ * (measured: docs/performance.md) and keeps the shifts' p^2 work out.
+ *
+ * Errors: the truncated double series of one interaction is bounded by
+ * ~ n_A / |d| theta^P / (1 - theta); P and theta were chosen by measurement
+ * against the direct sum (docs/performance.md) for 1e-10 of max |K| with a
+ * margin, and fil_tree_plan estimates both sums' cost so that the kernel
+ * takes the tree only where it is the cheaper. */
+#include "fil_internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#if defined(__AVX512F__)
+#define TV 8
+#elif defined(__AVX__)
+#define TV 4
+#else
+#define TV 2
+#endif
+typedef double tv __attribute__((vector_size(TV * sizeof(double))));
+
+/* Fused multiply-adds in the expansions (ISO C mode turns contraction
+ * off), as in kernel.c: the M2L's Hankel product is 8 of them per block. */
+#pragma GCC optimize("fp-contract=fast")
+
+/* P: order of the expansions, a multiple of every vector width; THETA: the
+ * acceptance ratio; LEAF: stations per leaf at most. Measured at M = 4000
+ * and 8000 on the sine, the accordion and the hairpin (docs/performance.md):
+ * P = 32, THETA = 0.5 gave at worst 1.2e-12 of max |K|, a hundredth of the
+ * tolerance. */
+#ifndef TREE_P
+#define TREE_P 24
+#endif
+#ifndef TREE_LEAF
+#define TREE_LEAF 32
+#endif
+#ifndef TREE_THETA
+#define TREE_THETA 0.4
+#endif
+enum { P = TREE_P, LEAF = TREE_LEAF };
+static const double THETA = TREE_THETA;
+
+typedef struct tnode {
+    size_t lo, hi;     /* stations [lo, hi), lo a multiple of the block width */
+    int left, right;   /* children, -1 for a leaf */
+    double cx, cy, r;  /* bounding circle */
+    double bx[2], by[2];
+} tnode;
+
+struct fil_tree {
+    size_t n, block;
+    tnode *node;
+    int nodes;
+    /* expansions, P complex coefficients a node: re then im */
+    double *mp, *loc;
+    unsigned char *need_mp, *need_loc; /* cap entries each */
+    size_t cap;
+    /* the plan: M2L pairs (each both ways) and near-field leaf pairs */
+    int (*far)[2];
+    size_t n_far, cap_far;
+    size_t (*near)[4];
+    size_t n_near, cap_near;
+    double near_pairs, exp_points; /* what the plan costs, for the choice */
+    int used;                      /* the last sum was the tree's */
+    double inv_scale;              /* 1 / L, L the root's radius: the expansions' unit */
+    double binom[P][P];            /* binom[m][k] = (m + k choose k) */
+};
+
+static int build(fil_tree *t, size_t lo, size_t hi)
+{
+    int id = t->nodes++;
+    tnode *nd = &t->node[id];
+    nd->lo = lo;
+    nd->hi = hi;
+    nd->left = nd->right = -1;
+    if (hi - lo > LEAF) {
+        /* split at a block boundary near the middle */
+        size_t blocks = (hi - lo + t->block - 1) / t->block;
+        size_t mid = lo + (blocks / 2) * t->block;
+        int l = build(t, lo, mid), r = build(t, mid, hi);
+        t->node[id].left = l;
+        t->node[id].right = r;
+    }
+    return id;
+}
+
+fil_tree *fil_tree_new(size_t n, size_t block)
+{
+    fil_tree *t = calloc(1, sizeof *t);
+    if (!t) return NULL;
+    t->n = n;
+    t->block = block;
+    size_t cap = 4 * (n / (LEAF / 2) + 2); /* nodes of a bisection with leaves >= LEAF/2 */
+    t->node = malloc(cap * sizeof *t->node);
+    t->mp = malloc(2 * P * cap * sizeof(double));
+    t->loc = malloc(2 * P * cap * sizeof(double));
+    t->need_mp = malloc(2 * cap);
+    if (!t->node || !t->mp || !t->loc || !t->need_mp) {
+        fil_tree_free(t);
+        return NULL;
+    }
+    t->need_loc = t->need_mp + cap;
+    t->cap = cap;
+    build(t, 0, n);
+    for (int m = 0; m < P; m++)
+        for (int k = 0; k < P; k++) {
+            /* (m + k)! / (m! k!) by a product of exact ratios */
+            double b = 1;
+            for (int q = 1; q <= k; q++) b = b * (double)(m + q) / (double)q;
+            t->binom[m][k] = b;
+        }
+    return t;
+}
+
+void fil_tree_free(fil_tree *t)
+{
+    if (!t) return;
+    free(t->node);
+    free(t->mp);
+    free(t->loc);
+    free(t->need_mp);
+    free(t->far);
+    free(t->near);
+    free(t);
+}
+
+/* Bounding boxes bottom-up (children follow their parent in t->node), then
+ * circles: the box's centre, and for a leaf the farthest station's distance,
+ * for an inner node the smaller of its box's half diagonal and its
+ * children's circles' reach. A NaN makes the box NaN, which the acceptance
+ * test rejects, so such a state ends in the near field and gives NaN, as the
+ * direct sum does. */
+static void bound(fil_tree *t, const double *x, const double *y)
+{
+    for (int id = t->nodes - 1; id >= 0; id--) {
+        tnode *nd = &t->node[id];
+        if (nd->left < 0) {
+            double x0 = x[nd->lo], x1 = x0, y0 = y[nd->lo], y1 = y0;
+            for (size_t i = nd->lo + 1; i < nd->hi; i++) {
+                x0 = x[i] < x0 ? x[i] : x0;
+                x1 = x[i] > x1 ? x[i] : x1;
+                y0 = y[i] < y0 ? y[i] : y0;
+                y1 = y[i] > y1 ? y[i] : y1;
+            }
+            nd->bx[0] = x0, nd->bx[1] = x1, nd->by[0] = y0, nd->by[1] = y1;
+            nd->cx = 0.5 * (x0 + x1);
+            nd->cy = 0.5 * (y0 + y1);
+            double r2 = 0;
+            for (size_t i = nd->lo; i < nd->hi; i++) {
+                double dx = x[i] - nd->cx, dy = y[i] - nd->cy, d2 = dx * dx + dy * dy;
+                r2 = d2 > r2 ? d2 : r2;
+            }
+            nd->r = sqrt(r2);
+            if (x0 != x0 || y0 != y0 || x1 != x1 || y1 != y1) nd->r = NAN;
+        } else {
+            const tnode *a = &t->node[nd->left], *b = &t->node[nd->right];
+            nd->bx[0] = fmin(a->bx[0], b->bx[0]);
+            nd->bx[1] = fmax(a->bx[1], b->bx[1]);
+            nd->by[0] = fmin(a->by[0], b->by[0]);
+            nd->by[1] = fmax(a->by[1], b->by[1]);
+            nd->cx = 0.5 * (nd->bx[0] + nd->bx[1]);
+            nd->cy = 0.5 * (nd->by[0] + nd->by[1]);
+            double half = 0.5 * hypot(nd->bx[1] - nd->bx[0], nd->by[1] - nd->by[0]);
+            double ra = hypot(a->cx - nd->cx, a->cy - nd->cy) + a->r;
+            double rb = hypot(b->cx - nd->cx, b->cy - nd->cy) + b->r;
+            nd->r = fmin(half, fmax(ra, rb));
+            if (isnan(a->r) || isnan(b->r)) nd->r = NAN;
+        }
+    }
+    double L = t->node[0].r;
+    t->inv_scale = L > 0 && L < INFINITY ? 1.0 / L : 1.0;
+}
+
+static int push_far(fil_tree *t, int a, int b)
+{
+    if (t->n_far == t->cap_far) {
+        size_t cap = t->cap_far ? 2 * t->cap_far : 1024;
+        void *p = realloc(t->far, cap * sizeof *t->far);
+        if (!p) return -1;
+        t->far = p;
+        t->cap_far = cap;
+    }
+    t->far[t->n_far][0] = a;
+    t->far[t->n_far][1] = b;
+    t->n_far++;
+    t->need_mp[a] = t->need_mp[b] = t->need_loc[a] = t->need_loc[b] = 1;
+    return 0;
+}
+
+static int push_near(fil_tree *t, int a, int b)
+{
+    if (t->n_near == t->cap_near) {
+        size_t cap = t->cap_near ? 2 * t->cap_near : 1024;
+        void *p = realloc(t->near, cap * sizeof *t->near);
+        if (!p) return -1;
+        t->near = p;
+        t->cap_near = cap;
+    }
+    const tnode *A = &t->node[a], *B = &t->node[b];
+    size_t *e = t->near[t->n_near++];
+    e[0] = A->lo, e[1] = A->hi, e[2] = B->lo, e[3] = B->hi;
+    double na = (double)(A->hi - A->lo), nb = (double)(B->hi - B->lo);
+    t->near_pairs += a == b ? 0.5 * na * na : na * nb;
+    return 0;
+}
+
+/* The dual walk from (a, b); a == b: a node with itself. */
+static int walk(fil_tree *t, int a, int b)
+{
+    const tnode *A = &t->node[a], *B = &t->node[b];
+    if (a == b) {
+        if (A->left < 0) return push_near(t, a, a);
+        return walk(t, A->left, A->left) || walk(t, A->right, A->right) ||
+               walk(t, A->left, A->right);
+    }
+    double dx = B->cx - A->cx, dy = B->cy - A->cy, s = A->r + B->r;
+    if (s * s <= THETA * THETA * (dx * dx + dy * dy)) return push_far(t, a, b);
+    if (A->left < 0 && B->left < 0) return push_near(t, a, b);
+    if (A->left < 0 || (B->left >= 0 && B->r > A->r))
+        return walk(t, a, B->left) || walk(t, a, B->right);
+    return walk(t, A->left, b) || walk(t, A->right, b);
+}
+
+/* The cost model of the choice, in units of one pair of the direct sum
+ * (0.21-0.24 ns measured): a near-field pair, an M2L pair (both ways), a
+ * station's P2M or L2P, and a station of the plan and the rest. Fitted by
+ * least squares to the tree's times in bench_tree's table, 21 rows of
+ * M = 1200-8000 on three shapes (0.242 ns, 208 ns, 3.93 ns, 36.6 ns; the
+ * fit is within 10% of every row; docs/performance.md). */
+static const double COST_NEAR = 1.1, COST_FAR = 950, COST_EXP = 18, COST_STATION = 166;
+
+int fil_tree_plan(fil_tree *t, const double *x, const double *y, int force)
+{
+    bound(t, x, y);
+    t->n_far = t->n_near = 0;
+    t->near_pairs = t->exp_points = 0;
+    memset(t->need_mp, 0, 2 * t->cap);
+    if (walk(t, 0, 0)) return -1;
+    for (int id = 0; id < t->nodes; id++)
+        t->exp_points += (double)(t->node[id].hi - t->node[id].lo) *
+                         (double)(t->need_mp[id] + t->need_loc[id]);
+    if (force) return 1;
+    double n = (double)t->n;
+    double tree = COST_NEAR * t->near_pairs + COST_FAR * (double)t->n_far +
+                  COST_EXP * t->exp_points + COST_STATION * n;
+    return tree < 0.5 * n * n;
+}
+
+size_t fil_tree_near(const fil_tree *t, const size_t (**ranges)[4])
+{
+    *ranges = (const size_t(*)[4])t->near;
+    return t->n_near;
+}
+
+void fil_tree_counts(const fil_tree *t, double *near_pairs, double *far, double *exp_points)
+{
+    *near_pairs = t->near_pairs;
+    *far = (double)t->n_far;
+    *exp_points = t->exp_points;
+}
+
+static inline tv tload(const double *p)
+{
+    tv v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+
+static inline double tsum(tv v)
+{
+    double s = 0;
+    for (int l = 0; l < TV; l++) s += v[l];
+    return s;
+}
+
+/* The multipole of node id in units of the root's radius L (so that no
+ * power over- or underflows for any M in reach):
+ *   a_m = sum_{j in node} ((z_j - c) / L)^m,  m < P
+ * on vectors of stations; the padding past n weighs 0. */
+static void p2m(fil_tree *t, int id, const double *x, const double *y)
+{
+    const tnode *nd = &t->node[id];
+    tv ar[P], ai[P];
+    for (int m = 0; m < P; m++) ar[m] = ai[m] = (tv){0};
+    const double il = t->inv_scale;
+    for (size_t j = nd->lo; j < nd->hi; j += TV) {
+        tv er = (tload(x + j) - nd->cx) * il, ei = (tload(y + j) - nd->cy) * il;
+        tv pr = (tv){0} + 1.0, pi = (tv){0};
+        for (int l = 0; l < TV; l++)
+            if (j + (size_t)l >= nd->hi) pr[l] = er[l] = ei[l] = 0;
+        for (int m = 0; m < P; m++) {
+            ar[m] += pr;
+            ai[m] += pi;
+            tv qr = pr * er - pi * ei;
+            pi = pr * ei + pi * er;
+            pr = qr;
+        }
+    }
+    double *a = t->mp + 2 * P * (size_t)id;
+    for (int m = 0; m < P; m++) {
+        a[m] = tsum(ar[m]);
+        a[P + m] = tsum(ai[m]);
+    }
+}
+
+/* The M2L of a pair of nodes, both ways, in units of L: with d = cB - cA,
+ *   g(z) = sum_{j in A} 1/(z_j - z) = -sum_m a_m / (z - cA)^(m+1)
+ *        = sum_k b_k (z - cB)^k,  b_k = -(-1)^k sum_m C(m+k, k) a_m d^-(m+k+1),
+ * and from B to A (d -> -d) the same sum with (-1)^m on B's a_m and no
+ * sign before it. One table of d^-n, n < 2P, serves both: the sums over m
+ * are a Hankel matrix (C(m+k,k) d^-(m+k+1)) times a vector, on vectors of
+ * k. The table is built by blocks (u^8 times the previous block) so that
+ * its dependency chain is short. */
+static void m2l(fil_tree *t, int a, int b)
+{
+    const tnode *A = &t->node[a], *B = &t->node[b];
+    const double *ma = t->mp + 2 * P * (size_t)a, *mb = t->mp + 2 * P * (size_t)b;
+    double *la = t->loc + 2 * P * (size_t)a, *lb = t->loc + 2 * P * (size_t)b;
+    const double il = t->inv_scale;
+    double dr = (B->cx - A->cx) * il, di = (B->cy - A->cy) * il, d2 = dr * dr + di * di;
+    double ur[2 * P + TV], ui[2 * P + TV];
+    ur[0] = 1, ui[0] = 0;
+    ur[1] = dr / d2, ui[1] = -di / d2;
+    for (int q = 2; q <= TV; q++) {
+        int h = q / 2, g = q - h;
+        ur[q] = ur[h] * ur[g] - ui[h] * ui[g];
+        ui[q] = ur[h] * ui[g] + ui[h] * ur[g];
+    }
+    const double sr = ur[TV], si = ui[TV];
+    for (int q = TV + 1; q < 2 * P; q += TV) {
+        tv pr = tload(ur + q - TV), pi = tload(ui + q - TV);
+        tv nr = pr * sr - pi * si, ni = pr * si + pi * sr;
+        memcpy(ur + q, &nr, sizeof nr);
+        memcpy(ui + q, &ni, sizeof ni);
+    }
+    tv bar[P / TV], bai[P / TV], abr[P / TV], abi[P / TV];
+    for (int v = 0; v < P / TV; v++) bar[v] = bai[v] = abr[v] = abi[v] = (tv){0};
+    for (int m = 0; m < P; m++) {
+        const double xr = ma[m], xi = ma[P + m], sign = m % 2 ? -1.0 : 1.0;
+        const double yr = sign * mb[m], yi = sign * mb[P + m];
+        const double *row = t->binom[m];
+#pragma GCC unroll 8
+        for (int v = 0; v < P / TV; v++) {
+            tv c = tload(row + v * TV);
+            tv tr = c * tload(ur + m + 1 + v * TV), ti = c * tload(ui + m + 1 + v * TV);
+            /* one fused multiply-add each */
+            bar[v] += xr * tr;
+            bar[v] -= xi * ti;
+            bai[v] += xr * ti;
+            bai[v] += xi * tr;
+            abr[v] += yr * tr;
+            abr[v] -= yi * ti;
+            abi[v] += yr * ti;
+            abi[v] += yi * tr;
+        }
+    }
+    for (int v = 0; v < P / TV; v++)
+        for (int l = 0; l < TV; l++) {
+            int k = v * TV + l;
+            double sign = k % 2 ? 1.0 : -1.0;
+            lb[k] += sign * bar[v][l];
+            lb[P + k] += sign * bai[v][l];
+            la[k] += abr[v][l];
+            la[P + k] += abi[v][l];
+        }
+}
+
+/* Node id's local expansion at its stations: S_j += conj(g(z_j)) / L (g in
+ * units of L), Horner. */
+static void l2p(const fil_tree *t, int id, const double *x, const double *y, double *sx,
+                double *sy)
+{
+    const tnode *nd = &t->node[id];
+    const double *Lc = t->loc + 2 * P * (size_t)id;
+    const double il = t->inv_scale;
+    for (size_t j = nd->lo; j < nd->hi; j += TV) {
+        tv wr = (tload(x + j) - nd->cx) * il, wi = (tload(y + j) - nd->cy) * il;
+        tv gr = (tv){0} + Lc[P - 1], gi = (tv){0} + Lc[2 * P - 1];
+        for (int k = P - 2; k >= 0; k--) {
+            tv hr = gr * wr - gi * wi + Lc[k];
+            gi = gr * wi + gi * wr + Lc[P + k];
+            gr = hr;
+        }
+        /* the padding past n takes garbage the kernel never reads */
+        tv ox = tload(sx + j) + il * gr, oy = tload(sy + j) - il * gi;
+        memcpy(sx + j, &ox, sizeof ox);
+        memcpy(sy + j, &oy, sizeof oy);
+    }
+}
+
+void fil_tree_far(fil_tree *t, const double *x, const double *y, double *sx, double *sy)
+{
+    for (int id = 0; id < t->nodes; id++) {
+        if (t->need_mp[id]) p2m(t, id, x, y);
+        if (t->need_loc[id]) memset(t->loc + 2 * P * (size_t)id, 0, 2 * P * sizeof(double));
+    }
+    for (size_t f = 0; f < t->n_far; f++) m2l(t, t->far[f][0], t->far[f][1]);
+    for (int id = 0; id < t->nodes; id++)
+        if (t->need_loc[id]) l2p(t, id, x, y, sx, sy);
+}
+
+int fil_tree_last_used(const fil_tree *t) { return t->used; }
+void fil_tree_set_used(fil_tree *t, int used) { t->used = used; }
