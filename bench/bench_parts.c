@@ -1,23 +1,40 @@
-/* The O(M^2) parts of a step and of a trace point, CPU time per call at
- * M = 600, 2000, 4000, 8000 in one run, on a folded and an unfolded shape:
- *   kernel    fil_kernel_apply, every step
+/* Each part of a step and of a trace point, CPU time per call at M = 600,
+ * 2000, 4000, 8000 in one run, in the folded state of a long filament (a
+ * 10-leg accordion zipped at 2 epsilon, delta = epsilon = 2e-3, Omega = 3e4,
+ * the implicit step of the standard preset), with each part's ratio to one
+ * kernel call of the same run:
+ *   kernel    fil_kernel_apply as the solver calls it: the direct sum or the
+ *             tree, whichever its cost model picks (solver/tree.c)
+ *   direct    fil_kernel_apply with the direct sum forced
  *   energy    fil_kernel_log_energy, every trace point; its plain loop
  *             (fil_kernel_log_energy_direct) once, for the speed-up, and
  *             their relative disagreement
- *   contact   fil_contact_find with the solver's arguments, every step in
- *             contact
- * Times are the best of ten interleaved rounds. Plain text on stdout; exit 1
- * if the energies disagree beyond 1e-12. */
+ *   contact   fil_contact_find with the solver's arguments (sim.c), a search
+ *   newton    fil_implicit_solve: the implicit step's Newton iterations
+ *             (Jacobian, sparse LU, residuals), candidate only
+ *   step      a whole step as run.c takes it: fil_implicit_solve, then
+ *             fil_sim_commit (the forces at the new state: the kernel, the
+ *             contact search when the margin is used up, the tension)
+ * at a fixed step dt = 1e-8, or its largest half that Newton converges at
+ * from the state. Times are the best of ten interleaved
+ * rounds (five at M = 8000). Plain text on stdout; exit 1 if the energies
+ * disagree beyond 1e-12 or a Newton solve fails. */
 #include "bench.h"
-#include "fil_internal.h"
 
+#include <jansson.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 
 static const double TOLERANCE = 1e-12; /* relative, as tests/test_solver.c */
-static const double EPS = 0.01;        /* delta = epsilon, the scenes' default */
-enum { ROUNDS = 10, LEGS = 10 };
+static const double EPS = 2e-3;        /* delta = epsilon of the long filaments' scenes */
+/* ... on grids fine enough for it in contact, h <= epsilon/4 (the refine
+ * rule, docs/scene.md): at M = 600 the accordion zipped at 2e-3 has bends
+ * of 4 stations and Newton converged at no step down to 1e-12, so M = 600
+ * takes epsilon = 4/M */
+static double eps_at(size_t M) { return fmax(EPS, 4.0 / (double)M); }
+static const double DT = 1e-8; /* the largest step (below) */
+enum { LEGS = 10, WARMUP = 60 };
 
 static void die(const char *what, const fil_error *err)
 {
@@ -27,60 +44,112 @@ static void die(const char *what, const fil_error *err)
 
 typedef struct state {
     size_t M;
-    fil_kernel k;
+    fil_sim sim;
     fil_contact *contact;
-    double *x, *y, *xs, *ys, *xss, *yss, *Kx, *Ky, *dist;
+    double *x, *y, *Kx, *Ky, *dist;
     int *partner;
     double energy; /* the last fil_kernel_log_energy */
+    double dt;     /* the step */
+    double eps;    /* delta = epsilon */
 } state;
 
-enum part { KERNEL, ENERGY, CONTACT, NPARTS };
+enum part { KERNEL, DIRECT, ENERGY, CONTACT, NEWTON, STEP, NPARTS };
+static const char *part_names[] = {"kernel", "direct", "energy", "contact", "newton", "step"};
+
+static int newton(fil_sim *sim, double dt)
+{
+    fil_error err;
+    int converged;
+    if (fil_implicit_solve(sim, dt, 1e-5, &converged, &err)) die("newton", &err);
+    return converged;
+}
 
 static void call(void *arg, int which)
 {
     state *p = arg;
+    fil_sim *sim = &p->sim;
+    fil_kernel *k = &sim->kernel;
     fil_error err;
     switch ((enum part)which) {
     case KERNEL:
-        fil_kernel_apply(&p->k, p->x, p->y, p->xs, p->ys, p->xss, p->yss, p->Kx, p->Ky);
+    case DIRECT:
+        k->sum = which == DIRECT ? FIL_KERNEL_SUM_DIRECT : FIL_KERNEL_SUM_AUTO;
+        fil_kernel_apply(k, sim->x, sim->y, sim->xs, sim->ys, sim->xss, sim->yss, p->Kx, p->Ky);
+        k->sum = FIL_KERNEL_SUM_AUTO;
         break;
-    case ENERGY: p->energy = fil_kernel_log_energy(&p->k, p->x, p->y, p->xs, p->ys); break;
+    case ENERGY: p->energy = fil_kernel_log_energy(k, sim->x, sim->y, sim->xs, sim->ys); break;
     case CONTACT:
         /* sim.c's search: partners beyond FIL_CONTACT_RANGE epsilon of arc
          * length, within its CONTACT_REACH = 8 epsilon */
-        if (fil_contact_find(p->contact, p->x, p->y, p->M + 1, 1.0 / (double)p->M,
-                             FIL_CONTACT_RANGE * EPS, 8 * EPS, p->partner, p->dist, NULL, &err))
+        if (fil_contact_find(p->contact, sim->x, sim->y, p->M + 1, 1.0 / (double)p->M,
+                             FIL_CONTACT_RANGE * p->eps, 8 * p->eps, p->partner, p->dist, NULL, &err))
             die("contact", &err);
+        break;
+    case NEWTON:
+    case STEP:
+        /* a failed solve is part of the cost, as in a run */
+        while (!newton(sim, p->dt))
+            if ((p->dt *= 0.5) < 1e-16) die("Newton did not converge", NULL);
+        if (which == STEP) fil_sim_commit(sim, p->dt);
         break;
     case NPARTS: break;
     }
 }
 
-static void state_init(state *p, size_t M, int folded)
+/* The long filaments' scene at the implicit standard resolution; the grid
+ * of the state is M, whatever the scene's (the scene's check wants
+ * h <= epsilon, which M = 600 is not; a run refines to 2000 in contact). */
+static void scene(fil_scene *sc, double eps)
 {
+    fil_error err;
+    json_error_t jerr;
+    char text[512];
+    snprintf(text, sizeof text,
+             "{\"omega\": 3e4, \"delta\": %.17g, \"initial\": {\"shape\": \"straight\"},"
+             " \"resolution\": {\"tol\": 1e-5, \"M\": 2000, \"integrator\": \"implicit\"},"
+             " \"t_end\": 1}",
+             eps);
+    json_t *v = json_loads(text, 0, &jerr);
+    if (!v) die(jerr.text, NULL);
+    if (fil_scene_from_json(v, sc, &err)) die("scene", &err);
+    json_decref(v);
+}
+
+static void state_init(state *p, size_t M)
+{
+    fil_scene sc;
+    scene(&sc, p->eps = eps_at(M));
     fil_error err;
     const size_t n = M + 1;
     p->M = M;
-    double **arrays[] = {&p->x, &p->y, &p->xs, &p->ys, &p->xss, &p->yss, &p->Kx, &p->Ky, &p->dist};
+    double **arrays[] = {&p->x, &p->y, &p->Kx, &p->Ky, &p->dist};
     for (size_t a = 0; a < sizeof arrays / sizeof arrays[0]; a++)
         if (!(*arrays[a] = malloc(n * sizeof(double)))) die("out of memory", NULL);
     if (!(p->partner = malloc(n * sizeof(int))) || !(p->contact = fil_contact_new(n)))
         die("out of memory", NULL);
-    if (folded) {
-        accordion(M, LEGS, 2 * EPS, p->x, p->y);
-    } else {
-        fil_initial sine = {.shape = FIL_SHAPE_SINE, .mode = 1, .amplitude = 0.05};
-        if (fil_initial_shape(&sine, 1, M, p->x, p->y, &err)) die("shape", &err);
+    accordion(M, LEGS, 3 * p->eps, p->x, p->y);
+    if (fil_sim_init(&p->sim, &sc, p->x, p->y, M, &err)) die("sim", &err);
+    /* from the accordion, whose bends are no discrete equilibrium (Newton
+     * converged first at dt ~ 1e-14 at M = 2000), WARMUP steps as a run's
+     * controller takes them: the step grows by 1.3 after a converged solve
+     * up to DT and halves after a failed one */
+    p->dt = 1e-10;
+    for (int s = 0; s < WARMUP;) {
+        if (newton(&p->sim, p->dt)) {
+            fil_sim_commit(&p->sim, p->dt);
+            p->dt = fmin(DT, 1.3 * p->dt);
+            s++;
+        } else if ((p->dt *= 0.5) < 1e-16) {
+            die("Newton did not converge from the accordion", NULL);
+        }
     }
-    bench_derivatives(M, p->x, p->y, p->xs, p->ys, p->xss, p->yss);
-    if (fil_kernel_init(&p->k, M, EPS, FIL_KERNEL_TANGENT, &err)) die("kernel", &err);
 }
 
 static void state_free(state *p)
 {
-    fil_kernel_free(&p->k);
+    fil_sim_free(&p->sim);
     fil_contact_free(p->contact);
-    double *arrays[] = {p->x, p->y, p->xs, p->ys, p->xss, p->yss, p->Kx, p->Ky, p->dist};
+    double *arrays[] = {p->x, p->y, p->Kx, p->Ky, p->dist};
     for (size_t a = 0; a < sizeof arrays / sizeof arrays[0]; a++) free(arrays[a]);
     free(p->partner);
 }
@@ -88,33 +157,49 @@ static void state_free(state *p)
 int main(void)
 {
     const size_t Ms[] = {600, 2000, 4000, 8000};
-    const char *shapes[] = {"sine 0.05 sin(pi s)", "accordion, 10 legs at 2 eps"};
-    printf("CPU microseconds per call, best of %d rounds; delta = epsilon = %g, tangent domain;\n"
+    printf("CPU microseconds per call, best of 10 rounds (5 at M = 8000); accordion of %d legs\n"
+           "zipped at 2 epsilon, delta = epsilon = %g (%g at M = 600), Omega = 3e4, implicit step;\n"
+           "x/K: the part over one kernel call (the solver's choice, column 'sum');\n"
            "plain = fil_kernel_log_energy_direct (one call); diff = |fast - plain| / |plain|\n",
-           ROUNDS, EPS);
-    printf("%6s %-28s %10s %10s %8s %12s %8s %10s %8s %9s\n", "M", "shape", "kernel", "energy",
-           "E/K", "plain", "speedup", "contact", "C/K", "diff");
+           LEGS, EPS, eps_at(600));
+    printf("%6s %7s %5s %9s %9s %9s %6s %9s %6s %9s %6s %9s %6s %6s %9s %8s\n", "M", "dt", "sum",
+           "kernel", "direct", "energy", "E/K", "contact", "C/K", "newton", "N/K", "step", "S/K",
+           "its", "plain", "diff");
     double worst = 0;
-    for (size_t m = 0; m < sizeof Ms / sizeof Ms[0]; m++)
-        for (int folded = 0; folded < 2; folded++) {
-            state p;
-            state_init(&p, Ms[m], folded);
-            /* the best of ROUNDS interleaved batches: other work on the
-             * machine slows every part alike, and the best batch is the one
-             * it spared */
-            double t[NPARTS];
-            for (int k = 0; k < NPARTS; k++) t[k] = INFINITY;
-            for (int r = 0; r < ROUNDS; r++)
-                for (int k = 0; k < NPARTS; k++) t[k] = fmin(t[k], bench_batch(call, &p, k));
-            double t0 = bench_now();
-            double plain = fil_kernel_log_energy_direct(&p.k, p.x, p.y, p.xs, p.ys);
-            double tp = bench_now() - t0, diff = fabs(p.energy - plain) / fabs(plain);
-            if (!(diff <= worst)) worst = diff; /* NaN counts as the worst */
-            printf("%6zu %-28s %10.1f %10.1f %8.3f %12.1f %8.1f %10.1f %8.3f %9.2e\n", Ms[m],
-                   shapes[folded], 1e6 * t[KERNEL], 1e6 * t[ENERGY], t[ENERGY] / t[KERNEL],
-                   1e6 * tp, tp / t[ENERGY], 1e6 * t[CONTACT], t[CONTACT] / t[KERNEL], diff);
-            state_free(&p);
-        }
+    for (size_t m = 0; m < sizeof Ms / sizeof Ms[0]; m++) {
+        state p;
+        state_init(&p, Ms[m]);
+        /* the best of the interleaved batches: other work on the machine
+         * slows every part alike, and the best batch is the one it spared */
+        double t[NPARTS];
+        for (int k = 0; k < NPARTS; k++) t[k] = INFINITY;
+        long it0, it1, jac, steps0 = p.sim.step;
+        fil_implicit_stats(&p.sim, &it0, &jac);
+        const int rounds = Ms[m] >= 8000 ? 5 : 10;
+        for (int r = 0; r < rounds; r++)
+            for (int k = 0; k < NPARTS; k++) t[k] = fmin(t[k], bench_batch(call, &p, k));
+        fil_implicit_stats(&p.sim, &it1, &jac);
+        call(&p, KERNEL);
+        const int tree = fil_kernel_used_tree(&p.sim.kernel);
+        call(&p, ENERGY);
+        double t0 = bench_now();
+        fil_sim *s = &p.sim;
+        double plain = fil_kernel_log_energy_direct(&s->kernel, s->x, s->y, s->xs, s->ys);
+        double tp = bench_now() - t0, diff = fabs(p.energy - plain) / fabs(plain);
+        if (!(diff <= worst)) worst = diff; /* NaN counts as the worst */
+        /* Newton iterations per solve, over every solve of the batches (the
+         * newton part's and the steps') */
+        double solves = 0;
+        (void)steps0;
+        (void)part_names;
+        solves = (double)(it1 - it0);
+        printf("%6zu %7.1e %5s %9.1f %9.1f %9.1f %6.2f %9.1f %6.2f %9.1f %6.2f %9.1f %6.2f %6.0f %9.1f "
+               "%8.1e\n",
+               Ms[m], p.dt, tree ? "tree" : "dir", 1e6 * t[KERNEL], 1e6 * t[DIRECT], 1e6 * t[ENERGY],
+               t[ENERGY] / t[KERNEL], 1e6 * t[CONTACT], t[CONTACT] / t[KERNEL], 1e6 * t[NEWTON],
+               t[NEWTON] / t[KERNEL], 1e6 * t[STEP], t[STEP] / t[KERNEL], solves, 1e6 * tp, diff);
+        state_free(&p);
+    }
     printf("worst energy disagreement: %.2e (tolerance %.0e)\n", worst, TOLERANCE);
     if (!(worst <= TOLERANCE)) {
         fprintf(stderr, "bench_parts: fil_kernel_log_energy disagrees with the plain loop\n");

@@ -101,7 +101,9 @@ int fil_kernel_used_tree(const fil_kernel *k);
  * summed directly by the kernel's tiles. Agrees with the direct sum within
  * 1e-10 of max |K| (measured: docs/performance.md). Below
  * FIL_TREE_MIN_POINTS stations the direct sum always wins (measured). */
+#ifndef FIL_TREE_MIN_POINTS /* a side build may move it: -DFIL_TREE_MIN_POINTS=... */
 #define FIL_TREE_MIN_POINTS 1200
+#endif
 fil_tree *fil_tree_new(size_t n, size_t block);
 void fil_tree_free(fil_tree *t);
 /* Bounds the nodes at positions (x, y) (padded to a whole block) and plans
