@@ -1,0 +1,53 @@
+/* Long filaments (issue 16; configs/long): the scenes load with the
+ * long filaments' radius and Omega, and their first steps run, on grids of
+ * M = 2000 where the kernel's pair sum goes to the tree (solver/tree.c). */
+#include "fil.h"
+#include "testutil.h"
+
+#include <check.h>
+#include <glob.h>
+#include <math.h>
+
+START_TEST(long_scenes_load_and_step)
+{
+    glob_t g;
+    ck_assert_msg(glob("configs/long/*.json", 0, NULL, &g) == 0,
+                  "no configs/long/*.json (run from the repository root)");
+    ck_assert_uint_ge(g.gl_pathc, 4);
+    int sines = 0, hairpins = 0, high = 0;
+    for (size_t i = 0; i < g.gl_pathc; i++) {
+        const char *path = g.gl_pathv[i];
+        fil_scene sc;
+        fil_error err = {0};
+        ck_assert_msg(fil_scene_load(path, &sc, &err) == FIL_OK, "%s: %s", path, err.msg);
+        ck_assert_msg(sc.delta == 2e-3 && sc.epsilon == 2e-3, "%s: delta %g, epsilon %g", path,
+                      sc.delta, sc.epsilon);
+        ck_assert_msg(sc.omega >= 3e4 && sc.omega <= 3e5, "%s: omega %g", path, sc.omega);
+        sines += sc.initial.shape == FIL_SHAPE_SINE;
+        hairpins += sc.initial.shape == FIL_SHAPE_HAIRPIN;
+        high += sc.omega >= 1e5;
+        /* the first steps: the implicit step's first Newton solves, the
+         * forces with the tree's kernel, the energy traced */
+        sc.max_steps = 3;
+        fil_result r;
+        ck_assert_msg(fil_run(&sc, &r, NULL, NULL, &err) == FIL_OK, "%s: %s", path, err.msg);
+        ck_assert_msg(r.status == FIL_RUN_STEP_LIMIT, "%s: status %d (%s)", path, r.status,
+                      r.reason);
+        ck_assert_msg(isfinite(r.energy) && r.max_stretch < 1e-3, "%s: energy %g, stretch %g",
+                      path, r.energy, r.max_stretch);
+        fil_result_free(&r);
+    }
+    ck_assert(sines >= 2 && hairpins >= 1 && high >= 2);
+    globfree(&g);
+}
+END_TEST
+
+Suite *long_suite(void)
+{
+    Suite *s = suite_create("long");
+    TCase *tc = tcase_create("long");
+    tcase_set_timeout(tc, 120);
+    tcase_add_test(tc, long_scenes_load_and_step);
+    suite_add_tcase(s, tc);
+    return s;
+}
