@@ -1,6 +1,7 @@
 /* Each part of a step and of a trace point, CPU time per call at M = 600,
  * 2000, 4000, 8000 in one run, in the folded state of a long filament (a
- * 10-leg accordion zipped at 2 epsilon, delta = epsilon = 2e-3, Omega = 3e4,
+ * 10-leg accordion at 3 epsilon (zipped within the contact range),
+ * delta = epsilon = 2e-3, Omega = 3e4,
  * the implicit step of the standard preset), with each part's ratio to one
  * kernel call of the same run:
  *   kernel    fil_kernel_apply as the solver calls it: the direct sum or the
@@ -11,10 +12,13 @@
  *             their relative disagreement
  *   contact   fil_contact_find with the solver's arguments (sim.c), a search
  *   newton    fil_implicit_solve: the implicit step's Newton iterations
- *             (Jacobian, sparse LU, residuals), candidate only
+ *             (Jacobian when it forms one, sparse LU, residuals), the
+ *             candidate only, on the same state
  *   step      a whole step as run.c takes it: fil_implicit_solve, then
  *             fil_sim_commit (the forces at the new state: the kernel, the
  *             contact search when the margin is used up, the tension)
+ * Newton and the step are means over all their calls, which a Jacobian
+ * formed now and then makes uneven; the others the best batch.
  * at a fixed step dt = 1e-8, or its largest half that Newton converges at
  * from the state. Times are the best of ten interleaved
  * rounds (five at M = 8000). Plain text on stdout; exit 1 if the energies
@@ -50,11 +54,12 @@ typedef struct state {
     int *partner;
     double energy; /* the last fil_kernel_log_energy */
     double dt;     /* the step */
+    double spent[2]; /* newton, step: CPU time over every call */
+    long calls[2], solves;
     double eps;    /* delta = epsilon */
 } state;
 
 enum part { KERNEL, DIRECT, ENERGY, CONTACT, NEWTON, STEP, NPARTS };
-static const char *part_names[] = {"kernel", "direct", "energy", "contact", "newton", "step"};
 
 static int newton(fil_sim *sim, double dt)
 {
@@ -86,12 +91,16 @@ static void call(void *arg, int which)
             die("contact", &err);
         break;
     case NEWTON:
-    case STEP:
+    case STEP: {
         /* a failed solve is part of the cost, as in a run */
-        while (!newton(sim, p->dt))
+        double t0 = bench_now();
+        while (p->solves++, !newton(sim, p->dt))
             if ((p->dt *= 0.5) < 1e-16) die("Newton did not converge", NULL);
         if (which == STEP) fil_sim_commit(sim, p->dt);
+        p->spent[which - NEWTON] += bench_now() - t0;
+        p->calls[which - NEWTON]++;
         break;
+    }
     case NPARTS: break;
     }
 }
@@ -157,28 +166,32 @@ static void state_free(state *p)
 int main(void)
 {
     const size_t Ms[] = {600, 2000, 4000, 8000};
-    printf("CPU microseconds per call, best of 10 rounds (5 at M = 8000); accordion of %d legs\n"
-           "zipped at 2 epsilon, delta = epsilon = %g (%g at M = 600), Omega = 3e4, implicit step;\n"
-           "x/K: the part over one kernel call (the solver's choice, column 'sum');\n"
+    printf("CPU microseconds per call, best of 10 rounds (5 at M = 8000), newton and step\n"
+           "the mean of all calls; accordion of %d legs at 3 epsilon, delta = epsilon = %g (%g at M = 600), Omega = 3e4, implicit step;\n"
+           "x/K: the part over one kernel call (the solver's choice, column 'sum'); its: Newton\n"
+           "iterations a solve, jac: Jacobians formed a solve or step;\n"
            "plain = fil_kernel_log_energy_direct (one call); diff = |fast - plain| / |plain|\n",
            LEGS, EPS, eps_at(600));
-    printf("%6s %7s %5s %9s %9s %9s %6s %9s %6s %9s %6s %9s %6s %6s %9s %8s\n", "M", "dt", "sum",
+    printf("%6s %7s %5s %9s %9s %9s %6s %9s %6s %9s %6s %9s %6s %5s %5s %9s %8s\n", "M", "dt", "sum",
            "kernel", "direct", "energy", "E/K", "contact", "C/K", "newton", "N/K", "step", "S/K",
-           "its", "plain", "diff");
+           "its", "jac", "plain", "diff");
     double worst = 0;
     for (size_t m = 0; m < sizeof Ms / sizeof Ms[0]; m++) {
-        state p;
+        state p = {0};
         state_init(&p, Ms[m]);
         /* the best of the interleaved batches: other work on the machine
          * slows every part alike, and the best batch is the one it spared */
         double t[NPARTS];
         for (int k = 0; k < NPARTS; k++) t[k] = INFINITY;
-        long it0, it1, jac, steps0 = p.sim.step;
-        fil_implicit_stats(&p.sim, &it0, &jac);
+        long it0, it1, jac0, jac1;
+        p.solves = 0;
+        fil_implicit_stats(&p.sim, &it0, &jac0);
         const int rounds = Ms[m] >= 8000 ? 5 : 10;
         for (int r = 0; r < rounds; r++)
             for (int k = 0; k < NPARTS; k++) t[k] = fmin(t[k], bench_batch(call, &p, k));
-        fil_implicit_stats(&p.sim, &it1, &jac);
+        fil_implicit_stats(&p.sim, &it1, &jac1);
+        t[NEWTON] = p.spent[0] / (double)p.calls[0];
+        t[STEP] = p.spent[1] / (double)p.calls[1];
         call(&p, KERNEL);
         const int tree = fil_kernel_used_tree(&p.sim.kernel);
         call(&p, ENERGY);
@@ -187,17 +200,15 @@ int main(void)
         double plain = fil_kernel_log_energy_direct(&s->kernel, s->x, s->y, s->xs, s->ys);
         double tp = bench_now() - t0, diff = fabs(p.energy - plain) / fabs(plain);
         if (!(diff <= worst)) worst = diff; /* NaN counts as the worst */
-        /* Newton iterations per solve, over every solve of the batches (the
-         * newton part's and the steps') */
-        double solves = 0;
-        (void)steps0;
-        (void)part_names;
-        solves = (double)(it1 - it0);
-        printf("%6zu %7.1e %5s %9.1f %9.1f %9.1f %6.2f %9.1f %6.2f %9.1f %6.2f %9.1f %6.2f %6.0f %9.1f "
-               "%8.1e\n",
+        /* Newton iterations per solve and Jacobians per step, over every
+         * solve of the batches (the newton part's and the steps') */
+        const double its = (double)(it1 - it0) / (double)p.solves;
+        const double jacs = (double)(jac1 - jac0) / (double)(p.calls[0] + p.calls[1]);
+        printf("%6zu %7.1e %5s %9.1f %9.1f %9.1f %6.2f %9.1f %6.2f %9.1f %6.2f %9.1f %6.2f %5.1f %5.2f "
+               "%9.1f %8.1e\n",
                Ms[m], p.dt, tree ? "tree" : "dir", 1e6 * t[KERNEL], 1e6 * t[DIRECT], 1e6 * t[ENERGY],
                t[ENERGY] / t[KERNEL], 1e6 * t[CONTACT], t[CONTACT] / t[KERNEL], 1e6 * t[NEWTON],
-               t[NEWTON] / t[KERNEL], 1e6 * t[STEP], t[STEP] / t[KERNEL], solves, 1e6 * tp, diff);
+               t[NEWTON] / t[KERNEL], 1e6 * t[STEP], t[STEP] / t[KERNEL], its, jacs, 1e6 * tp, diff);
         state_free(&p);
     }
     printf("worst energy disagreement: %.2e (tolerance %.0e)\n", worst, TOLERANCE);
