@@ -16,11 +16,11 @@
  *     field, antisymmetric, each pair once), which also take each leaf with
  *     itself.
  * The traversal of pairs of nodes is Dehnen's (falcON) dual walk: O(M)
- * interactions for a filament. Each node's multipole is summed from its own
- * stations and each local expansion evaluated at its own stations (P2M and
- * L2P on vectors of stations at every level, M log M) rather than shifted
- * between levels: at M = 8000, 8 levels, that costs a few percent of the sum
- * (measured: docs/performance.md) and keeps the shifts' p^2 work out.
+ * interactions for a filament. The leaves' multipoles are summed from
+ * their stations (P2M) and shifted up the tree (M2M), the local expansions
+ * shifted down (L2L) and evaluated at the leaves' stations (L2P): summing
+ * and evaluating at every level instead took 53% of the tree's time on the
+ * sine at M = 8000, the shifts take 6% (docs/performance.md).
  *
  * Errors: the truncated double series of one interaction is bounded by
  * ~ n_A / |d| theta^P / (1 - theta); P and theta were chosen by measurement
@@ -87,6 +87,8 @@ struct fil_tree {
     int used;                      /* the last sum was the tree's */
     double inv_scale;              /* 1 / L, L the root's radius: the expansions' unit */
     double binom[P][P];            /* binom[m][k] = (m + k choose k) */
+    double pascal[P][P];           /* pascal[l][m] = (m choose l), 0 for m < l */
+    double pascal_t[P][P];         /* pascal_t[k][j] = (k choose j), 0 for j > k */
 };
 
 static int build(fil_tree *t, size_t lo, size_t hi)
@@ -131,6 +133,17 @@ fil_tree *fil_tree_new(size_t n, size_t block)
             double b = 1;
             for (int q = 1; q <= k; q++) b = b * (double)(m + q) / (double)q;
             t->binom[m][k] = b;
+        }
+    for (int a = 0; a < P; a++)
+        for (int b = 0; b < P; b++) {
+            /* (b choose a) for b >= a, exact in doubles below 2^53 */
+            double c = 0;
+            if (b >= a) {
+                c = 1;
+                for (int q = 1; q <= a; q++) c = c * (double)(b - a + q) / (double)q;
+            }
+            t->pascal[a][b] = c;
+            t->pascal_t[b][a] = c;
         }
     return t;
 }
@@ -245,12 +258,12 @@ static int walk(fil_tree *t, int a, int b)
 }
 
 /* The cost model of the choice, in units of one pair of the direct sum
- * (0.21-0.24 ns measured): a near-field pair, an M2L pair (both ways), a
- * station's P2M or L2P, and a station of the plan and the rest. Fitted by
- * least squares to the tree's times in bench_tree's table, 21 rows of
- * M = 1200-8000 on three shapes (0.242 ns, 208 ns, 3.93 ns, 36.6 ns; the
- * fit is within 10% of every row; docs/performance.md). */
-static const double COST_NEAR = 1.1, COST_FAR = 950, COST_EXP = 18, COST_STATION = 166;
+ * (0.21-0.23 ns measured): a near-field pair, an M2L pair (both ways), and
+ * a station (its P2M and L2P, the shifts, the plan, the O(M) rest). Fitted
+ * by least squares to the tree's times in bench_tree's table, 21 rows of
+ * M = 1200-8000 on three shapes (0.220 ns, 282 ns, 54 ns; within 12% of
+ * every row; docs/performance.md). */
+static const double COST_NEAR = 1.0, COST_FAR = 1280, COST_STATION = 246;
 
 int fil_tree_plan(fil_tree *t, const double *x, const double *y, int force)
 {
@@ -259,13 +272,20 @@ int fil_tree_plan(fil_tree *t, const double *x, const double *y, int force)
     t->near_pairs = t->exp_points = 0;
     memset(t->need_mp, 0, 2 * t->cap);
     if (walk(t, 0, 0)) return -1;
-    for (int id = 0; id < t->nodes; id++)
-        t->exp_points += (double)(t->node[id].hi - t->node[id].lo) *
-                         (double)(t->need_mp[id] + t->need_loc[id]);
+    /* a local expansion reaches the leaves below it by L2L; every leaf's
+     * multipole is summed (P2M) and shifted up (M2M) */
+    for (int id = 0; id < t->nodes; id++) {
+        const tnode *nd = &t->node[id];
+        if (nd->left >= 0) {
+            t->need_loc[nd->left] |= t->need_loc[id];
+            t->need_loc[nd->right] |= t->need_loc[id];
+        } else {
+            t->exp_points += (double)(nd->hi - nd->lo) * (1.0 + t->need_loc[id]);
+        }
+    }
     if (force) return 1;
     double n = (double)t->n;
-    double tree = COST_NEAR * t->near_pairs + COST_FAR * (double)t->n_far +
-                  COST_EXP * t->exp_points + COST_STATION * n;
+    double tree = COST_NEAR * t->near_pairs + COST_FAR * (double)t->n_far + COST_STATION * n;
     return tree < 0.5 * n * n;
 }
 
@@ -411,15 +431,91 @@ static void l2p(const fil_tree *t, int id, const double *x, const double *y, dou
     }
 }
 
+/* The powers u^n of a shift u (in units of L) for the M2M, at pw[P + n],
+ * n < P, with zeros at pw[0 .. P-1] for the negative n; and for the L2L
+ * reversed, u^(P-1-q) at rv[q], q < P, zeros at rv[P .. 2P-1]. */
+static void shift_powers(double ur, double ui, double *pr, double *pi, int reversed)
+{
+    double a = 1, b = 0;
+    for (int q = 0; q < P; q++) {
+        int at = reversed ? P - 1 - q : P + q;
+        pr[at] = a, pi[at] = b;
+        double c = a * ur - b * ui;
+        b = a * ui + b * ur;
+        a = c;
+    }
+    for (int q = 0; q < P; q++) {
+        int at = reversed ? P + q : q;
+        pr[at] = pi[at] = 0;
+    }
+}
+
+/* An expansion shifted by u = c_child - c_parent (in units of L) and added
+ * to another, on vectors of the output coefficient:
+ *   up (M2M), child's multipole to the parent's:
+ *     a^P_m += sum_{l <= m} C(m, l) a^c_l u^(m-l),
+ *     C(m, l) = pascal[l][m], u^(m-l) = pw[P + m - l], 0 for m < l;
+ *   down (L2L), the parent's local to the child's:
+ *     b^c_j += sum_{k >= j} C(k, j) b^P_k u^(k-j),
+ *     C(k, j) = pascal_t[k][j], u^(k-j) = rv[P - 1 - k + j], 0 for j > k. */
+static void shift(const fil_tree *t, int child, int parent, int down)
+{
+    const tnode *C = &t->node[child], *Pn = &t->node[parent];
+    const double il = t->inv_scale;
+    double ur[2 * P], ui[2 * P];
+    shift_powers((C->cx - Pn->cx) * il, (C->cy - Pn->cy) * il, ur, ui, down);
+    const double *src = down ? t->loc + 2 * P * (size_t)parent : t->mp + 2 * P * (size_t)child;
+    double *dst = down ? t->loc + 2 * P * (size_t)child : t->mp + 2 * P * (size_t)parent;
+    tv accr[P / TV], acci[P / TV];
+    for (int v = 0; v < P / TV; v++) accr[v] = acci[v] = (tv){0};
+    for (int q = 0; q < P; q++) {
+        const double xr = src[q], xi = src[P + q];
+        const double *row = down ? t->pascal_t[q] : t->pascal[q];
+        const int at = down ? P - 1 - q : P - q;
+#pragma GCC unroll 8
+        for (int v = 0; v < P / TV; v++) {
+            tv cb = tload(row + v * TV);
+            tv pr = cb * tload(ur + at + v * TV), pi = cb * tload(ui + at + v * TV);
+            accr[v] += xr * pr;
+            accr[v] -= xi * pi;
+            acci[v] += xr * pi;
+            acci[v] += xi * pr;
+        }
+    }
+    for (int v = 0; v < P / TV; v++)
+        for (int l = 0; l < TV; l++) {
+            dst[v * TV + l] += accr[v][l];
+            dst[P + v * TV + l] += acci[v][l];
+        }
+}
+
 void fil_tree_far(fil_tree *t, const double *x, const double *y, double *sx, double *sy)
 {
-    for (int id = 0; id < t->nodes; id++) {
-        if (t->need_mp[id]) p2m(t, id, x, y);
+    /* up: leaves' multipoles from their stations, inner nodes' by M2M
+     * (children follow their parent in t->node) */
+    for (int id = t->nodes - 1; id >= 0; id--) {
+        const tnode *nd = &t->node[id];
+        if (nd->left < 0) {
+            p2m(t, id, x, y);
+        } else {
+            memset(t->mp + 2 * P * (size_t)id, 0, 2 * P * sizeof(double));
+            shift(t, nd->left, id, 0);
+            shift(t, nd->right, id, 0);
+        }
         if (t->need_loc[id]) memset(t->loc + 2 * P * (size_t)id, 0, 2 * P * sizeof(double));
     }
     for (size_t f = 0; f < t->n_far; f++) m2l(t, t->far[f][0], t->far[f][1]);
-    for (int id = 0; id < t->nodes; id++)
-        if (t->need_loc[id]) l2p(t, id, x, y, sx, sy);
+    /* down: locals by L2L to the leaves, evaluated there */
+    for (int id = 0; id < t->nodes; id++) {
+        const tnode *nd = &t->node[id];
+        if (!t->need_loc[id]) continue;
+        if (nd->left >= 0) {
+            shift(t, nd->left, id, 1);
+            shift(t, nd->right, id, 1);
+        } else {
+            l2p(t, id, x, y, sx, sy);
+        }
+    }
 }
 
 int fil_tree_last_used(const fil_tree *t) { return t->used; }

@@ -76,7 +76,7 @@ static double disagreement(const problem *p)
  * at M above the crossover (M + 1 odd, 2001, and not a multiple of the
  * vector width, 3001 and 4002: the tail blocks). A tree that drops or
  * misplaces a far-field term, or expansions of too low an order (P = 16:
- * 5e-8 on the sine), fail here. */
+ * 1.5e-9 on the sine at M = 2000, measured), fail here. */
 START_TEST(tree_matches_direct_sum)
 {
     static const size_t Ms[] = {2000, 3000, 4001};
