@@ -10,8 +10,8 @@
  * circle. Two nodes interact
  *   - through expansions when r_A + r_B <= theta |c_A - c_B|: A's multipole
  *     (Laurent) expansion of order P becomes a local (Taylor) expansion at B
- *     and B's at A (M2L), each a real P x P matrix of binomials times a
- *     complex vector once scaled by the radii;
+ *     and B's at A (M2L), rotated so that it is a real Hankel matrix times
+ *     the coefficients;
  *   - directly otherwise when both are leaves: kernel.c's tiles (the near
  *     field, antisymmetric, each pair once), which also take each leaf with
  *     itself.
@@ -47,10 +47,12 @@ typedef double tv __attribute__((vector_size(TV * sizeof(double))));
 #pragma GCC optimize("fp-contract=fast")
 
 /* P: order of the expansions, a multiple of every vector width; THETA: the
- * acceptance ratio; LEAF: stations per leaf at most. Measured at M = 4000
- * and 8000 on the sine, the accordion and the hairpin (docs/performance.md):
- * P = 32, THETA = 0.5 gave at worst 1.2e-12 of max |K|, a hundredth of the
- * tolerance. */
+ * acceptance ratio; LEAF: stations per leaf at most. Measured at M = 1200
+ * to 8000 on the sine, the accordion and the hairpin (bench_tree,
+ * docs/performance.md): P = 24, THETA = 0.4 gave at worst 6.0e-13 of
+ * max |K| (the nearly straight sine), 1/170 of the issue's 1e-10; at
+ * THETA = 0.5, 5.9e-11, too near it; P = 16, 1.5e-7. A side build may
+ * set them (-DTREE_P=...) to measure others. */
 #ifndef TREE_P
 #define TREE_P 24
 #endif
@@ -89,6 +91,7 @@ struct fil_tree {
     double binom[P][P];            /* binom[m][k] = (m + k choose k) */
     double pascal[P][P];           /* pascal[l][m] = (m choose l), 0 for m < l */
     double pascal_t[P][P];         /* pascal_t[k][j] = (k choose j), 0 for j > k */
+    double alt[P];                 /* (-1)^k */
 };
 
 static int build(fil_tree *t, size_t lo, size_t hi)
@@ -134,6 +137,7 @@ fil_tree *fil_tree_new(size_t n, size_t block)
             for (int q = 1; q <= k; q++) b = b * (double)(m + q) / (double)q;
             t->binom[m][k] = b;
         }
+    for (int k = 0; k < P; k++) t->alt[k] = k % 2 ? -1.0 : 1.0;
     for (int a = 0; a < P; a++)
         for (int b = 0; b < P; b++) {
             /* (b choose a) for b >= a, exact in doubles below 2^53 */
@@ -258,12 +262,12 @@ static int walk(fil_tree *t, int a, int b)
 }
 
 /* The cost model of the choice, in units of one pair of the direct sum
- * (0.21-0.23 ns measured): a near-field pair, an M2L pair (both ways), and
+ * (0.21-0.24 ns measured): a near-field pair, an M2L pair (both ways), and
  * a station (its P2M and L2P, the shifts, the plan, the O(M) rest). Fitted
  * by least squares to the tree's times in bench_tree's table, 21 rows of
- * M = 1200-8000 on three shapes (0.220 ns, 282 ns, 54 ns; within 12% of
+ * M = 1200-8000 on three shapes (0.260 ns, 159 ns, 50.7 ns; within 14% of
  * every row; docs/performance.md). */
-static const double COST_NEAR = 1.0, COST_FAR = 1280, COST_STATION = 246;
+static const double COST_NEAR = 1.18, COST_FAR = 724, COST_STATION = 230;
 
 int fil_tree_plan(fil_tree *t, const double *x, const double *y, int force)
 {
@@ -346,66 +350,115 @@ static void p2m(fil_tree *t, int id, const double *x, const double *y)
     }
 }
 
+static inline void tstore(double *p, tv v) { memcpy(p, &v, sizeof v); }
+
+/* The powers q^0 .. q^(count-1) of a complex q into pr, pi (count + TV
+ * entries of room), built in registers: lane l of the first block is the
+ * product of q^b over the bits b of l (q, q^2, q^4 by squaring), then each
+ * block is the last times q^TV. Stored scalars read back as a vector
+ * stalled the store forwarding: half of this function's time, a fifth of
+ * the tree's on the accordion at M = 8000 (perf). */
+static inline void powers(double qr, double qi, int count, double *pr, double *pi)
+{
+    typedef long long tl __attribute__((vector_size(TV * sizeof(long long))));
+    tl lane;
+    for (int l = 0; l < TV; l++) lane[l] = l;
+    tv vr = (tv){0} + 1.0, vi = (tv){0};
+    double br = qr, bi = qi; /* q^b */
+    for (int b = 1; b < TV; b *= 2) {
+        /* lanes with bit b: times q^b; the others: times 1 */
+        tv has = __builtin_convertvector((lane / b) & 1, tv);
+        tv fr = 1.0 + has * (br - 1.0), fi = has * bi;
+        tv nr = vr * fr - vi * fi;
+        vi = vr * fi + vi * fr;
+        vr = nr;
+        double sr = br * br - bi * bi;
+        bi = 2 * br * bi;
+        br = sr;
+    }
+    /* br + i bi is now q^TV */
+    for (int q = 0; q < count; q += TV) {
+        tstore(pr + q, vr);
+        tstore(pi + q, vi);
+        tv nr = vr * br - vi * bi;
+        vi = vr * bi + vi * br;
+        vr = nr;
+    }
+}
+
+/* The same for a real q, a multiplication a step. */
+static inline void real_powers(double q, int count, double *p)
+{
+    typedef long long tl __attribute__((vector_size(TV * sizeof(long long))));
+    tl lane;
+    for (int l = 0; l < TV; l++) lane[l] = l;
+    tv v = (tv){0} + 1.0;
+    double b = q;
+    for (int s = 1; s < TV; s *= 2) {
+        v *= 1.0 + __builtin_convertvector((lane / s) & 1, tv) * (b - 1.0);
+        b *= b;
+    }
+    for (int k = 0; k < count; k += TV) {
+        tstore(p + k, v);
+        v *= b;
+    }
+}
+
 /* The M2L of a pair of nodes, both ways, in units of L: with d = cB - cA,
  *   g(z) = sum_{j in A} 1/(z_j - z) = -sum_m a_m / (z - cA)^(m+1)
  *        = sum_k b_k (z - cB)^k,  b_k = -(-1)^k sum_m C(m+k, k) a_m d^-(m+k+1),
  * and from B to A (d -> -d) the same sum with (-1)^m on B's a_m and no
- * sign before it. One table of d^-n, n < 2P, serves both: the sums over m
- * are a Hankel matrix (C(m+k,k) d^-(m+k+1)) times a vector, on vectors of
- * k. The table is built by blocks (u^8 times the previous block) so that
- * its dependency chain is short. */
+ * sign before it. Rotated to a real d: with d = rho e^(i phi) and
+ * r = e^(-i phi), d^-(m+k+1) = rho^-(m+k+1) r^m r^(k+1), so the
+ * coefficients turned by r^m go through a real Hankel matrix
+ * C(m+k, k) rho^-(m+k+1) (one multiplication and four fused multiply-adds
+ * per block of TV k, both ways, where the complex one took ten: the whole
+ * tree 1.38 times faster on the accordion at M = 8000, 2695 against
+ * 1952 us with the powers below, docs/performance.md), and come out
+ * turned by r^(k+1). */
 static void m2l(fil_tree *t, int a, int b)
 {
     const tnode *A = &t->node[a], *B = &t->node[b];
     const double *ma = t->mp + 2 * P * (size_t)a, *mb = t->mp + 2 * P * (size_t)b;
     double *la = t->loc + 2 * P * (size_t)a, *lb = t->loc + 2 * P * (size_t)b;
     const double il = t->inv_scale;
-    double dr = (B->cx - A->cx) * il, di = (B->cy - A->cy) * il, d2 = dr * dr + di * di;
-    double ur[2 * P + TV], ui[2 * P + TV];
-    ur[0] = 1, ui[0] = 0;
-    ur[1] = dr / d2, ui[1] = -di / d2;
-    for (int q = 2; q <= TV; q++) {
-        int h = q / 2, g = q - h;
-        ur[q] = ur[h] * ur[g] - ui[h] * ui[g];
-        ui[q] = ur[h] * ui[g] + ui[h] * ur[g];
-    }
-    const double sr = ur[TV], si = ui[TV];
-    for (int q = TV + 1; q < 2 * P; q += TV) {
-        tv pr = tload(ur + q - TV), pi = tload(ui + q - TV);
-        tv nr = pr * sr - pi * si, ni = pr * si + pi * sr;
-        memcpy(ur + q, &nr, sizeof nr);
-        memcpy(ui + q, &ni, sizeof ni);
+    const double dr = (B->cx - A->cx) * il, di = (B->cy - A->cy) * il;
+    const double rho = sqrt(dr * dr + di * di), irho = 1.0 / rho;
+    double rr[P + 2 * TV], ri[P + 2 * TV], g[2 * P + TV];
+    powers(dr * irho, -di * irho, P + 1, rr, ri);
+    real_powers(irho, 2 * P, g);
+    double alr[P], ali[P], ber[P], bei[P];
+    for (int v = 0; v < P / TV; v++) {
+        const tv R = tload(rr + v * TV), I = tload(ri + v * TV), sgn = tload(t->alt + v * TV);
+        const tv xr = tload(ma + v * TV), xi = tload(ma + P + v * TV);
+        const tv yr = sgn * tload(mb + v * TV), yi = sgn * tload(mb + P + v * TV);
+        tstore(alr + v * TV, xr * R - xi * I);
+        tstore(ali + v * TV, xr * I + xi * R);
+        tstore(ber + v * TV, yr * R - yi * I);
+        tstore(bei + v * TV, yr * I + yi * R);
     }
     tv bar[P / TV], bai[P / TV], abr[P / TV], abi[P / TV];
     for (int v = 0; v < P / TV; v++) bar[v] = bai[v] = abr[v] = abi[v] = (tv){0};
     for (int m = 0; m < P; m++) {
-        const double xr = ma[m], xi = ma[P + m], sign = m % 2 ? -1.0 : 1.0;
-        const double yr = sign * mb[m], yi = sign * mb[P + m];
+        const double xr = alr[m], xi = ali[m], yr = ber[m], yi = bei[m];
         const double *row = t->binom[m];
 #pragma GCC unroll 8
         for (int v = 0; v < P / TV; v++) {
-            tv c = tload(row + v * TV);
-            tv tr = c * tload(ur + m + 1 + v * TV), ti = c * tload(ui + m + 1 + v * TV);
-            /* one fused multiply-add each */
-            bar[v] += xr * tr;
-            bar[v] -= xi * ti;
-            bai[v] += xr * ti;
-            bai[v] += xi * tr;
-            abr[v] += yr * tr;
-            abr[v] -= yi * ti;
-            abi[v] += yr * ti;
-            abi[v] += yi * tr;
+            tv h = tload(row + v * TV) * tload(g + m + 1 + v * TV);
+            bar[v] += xr * h;
+            bai[v] += xi * h;
+            abr[v] += yr * h;
+            abi[v] += yi * h;
         }
     }
-    for (int v = 0; v < P / TV; v++)
-        for (int l = 0; l < TV; l++) {
-            int k = v * TV + l;
-            double sign = k % 2 ? 1.0 : -1.0;
-            lb[k] += sign * bar[v][l];
-            lb[P + k] += sign * bai[v][l];
-            la[k] += abr[v][l];
-            la[P + k] += abi[v][l];
-        }
+    for (int v = 0; v < P / TV; v++) {
+        const tv R = tload(rr + 1 + v * TV), I = tload(ri + 1 + v * TV);
+        const tv sgn = -tload(t->alt + v * TV); /* -(-1)^k */
+        tstore(lb + v * TV, tload(lb + v * TV) + sgn * (bar[v] * R - bai[v] * I));
+        tstore(lb + P + v * TV, tload(lb + P + v * TV) + sgn * (bar[v] * I + bai[v] * R));
+        tstore(la + v * TV, tload(la + v * TV) + (abr[v] * R - abi[v] * I));
+        tstore(la + P + v * TV, tload(la + P + v * TV) + (abr[v] * I + abi[v] * R));
+    }
 }
 
 /* Node id's local expansion at its stations: S_j += conj(g(z_j)) / L (g in
