@@ -104,6 +104,8 @@ int fil_kernel_used_tree(const fil_kernel *k);
 #ifndef FIL_TREE_MIN_POINTS /* a side build may move it: -DFIL_TREE_MIN_POINTS=... */
 #define FIL_TREE_MIN_POINTS 1200
 #endif
+/* NULL when out of memory or when block is not a multiple of tree.c's
+ * vector width (the kernel's VW is). */
 fil_tree *fil_tree_new(size_t n, size_t block);
 void fil_tree_free(fil_tree *t);
 /* Bounds the nodes at positions (x, y) (padded to a whole block) and plans

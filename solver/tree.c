@@ -78,7 +78,7 @@ struct fil_tree {
     int nodes;
     /* expansions, P complex coefficients a node: re then im */
     double *mp, *loc;
-    unsigned char *need_mp, *need_loc; /* cap entries each */
+    unsigned char *need_loc; /* cap entries: the node gets a local expansion */
     size_t cap;
     /* the plan: M2L pairs (each both ways) and near-field leaf pairs */
     int (*far)[2];
@@ -114,6 +114,9 @@ static int build(fil_tree *t, size_t lo, size_t hi)
 
 fil_tree *fil_tree_new(size_t n, size_t block)
 {
+    /* the expansions read and write whole vectors of TV stations from a
+     * block's start, within the kernel's padded arrays */
+    if (block == 0 || block % TV) return NULL;
     fil_tree *t = calloc(1, sizeof *t);
     if (!t) return NULL;
     t->n = n;
@@ -122,12 +125,11 @@ fil_tree *fil_tree_new(size_t n, size_t block)
     t->node = malloc(cap * sizeof *t->node);
     t->mp = malloc(2 * P * cap * sizeof(double));
     t->loc = malloc(2 * P * cap * sizeof(double));
-    t->need_mp = malloc(2 * cap);
-    if (!t->node || !t->mp || !t->loc || !t->need_mp) {
+    t->need_loc = malloc(cap);
+    if (!t->node || !t->mp || !t->loc || !t->need_loc) {
         fil_tree_free(t);
         return NULL;
     }
-    t->need_loc = t->need_mp + cap;
     t->cap = cap;
     build(t, 0, n);
     for (int m = 0; m < P; m++)
@@ -158,7 +160,7 @@ void fil_tree_free(fil_tree *t)
     free(t->node);
     free(t->mp);
     free(t->loc);
-    free(t->need_mp);
+    free(t->need_loc);
     free(t->far);
     free(t->near);
     free(t);
@@ -223,7 +225,7 @@ static int push_far(fil_tree *t, int a, int b)
     t->far[t->n_far][0] = a;
     t->far[t->n_far][1] = b;
     t->n_far++;
-    t->need_mp[a] = t->need_mp[b] = t->need_loc[a] = t->need_loc[b] = 1;
+    t->need_loc[a] = t->need_loc[b] = 1;
     return 0;
 }
 
@@ -274,7 +276,7 @@ int fil_tree_plan(fil_tree *t, const double *x, const double *y, int force)
     bound(t, x, y);
     t->n_far = t->n_near = 0;
     t->near_pairs = t->exp_points = 0;
-    memset(t->need_mp, 0, 2 * t->cap);
+    memset(t->need_loc, 0, t->cap);
     if (walk(t, 0, 0)) return -1;
     /* a local expansion reaches the leaves below it by L2L; every leaf's
      * multipole is summed (P2M) and shifted up (M2M) */
