@@ -156,6 +156,41 @@ START_TEST(broken_state_as_direct_sum)
 }
 END_TEST
 
+/* The solver's forces take the tree where the kernel chooses it: the
+ * explicit force of eq. filpos (the tension solved from K's derivative
+ * too, sim.c) at M = 3000 on the hairpin and the sine, with the tree and
+ * with the direct sum, agree within 1e-11 of their largest component
+ * (measured: 5.8e-14 and 4.7e-14). */
+START_TEST(solver_forces_through_the_tree)
+{
+    for (int sh = 0; sh < 2; sh++) {
+        problem p;
+        problem_make(&p, sh ? HAIRPIN : SINE, 3000, FIL_KERNEL_TANGENT);
+        fil_scene sc;
+        fil_scene_defaults(&sc);
+        sc.omega = 3e4;
+        sc.delta = sc.epsilon = EPS;
+        fil_sim sim;
+        fil_error err;
+        ck_assert_int_eq(fil_sim_init(&sim, &sc, p.x, p.y, p.M, &err), FIL_OK);
+        double diff = 0, size = 0;
+        for (int sum = 0; sum < 2; sum++) {
+            sim.kernel.sum = sum ? FIL_KERNEL_SUM_TREE : FIL_KERNEL_SUM_DIRECT;
+            fil_sim_forces(&sim, sim.x, sim.y, 0.0, sum ? p.Kx : p.Rx, sum ? p.Ky : p.Ry);
+            ck_assert(fil_kernel_used_tree(&sim.kernel) == sum);
+        }
+        for (size_t i = 0; i <= p.M; i++) {
+            diff = fmax(diff, fmax(fabs(p.Kx[i] - p.Rx[i]), fabs(p.Ky[i] - p.Ry[i])));
+            size = fmax(size, fmax(fabs(p.Rx[i]), fabs(p.Ry[i])));
+        }
+        ck_assert_msg(size > 0 && diff <= 1e-11 * size, "%s: %.2e of max |N|",
+                      shape_names[sh ? HAIRPIN : SINE], diff / size);
+        fil_sim_free(&sim);
+        problem_free(&p);
+    }
+}
+END_TEST
+
 Suite *tree_suite(void)
 {
     Suite *s = suite_create("tree");
@@ -164,6 +199,7 @@ Suite *tree_suite(void)
     tcase_add_test(tc, tree_matches_direct_sum);
     tcase_add_test(tc, automatic_choice);
     tcase_add_test(tc, broken_state_as_direct_sum);
+    tcase_add_test(tc, solver_forces_through_the_tree);
     suite_add_tcase(s, tc);
     return s;
 }
