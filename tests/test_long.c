@@ -19,7 +19,7 @@ START_TEST(long_scenes_load_and_step)
         const char *path = g.gl_pathv[i];
         fil_scene sc;
         fil_error err = {0};
-        ck_assert_msg(fil_scene_load(path, &sc, &err) == FIL_OK, "%s: %s", path, err.msg);
+        ck_assert_msg(fil_scene_load(path, &sc, NULL, &err) == FIL_OK, "%s: %s", path, err.msg);
         ck_assert_msg(sc.delta == 2e-3 && sc.epsilon == 2e-3, "%s: delta %g, epsilon %g", path,
                       sc.delta, sc.epsilon);
         ck_assert_msg(sc.omega >= 3e4 && sc.omega <= 3e5, "%s: omega %g", path, sc.omega);
