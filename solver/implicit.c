@@ -264,12 +264,11 @@ static double taper(double r)
  * take it beside the end force), not appendix A's rule, which acts on a
  * force density and has none to act on at an end. The tip pushes off the
  * nearest point of the other strand, found as for the rule, with
- * (2 epsilon/d)^6 - 1)^2 B/epsilon^2 inside 2 epsilon (zero and flat at
+ * ((2 epsilon/d)^6 - 1)^2 B/epsilon^2 inside 2 epsilon (zero and flat at
  * 2 epsilon, where the rule's stations rest; the bending force of a bend of
  * the filament's own radius at 1.7 epsilon), and the strand takes the
- * opposite force at that point, spread over its three stations by the
- * parabola's weights (a station of an end region passes it to that end's
- * point force). */
+ * opposite force, spread over a radius each side of the point (a station
+ * of an end region passes its share to that end's point force). */
 #define TIP_POWER 6
 static double tip_push(double d, double eps)
 {
@@ -277,6 +276,15 @@ static double tip_push(double d, double eps)
     double u = fil_contact_power(2.0 * eps / d, TIP_POWER) - 1.0;
     return u * u / (eps * eps);
 }
+
+static double spread_weight(double x)
+{
+    double v = 1.0 - x * x;
+    return v > 0.0 ? v * v : 0.0;
+}
+
+/* the half-width of the strand's share, in stations: a radius */
+static double tip_spread(const fil_sim *sim) { return fmax(1.5, sim->epsilon / sim->h); }
 
 static void tip_contact(fil_sim *sim, const double *X, const double *Y)
 {
@@ -294,11 +302,16 @@ static void tip_contact(fil_sim *sim, const double *X, const double *Y)
         if (f == 0.0) continue;
         w->tip_f[e][0] -= f * nx;
         w->tip_f[e][1] -= f * ny;
-        const double weight[3] = {0.5 * u * (u - 1.0), 1.0 - u * u, 0.5 * u * (u + 1.0)};
-        for (int m = 0; m < 3; m++) {
-            size_t k = (size_t)c - 1 + (size_t)m;
-            double fx = weight[m] * f * nx, fy = weight[m] * f * ny;
-            if (k < 2 || k + 2 > M) {
+        /* the opposite force, spread over a radius each side of the point
+         * (s* = c + u stations) with the weight (1 - x^2)^2 */
+        const double at = (double)c + u, width = tip_spread(sim);
+        double sum = 0.0;
+        long lo = (long)ceil(at - width), hi = (long)floor(at + width);
+        for (long k = lo; k <= hi; k++) sum += spread_weight(((double)k - at) / width);
+        for (long k = lo < 0 ? 0 : lo; k <= hi && k <= (long)M; k++) {
+            double share = spread_weight(((double)k - at) / width) / sum;
+            double fx = share * f * nx, fy = share * f * ny;
+            if (k < 2 || k + 2 > (long)M) {
                 int end = k < 2 ? 0 : 1;
                 w->tip_f[end][0] += fx;
                 w->tip_f[end][1] += fy;
@@ -416,9 +429,9 @@ static int covered(const struct fil_implicit *w, size_t i, int j)
 /* The stations whose rows station k's unknowns enter: k-BAND..k+BAND, the end
  * windows, the stations whose rule takes k as the partner and their
  * neighbours (their Delta is in the neighbours' tension rows), and for an
- * end with a partner p, when k is that end or in p's window, p's window
- * and a station each side (the end's push on the other strand, in their
- * force rows and their neighbours' tension rows). Runs BODY with `touched`
+ * end with a partner p, when k is that end or in p's window, the stations
+ * the end's push on the other strand is spread on and one more each side
+ * (their force rows and their neighbours' tension rows). Runs BODY with `touched`
  * set to each, possibly more than once. */
 #define FOR_TOUCHED(sim, k, BODY)                                                          \
     do {                                                                                   \
@@ -443,7 +456,8 @@ static int covered(const struct fil_implicit *w, size_t i, int j)
         for (int e_ = 0; e_ < 2; e_++) {                                                   \
             long t_ = e_ ? M_ : 0, p_ = w_->pattern_partner[t_];                           \
             if (p_ < 0 || (k_ != t_ && labs(k_ - p_) > PARTNER_WINDOW)) continue;          \
-            long a_ = p_ - PARTNER_WINDOW - 1, b_ = p_ + PARTNER_WINDOW + 1;               \
+            long r_ = PARTNER_WINDOW + 1 + (long)ceil(tip_spread(sim));                  \
+            long a_ = p_ - r_, b_ = p_ + r_;                                               \
             for (long i_ = a_ < 0 ? 0 : a_; i_ <= b_ && i_ <= M_; i_++) {                  \
                 long touched = i_;                                                         \
                 BODY;                                                                      \

@@ -65,7 +65,7 @@ void fil_scene_defaults(fil_scene *sc)
  * converged from h = epsilon/4 on (M = 400 and 600 agree to 1e-4 in energy);
  * at epsilon/2 and epsilon/3 it keeps another state, 3% lower, that the
  * contact rule's work leaves at finer grids (docs/validation.md, section 4).
- * The draft preset does not refine (it is the quick look). */
+ */
 #define REFINE 4.0
 /* The IMEX step's contact step (scene.contact_step; the implicit step has
  * none): at 0.5 Fig. 5a's accordion is the one of 0.25 to 5e-4 in energy
@@ -76,12 +76,18 @@ void fil_scene_defaults(fil_scene *sc)
  * scene without a stop it is 23 times faster than paper to t = 2e-3 (10.3 s
  * against 239 CPU s, energy 0.18% above paper's) and its folded rest takes
  * 2e3 steps per 1e-3 (docs/tradeoff.md). At tol 1e-4 the same run took
- * longer (18 s: larger steps that Newton refused 134 times). The implicit
- * step needs h <= epsilon/4 in contact: at epsilon/2 and epsilon (M = 200
- * and 100 in contact) Fig. 5a's ends entered a strand at first contact and
- * the step collapsed at t = 1.1e-4. The draft preset, the quick look at
- * M = 100, therefore stays the IMEX step. */
+ * longer (18 s: larger steps that Newton refused 134 times).
+ * The draft preset, the quick look, is the implicit step at DRAFT_TOL on
+ * M = 100, refined in contact as standard: Fig. 5a to t = 2e-3 in 4.8 CPU
+ * s (standard 7.9 s), energy -2729.6 (paper's -2734.6), no pair closer
+ * than 1.75 epsilon, and with the stop certified at t = 3.1e-3 in 6.1 s.
+ * The IMEX draft it replaced (M = 100, dt = 5e-8, no refinement) took
+ * 20.1 s for -2824.1, its free ends 1.21 epsilon from a strand in 19 of
+ * 21 snapshots. Refined only to epsilon/2 it took 3.0 s for -2715.5, but
+ * with the stop it never rested (t_end = 5e-3: the folded shape kept
+ * changing by more than the rest tolerance). */
 #define STANDARD_TOL 1e-5
+#define DRAFT_TOL 1e-4
 static const struct preset {
     const char *name;
     int M;
@@ -89,7 +95,8 @@ static const struct preset {
     int tension_implicit;
     enum fil_integrator integrator;
 } presets[] = {
-    {"draft", 100, 5e-8, 0.0, BETA_DT / 5e-8, 0.0, CONTACT_STEP_SAFE, 1, FIL_INTEGRATOR_IMEX},
+    {"draft", 100, DT_MAX, DRAFT_TOL, IMPLICIT_BETA, REFINE, CONTACT_STEP_SAFE, 1,
+     FIL_INTEGRATOR_IMPLICIT},
     {"standard", 200, DT_MAX, STANDARD_TOL, IMPLICIT_BETA, REFINE, CONTACT_STEP_SAFE, 1,
      FIL_INTEGRATOR_IMPLICIT},
     {"paper", 600, 1e-8, 0.0, 5e6, REFINE, CONTACT_STEP_SAFE, 0, FIL_INTEGRATOR_IMEX},

@@ -42,12 +42,15 @@ START_TEST(shape_distance_is_blind_to_rigid_motion)
 }
 END_TEST
 
-/* A draft scene of Omega, F and a beam-mode seed, stopped at rest. */
+/* A scene of Omega, F and a beam-mode seed, stopped at rest, on the IMEX
+ * step at M = 100 and dt = 5e-8 without refinement (the draft preset until
+ * it became the implicit step: the stop's tests keep their scenes). */
 static void seeded(fil_scene *sc, double omega, double force, int mode, double amplitude,
                    double t_end)
 {
     fil_scene_defaults(sc);
-    fil_preset("draft", sc, NULL);
+    fil_scene_fixed_step(sc, 100, 5e-8);
+    sc->refine = 0;
     sc->omega = omega;
     sc->epsilon = sc->delta;
     sc->force.force[0] = force;
@@ -129,7 +132,7 @@ END_TEST
 
 START_TEST(folded_accordion_is_certified_stable)
 {
-    /* Fig. 5a at draft: the accordion zips near t = 1.3e-4 (the independent
+    /* Fig. 5a at M = 100: the accordion zips near t = 1.3e-4 (the independent
      * reference saw its energy level off there), rests, and comes back
      * from the probe's kick */
     fil_scene sc;
@@ -156,7 +159,7 @@ START_TEST(a_racquet_is_a_saddle_left_by_the_probe)
      * accordion. */
     fil_scene sc;
     seeded(&sc, 2000, 100, 1, 0, 5e-3);
-    fil_preset("standard", &sc, NULL); /* draft tears at t = 1.06e-3, with or without the stop */
+    fil_preset("standard", &sc, NULL); /* the IMEX step at M = 100 tears at t = 1.06e-3, with or without the stop */
     sc.initial.shape = FIL_SHAPE_HAIRPIN;
     fil_result r;
     fil_error err;

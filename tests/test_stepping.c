@@ -97,15 +97,16 @@ START_TEST(error_control_passes_through_contact)
                            &sc, &err),
                      FIL_OK);
     fixed = sc;
-    fil_preset("draft", &fixed, NULL);
+    fil_scene_fixed_step(&fixed, 100, 5e-8);
+    fixed.refine = 0;
     fil_result r, rf;
     ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), FIL_OK);
     ck_assert_int_eq(fil_run(&fixed, &rf, NULL, NULL, &err), FIL_OK);
     ck_assert_msg(r.status == FIL_RUN_OK, "%s: %s", fil_status_name(r.status), r.reason);
     ck_assert_msg(r.steps_rejected * 100 < r.steps, "%ld of %ld rejected", r.steps_rejected,
                   r.steps);
-    ck_assert_msg(r.steps < 2 * rf.steps, "%ld steps against the draft's %ld", r.steps, rf.steps);
-    ck_assert_msg(fabs(r.energy - rf.energy) < 0.01 * fabs(rf.energy), "energy %g, draft %g",
+    ck_assert_msg(r.steps < 2 * rf.steps, "%ld steps against the fixed step's %ld", r.steps, rf.steps);
+    ck_assert_msg(fabs(r.energy - rf.energy) < 0.01 * fabs(rf.energy), "energy %g, fixed step %g",
                   r.energy, rf.energy);
     fil_result_free(&r);
     fil_result_free(&rf);

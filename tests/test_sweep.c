@@ -14,10 +14,12 @@
 #include <time.h>
 #include <unistd.h>
 
-/* Six draft runs of at most ~1 s at t_end = 1e-4: two Omegas, a sine and a hairpin, then a
- * pulled one and one with a large step (the %s: more runs before those). */
+/* Six runs of at most ~1 s at t_end = 1e-4 on the IMEX step at M = 100 (the
+ * draft preset until it became the implicit step): two Omegas, a sine and a
+ * hairpin, then a pulled one and one with a large step (the %s: more runs
+ * before those). */
 static const char tiny_grid[] =
-    "{\"base\": {\"omega\": 500, \"resolution\": \"draft\", \"t_end\": %g,\n"
+    "{\"base\": {\"omega\": 500, \"resolution\": {\"M\": 100, \"dt\": 5e-8}, \"refine\": 0, \"t_end\": %g,\n"
     "          \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05, \"skew\": 0.01}},\n"
     " \"grid\": {\"omega\": [500, 2500],\n"
     "          \"initial\": [{\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05, \"skew\": 0.01},\n"
@@ -293,12 +295,12 @@ START_TEST(kill_and_resume)
 }
 END_TEST
 
-/* Two draft hairpins folding, one per rank: Omega = 1500 certified at rest
+/* Two hairpins folding (the IMEX step at M = 100), one per rank: Omega = 1500 certified at rest
  * in about 1 s, 2500 still folding at t_end after about 2.3 s (at t_end =
  * 1e-3 both took 0.6 s and a SIGTERM at 0.3 to 0.6 of the whole sweep came
  * after them) */
 static const char two_long_runs[] =
-    "{\"base\": {\"omega\": 2500, \"resolution\": \"draft\", \"t_end\": 2e-3,"
+    "{\"base\": {\"omega\": 2500, \"resolution\": {\"M\": 100, \"dt\": 5e-8}, \"refine\": 0, \"t_end\": 2e-3,"
     " \"initial\": {\"shape\": \"hairpin\"}, \"equilibrium\": {}},"
     " \"grid\": {\"omega\": [1500, 2500]}, \"output\": \"cat.h5\"}";
 
@@ -380,7 +382,8 @@ START_TEST(the_lock_names_its_holder)
 {
     char *dir = tu_tmpdir(), *cfg = write_config(dir, "long.json",
                                                  "{\"base\": {\"omega\": 2500, \"resolution\": "
-                                                 "\"draft\", \"t_end\": 0.01, \"initial\": "
+                                                 "{\"M\": 100, \"dt\": 5e-8}, \"refine\": 0, "
+                                                 "\"t_end\": 0.01, \"initial\": "
                                                  "{\"shape\": \"hairpin\"}}, \"output\": \"cat.h5\"}");
     char cmd[8192], *out, *err;
     snprintf(cmd, sizeof cmd,
@@ -466,7 +469,7 @@ START_TEST(diverged_and_failed_runs_are_records)
 {
     char *dir = tu_tmpdir();
     char *cfg = write_config(dir, "d.json",
-        "{\"base\": {\"omega\": 500, \"resolution\": \"draft\", \"t_end\": 2e-4,"
+        "{\"base\": {\"omega\": 500, \"resolution\": {\"M\": 100, \"dt\": 5e-8}, \"refine\": 0, \"t_end\": 2e-4,"
         " \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05}},"
         " \"runs\": [{}, {\"omega\": 2500, \"contact\": false},"
         "          {\"initial\": {\"shape\": \"file\", \"path\": \"no/such/shape.csv\","
@@ -593,7 +596,7 @@ static double eta_law(const swp_run *r) { return 10 / r->omega * (1 + r->force /
 START_TEST(time_left_learns_from_finished_runs)
 {
     const char *text =
-        "{\"base\": {\"omega\": 500, \"resolution\": \"draft\", \"t_end\": 1e-3, \"equilibrium\": {},"
+        "{\"base\": {\"omega\": 500, \"resolution\": {\"M\": 100, \"dt\": 5e-8}, \"refine\": 0, \"t_end\": 1e-3, \"equilibrium\": {},"
         "           \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05}},"
         " \"grid\": {\"omega\": [200, 400, 700, 1000, 1500, 2000, 2500, 3000], \"force\": [0, 300]},"
         " \"output\": \"eta.h5\"}";
