@@ -238,6 +238,11 @@ static int finish_run(swp_config *cfg, size_t i, const json_t *limits, swp_error
     r->force = 0;
     for (int k = 0; k < sc.force.n; k++)
         if (fabs(sc.force.force[k]) > r->force) r->force = fabs(sc.force.force[k]);
+    double omega_c;
+    if (fil_linear_omega_c(r->force, &omega_c, &ferr))
+        return swp_error_set(err, SWP_EINVAL, "run %zu (%s): %s", i, r->label, ferr.msg);
+    r->unstable = sc.omega > omega_c;
+    r->hairpin = sc.initial.shape == FIL_SHAPE_HAIRPIN;
     return SWP_OK;
 }
 

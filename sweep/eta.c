@@ -8,7 +8,8 @@
  * sweep of 2m42s). So each finished run's wall time is a data point, and
  *
  *     log(wall_s / cost) = b0 + sum_j b_j z_j,
- *     z = (log(1 + Omega), F, log M), each standardised over the finished runs,
+ *     z = (log(1 + Omega), F, log M, unstable, hairpin), each standardised
+ *     over the finished runs,
  *
  * is fitted by least squares with a ridge of RIDGE on the slopes, and a run
  * outside the finished runs' range of a feature takes the correction at the
@@ -24,9 +25,14 @@
  * is the a-priori cost's shape scaled by what the runs so far took: the
  * estimate the sweep had before, without its t_end.
  *
- * Run costs scatter by a factor of 10 at one (Omega, F, M) (a hairpin is in
- * contact from its start, a sine seed at low Omega takes long to certify its
- * rest), so a run is expected to take exp(fit) times each finished run's
+ * The last two are what the cost scatters by at one (Omega, F, M), a factor
+ * of 10: whether Omega is above the linear threshold Omega_c(F) (below it
+ * the seed decays and rests in a fraction of a second, above it folds into
+ * contact), and whether the shape starts in contact (the hairpin). Without
+ * them the default sweep's estimate at 90% was 4.77 times the time left:
+ * its last runs are the cheap ones below the threshold, which the fit on
+ * log(1 + Omega) alone expected to cost the grid's average run. What is
+ * left of the scatter is handled so: a run is expected to take exp(fit) times each finished run's
  * exp(residual) in turn, averaged (Duan's smearing; exp(fit) alone is the
  * geometric mean, below the sum), and a run under way for `age` seconds
  * the same average over the residuals that take it past its age, less the
@@ -53,6 +59,8 @@ static void features(const swp_run *r, double z[SWP_ETA_NFEAT])
     z[0] = log1p(r->omega > 0 ? r->omega : 0);
     z[1] = r->force;
     z[2] = log(r->M > 1 ? r->M : 1);
+    z[3] = r->unstable;
+    z[4] = r->hairpin;
 }
 
 int swp_eta_init(swp_eta *e, const swp_config *cfg, swp_error *err)

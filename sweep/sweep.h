@@ -49,6 +49,8 @@ typedef struct swp_run {
                            folded shapes in contact (measured, docs/sweep.md) */
     double t_end;
     double omega, force, M; /* the time-left fit's features (eta.c); force: the largest |F| */
+    int unstable;           /* Omega above the linear threshold Omega_c(F): it folds */
+    int hairpin;            /* the initial hairpin: in contact from the start */
     char label[192];    /* "omega=500 initial.mode=7" (grid) or "runs[2]" */
 } swp_run;
 
@@ -153,7 +155,7 @@ void swp_store_close(swp_store *st);
 
 /* Each run's wall time expected from the runs finished so far: log(wall /
  * swp_run.cost) fitted on log(1 + Omega), F and log M (eta.c says why). */
-#define SWP_ETA_NFEAT 3
+#define SWP_ETA_NFEAT 5
 typedef struct swp_eta {
     const swp_config *cfg;
     size_t n;                     /* finished runs in the fit */

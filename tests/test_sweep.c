@@ -635,6 +635,48 @@ START_TEST(time_left_learns_from_finished_runs)
 }
 END_TEST
 
+/* The cost scatters at one (Omega, F) by whether the seed folds (Omega above
+ * Omega_c(F) of the linear theory) and whether it starts in contact (a
+ * hairpin): a law with both, wall = (unstable ? 20 : 1) (hairpin ? 4 : 1)
+ * times the a-priori cost's Omega shape, is learnt from the grid less its
+ * Omega = 1000 column and predicts that column, where F = 0 folds and
+ * F = 300 (Omega_c = 1502) does not, within 30%. Without the two features
+ * the fit, smooth in log(1 + Omega), cannot: the sine at F = 0 came out at
+ * 2.46 times the law. */
+static double shape_law(const swp_run *r)
+{
+    return (r->unstable ? 20.0 : 1.0) * (r->hairpin ? 4.0 : 1.0) * (1.0 + pow(r->omega / 500.0, 1.5));
+}
+
+START_TEST(time_left_learns_folding_and_contact)
+{
+    const char *text =
+        "{\"base\": {\"omega\": 500, \"resolution\": \"draft\", \"t_end\": 1e-3, \"equilibrium\": {},"
+        "           \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05}},"
+        " \"grid\": {\"omega\": [100, 400, 700, 1000, 1500, 2000, 3000], \"force\": [0, 300],"
+        "          \"initial\": [{\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05},"
+        "                       {\"shape\": \"hairpin\"}]},"
+        " \"output\": \"eta.h5\"}";
+    swp_config cfg;
+    swp_error err = {0};
+    ck_assert_msg(swp_config_parse(text, "eta.json", &cfg, &err) == SWP_OK, "%s", err.msg);
+    swp_eta e;
+    ck_assert_int_eq(swp_eta_init(&e, &cfg, &err), SWP_OK);
+    for (size_t i = 0; i < cfg.n; i++)
+        if (cfg.runs[i].omega != 1000) swp_eta_add(&e, i, shape_law(&cfg.runs[i]));
+    int checked = 0;
+    for (size_t i = 0; i < cfg.n; i++) {
+        if (cfg.runs[i].omega != 1000) continue;
+        double ratio = swp_eta_left_s(&e, i, 0) / shape_law(&cfg.runs[i]);
+        ck_assert_msg(fabs(ratio - 1) < 0.3, "run %zu (%s): %g of the law", i, cfg.runs[i].label, ratio);
+        checked++;
+    }
+    ck_assert_int_eq(checked, 4);
+    swp_eta_free(&e);
+    swp_config_free(&cfg);
+}
+END_TEST
+
 Suite *sweep_suite(void)
 {
     Suite *s = suite_create("sweep");
@@ -652,6 +694,7 @@ Suite *sweep_suite(void)
     suite_add_tcase(s, t);
     TCase *eta = tcase_create("eta");
     tcase_add_test(eta, time_left_learns_from_finished_runs);
+    tcase_add_test(eta, time_left_learns_folding_and_contact);
     suite_add_tcase(s, eta);
     return s;
 }
