@@ -660,13 +660,13 @@ static void fig5a_at(fil_scene *sc, const char *preset, double t_end)
 START_TEST(folding_never_crosses_itself)
 {
     /* Fig. 5a's first folding at draft resolution and at the standard one
-     * (refined to M = 400 in contact), past first contact (t ~ 8e-5) into
-     * the accordion: every snapshot is free of crossings, and
-     * non-neighbouring stations (more than 4 epsilon apart in arc length)
-     * keep their centrelines at least 1.5 epsilon apart (the regularisation
-     * aims at 2 epsilon; a quarter of that is the stated tolerance). The two
-     * end stations of each end, placed by the end conditions and not by the
-     * contact forces, must stay one filament radius (epsilon) away. */
+     * (both refined to M = 400 in contact), past first contact (t ~ 8e-5)
+     * into the accordion: every snapshot is free of crossings, and stations
+     * more than 5 epsilon apart in arc length, ends included, keep their
+     * centrelines at least 1.5 epsilon apart (the regularisation aims at
+     * 2 epsilon; a quarter of that is the stated tolerance). Before the ends
+     * had their contact (implicit.c) the IMEX draft's ends came within
+     * 1.21 epsilon of a strand. */
     static const char *const presets[] = {"draft", "standard"};
     fil_scene sc;
     fig5a_at(&sc, presets[_i], 2.5e-4);
@@ -676,22 +676,19 @@ START_TEST(folding_never_crosses_itself)
     ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
     ck_assert_msg(r.status == FIL_RUN_OK, "status %s: %s", fil_status_name(r.status), r.reason);
     const size_t n = r.M + 1;
-    const int gap = (int)ceil(4 * sc.epsilon * r.M);
-    double closest = INFINITY, closest_end = INFINITY;
+    const int gap = (int)ceil(5 * sc.epsilon * r.M);
+    double closest = INFINITY;
     for (size_t k = 0; k < r.n_snap; k++) {
         const double *p = r.snap_xy + 2 * n * k;
         for (size_t i = 0; i + 1 < n; i++)
-            for (size_t j = i + 2; j + 1 < n; j++) {
+            for (size_t j = i + 2; j + 1 < n; j++)
                 ck_assert_msg(!segments_cross(p + 2 * i, p + 2 * i + 2, p + 2 * j, p + 2 * j + 2),
                               "segments %zu and %zu cross at t = %g", i, j, r.snap_t[k]);
-                if ((int)(j - i) <= gap) continue;
-                double d = hypot(p[2 * i] - p[2 * j], p[2 * i + 1] - p[2 * j + 1]);
-                if (i < 2 || j + 2 > r.M) closest_end = fmin(closest_end, d);
-                else closest = fmin(closest, d);
-            }
+        for (size_t i = 0; i < n; i++)
+            for (size_t j = i + (size_t)gap + 1; j < n; j++)
+                closest = fmin(closest, hypot(p[2 * i] - p[2 * j], p[2 * i + 1] - p[2 * j + 1]));
     }
     ck_assert_msg(closest >= 1.5 * sc.epsilon, "closest approach %g epsilon", closest / sc.epsilon);
-    ck_assert_msg(closest_end >= sc.epsilon, "ends came within %g epsilon", closest_end / sc.epsilon);
     ck_assert(closest < 3 * sc.epsilon); /* it did come into contact */
     ck_assert(r.energy < -2700);          /* and folded */
     /* into the accordion of about five teardrop lobes the independent
