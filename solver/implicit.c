@@ -323,23 +323,15 @@ static void tip_contact(fil_sim *sim, const double *X, const double *Y)
     }
 }
 
-/* The residual of the step's equations at z. */
-static void residual(fil_sim *sim, const double *z, double *R)
+/* The non-bending force G = S_s x_s + (S - Omega C) x_ss + Omega K* at the
+ * unpacked iterate, into (Gx, Gy), and appendix A's correction Delta where
+ * the rule closes, with the weight it enters the tension by. */
+static void contact_rule(fil_sim *sim, double *Gx, double *Gy)
 {
     struct fil_implicit *w = sim->imp;
     const size_t M = sim->M, n = M + 1;
     const double h = sim->h, omega = sim->omega, eps = sim->epsilon, *C = sim->kernel.C;
-    const fil_fd *fd = &sim->fd;
-    double *X = w->X, *Y = w->Y, *S = w->S;
-    for (size_t i = 0; i < n; i++) {
-        X[i] = z[3 * i];
-        Y[i] = z[3 * i + 1];
-        S[i] = z[3 * i + 2];
-    }
-    fil_sim_derivatives(sim, X, Y);
-    fil_fd_apply(fd, 1, S, sim->Ss);
-    /* G, and the rule's Delta where it closes */
-    double *Gx = sim->bx, *Gy = sim->by; /* free: the candidate is in w->z */
+    const double *X = w->X, *Y = w->Y, *S = w->S;
     for (size_t i = 0; i < n; i++) {
         double a = S[i] - omega * C[i];
         Gx[i] = sim->Ss[i] * sim->xs[i] + a * sim->xss[i] + w->Ex[i];
@@ -366,31 +358,15 @@ static void residual(fil_sim *sim, const double *z, double *R)
          * rest stop, t = 1.98e-4) */
         w->couples[i] = fmin(1.0, fmax(0.0, (COUPLE_HI - k2 * eps * eps) / (COUPLE_HI - COUPLE_LO)));
     }
-    tip_contact(sim, X, Y);
-    const double a0 = w->a0, ih2 = 1.0 / (h * h);
-    for (size_t i = 2; i + 2 <= M; i++) {
-        R[3 * i] = a0 * X[i] - w->b[i] + sim->xssss[i] - Gx[i] - w->Dx[i] - w->Px[i];
-        R[3 * i + 1] = a0 * Y[i] - w->b[n + i] + sim->yssss[i] - Gy[i] - w->Dy[i] - w->Py[i];
-    }
-    /* eqs. bcs0-bcs1 with the tangent of the new state; the force on each
-     * end is the end force and its contact */
-    double end_f[2][2];
-    for (int e = 0; e < 2; e++)
-        for (int c = 0; c < 2; c++) end_f[e][c] = w->F * sim->end_dir[e][c] + w->tip_f[e][c];
-    const double s2 = fil_end_row_scale(sim, 2, a0), s3 = fil_end_row_scale(sim, 3, a0);
-    double b0[2], b1[2];
-    fil_end_normal(sim->xs[0], sim->ys[0], end_f[0], 1.0, b0);
-    fil_end_normal(sim->xs[M], sim->ys[M], end_f[1], 1.0, b1);
-    R[0] = s2 * sim->xss[0];
-    R[1] = s2 * sim->yss[0];
-    R[3] = s3 * (sim->xsss[0] - b0[0]);
-    R[4] = s3 * (sim->ysss[0] - b0[1]);
-    R[3 * (M - 1)] = s3 * (sim->xsss[M] + b1[0]);
-    R[3 * (M - 1) + 1] = s3 * (sim->ysss[M] + b1[1]);
-    R[3 * M] = s2 * sim->xss[M];
-    R[3 * M + 1] = s2 * sim->yss[M];
-    /* eq. filten in S (sim.c), rows scaled by h^2 */
-    const double beta = sim->beta;
+}
+
+/* eq. filten in S (sim.c) at stations 1..M-1, rows scaled by h^2 */
+static void tension_rows(fil_sim *sim, double *R)
+{
+    const struct fil_implicit *w = sim->imp;
+    const size_t M = sim->M;
+    const double h = sim->h, ih2 = 1.0 / (h * h), omega = sim->omega, beta = sim->beta;
+    const double *C = sim->kernel.C, *S = w->S;
     for (size_t i = 1; i < M; i++) {
         double k2 = sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i];
         double bend = 4.0 * (sim->xss[i] * sim->xssss[i] + sim->yss[i] * sim->yssss[i]) +
@@ -415,6 +391,48 @@ static void residual(fil_sim *sim, const double *z, double *R)
                 sim->ys[i] * (w->Py[i + 1] - w->Py[i - 1])) / (2.0 * h);
         R[3 * i + 2] = h * h * (lhs - rhs);
     }
+}
+
+/* The residual of the step's equations at z. */
+static void residual(fil_sim *sim, const double *z, double *R)
+{
+    struct fil_implicit *w = sim->imp;
+    const size_t M = sim->M, n = M + 1;
+    const double omega = sim->omega, *C = sim->kernel.C;
+    double *X = w->X, *Y = w->Y, *S = w->S;
+    for (size_t i = 0; i < n; i++) {
+        X[i] = z[3 * i];
+        Y[i] = z[3 * i + 1];
+        S[i] = z[3 * i + 2];
+    }
+    fil_sim_derivatives(sim, X, Y);
+    fil_fd_apply(&sim->fd, 1, S, sim->Ss);
+    double *Gx = sim->bx, *Gy = sim->by; /* free: the candidate is in w->z */
+    contact_rule(sim, Gx, Gy);
+    tip_contact(sim, X, Y);
+    const double a0 = w->a0;
+    for (size_t i = 2; i + 2 <= M; i++) {
+        R[3 * i] = a0 * X[i] - w->b[i] + sim->xssss[i] - Gx[i] - w->Dx[i] - w->Px[i];
+        R[3 * i + 1] = a0 * Y[i] - w->b[n + i] + sim->yssss[i] - Gy[i] - w->Dy[i] - w->Py[i];
+    }
+    /* eqs. bcs0-bcs1 with the tangent of the new state; the force on each
+     * end is the end force and its contact */
+    double end_f[2][2];
+    for (int e = 0; e < 2; e++)
+        for (int c = 0; c < 2; c++) end_f[e][c] = w->F * sim->end_dir[e][c] + w->tip_f[e][c];
+    const double s2 = fil_end_row_scale(sim, 2, a0), s3 = fil_end_row_scale(sim, 3, a0);
+    double b0[2], b1[2];
+    fil_end_normal(sim->xs[0], sim->ys[0], end_f[0], 1.0, b0);
+    fil_end_normal(sim->xs[M], sim->ys[M], end_f[1], 1.0, b1);
+    R[0] = s2 * sim->xss[0];
+    R[1] = s2 * sim->yss[0];
+    R[3] = s3 * (sim->xsss[0] - b0[0]);
+    R[4] = s3 * (sim->ysss[0] - b0[1]);
+    R[3 * (M - 1)] = s3 * (sim->xsss[M] + b1[0]);
+    R[3 * (M - 1) + 1] = s3 * (sim->ysss[M] + b1[1]);
+    R[3 * M] = s2 * sim->xss[M];
+    R[3 * M + 1] = s2 * sim->yss[M];
+    tension_rows(sim, R);
     R[2] = S[0] - omega * C[0] + end_f[0][0] * sim->xs[0] + end_f[0][1] * sim->ys[0];
     R[3 * M + 2] = S[M] - omega * C[M] - end_f[1][0] * sim->xs[M] - end_f[1][1] * sim->ys[M];
 }
@@ -465,15 +483,11 @@ static int covered(const struct fil_implicit *w, size_t i, int j)
         }                                                                                  \
     } while (0)
 
-/* The stations a station's rows depend on, as the transpose of FOR_TOUCHED:
- * built as lists per column station, for the partners pattern_partner holds
- * (a restored checkpoint builds the pattern it had), and its colours and
- * symbolic analysis. */
-static int pattern_from_partners(fil_sim *sim)
+/* The reverse lists: the stations j whose pattern partner's window holds
+ * station k, rev[rev_start[k] .. rev_start[k+1]-1]. */
+static void reverse_lists(struct fil_implicit *w)
 {
-    struct fil_implicit *w = sim->imp;
     const size_t n = w->n;
-    /* the reverse lists: station k is in the partner window of station j */
     memset(w->rev_start, 0, (n + 1) * sizeof(int));
     for (size_t j = 0; j < n; j++) {
         int p = w->pattern_partner[j];
@@ -489,6 +503,41 @@ static int pattern_from_partners(fil_sim *sim)
         for (int k = p - PARTNER_WINDOW; k <= p + PARTNER_WINDOW; k++)
             if (k >= 0 && k < (int)n) w->rev[w->mark[k]++] = (int)j;
     }
+}
+
+/* Colours: greedy, a station takes the first colour none of whose stations
+ * touches a row it touches (a bit set per row station, up to 64 colours,
+ * then one colour each). FIL_ENOMEM or FIL_OK. */
+static int colour_columns(fil_sim *sim)
+{
+    struct fil_implicit *w = sim->imp;
+    const size_t n = w->n;
+    unsigned long long *used = calloc(n, sizeof *used);
+    if (!used) return FIL_ENOMEM;
+    w->ncolor = 0;
+    for (size_t k = 0; k < n; k++) {
+        unsigned long long busy = 0;
+        FOR_TOUCHED(sim, k, busy |= used[touched]);
+        int c = 0;
+        while (c < 64 && (busy >> c & 1ull)) c++;
+        if (c == 64) c = 64 + (int)k; /* beyond the set: a colour of its own */
+        w->color[k] = c;
+        if (c < 64) FOR_TOUCHED(sim, k, used[touched] |= 1ull << c);
+        if (c + 1 > w->ncolor) w->ncolor = c + 1;
+    }
+    free(used);
+    return FIL_OK;
+}
+
+/* The stations a station's rows depend on, as the transpose of FOR_TOUCHED:
+ * built as lists per column station, for the partners pattern_partner holds
+ * (a restored checkpoint builds the pattern it had), and its colours and
+ * symbolic analysis. */
+static int pattern_from_partners(fil_sim *sim)
+{
+    struct fil_implicit *w = sim->imp;
+    const size_t n = w->n;
+    reverse_lists(w);
     /* columns: for station k, each of its 3 unknowns has rows 3i..3i+2 for
      * every touched station i (deduplicated with a mark) */
     int nnz = 0;
@@ -527,23 +576,7 @@ static int pattern_from_partners(fil_sim *sim)
     }
     w->Ap[3 * n] = pos;
     w->nnz = pos;
-    /* colours: greedy, a station takes the first colour none of whose
-     * stations touches a row it touches; mark[i] holds the colours (as a
-     * bit set per row station, up to 64 colours, then one colour each) */
-    unsigned long long *used = calloc(n, sizeof *used);
-    if (!used) return FIL_ENOMEM;
-    w->ncolor = 0;
-    for (size_t k = 0; k < n; k++) {
-        unsigned long long busy = 0;
-        FOR_TOUCHED(sim, k, busy |= used[touched]);
-        int c = 0;
-        while (c < 64 && (busy >> c & 1ull)) c++;
-        if (c == 64) c = 64 + (int)k; /* beyond the set: a colour of its own */
-        w->color[k] = c;
-        if (c < 64) FOR_TOUCHED(sim, k, used[touched] |= 1ull << c);
-        if (c + 1 > w->ncolor) w->ncolor = c + 1;
-    }
-    free(used);
+    if (colour_columns(sim)) return FIL_ENOMEM;
     w->have_pattern = 1;
     if (w->num) klu_free_numeric(&w->num, &w->common);
     if (w->sym) klu_free_symbolic(&w->sym, &w->common);
@@ -623,11 +656,13 @@ static int jacobian(fil_sim *sim)
     return w->num ? FIL_OK : FIL_ENUMERIC;
 }
 
-int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_error *err)
+/* The step's BDF2 coefficients (variable step, ratio w = dt/dt_prev), the
+ * explicit force extrapolated to t_{n+1}, the history part of the
+ * right-hand side, and the predictor (x and S extrapolated) in w->z. */
+static void step_setup(fil_sim *sim, double dt, double tol)
 {
-    *converged = 0;
     struct fil_implicit *w = sim->imp;
-    const size_t M = sim->M, n = M + 1;
+    const size_t n = sim->M + 1;
     double a0, c1, c2, e1, e2, w_ = 0.0;
     if (sim->history == 0) {
         a0 = c1 = 1.0 / dt;
@@ -645,7 +680,6 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
     w->a0 = a0;
     w->F = fil_force_at(&sim->force, sim->t + dt);
     w->tol = tol;
-    /* the explicit force extrapolated to t_{n+1}, and the history terms */
     for (size_t i = 0; i < n; i++) {
         w->Ex[i] = e1 * sim->Nx[i] + e2 * sim->Nxo[i];
         w->Ey[i] = e1 * sim->Ny[i] + e2 * sim->Nyo[i];
@@ -654,17 +688,31 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
     }
     fil_fd_apply(&sim->fd, 1, w->Ex, w->Exs);
     fil_fd_apply(&sim->fd, 1, w->Ey, w->Eys);
-    /* predictor: linear extrapolation of x and S */
     for (size_t i = 0; i < n; i++) {
         w->z[3 * i] = (1.0 + w_) * sim->x[i] - w_ * sim->xo[i];
         w->z[3 * i + 1] = (1.0 + w_) * sim->y[i] - w_ * sim->yo[i];
         w->z[3 * i + 2] = (1.0 + w_) * sim->S[i] - w_ * sim->So[i];
     }
-    int fresh = 0; /* the Jacobian was formed in this step */
-    if (w->a0_J == 0.0 || fabs(a0 / w->a0_J - 1.0) > A0_DRIFT || w->steps_J >= REUSE_STEPS) {
-        residual(sim, w->z, w->R0);
-        int rc = jacobian(sim);
-        if (rc) return fil_error_set(err, rc, "implicit: the Jacobian failed at t = %g", sim->t);
+}
+
+/* A Jacobian formed at the iterate w->z. */
+static int jacobian_here(fil_sim *sim, fil_error *err)
+{
+    struct fil_implicit *w = sim->imp;
+    residual(sim, w->z, w->R0);
+    int rc = jacobian(sim);
+    return rc ? fil_error_set(err, rc, "implicit: the Jacobian failed at t = %g", sim->t) : FIL_OK;
+}
+
+int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_error *err)
+{
+    *converged = 0;
+    struct fil_implicit *w = sim->imp;
+    const size_t n = sim->M + 1;
+    step_setup(sim, dt, tol);
+    int fresh = 0, rc; /* Jacobians formed in this step */
+    if (w->a0_J == 0.0 || fabs(w->a0 / w->a0_J - 1.0) > A0_DRIFT || w->steps_J >= REUSE_STEPS) {
+        if ((rc = jacobian_here(sim, err))) return rc;
         fresh = 1;
     }
     double prev = INFINITY;
@@ -693,13 +741,11 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
             return FIL_OK;
         }
         if (!isfinite(upd) || (!first && rate > NEWTON_DIVERGE)) break;
-            if (!first && rate > NEWTON_RATE) {
+        if (!first && rate > NEWTON_RATE) {
             /* a chord that contracts slowly (the Jacobian of the contact
              * rule changes fast with the gap): form it at this iterate */
             if (fresh >= NEWTON_REFORM) break;
-            residual(sim, w->z, w->R0);
-            int rc = jacobian(sim);
-        if (rc) return fil_error_set(err, rc, "implicit: the Jacobian failed at t = %g", sim->t);
+            if ((rc = jacobian_here(sim, err))) return rc;
             fresh++;
             prev = INFINITY;
             continue;
