@@ -125,22 +125,6 @@ START_TEST(agrees_with_imex_before_contact)
 }
 END_TEST
 
-/* The closest approach, over every snapshot, of two stations more than
- * 5 epsilon apart in arc length, ends included. */
-static double closest_far_pair(const fil_result *r, double epsilon)
-{
-    const size_t n = r->M + 1;
-    const size_t gap = (size_t)ceil(5.0 * epsilon * (double)r->M);
-    double closest = INFINITY;
-    for (size_t k = 0; k < r->n_snap; k++) {
-        const double *p = r->snap_xy + 2 * n * k;
-        for (size_t i = 0; i < n; i++)
-            for (size_t j = i + gap + 1; j < n; j++)
-                closest = fmin(closest, hypot(p[2 * i] - p[2 * j], p[2 * i + 1] - p[2 * j + 1]));
-    }
-    return closest;
-}
-
 /* Ends in contact like every other station (issue "steps limited by
  * accuracy"): two scenes of the default grid at the standard preset with
  * the certified stop. While the ends took no contact force, the sine seed
@@ -166,7 +150,7 @@ START_TEST(ends_keep_out_of_strands)
         tu_run_scene(scenes[k], &r);
         ck_assert_msg(r.status == FIL_RUN_STABLE || r.status == FIL_RUN_EVOLVING,
                       "scene %zu: %s (%s)", k, fil_status_name(r.status), r.reason);
-        double closest = closest_far_pair(&r, 0.01);
+        double closest = tu_closest_far_pair(&r, 5 * 0.01);
         ck_assert_msg(closest >= 0.015, "scene %zu: a pair came within %g epsilon", k,
                       closest / 0.01);
         ck_assert_msg(closest < 0.03, "scene %zu: no contact (%g epsilon)", k, closest / 0.01);

@@ -676,18 +676,14 @@ START_TEST(folding_never_crosses_itself)
     ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
     ck_assert_msg(r.status == FIL_RUN_OK, "status %s: %s", fil_status_name(r.status), r.reason);
     const size_t n = r.M + 1;
-    const int gap = (int)ceil(5 * sc.epsilon * r.M);
-    double closest = INFINITY;
     for (size_t k = 0; k < r.n_snap; k++) {
         const double *p = r.snap_xy + 2 * n * k;
         for (size_t i = 0; i + 1 < n; i++)
             for (size_t j = i + 2; j + 1 < n; j++)
                 ck_assert_msg(!segments_cross(p + 2 * i, p + 2 * i + 2, p + 2 * j, p + 2 * j + 2),
                               "segments %zu and %zu cross at t = %g", i, j, r.snap_t[k]);
-        for (size_t i = 0; i < n; i++)
-            for (size_t j = i + (size_t)gap + 1; j < n; j++)
-                closest = fmin(closest, hypot(p[2 * i] - p[2 * j], p[2 * i + 1] - p[2 * j + 1]));
     }
+    double closest = tu_closest_far_pair(&r, 5 * sc.epsilon);
     ck_assert_msg(closest >= 1.5 * sc.epsilon, "closest approach %g epsilon", closest / sc.epsilon);
     ck_assert(closest < 3 * sc.epsilon); /* it did come into contact */
     ck_assert(r.energy < -2700);          /* and folded */

@@ -4,6 +4,7 @@
 
 #include <check.h>
 #include <hdf5.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -181,4 +182,18 @@ void tu_run_scene(const char *text, fil_result *r)
     ck_assert_msg(fil_scene_from_json(root, &sc, &err) == FIL_OK, "scene refused: %s", err.msg);
     json_decref(root);
     ck_assert_msg(fil_run(&sc, r, NULL, NULL, &err) == FIL_OK, "run failed: %s", err.msg);
+}
+
+double tu_closest_far_pair(const fil_result *r, double gap)
+{
+    const size_t n = r->M + 1;
+    const size_t apart = (size_t)ceil(gap * (double)r->M);
+    double closest = INFINITY;
+    for (size_t k = 0; k < r->n_snap; k++) {
+        const double *p = r->snap_xy + 2 * n * k;
+        for (size_t i = 0; i < n; i++)
+            for (size_t j = i + apart + 1; j < n; j++)
+                closest = fmin(closest, hypot(p[2 * i] - p[2 * j], p[2 * i + 1] - p[2 * j + 1]));
+    }
+    return closest;
 }

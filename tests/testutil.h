@@ -45,4 +45,8 @@ void tu_run_scene(const char *text, fil_result *r);
  * contact radius epsilon), its loop count in *loops; fails the running test
  * when the classifier does. */
 const char *tu_final_class(const fil_result *r, double epsilon, int *loops);
+
+/* The closest approach, over every snapshot of r, of two stations more than
+ * `gap` apart in arc length, the ends included. */
+double tu_closest_far_pair(const fil_result *r, double gap);
 #endif
