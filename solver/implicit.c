@@ -7,8 +7,10 @@
  * step with everything but K taken at t_{n+1}:
  *   rows 3i, 3i+1, 2 <= i <= M-2:  a0 x_i - b_i = -x_ssss + G_i + Delta_i,
  *       G = S_s x_s + (S - Omega C) x_ss + Omega K* (the non-bending force),
- *       Delta_i = -q_i max(G_i.nu_i, 0) nu_i (appendix A's rule, q and nu
- *       from the positions at t_{n+1} and the partner found at t_n);
+ *       Delta_i = -q_i max((G_i + P_i).nu_i, 0) nu_i (appendix A's rule,
+ *       on every force but bending, the strand's share P of the ends'
+ *       push included; q and nu from the positions at t_{n+1} and the
+ *       partner found at t_n);
  *   rows of stations 0, 1, M-1, M: eqs. bcs0-bcs1 (as in imex.c);
  *   rows 3i+2: eq. filten in S with the rule's x_s.Delta_s (sim.c), and
  *       S(0), S(1) from T(0) = -F0.x_s(0), T(1) = F1.x_s(1).
@@ -325,7 +327,9 @@ static void tip_contact(fil_sim *sim, const double *X, const double *Y)
 
 /* The non-bending force G = S_s x_s + (S - Omega C) x_ss + Omega K* at the
  * unpacked iterate, into (Gx, Gy), and appendix A's correction Delta where
- * the rule closes, with the weight it enters the tension by. */
+ * the rule closes on G + P (tip_contact first: the ends' push is a
+ * non-bending force too, docs/model.md), with the weight it enters the
+ * tension by. */
 static void contact_rule(fil_sim *sim, double *Gx, double *Gy)
 {
     struct fil_implicit *w = sim->imp;
@@ -343,7 +347,7 @@ static void contact_rule(fil_sim *sim, double *Gx, double *Gy)
         if (j < 0) continue;
         double nx, ny, u, d = closest_point(X, Y, i, j, FIL_CONTACT_RANGE * eps / h, &nx, &ny, &u);
         if (!(d > 0.0)) continue;
-        double g = Gx[i] * nx + Gy[i] * ny;
+        double g = (Gx[i] + w->Px[i]) * nx + (Gy[i] + w->Py[i]) * ny;
         if (!(g > 0.0)) continue;
         double q = fil_contact_power(2.0 * eps / d, sim->p) * taper(d / eps);
         if (q == 0.0) continue;
@@ -408,8 +412,8 @@ static void residual(fil_sim *sim, const double *z, double *R)
     fil_sim_derivatives(sim, X, Y);
     fil_fd_apply(&sim->fd, 1, S, sim->Ss);
     double *Gx = sim->bx, *Gy = sim->by; /* free: the candidate is in w->z */
-    contact_rule(sim, Gx, Gy);
     tip_contact(sim, X, Y);
+    contact_rule(sim, Gx, Gy);
     const double a0 = w->a0;
     for (size_t i = 2; i + 2 <= M; i++) {
         R[3 * i] = a0 * X[i] - w->b[i] + sim->xssss[i] - Gx[i] - w->Dx[i] - w->Px[i];
