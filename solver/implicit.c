@@ -213,6 +213,14 @@ static int partner_of(const fil_sim *sim, size_t i)
 #define CLOSEST_ITERATIONS 4
 #define COUPLE_LO 0.8
 #define COUPLE_HI 1.2
+/* comparisons, and sqrt of the squared distance below, rather than libm's
+ * fmin, fmax and hypot, which are calls: in bench_parts at M = 4000 these
+ * were 6% of the step, closest_point itself 10% */
+static double clamp(double u, double lo, double hi)
+{
+    u = u > lo ? u : lo;
+    return u < hi ? u : hi;
+}
 static double closest_point(const double *X, const double *Y, size_t i, int c, double gap,
                             double *nx, double *ny, double *u_at)
 {
@@ -221,23 +229,24 @@ static double closest_point(const double *X, const double *Y, size_t i, int c, d
      * closer than the partner, and there, on the same strand, the rule
      * acted along it (a pull of F = 1e4 at M = 100 tore at its 34th step) */
     double lo = -1.0, hi = 1.0;
-    if (c > (int)i) lo = fmax(lo, (double)i + gap - c);
-    else hi = fmin(hi, (double)i - gap - c);
+    const double from = (double)i + gap - c, to = (double)i - gap - c;
+    if (c > (int)i) lo = from > lo ? from : lo;
+    else hi = to < hi ? to : hi;
     const double ax = X[c] - X[i], ay = Y[c] - Y[i];
     const double bx = 0.5 * (X[c + 1] - X[c - 1]), by = 0.5 * (Y[c + 1] - Y[c - 1]);
     const double cx = 0.5 * (X[c + 1] - 2.0 * X[c] + X[c - 1]),
                  cy = 0.5 * (Y[c + 1] - 2.0 * Y[c] + Y[c - 1]);
     const double b2 = bx * bx + by * by;
     double u = b2 > 0.0 ? -(ax * bx + ay * by) / b2 : 0.0;
-    u = fmin(hi, fmax(lo, u));
+    u = clamp(u, lo, hi);
     for (int k = 0; k < CLOSEST_ITERATIONS; k++) {
         double rx = ax + u * (bx + u * cx), ry = ay + u * (by + u * cy);
         double tx = bx + 2.0 * u * cx, ty = by + 2.0 * u * cy;
         double f1 = rx * tx + ry * ty, f2 = tx * tx + ty * ty + 2.0 * (rx * cx + ry * cy);
         if (!(f2 > 0.0)) break;
-        u = fmin(hi, fmax(lo, u - f1 / f2));
+        u = clamp(u - f1 / f2, lo, hi);
     }
-    double dx = ax + u * (bx + u * cx), dy = ay + u * (by + u * cy), d = hypot(dx, dy);
+    double dx = ax + u * (bx + u * cx), dy = ay + u * (by + u * cy), d = sqrt(dx * dx + dy * dy);
     *u_at = u;
     *nx = d > 0.0 ? dx / d : 0.0;
     *ny = d > 0.0 ? dy / d : 0.0;
