@@ -62,6 +62,11 @@ const char *base_version(void);
 /* Seconds of a monotonic clock (wall time, not CPU time). */
 double base_now_s(void);
 
+/* A duration for people: "0.9s" below 10 s, then "42s", "5m00s", "2h05m",
+ * "12 days" (whole seconds rounded first: 299.7 s is 5m00s, not 4m60s), or
+ * "?" for a negative one. */
+void base_format_duration(double s, char *buf, size_t n);
+
 /* ------------------------------------------------------------ name tables */
 
 /* The index of `name` in names[0..n-1], or -1. */

@@ -1,6 +1,7 @@
-/* The error type, the exit codes, the version, the clock and name tables. */
+/* The error type, the exit codes, the version, the clock, durations and name tables. */
 #include "base.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
@@ -57,6 +58,17 @@ double base_now_s(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void base_format_duration(double s, char *buf, size_t n)
+{
+    double r = round(s);
+    if (!(s >= 0)) snprintf(buf, n, "?");
+    else if (s < 10) snprintf(buf, n, "%.1fs", s);
+    else if (r < 60) snprintf(buf, n, "%.0fs", r);
+    else if (r < 3600) snprintf(buf, n, "%.0fm%02.0fs", floor(r / 60), fmod(r, 60));
+    else if (r < 864000) snprintf(buf, n, "%.0fh%02.0fm", floor(r / 3600), floor(fmod(r, 3600) / 60));
+    else snprintf(buf, n, "%.0f days", r / 86400);
 }
 
 int base_name_find(const char *const *names, int n, const char *name)

@@ -100,16 +100,6 @@ static double time_left(struct progress *pr, const fil_progress *p)
     return fmax(p->t_end - p->t, 0) * span / moved;
 }
 
-static void format_duration(double s, char *buf, size_t n)
-{
-    if (s < 10) snprintf(buf, n, "%.1fs", s);
-    else if (s < 60) snprintf(buf, n, "%.0fs", s);
-    else if (s < 3600) snprintf(buf, n, "%.0fm%02.0fs", floor(s / 60), floor(fmod(s, 60)));
-    else if (s < 864000)
-        snprintf(buf, n, "%.0fh%02.0fm", floor(s / 3600), floor(fmod(s, 3600) / 60));
-    else snprintf(buf, n, "%.0f days", s / 86400);
-}
-
 /* "~7m40s left", or "time left unknown" */
 static void describe_left(double eta, char *buf, size_t n)
 {
@@ -118,7 +108,7 @@ static void describe_left(double eta, char *buf, size_t n)
         snprintf(buf, n, "time left unknown");
         return;
     }
-    format_duration(eta, d, sizeof d);
+    base_format_duration(eta, d, sizeof d);
     snprintf(buf, n, "~%s left", d);
 }
 
@@ -141,7 +131,7 @@ static void progress_line(const fil_progress *p, void *ctx)
     if (p->wall_s < pr->next_line) return;
     pr->next_line = p->wall_s + pr->every;
     describe_left(eta, left, sizeof left);
-    format_duration(p->wall_s, elapsed, sizeof elapsed);
+    base_format_duration(p->wall_s, elapsed, sizeof elapsed);
     fprintf(stderr,
             "filament run: t = %.4g (%.1f%% of %.4g), %ld steps, dt %.3g, energy %.8g, "
             "stretch %.2g%s, %s elapsed, %s\n",

@@ -147,16 +147,6 @@ static int list_runs(const swp_config *cfg)
     return 0;
 }
 
-static void format_duration(double s, char *buf, size_t n)
-{
-    /* whole seconds first: 299.7 s is 5m00s, not 4m60s */
-    double r = round(s);
-    if (s < 0) snprintf(buf, n, "?");
-    else if (r < 60) snprintf(buf, n, "%.0fs", r);
-    else if (r < 3600) snprintf(buf, n, "%.0fm%02.0fs", floor(r / 60), fmod(r, 60));
-    else snprintf(buf, n, "%.0fh%02.0fm", floor(r / 3600), floor(fmod(r, 3600) / 60));
-}
-
 struct report {
     const swp_config *cfg;
     int quiet;
@@ -168,7 +158,7 @@ static void report(const swp_progress *p, void *ctx)
     if (r->quiet) return;
     const cat_row *row = &p->rec->run.row;
     char eta[32];
-    format_duration(p->eta_s, eta, sizeof eta);
+    base_format_duration(p->eta_s, eta, sizeof eta);
     fprintf(stderr,
             "sweep: [%zu/%zu] run %zu (%s) %s%s%s, %.2f s on rank %d | %zu running, %zu failed, "
             "%zu diverged, ~%s left\n",
@@ -206,7 +196,7 @@ static int summarise(const struct cli *c, const swp_config *cfg, const swp_summa
 {
     size_t resumed = n->resumed;
     char took[32];
-    format_duration(wall_s, took, sizeof took);
+    base_format_duration(wall_s, took, sizeof took);
     fprintf(stderr, "sweep: %zu/%zu runs in %s (%zu resumed) in %s on %d rank%s\n",
             sum->finished, sum->total, cfg->output, resumed, took, c->size,
             c->size == 1 ? "" : "s");

@@ -1,6 +1,7 @@
 /* A run you can watch: `filament run`'s progress lines when stderr is not a
  * terminal (a batch job's log), -q, the time-left estimate; and outputs
  * checked before any work, by `filament run` and `sweep`. */
+#include "base.h"
 #include "testutil.h"
 
 #include <check.h>
@@ -140,6 +141,25 @@ static long file_size(const char *path)
     return stat(path, &sb) ? -1 : (long)sb.st_size;
 }
 
+/* The one duration format of the run's and the sweep's progress: a tenth
+ * of a second below 10 s (the default sweep's last runs take 0.1 to 0.5 s,
+ * and "~2s" for 0.9 s read as twice the time left), whole seconds rounded
+ * before minutes are split off. */
+START_TEST(durations_read_as_people_read_them)
+{
+    const struct { double s; const char *text; } cases[] = {
+        {0.94, "0.9s"}, {9.96, "10.0s"}, {42.4, "42s"}, {59.6, "1m00s"}, {299.7, "5m00s"},
+        {7530, "2h05m"}, {2e6, "23 days"}, {-1, "?"},
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        char buf[32];
+        base_format_duration(cases[k].s, buf, sizeof buf);
+        ck_assert_msg(strcmp(buf, cases[k].text) == 0, "%g s: \"%s\", not \"%s\"", cases[k].s,
+                      buf, cases[k].text);
+    }
+}
+END_TEST
+
 START_TEST(bad_run_output_is_refused_before_the_first_step)
 {
     char *dir = tu_tmpdir(), *scene = scene_file(dir, "fig5a.json", fig5a_paper);
@@ -229,6 +249,7 @@ Suite *progress_suite(void)
     tcase_set_timeout(tc, 300);
     tcase_add_test(tc, progress_lines_when_stderr_is_a_file);
     tcase_add_test(tc, time_left_is_the_recent_rate);
+    tcase_add_test(tc, durations_read_as_people_read_them);
     tcase_add_test(tc, bad_run_output_is_refused_before_the_first_step);
     tcase_add_test(tc, bad_sweep_output_is_refused_before_any_run);
     suite_add_tcase(s, tc);
