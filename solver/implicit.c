@@ -12,7 +12,8 @@
  *       push included; q and nu from the positions at t_{n+1} and the
  *       partner found at t_n);
  *   rows of stations 0, 1, M-1, M: eqs. bcs0-bcs1 (as in imex.c);
- *   rows 3i+2: eq. filten in S with the rule's x_s.Delta_s (sim.c), and
+ *   rows 3i+2: eq. filten in S with the rule's x_s.Delta_s (sim.c), its
+ *       tension terms by the product rule (tension_rows), and
  *       S(0), S(1) from T(0) = -F0.x_s(0), T(1) = F1.x_s(1).
  * The tension is then the multiplier that keeps the new state inextensible
  * (to the penalty), and neither the tension time 1/|T|^2 nor the contact
@@ -392,9 +393,25 @@ static void tension_rows(fil_sim *sim, double *R)
          * to 1 at beta = 1e10, drew a tension of 1e8 and the first Newton
          * step failed at any step size. */
         double target = 1.0 - k2 * h * h / 3.0;
-        double rhs = -bend + beta * (target - g2) - omega * C[i] * k2 -
+        double rhs = -bend + beta * (target - g2) -
                      (sim->xs[i] * w->Exs[i] + sim->ys[i] * w->Eys[i]);
-        double lhs = ih2 * (S[i - 1] - 2.0 * S[i] + S[i + 1]) - k2 * S[i];
+        /* x_s.(S_s x_s + (S - Omega C) x_ss)_s by the product rule alone,
+         * S_ss g2 + (2 S_s - Omega C_s) x_s.x_ss + (S - Omega C) x_s.x_sss,
+         * not reduced by |x_s| = 1 to S_ss - k^2 (S - Omega C) as eq. filten
+         * is: the discrete state is unit only to the penalty, and the terms
+         * the identity drops, S_s (g2)_s and (S/2) (g2)_ss, are a diffusion
+         * of the stretch with coefficient S, backward under compression.
+         * With them the long hairpins of configs/long, compressed to
+         * T = -1e5 and more as their zipped legs fold, stretch less: at
+         * Omega = 3e4 at most 1.5% to t = 2.9e-6 against 2.4%; at 1e5 the
+         * run tears (stretch 0.2) at t = 5.7e-7 against 3.4e-7. Fig. 5a at
+         * standard to t = 2e-3: the energy changed by 2e-7 (docs/model.md,
+         * "Implicit steps"). */
+        double Cs = 0.5 * (C[i + 1] - C[i - 1]) / h;
+        double xs_xss = sim->xs[i] * sim->xss[i] + sim->ys[i] * sim->yss[i];
+        double xs_xsss = sim->xs[i] * sim->xsss[i] + sim->ys[i] * sim->ysss[i];
+        double lhs = g2 * ih2 * (S[i - 1] - 2.0 * S[i] + S[i + 1]) +
+                     (2.0 * sim->Ss[i] - omega * Cs) * xs_xss + (S[i] - omega * C[i]) * xs_xsss;
         for (int side = -1; side <= 1; side += 2) {
             size_t j = i + side;
             if (w->couples[j] == 0.0) continue;
