@@ -33,9 +33,19 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* Newton: converged when the update of the positions is below NEWTON_TOL
- * times the step's error tolerance (RMS over stations); at most NEWTON_MAX
- * iterations, else the step is refused and the run loop shortens it. */
+/* Newton: converged when the error left in the positions (the update, and
+ * beyond the first iteration the update times rate/(1 - rate)) is below
+ * NEWTON_TOL times the step's error tolerance (RMS over stations); at most
+ * NEWTON_MAX iterations, else the step is refused and the run loop
+ * shortens it. Looser tests were measured and not kept. Fig. 5a at standard
+ * to t = 2e-3: 26335 iterations and 6.6 s at 1e-3, 19396 and 6.0 s at 1e-2,
+ * 17731 and 5.7 s at 3e-2, 17312 and 5.5 s at 1e-1, the energy within 4e-3
+ * of -2729.800 at all four. But the test leaves the tension to follow the
+ * positions: at 1e-1 the first three steps of configs/long/hairpin-3e4.json
+ * stretched by 1.6e-3 against 7e-5. At 3e-2 the default grid's hairpin at
+ * Omega = 3000, F = 100 (an end inside a bend, docs/model.md) diverged at
+ * t = 2.04e-3. At 1e-2 the default sweep took 2m01s against 1m46s (its
+ * time is its longest runs'). */
 #define NEWTON_TOL 1e-3
 #define NEWTON_MAX 12
 /* Rows of station i depend on stations i-2..i+2 in the interior and on
