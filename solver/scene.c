@@ -57,6 +57,22 @@ void fil_scene_defaults(fil_scene *sc)
  * tol 1e-6) beta = 1e6 stretched by 1.9e-2 before contact, 1e8 tore at a
  * lobe's tip at t = 1.8e-4 (8e-3 there, growing), 1e10 kept 1.3e-4. */
 #define IMPLICIT_BETA 1e10
+/* ... at least IMPLICIT_BETA_SCALE Omega/epsilon^2. The source grows with
+ * the tension and the curvature of the folds, |T| k^2 ~ Omega/epsilon^2,
+ * and the long filaments' (epsilon = 2e-3, Omega = 1e5: a hundred times
+ * Omega/epsilon^2 of any scene at epsilon = 0.01) outgrew 1e10: the
+ * hairpin of configs/long/hairpin-1e5.json crept to a stretch of 0.2 at
+ * t = 5.7e-7 at a bend of k epsilon = 0.7 (the penalty's rate there
+ * swamped by the row's 5% discretisation error of terms of 1e11,
+ * docs/performance.md). Scaled so that every scene at epsilon = 0.01 up to
+ * the model's limit, Omega = 2.5e4, keeps 1e10, bit for bit: at 1e12 the
+ * hairpin held 0.5% to t = 8.2e-7, where a kink of k epsilon = 2 between
+ * two strands tore it, and the sine of configs/long/sine-1e5.json ran to
+ * 1.24e-6 against 9.05e-7; 1e13 held the hairpin at 0.7% to 6.9e-7 at the
+ * same cost a step. A larger beta everywhere costs Newton: Fig. 5a at
+ * standard to t = 2e-3 at 1e12 formed 1830 Jacobians against 419 and took
+ * 13.5 CPU s against 5.9. */
+#define IMPLICIT_BETA_SCALE 40.0
 #define TOL_M 200
 /* The finest grid a scene may ask for, also in contact (resolution.M,
  * refine): the pair search of the contact force is quadratic in M. */
@@ -439,8 +455,9 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     if (sc->tol > 0 && json_object_get(root, "beta"))
         return fil_error_set(err, FIL_EINVAL,
                              "beta: not with an error tolerance (resolution %s: the IMEX step's "
-                             "beta is %g/dt, dt its largest step; the implicit step's %g)",
-                             sc->preset, BETA_DT, IMPLICIT_BETA);
+                             "beta is %g/dt, dt its largest step; the implicit step's the "
+                             "larger of %g and %g Omega/epsilon^2)",
+                             sc->preset, BETA_DT, IMPLICIT_BETA, IMPLICIT_BETA_SCALE);
     TRY(get_number(root, "", "beta", 0, 0.0, 1e12, 0, &sc->beta, err));
     TRY(get_word(root, "tension", tensions, &sc->tension_implicit, err));
     TRY(get_number(root, "", "refine", 0, 0.0, 16.0, 0, &sc->refine, err));
@@ -471,6 +488,8 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
         TRY(get_number(eq, "equilibrium", "probe", 0, 0.0, 0.01, 0, &sc->equilibrium_probe, err));
     }
     if (sc->epsilon < 0.0) sc->epsilon = sc->delta;
+    if (sc->integrator == FIL_INTEGRATOR_IMPLICIT)
+        sc->beta = fmax(IMPLICIT_BETA, IMPLICIT_BETA_SCALE * sc->omega / (sc->epsilon * sc->epsilon));
     TRY(check_resolution(sc, err));
     if (fil_scene_contact_M(sc) > M_MAX)
         return fil_error_set(err, FIL_EINVAL,

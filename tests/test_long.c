@@ -42,12 +42,36 @@ START_TEST(long_scenes_load_and_step)
 }
 END_TEST
 
+/* The implicit step's penalty grows with Omega/epsilon^2 (solver/scene.c,
+ * IMPLICIT_BETA_SCALE): at the 1e10 of the scenes at epsilon = 0.01 this
+ * hairpin's zipped legs, folding as a ribbon, stretched by 7.7% by
+ * t = 4e-7 (and tore at 5.7e-7); at the scaled 1e12, 0.43%. A stretch is
+ * the inextensible model's error, whatever the grid. */
+START_TEST(long_hairpin_stays_inextensible)
+{
+    fil_scene sc;
+    fil_error err = {0};
+    ck_assert_msg(fil_scene_load("configs/long/hairpin-1e5.json", &sc, NULL, &err) == FIL_OK,
+                  "%s", err.msg);
+    ck_assert_double_ge(sc.beta, 1e12);
+    sc.t_end = 4e-7;
+    fil_result r;
+    ck_assert_msg(fil_run(&sc, &r, NULL, NULL, &err) == FIL_OK, "%s", err.msg);
+    /* the scene's rest stop: still changing at t_end */
+    ck_assert_msg(r.status == FIL_RUN_EVOLVING, "status %s (%s)", fil_status_name(r.status),
+                  r.reason);
+    ck_assert_msg(r.max_stretch < 0.02, "stretch %g", r.max_stretch);
+    fil_result_free(&r);
+}
+END_TEST
+
 Suite *long_suite(void)
 {
     Suite *s = suite_create("long");
     TCase *tc = tcase_create("long");
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, long_scenes_load_and_step);
+    tcase_add_test(tc, long_hairpin_stays_inextensible);
     suite_add_tcase(s, tc);
     return s;
 }
