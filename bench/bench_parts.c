@@ -17,6 +17,10 @@
  *   step      a whole step as run.c takes it: fil_implicit_solve, then
  *             fil_sim_commit (the forces at the new state: the kernel, the
  *             contact search when the margin is used up, the tension)
+ *   imex      a whole IMEX step (fil_sim_step: the band LU of its
+ *             operator, which a run redoes as the step changes, its solve,
+ *             and the commit's forces) on the same accordion, at the step
+ *             a run takes in contact (imex_step) and beta = FIL_BETA_DT/dt
  * Newton and the step are means over all their calls, which a Jacobian
  * formed now and then makes uneven; the others the best batch.
  * at a fixed step dt = 1e-8, or its largest half that Newton converges at
@@ -48,18 +52,19 @@ static void die(const char *what, const fil_error *err)
 
 typedef struct state {
     size_t M;
-    fil_sim sim;
+    fil_sim sim, imex;
     fil_contact *contact;
     double *x, *y, *Kx, *Ky, *dist;
     int *partner;
     double energy; /* the last fil_kernel_log_energy */
     double dt;     /* the step */
+    double imex_dt; /* the IMEX step's last step */
     double spent[2]; /* newton, step: CPU time over every call */
     long calls[2], solves;
     double eps;    /* delta = epsilon */
 } state;
 
-enum part { KERNEL, DIRECT, ENERGY, CONTACT, NEWTON, STEP, NPARTS };
+enum part { KERNEL, DIRECT, ENERGY, CONTACT, NEWTON, STEP, IMEX, NPARTS };
 
 static int newton(fil_sim *sim, double dt)
 {
@@ -67,6 +72,20 @@ static int newton(fil_sim *sim, double dt)
     int converged;
     if (fil_implicit_solve(sim, dt, 1e-5, &converged, &err)) die("newton", &err);
     return converged;
+}
+
+/* The IMEX step in contact: its step is bounded by the contact limit, a
+ * quarter of the contact force's time (scene.c, CONTACT_STEP_SAFE), by the
+ * tension time 0.2/max|T|^2 and by growth of at most 1.2 a step (step.c),
+ * and its penalty follows the step. */
+static void imex_step(fil_sim *sim, double *dt)
+{
+    fil_error err;
+    double T_max = 0.0;
+    for (size_t i = 0; i <= sim->M; i++) T_max = fmax(T_max, fabs(sim->T[i]));
+    *dt = fmin(fmin(fmin(DT, 0.25 / sim->contact_rate), 0.2 / (T_max * T_max)), 1.2 * *dt);
+    sim->beta = FIL_BETA_DT / *dt;
+    if (fil_sim_step(sim, *dt, &err)) die("imex", &err);
 }
 
 static void call(void *arg, int which)
@@ -101,6 +120,7 @@ static void call(void *arg, int which)
         p->calls[which - NEWTON]++;
         break;
     }
+    case IMEX: imex_step(&p->imex, &p->imex_dt); break;
     case NPARTS: break;
     }
 }
@@ -108,16 +128,15 @@ static void call(void *arg, int which)
 /* The long filaments' scene at the implicit standard resolution; the grid
  * of the state is M, whatever the scene's (the scene's check wants
  * h <= epsilon, which M = 600 is not; a run refines to 2000 in contact). */
-static void scene(fil_scene *sc, double eps)
+static void scene(fil_scene *sc, double eps, const char *resolution)
 {
     fil_error err;
     json_error_t jerr;
     char text[512];
     snprintf(text, sizeof text,
              "{\"omega\": 3e4, \"delta\": %.17g, \"initial\": {\"shape\": \"straight\"},"
-             " \"resolution\": {\"tol\": 1e-5, \"M\": 2000, \"integrator\": \"implicit\"},"
-             " \"t_end\": 1}",
-             eps);
+             " \"resolution\": %s, \"t_end\": 1}",
+             eps, resolution);
     json_t *v = json_loads(text, 0, &jerr);
     if (!v) die(jerr.text, NULL);
     if (fil_scene_from_json(v, sc, &err)) die("scene", &err);
@@ -126,8 +145,9 @@ static void scene(fil_scene *sc, double eps)
 
 static void state_init(state *p, size_t M)
 {
-    fil_scene sc;
-    scene(&sc, p->eps = eps_at(M));
+    fil_scene sc, sc_imex;
+    scene(&sc, p->eps = eps_at(M), "{\"tol\": 1e-5, \"M\": 2000, \"integrator\": \"implicit\"}");
+    scene(&sc_imex, p->eps, "{\"tol\": 1e-9, \"M\": 2000}");
     fil_error err;
     const size_t n = M + 1;
     p->M = M;
@@ -138,6 +158,10 @@ static void state_init(state *p, size_t M)
         die("out of memory", NULL);
     accordion(M, LEGS, 3 * p->eps, p->x, p->y);
     if (fil_sim_init(&p->sim, &sc, p->x, p->y, M, &err)) die("sim", &err);
+    if (fil_sim_init(&p->imex, &sc_imex, p->x, p->y, M, &err)) die("imex sim", &err);
+    p->imex_dt = INFINITY;
+    for (int s = 0; s < WARMUP; s++) imex_step(&p->imex, &p->imex_dt);
+    if (!(fil_sim_stretch(&p->imex) < 0.05)) die("the IMEX step tore the accordion", NULL);
     /* from the accordion, whose bends are no discrete equilibrium (Newton
      * converged first at dt ~ 1e-14 at M = 2000), WARMUP steps as a run's
      * controller takes them: the step grows by 1.3 after a converged solve
@@ -157,6 +181,7 @@ static void state_init(state *p, size_t M)
 static void state_free(state *p)
 {
     fil_sim_free(&p->sim);
+    fil_sim_free(&p->imex);
     fil_contact_free(p->contact);
     double *arrays[] = {p->x, p->y, p->Kx, p->Ky, p->dist};
     for (size_t a = 0; a < sizeof arrays / sizeof arrays[0]; a++) free(arrays[a]);
@@ -169,12 +194,13 @@ int main(void)
     printf("CPU microseconds per call, best of 10 rounds (5 at M = 8000), newton and step\n"
            "the mean of all calls; accordion of %d legs at 3 epsilon, delta = epsilon = %g (%g at M = 600), Omega = 3e4, implicit step;\n"
            "x/K: the part over one kernel call (the solver's choice, column 'sum'); its: Newton\n"
-           "iterations a solve, jac: Jacobians formed a solve or step;\n"
+           "iterations a solve, jac: Jacobians formed a solve or step; imex: a whole IMEX step\n"
+           "at its step in contact idt;\n"
            "plain = fil_kernel_log_energy_direct (one call); diff = |fast - plain| / |plain|\n",
            LEGS, EPS, eps_at(600));
-    printf("%6s %7s %5s %9s %9s %9s %6s %9s %6s %9s %6s %9s %6s %5s %5s %9s %8s\n", "M", "dt", "sum",
-           "kernel", "direct", "energy", "E/K", "contact", "C/K", "newton", "N/K", "step", "S/K",
-           "its", "jac", "plain", "diff");
+    printf("%6s %7s %5s %9s %9s %9s %6s %9s %6s %9s %6s %9s %6s %5s %5s %7s %9s %6s %9s %8s\n", "M",
+           "dt", "sum", "kernel", "direct", "energy", "E/K", "contact", "C/K", "newton", "N/K",
+           "step", "S/K", "its", "jac", "idt", "imex", "I/K", "plain", "diff");
     double worst = 0;
     for (size_t m = 0; m < sizeof Ms / sizeof Ms[0]; m++) {
         state p = {0};
@@ -205,10 +231,12 @@ int main(void)
         const double its = (double)(it1 - it0) / (double)p.solves;
         const double jacs = (double)(jac1 - jac0) / (double)(p.calls[0] + p.calls[1]);
         printf("%6zu %7.1e %5s %9.1f %9.1f %9.1f %6.2f %9.1f %6.2f %9.1f %6.2f %9.1f %6.2f %5.1f %5.2f "
-               "%9.1f %8.1e\n",
+               "%7.1e %9.1f %6.2f %9.1f %8.1e\n",
                Ms[m], p.dt, tree ? "tree" : "dir", 1e6 * t[KERNEL], 1e6 * t[DIRECT], 1e6 * t[ENERGY],
                t[ENERGY] / t[KERNEL], 1e6 * t[CONTACT], t[CONTACT] / t[KERNEL], 1e6 * t[NEWTON],
-               t[NEWTON] / t[KERNEL], 1e6 * t[STEP], t[STEP] / t[KERNEL], its, jacs, 1e6 * tp, diff);
+               t[NEWTON] / t[KERNEL], 1e6 * t[STEP], t[STEP] / t[KERNEL], its, jacs,
+               p.imex_dt, 1e6 * t[IMEX], t[IMEX] / t[KERNEL], 1e6 * tp, diff);
+        if (!(fil_sim_stretch(&p.imex) < 0.05)) die("the IMEX step tore the accordion", NULL);
         state_free(&p);
     }
     printf("worst energy disagreement: %.2e (tolerance %.0e)\n", worst, TOLERANCE);
