@@ -381,6 +381,19 @@ static void contact_rule(fil_sim *sim, double *Gx, double *Gy)
          * at any step and the step collapsed (Fig. 5a at tol 1e-6 with the
          * rest stop, t = 1.98e-4) */
         w->couples[i] = fmin(1.0, fmax(0.0, (COUPLE_HI - k2 * eps * eps) / (COUPLE_HI - COUPLE_LO)));
+        /* The tension takes the rule's removal of the closing force
+         * (q <= 1), not its reversal (q > 1, closer than 2 epsilon). Along a
+         * strand bent towards its partner (x_ss.nu = k) the coupled row is
+         * S_ss - (1 - q) k^2 S + ...: elliptic for q <= 1, oscillatory
+         * beyond, and singular where (q - 1) k^2 l^2 reaches pi^2 over a
+         * zipped length l. configs/long/sine-3e4.json met it at
+         * t = 3.847e-6 (its accordion's strands at 1.8 epsilon, q = 3.5;
+         * the IMEX step's coupled tension there went to -1.2e8 over 25
+         * stations) and the step fell below its floor; capped, it ran to
+         * 4.67e-6 in 400 s with the stretch below 0.8% (the reversal's work
+         * on the stretch is left to the penalty), and Fig. 5a at standard
+         * to t = 2e-3 moved by 5e-7 in energy (8314 steps against 8391). */
+        if (q > 1.0) w->couples[i] /= q;
     }
 }
 

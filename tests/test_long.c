@@ -65,13 +65,35 @@ START_TEST(long_hairpin_stays_inextensible)
 }
 END_TEST
 
+/* The coupled tension takes the rule's removal of a closing force, not its
+ * reversal (solver/implicit.c, contact_rule): with the reversal, the row
+ * of a strand bent towards a partner closer than 2 epsilon is oscillatory
+ * in S, and this sine's accordion of 8 loops met its resonance at
+ * t = 3.847e-6, where the step fell below its floor. */
+START_TEST(long_sine_passes_its_zipped_accordion)
+{
+    fil_scene sc;
+    fil_error err = {0};
+    ck_assert_msg(fil_scene_load("configs/long/sine-3e4.json", &sc, NULL, &err) == FIL_OK, "%s",
+                  err.msg);
+    sc.t_end = 3.9e-6;
+    fil_result r;
+    ck_assert_msg(fil_run(&sc, &r, NULL, NULL, &err) == FIL_OK, "%s", err.msg);
+    ck_assert_msg(r.status == FIL_RUN_EVOLVING, "status %s (%s)", fil_status_name(r.status),
+                  r.reason);
+    ck_assert_msg(r.max_stretch < 0.01, "stretch %g", r.max_stretch);
+    fil_result_free(&r);
+}
+END_TEST
+
 Suite *long_suite(void)
 {
     Suite *s = suite_create("long");
     TCase *tc = tcase_create("long");
-    tcase_set_timeout(tc, 120);
+    tcase_set_timeout(tc, 600);
     tcase_add_test(tc, long_scenes_load_and_step);
     tcase_add_test(tc, long_hairpin_stays_inextensible);
+    tcase_add_test(tc, long_sine_passes_its_zipped_accordion);
     suite_add_tcase(s, tc);
     return s;
 }
