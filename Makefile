@@ -115,7 +115,7 @@ $(BUILD)/bench/%: $(BUILD)/bench/%.o $(LIBS_ALL)
 MPI_ENV := OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
 # Without SUITES the slow suites run in a second runner beside the others,
 # one per core: the whole suite in about half the time on two cores.
-SLOW_SUITES := stepping rest
+SLOW_SUITES := stepping rest long
 TEST_ENV = $(MPI_ENV) FIL_BIN=$(abspath $(BIN)) CK_DEFAULT_TIMEOUT=900
 test: $(PROGRAMS) $(TEST_RUNNER)
 ifeq ($(SUITES),)

@@ -42,26 +42,32 @@ START_TEST(long_scenes_load_and_step)
 }
 END_TEST
 
-/* The implicit step's penalty grows with Omega/epsilon^2 (solver/scene.c,
- * IMPLICIT_BETA_SCALE): at the 1e10 of the scenes at epsilon = 0.01 this
- * hairpin's zipped legs, folding as a ribbon, stretched by 7.7% by
- * t = 4e-7 (and tore at 5.7e-7); at the scaled 1e12, 0.43%. A stretch is
- * the inextensible model's error, whatever the grid. */
-START_TEST(long_hairpin_stays_inextensible)
+/* Runs the scene at path to t_end, which it reaches still changing
+ * (the scene's rest stop: status evolving), with a stretch below
+ * max_stretch: a stretch is the inextensible model's error, whatever the
+ * grid. Returns the scene's beta. */
+static double runs_through(const char *path, double t_end, double max_stretch)
 {
     fil_scene sc;
     fil_error err = {0};
-    ck_assert_msg(fil_scene_load("configs/long/hairpin-1e5.json", &sc, NULL, &err) == FIL_OK,
-                  "%s", err.msg);
-    ck_assert_double_ge(sc.beta, 1e12);
-    sc.t_end = 4e-7;
+    ck_assert_msg(fil_scene_load(path, &sc, NULL, &err) == FIL_OK, "%s", err.msg);
+    sc.t_end = t_end;
     fil_result r;
-    ck_assert_msg(fil_run(&sc, &r, NULL, NULL, &err) == FIL_OK, "%s", err.msg);
-    /* the scene's rest stop: still changing at t_end */
-    ck_assert_msg(r.status == FIL_RUN_EVOLVING, "status %s (%s)", fil_status_name(r.status),
-                  r.reason);
-    ck_assert_msg(r.max_stretch < 0.02, "stretch %g", r.max_stretch);
+    ck_assert_msg(fil_run(&sc, &r, NULL, NULL, &err) == FIL_OK, "%s: %s", path, err.msg);
+    ck_assert_msg(r.status == FIL_RUN_EVOLVING, "%s: status %s (%s)", path,
+                  fil_status_name(r.status), r.reason);
+    ck_assert_msg(r.max_stretch < max_stretch, "%s: stretch %g", path, r.max_stretch);
     fil_result_free(&r);
+    return sc.beta;
+}
+
+/* The implicit step's penalty grows with Omega/epsilon^2 (solver/scene.c,
+ * IMPLICIT_BETA_SCALE): at the 1e10 of the scenes at epsilon = 0.01 this
+ * hairpin's zipped legs, folding as a ribbon, stretched by 7.7% by
+ * t = 4e-7 (and tore at 5.7e-7); at the scaled 1e12, 0.43%. */
+START_TEST(long_hairpin_stays_inextensible)
+{
+    ck_assert_double_ge(runs_through("configs/long/hairpin-1e5.json", 4e-7, 0.02), 1e12);
 }
 END_TEST
 
@@ -72,17 +78,7 @@ END_TEST
  * t = 3.847e-6, where the step fell below its floor. */
 START_TEST(long_sine_passes_its_zipped_accordion)
 {
-    fil_scene sc;
-    fil_error err = {0};
-    ck_assert_msg(fil_scene_load("configs/long/sine-3e4.json", &sc, NULL, &err) == FIL_OK, "%s",
-                  err.msg);
-    sc.t_end = 3.9e-6;
-    fil_result r;
-    ck_assert_msg(fil_run(&sc, &r, NULL, NULL, &err) == FIL_OK, "%s", err.msg);
-    ck_assert_msg(r.status == FIL_RUN_EVOLVING, "status %s (%s)", fil_status_name(r.status),
-                  r.reason);
-    ck_assert_msg(r.max_stretch < 0.01, "stretch %g", r.max_stretch);
-    fil_result_free(&r);
+    runs_through("configs/long/sine-3e4.json", 3.9e-6, 0.01);
 }
 END_TEST
 
