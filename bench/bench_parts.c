@@ -59,6 +59,7 @@ typedef struct state {
     double energy; /* the last fil_kernel_log_energy */
     double dt;     /* the step */
     double imex_dt; /* the IMEX step's last step */
+    double contact_step; /* the IMEX scene's */
     double spent[2]; /* newton, step: CPU time over every call */
     long calls[2], solves;
     double eps;    /* delta = epsilon */
@@ -74,16 +75,14 @@ static int newton(fil_sim *sim, double dt)
     return converged;
 }
 
-/* The IMEX step in contact: its step is bounded by the contact limit, a
- * quarter of the contact force's time (scene.c, CONTACT_STEP_SAFE), by the
- * tension time 0.2/max|T|^2 and by growth of at most 1.2 a step (step.c),
- * and its penalty follows the step. */
-static void imex_step(fil_sim *sim, double *dt)
+/* The IMEX step in contact, as step.c bounds it: by the contact limit
+ * (the scene's contact_step over the contact force's rate), by the tension
+ * time and by growth of at most 1.2 a step; its penalty follows the step. */
+static void imex_step(fil_sim *sim, double contact_step, double *dt)
 {
     fil_error err;
-    double T_max = 0.0;
-    for (size_t i = 0; i <= sim->M; i++) T_max = fmax(T_max, fabs(sim->T[i]));
-    *dt = fmin(fmin(fmin(DT, 0.25 / sim->contact_rate), 0.2 / (T_max * T_max)), 1.2 * *dt);
+    *dt = fmin(fmin(DT, contact_step / sim->contact_rate),
+               fmin(fil_step_tension_time(sim), 1.2 * *dt));
     sim->beta = FIL_BETA_DT / *dt;
     if (fil_sim_step(sim, *dt, &err)) die("imex", &err);
 }
@@ -120,7 +119,7 @@ static void call(void *arg, int which)
         p->calls[which - NEWTON]++;
         break;
     }
-    case IMEX: imex_step(&p->imex, &p->imex_dt); break;
+    case IMEX: imex_step(&p->imex, p->contact_step, &p->imex_dt); break;
     case NPARTS: break;
     }
 }
@@ -160,7 +159,8 @@ static void state_init(state *p, size_t M)
     if (fil_sim_init(&p->sim, &sc, p->x, p->y, M, &err)) die("sim", &err);
     if (fil_sim_init(&p->imex, &sc_imex, p->x, p->y, M, &err)) die("imex sim", &err);
     p->imex_dt = INFINITY;
-    for (int s = 0; s < WARMUP; s++) imex_step(&p->imex, &p->imex_dt);
+    p->contact_step = sc_imex.contact_step;
+    for (int s = 0; s < WARMUP; s++) imex_step(&p->imex, p->contact_step, &p->imex_dt);
     if (!(fil_sim_stretch(&p->imex) < 0.05)) die("the IMEX step tore the accordion", NULL);
     /* from the accordion, whose bends are no discrete equilibrium (Newton
      * converged first at dt ~ 1e-14 at M = 2000), WARMUP steps as a run's

@@ -375,6 +375,8 @@ typedef struct fil_step_size {
 /* The run's largest step: the scene's dt under the physical times (IMEX),
  * or under the trace interval trace_dt (implicit). */
 double fil_step_base(const fil_scene *sc, double trace_dt);
+/* The tension time, a fifth of 1/max|T|^2: it bounds the IMEX step. */
+double fil_step_tension_time(const fil_sim *sim);
 /* The step control's state at t = 0 for the largest step dt_base. */
 void fil_step_start(const fil_scene *sc, fil_loop *lp, double dt_base);
 /* The step the limits and the error control allow now (lp: h, h_tension). */

@@ -82,7 +82,7 @@ static double physical_step(const fil_scene *sc)
  * the shape itself makes it: a tight bend (T = 4600 on Fig. 5c's hairpin of
  * gap 0.1, 2e4 at gap 0.025; the hairpin of gap 0.05 tore at its first step
  * of 2e-8, the one of gap 0.1 stretched by 6%, 2.3% with this cap). */
-static double tension_step(const fil_sim *sim)
+double fil_step_tension_time(const fil_sim *sim)
 {
     /* a comparison, not fmax: GCC keeps fmax a library call for its NaN
      * rule, 7% of a step in contact; a NaN tension is caught after the step */
@@ -124,7 +124,7 @@ void fil_step_limits(const fil_scene *sc, const fil_sim *sim, fil_loop *lp, doub
      * fixed steps the penalty follows it like the other limits, under error
      * control it does not: beta jumping with the tension from step to step
      * read as error (3% of the steps rejected) */
-    lp->h_tension = implicit ? INFINITY : fmin(tension_step(sim), FIXED_GROWTH * lp->h_tension);
+    lp->h_tension = implicit ? INFINITY : fmin(fil_step_tension_time(sim), FIXED_GROWTH * lp->h_tension);
     if (sc->tol == 0) h_limit = fmin(h_limit, lp->h_tension);
     /* In contact the error control stands aside: the zipped strands' chatter
      * keeps the estimate near the step's own displacement at any step, so
