@@ -355,8 +355,7 @@ static int parse_resolution(const json_t *v, fil_scene *sc, fil_error *err)
     TRY(get_number(v, "resolution", "dt", 0, 0.0, DT_MAX, 1, &dt, err));
     fil_scene_fixed_step(sc, (int)M, dt);
     sc->tol = tol;
-    TRY(get_integrator(v, sc, err));
-    if (sc->integrator == FIL_INTEGRATOR_IMPLICIT) sc->beta = IMPLICIT_BETA;
+    TRY(get_integrator(v, sc, err)); /* the implicit step's beta: fil_scene_from_json */
     snprintf(sc->preset, sizeof sc->preset, "tol %g%s", sc->tol,
              sc->integrator == FIL_INTEGRATOR_IMPLICIT ? " implicit" : "");
     return FIL_OK;
@@ -488,6 +487,9 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
         TRY(get_number(eq, "equilibrium", "probe", 0, 0.0, 0.01, 0, &sc->equilibrium_probe, err));
     }
     if (sc->epsilon < 0.0) sc->epsilon = sc->delta;
+    /* the implicit step's penalty, once omega and epsilon are known, for
+     * its presets and {"tol", "integrator": "implicit"} alike (an explicit
+     * beta is refused with a tolerance, above) */
     if (sc->integrator == FIL_INTEGRATOR_IMPLICIT)
         sc->beta = fmax(IMPLICIT_BETA, IMPLICIT_BETA_SCALE * sc->omega / (sc->epsilon * sc->epsilon));
     TRY(check_resolution(sc, err));
