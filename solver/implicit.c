@@ -10,9 +10,11 @@
  *       Delta_i = -q_i max((G_i + P_i).nu_i, 0) nu_i (appendix A's rule,
  *       on every force but bending, the strand's share P of the ends'
  *       push included; q and nu from the positions at t_{n+1} and the
- *       partner found at t_n);
+ *       partner found at t_n; for q > 1 the reversal's part, (q - 1)
+ *       times the closing force, is taken with the predictor's tension:
+ *       contact_rule);
  *   rows of stations 0, 1, M-1, M: eqs. bcs0-bcs1 (as in imex.c);
- *   rows 3i+2: eq. filten in S with the rule's x_s.Delta_s (sim.c), its
+ *   rows 3i+2: eq. filten in S with x_s.Delta_s of the rule's removal (sim.c), its
  *       tension terms by the product rule (tension_rows), and
  *       S(0), S(1) from T(0) = -F0.x_s(0), T(1) = F1.x_s(1).
  * The tension is then the multiplier that keeps the new state inextensible
@@ -87,7 +89,8 @@ struct fil_implicit {
     double *Ex, *Ey, *Exs, *Eys; /* extrapolated explicit force and its s-derivative */
     double *Dx, *Dy;             /* the rule's correction Delta */
     double *b;                   /* BDF history part of the right-hand side, 2n */
-    double *couples;             /* the weight with which a station's Delta enters the tension */
+    double *Ux, *Uy;             /* the part of Delta the tension takes (contact_rule) */
+    double *Sp, *Sps;            /* the predictor's S and S_s, for the rule's reversal */
     double *Px, *Py;             /* the ends' contact, as a force density on the other strand */
     double tip_f[2][2];          /* the contact force on each end (a point force, eqs. bcs1) */
     /* Jacobian in compressed columns */
@@ -118,8 +121,7 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     if (!w) return fil_error_set(err, FIL_ENOMEM, "implicit: out of memory");
     w->n = n;
     w->nz = nz;
-    w->z = xcalloc(5 * nz + 14 * n, sizeof(double));
-    w->couples = xcalloc(n, sizeof(double));
+    w->z = xcalloc(5 * nz + 18 * n, sizeof(double));
     w->color = xcalloc(n, sizeof(int));
     w->pattern_partner = xcalloc(n, sizeof(int));
     w->mark = xcalloc(n, sizeof(int));
@@ -127,7 +129,7 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->rev_start = xcalloc(n + 1, sizeof(int));
     w->rev = xcalloc((2 * PARTNER_WINDOW + 1) * n, sizeof(int));
     w->Ap = xcalloc(nz + 1, sizeof(int));
-    if (!w->z || !w->couples || !w->color || !w->pattern_partner || !w->mark || !w->list || !w->Ap ||
+    if (!w->z || !w->color || !w->pattern_partner || !w->mark || !w->list || !w->Ap ||
         !w->rev_start || !w->rev) {
         sim->imp = w;
         fil_implicit_free(sim);
@@ -150,6 +152,10 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->b = p += n; /* 2n */
     w->Px = p += 2 * n;
     w->Py = p += n;
+    w->Ux = p += n;
+    w->Uy = p += n;
+    w->Sp = p += n;
+    w->Sps = p += n;
     for (size_t i = 0; i < n; i++) w->pattern_partner[i] = -1;
     klu_defaults(&w->common);
     sim->imp = w;
@@ -163,7 +169,6 @@ void fil_implicit_free(fil_sim *sim)
     if (w->num) klu_free_numeric(&w->num, &w->common);
     if (w->sym) klu_free_symbolic(&w->sym, &w->common);
     free(w->z);
-    free(w->couples);
     free(w->color);
     free(w->pattern_partner);
     free(w->mark);
@@ -361,18 +366,40 @@ static void contact_rule(fil_sim *sim, double *Gx, double *Gy)
         Gx[i] = sim->Ss[i] * sim->xs[i] + a * sim->xss[i] + w->Ex[i];
         Gy[i] = sim->Ss[i] * sim->ys[i] + a * sim->yss[i] + w->Ey[i];
         w->Dx[i] = w->Dy[i] = 0.0;
-        w->couples[i] = 0.0;
+        w->Ux[i] = w->Uy[i] = 0.0;
         if (i < 2 || i + 2 > M) continue; /* the ends' contact: tip_contact */
         int j = partner_of(sim, i);
         if (j < 0) continue;
         double nx, ny, u, d = closest_point(X, Y, i, j, FIL_CONTACT_RANGE * eps / h, &nx, &ny, &u);
         if (!(d > 0.0)) continue;
         double g = (Gx[i] + w->Px[i]) * nx + (Gy[i] + w->Py[i]) * ny;
-        if (!(g > 0.0)) continue;
         double q = fil_contact_power(2.0 * eps / d, sim->p) * taper(d / eps);
-        if (q == 0.0) continue;
-        w->Dx[i] = -q * g * nx;
-        w->Dy[i] = -q * g * ny;
+        /* The rule is the removal of the closing force, min(q, 1) g+, and,
+         * closer than 2 epsilon, its reversal (q - 1) g+. The reversal's g
+         * takes the predictor's tension (extrapolated to t_{n+1}, as the
+         * kernel is) with the new positions: with the new tension in it the
+         * step's equations carry a reversed and amplified tension force
+         * along the normal, (1 - q) S k, which the penalty couples back into
+         * S as the unstable S_ss + (q - 1) k^2 S (the tension row below).
+         * In configs/long/sine-3e4.json's zipped accordion (t = 3.95e-6,
+         * q = 8 to 13, strands at 1.6 epsilon) the Jacobian's condition
+         * estimate was 1e18 to 1e21, Newton's S correction exceeded S, and
+         * Newton failed at any step (damped by Deuflhard's monotonicity
+         * test, its correction grew even at lambda = 1/16, a Jacobian formed
+         * at each base point): the step fell to 1e-12 while the error
+         * estimate stood at 1e-3 to 5e-2 of the tolerance. Lagged, the run
+         * went on from t = 3.951e-6 to 4.71e-6 in 40 s of wall time, with
+         * 13 Newton failures, against 3.99e-6 and 127 (docs/model.md). */
+        double removal = g > 0.0 ? fmin(q, 1.0) * g : 0.0, reversal = 0.0;
+        if (q > 1.0) {
+            double al = w->Sp[i] - omega * C[i];
+            double gl = (w->Sps[i] * sim->xs[i] + al * sim->xss[i] + w->Ex[i] + w->Px[i]) * nx +
+                        (w->Sps[i] * sim->ys[i] + al * sim->yss[i] + w->Ey[i] + w->Py[i]) * ny;
+            if (gl > 0.0) reversal = (q - 1.0) * gl;
+        }
+        if (removal == 0.0 && reversal == 0.0) continue;
+        w->Dx[i] = -(removal + reversal) * nx;
+        w->Dy[i] = -(removal + reversal) * ny;
         double k2 = sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i];
         /* as tension_couples (sim.c), a tight bend (k epsilon > 1) keeps the
          * plain tension, but with a weight that falls from 1 to 0 between
@@ -380,20 +407,20 @@ static void contact_rule(fil_sim *sim, double *Gx, double *Gy)
          * when a zipping bend crossed it, the error estimate stayed near 1
          * at any step and the step collapsed (Fig. 5a at tol 1e-6 with the
          * rest stop, t = 1.98e-4) */
-        w->couples[i] = fmin(1.0, fmax(0.0, (COUPLE_HI - k2 * eps * eps) / (COUPLE_HI - COUPLE_LO)));
-        /* The tension takes the rule's removal of the closing force
-         * (q <= 1), not its reversal (q > 1, closer than 2 epsilon). Along a
-         * strand bent towards its partner (x_ss.nu = k) the coupled row is
-         * S_ss - (1 - q) k^2 S + ...: elliptic for q <= 1, oscillatory
-         * beyond, and singular where (q - 1) k^2 l^2 reaches pi^2 over a
-         * zipped length l. configs/long/sine-3e4.json met it at
+        double couples = fmin(1.0, fmax(0.0, (COUPLE_HI - k2 * eps * eps) / (COUPLE_HI - COUPLE_LO)));
+        /* The tension takes the removal, not the reversal. Along a strand
+         * bent towards its partner (x_ss.nu = k) a coupled reversal makes
+         * the row S_ss - (1 - q) k^2 S + ...: elliptic for q <= 1,
+         * oscillatory beyond, and singular where (q - 1) k^2 l^2 reaches
+         * pi^2 over a zipped length l. configs/long/sine-3e4.json met it at
          * t = 3.847e-6 (its accordion's strands at 1.8 epsilon, q = 3.5;
          * the IMEX step's coupled tension there went to -1.2e8 over 25
-         * stations) and the step fell below its floor; capped, it ran to
+         * stations) and the step fell below its floor; uncoupled, it ran to
          * 4.67e-6 in 400 s with the stretch below 0.8% (the reversal's work
          * on the stretch is left to the penalty), and Fig. 5a at standard
          * to t = 2e-3 moved by 5e-7 in energy (8314 steps against 8391). */
-        if (q > 1.0) w->couples[i] /= q;
+        w->Ux[i] = -couples * removal * nx;
+        w->Uy[i] = -couples * removal * ny;
     }
 }
 
@@ -437,8 +464,7 @@ static void tension_rows(fil_sim *sim, double *R)
                      (2.0 * sim->Ss[i] - omega * Cs) * xs_xss + (S[i] - omega * C[i]) * xs_xsss;
         for (int side = -1; side <= 1; side += 2) {
             size_t j = i + side;
-            if (w->couples[j] == 0.0) continue;
-            lhs += side * w->couples[j] * (sim->xs[i] * w->Dx[j] + sim->ys[i] * w->Dy[j]) / (2.0 * h);
+            lhs += side * (sim->xs[i] * w->Ux[j] + sim->ys[i] * w->Uy[j]) / (2.0 * h);
         }
         lhs += (sim->xs[i] * (w->Px[i + 1] - w->Px[i - 1]) +
                 sim->ys[i] * (w->Py[i + 1] - w->Py[i - 1])) / (2.0 * h);
@@ -744,8 +770,9 @@ static void step_setup(fil_sim *sim, double dt, double tol)
     for (size_t i = 0; i < n; i++) {
         w->z[3 * i] = (1.0 + w_) * sim->x[i] - w_ * sim->xo[i];
         w->z[3 * i + 1] = (1.0 + w_) * sim->y[i] - w_ * sim->yo[i];
-        w->z[3 * i + 2] = (1.0 + w_) * sim->S[i] - w_ * sim->So[i];
+        w->z[3 * i + 2] = w->Sp[i] = (1.0 + w_) * sim->S[i] - w_ * sim->So[i];
     }
+    fil_fd_apply(&sim->fd, 1, w->Sp, w->Sps);
 }
 
 /* A Jacobian formed at the iterate w->z. */
