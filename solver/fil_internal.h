@@ -241,12 +241,14 @@ void fil_implicit_explicit_part(fil_sim *sim);
 void fil_implicit_stats(const fil_sim *sim, long *iterations, long *jacobians);
 /* What of the implicit step outlives a step, for checkpoint.c, which names
  * each piece: pointers into the workspace. The kept Jacobian is its pattern,
- * given by the partner each station's rows hold (have_pattern: there is
+ * given by the partner each station's rows hold and the ends' second
+ * partners (have_pattern: there is
  * one), and its nnz values Ax on that pattern; a0_J (0: none kept) and
  * steps_J decide when Newton forms a new one. */
 typedef struct fil_implicit_kept {
     size_t n; /* stations, the length of pattern_partner */
     int *pattern_partner, *have_pattern;
+    int *pattern_second; /* the ends' second partners (implicit.c, second_partner): 2 */
     double *a0_J;
     long *steps_J, *newton_iterations, *jacobians;
     double *Ax;

@@ -99,6 +99,8 @@ struct fil_implicit {
     int *color, ncolor;          /* colour of each station's columns */
     int *pattern_partner;        /* the partner the pattern holds for each station, -1 for none */
     int have_pattern;
+    int second[2];               /* each end's partner on another strand this step, -1: none */
+    int pattern_second[2];       /* the second partner the pattern holds for each end */
     int *rev_start, *rev;        /* stations whose pattern partner window holds station k:
                                     rev[rev_start[k] .. rev_start[k+1]-1] */
     int *mark, *list;
@@ -157,6 +159,7 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->Sp = p += n;
     w->Sps = p += n;
     for (size_t i = 0; i < n; i++) w->pattern_partner[i] = -1;
+    w->second[0] = w->second[1] = w->pattern_second[0] = w->pattern_second[1] = -1;
     klu_defaults(&w->common);
     sim->imp = w;
     return FIL_OK;
@@ -313,6 +316,39 @@ static double spread_weight(double x)
 /* the half-width of the strand's share, in stations: a radius */
 static double tip_spread(const fil_sim *sim) { return fmax(1.5, sim->epsilon / sim->h); }
 
+/* An end can lie within reach of two strands at once (a tip in the corner
+ * of a fold), where the search's one partner, the nearest station, is not
+ * enough: in configs/long/sine-3e4.json at t = 4.85e-6 a tip 1.9 epsilon from
+ * two strands had its partner flip from one to the other at every step, its
+ * push and the end's tension with it (-2.3e4 and 1e3), and the step stood
+ * at 1e-11 with a Newton failure every ten steps. Each end therefore also
+ * pushes off the nearest station of another strand within SECOND_REACH
+ * epsilon (the push acts inside 2 epsilon; the margin keeps a strand that
+ * closes during the step), one whose distance along the arc from the first
+ * partner is above the rule's range, so that it is not the first partner's
+ * own strand (which is at least 4 epsilon away there when straight). Found
+ * from the positions at t_n, as the search's partners are. */
+#define SECOND_REACH 2.5
+static int second_partner(const fil_sim *sim, size_t t)
+{
+    const int first = partner_of(sim, t);
+    if (first < 0) return -1;
+    const long M = (long)sim->M, apart = (long)ceil(FIL_CONTACT_RANGE * sim->epsilon / sim->h);
+    const double *x = sim->x, *y = sim->y;
+    double best_d2 = SECOND_REACH * SECOND_REACH * sim->epsilon * sim->epsilon;
+    long best = -1;
+    for (long j = 0; j <= M; j++) {
+        if (labs(j - (long)t) < apart || labs(j - first) <= apart) continue;
+        double dx = x[j] - x[t], dy = y[j] - y[t], d2 = dx * dx + dy * dy;
+        if (d2 < best_d2) {
+            best_d2 = d2;
+            best = j;
+        }
+    }
+    if (best < 0) return -1;
+    return (int)(best < CLOSEST_REACH ? CLOSEST_REACH : best > M - CLOSEST_REACH ? M - CLOSEST_REACH : best);
+}
+
 static void tip_contact(fil_sim *sim, const double *X, const double *Y)
 {
     struct fil_implicit *w = sim->imp;
@@ -322,29 +358,31 @@ static void tip_contact(fil_sim *sim, const double *X, const double *Y)
     memset(w->tip_f, 0, sizeof w->tip_f);
     for (int e = 0; e < 2; e++) {
         size_t t = e ? M : 0;
-        int c = partner_of(sim, t);
-        if (c < 0) continue;
-        double nx, ny, u, d = closest_point(X, Y, t, c, FIL_CONTACT_RANGE * eps / h, &nx, &ny, &u);
-        double f = tip_push(d, eps);
-        if (f == 0.0) continue;
-        w->tip_f[e][0] -= f * nx;
-        w->tip_f[e][1] -= f * ny;
-        /* the opposite force, spread over a radius each side of the point
-         * (s* = c + u stations) with the weight (1 - x^2)^2 */
-        const double at = (double)c + u, width = tip_spread(sim);
-        double sum = 0.0;
-        long lo = (long)ceil(at - width), hi = (long)floor(at + width);
-        for (long k = lo; k <= hi; k++) sum += spread_weight(((double)k - at) / width);
-        for (long k = lo < 0 ? 0 : lo; k <= hi && k <= (long)M; k++) {
-            double share = spread_weight(((double)k - at) / width) / sum;
-            double fx = share * f * nx, fy = share * f * ny;
-            if (k < 2 || k + 2 > (long)M) {
-                int end = k < 2 ? 0 : 1;
-                w->tip_f[end][0] += fx;
-                w->tip_f[end][1] += fy;
-            } else {
-                w->Px[k] += fx / h;
-                w->Py[k] += fy / h;
+        for (int which = 0; which < 2; which++) {
+            int c = which ? w->second[e] : partner_of(sim, t);
+            if (c < 0) continue;
+            double nx, ny, u, d = closest_point(X, Y, t, c, FIL_CONTACT_RANGE * eps / h, &nx, &ny, &u);
+            double f = tip_push(d, eps);
+            if (f == 0.0) continue;
+            w->tip_f[e][0] -= f * nx;
+            w->tip_f[e][1] -= f * ny;
+            /* the opposite force, spread over a radius each side of the point
+             * (s* = c + u stations) with the weight (1 - x^2)^2 */
+            const double at = (double)c + u, width = tip_spread(sim);
+            double sum = 0.0;
+            long lo = (long)ceil(at - width), hi = (long)floor(at + width);
+            for (long k = lo; k <= hi; k++) sum += spread_weight(((double)k - at) / width);
+            for (long k = lo < 0 ? 0 : lo; k <= hi && k <= (long)M; k++) {
+                double share = spread_weight(((double)k - at) / width) / sum;
+                double fx = share * f * nx, fy = share * f * ny;
+                if (k < 2 || k + 2 > (long)M) {
+                    int end = k < 2 ? 0 : 1;
+                    w->tip_f[end][0] += fx;
+                    w->tip_f[end][1] += fy;
+                } else {
+                    w->Px[k] += fx / h;
+                    w->Py[k] += fy / h;
+                }
             }
         }
     }
@@ -550,12 +588,17 @@ static int covered(const struct fil_implicit *w, size_t i, int j)
                 BODY;                                                                      \
             }                                                                              \
         }                                                                                  \
-        for (int e_ = 0; e_ < 2; e_++) {                                                   \
-            long t_ = e_ ? M_ : 0, p_ = w_->pattern_partner[t_];                           \
+        for (int e_ = 0; e_ < 4; e_++) {                                                   \
+            long t_ = e_ % 2 ? M_ : 0;                                                     \
+            long p_ = e_ < 2 ? w_->pattern_partner[t_] : w_->pattern_second[e_ % 2];       \
             if (p_ < 0 || (k_ != t_ && labs(k_ - p_) > PARTNER_WINDOW)) continue;          \
             long r_ = PARTNER_WINDOW + 1 + (long)ceil(tip_spread(sim));                  \
             long a_ = p_ - r_, b_ = p_ + r_;                                               \
             for (long i_ = a_ < 0 ? 0 : a_; i_ <= b_ && i_ <= M_; i_++) {                  \
+                long touched = i_;                                                         \
+                BODY;                                                                      \
+            }                                                                              \
+            for (long i_ = t_ ? t_ - 1 : 0; i_ <= t_ + 1 && i_ <= M_; i_++) {              \
                 long touched = i_;                                                         \
                 BODY;                                                                      \
             }                                                                              \
@@ -663,6 +706,12 @@ static int pattern_from_partners(fil_sim *sim)
     return w->sym ? FIL_OK : FIL_ENUMERIC;
 }
 
+static int second_covered(const struct fil_implicit *w, int e)
+{
+    int j = w->second[e], p = w->pattern_second[e];
+    return j < 0 || (p >= 0 && abs(j - p) <= PARTNER_WINDOW - CLOSEST_REACH);
+}
+
 /* The pattern brought up to date with the current partners. */
 static int build_pattern(fil_sim *sim)
 {
@@ -671,6 +720,8 @@ static int build_pattern(fil_sim *sim)
         int j = partner_of(sim, i);
         if (j >= 0 && !covered(w, i, j)) w->pattern_partner[i] = j;
     }
+    for (int e = 0; e < 2; e++)
+        if (!second_covered(w, e)) w->pattern_second[e] = w->second[e];
     return pattern_from_partners(sim);
 }
 
@@ -682,7 +733,7 @@ static int pattern_current(const fil_sim *sim)
         int j = partner_of(sim, i);
         if (j >= 0 && !covered(w, i, j)) return 0;
     }
-    return 1;
+    return second_covered(w, 0) && second_covered(w, 1);
 }
 
 /* J = dR/dz at w->z (R0 = R(z) given) by grouped forward differences, on
@@ -758,6 +809,8 @@ static void step_setup(fil_sim *sim, double dt, double tol)
     }
     w->a0 = a0;
     w->F = fil_force_at(&sim->force, sim->t + dt);
+    w->second[0] = second_partner(sim, 0);
+    w->second[1] = second_partner(sim, sim->M);
     w->tol = tol;
     for (size_t i = 0; i < n; i++) {
         w->Ex[i] = e1 * sim->Nx[i] + e2 * sim->Nxo[i];
@@ -874,6 +927,7 @@ void fil_implicit_kept_state(fil_sim *sim, fil_implicit_kept *k)
     struct fil_implicit *w = sim->imp;
     k->n = w->n;
     k->pattern_partner = w->pattern_partner;
+    k->pattern_second = w->pattern_second;
     k->have_pattern = &w->have_pattern;
     k->a0_J = &w->a0_J;
     k->steps_J = &w->steps_J;
@@ -891,6 +945,10 @@ int fil_implicit_restore_pattern(fil_sim *sim, fil_error *err)
         if (w->pattern_partner[i] < -1 || w->pattern_partner[i] >= (int)w->n)
             return fil_error_set(err, FIL_EINVAL, "implicit: station %zu's pattern partner %d is "
                                  "off the grid of %zu stations", i, w->pattern_partner[i], w->n);
+    for (int e = 0; e < 2; e++)
+        if (w->pattern_second[e] < -1 || w->pattern_second[e] >= (int)w->n)
+            return fil_error_set(err, FIL_EINVAL, "implicit: end %d's second pattern partner %d "
+                                 "is off the grid of %zu stations", e, w->pattern_second[e], w->n);
     if (!w->have_pattern) return FIL_OK;
     int rc = pattern_from_partners(sim);
     return rc ? fil_error_set(err, rc, "implicit: the restored pattern failed") : FIL_OK;

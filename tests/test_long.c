@@ -82,6 +82,29 @@ START_TEST(long_sine_passes_its_zipped_accordion)
 }
 END_TEST
 
+/* An end within reach of two strands pushes off both (solver/implicit.c,
+ * second_partner). The state is configs/long/sine-3e4.json's at
+ * t = 4.847e-6 (tests/data/tip-in-corner.csv, positions only), whose tip at
+ * s = 0 lies 1.9 epsilon from two strands. With the search's one partner
+ * the tip flipped from one strand to the other at every step, and the run
+ * to 2e-8 took 3835 steps, 116 tries failing Newton, 283 s; pushing off
+ * both, 1019 steps, none failing, 13 s. */
+START_TEST(long_tip_in_a_corner_keeps_its_step)
+{
+    fil_result r;
+    tu_run_scene("{\"omega\": 3e4, \"delta\": 2e-3,"
+                 " \"initial\": {\"shape\": \"file\", \"path\": \"tests/data/tip-in-corner.csv\"},"
+                 " \"resolution\": {\"tol\": 1e-5, \"M\": 2000, \"integrator\": \"implicit\"},"
+                 " \"t_end\": 2e-8, \"output\": {\"every\": 1e-8}}",
+                 &r);
+    ck_assert_msg(r.status == FIL_RUN_OK, "status %s (%s)", fil_status_name(r.status), r.reason);
+    ck_assert_msg(r.steps < 2000, "%ld steps", r.steps);
+    ck_assert_msg(r.newton_failures < 10, "%ld Newton failures", r.newton_failures);
+    ck_assert_msg(r.max_stretch < 0.02, "stretch %g", r.max_stretch);
+    fil_result_free(&r);
+}
+END_TEST
+
 Suite *long_suite(void)
 {
     Suite *s = suite_create("long");
@@ -90,6 +113,7 @@ Suite *long_suite(void)
     tcase_add_test(tc, long_scenes_load_and_step);
     tcase_add_test(tc, long_hairpin_stays_inextensible);
     tcase_add_test(tc, long_sine_passes_its_zipped_accordion);
+    tcase_add_test(tc, long_tip_in_a_corner_keeps_its_step);
     suite_add_tcase(s, tc);
     return s;
 }
