@@ -98,6 +98,12 @@ enum fil_shape {
 /* "straight", "sine", ...; NULL outside the enum. */
 const char *fil_shape_name(int shape);
 
+/* The most sine modes the initial noise may take: mode m has wavenumber
+ * m pi, and a long filament's fastest wavenumber k* reaches 272 at
+ * Omega = 3e5 (docs/validation.md, "Long filaments: the first folds"),
+ * beyond the 64 modes that sufficed at epsilon = 0.01. */
+#define FIL_MAX_NOISE_MODES 256
+
 typedef struct fil_initial {
     enum fil_shape shape;
     int mode;          /* sine, beam_mode: n >= 1 */
@@ -107,7 +113,7 @@ typedef struct fil_initial {
     double gap;        /* hairpin: distance between the legs (default 0.1) */
     double fold;       /* hairpin: arc length of the middle of the bend (default 0.5) */
     double noise;      /* amplitude of a random combination of sine modes 1..noise_modes */
-    int noise_modes;
+    int noise_modes;   /* 1..FIL_MAX_NOISE_MODES */
     char path[FIL_PATH_MAX]; /* file */
 } fil_initial;
 

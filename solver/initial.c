@@ -11,8 +11,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-#define MAX_NOISE_MODES 64
-
 double fil_beam_lambda(int n)
 {
     /* cos(l) cosh(l) = 1 as cos(l) - 1/cosh(l) = 0, the root near (n + 1/2) pi */
@@ -42,7 +40,7 @@ double fil_beam_mode(int n, double s) { return beam_mode_at(fil_beam_lambda(n), 
 /* The graph shape in the parameter u = x/l in [0,1]: g(u) and dg/du. */
 typedef struct graph {
     const fil_initial *init;
-    double noise[MAX_NOISE_MODES];
+    double noise[FIL_MAX_NOISE_MODES];
     int n_noise;
     double lambda; /* beam_mode */
 } graph;
@@ -183,9 +181,9 @@ int fil_initial_shape(const fil_initial *init, long seed, size_t M, double *x, d
     graph g = {.init = init, .n_noise = 0};
     if (init->shape == FIL_SHAPE_BEAM_MODE) g.lambda = fil_beam_lambda(init->mode);
     if (init->noise > 0.0) {
-        if (init->noise_modes < 1 || init->noise_modes > MAX_NOISE_MODES)
+        if (init->noise_modes < 1 || init->noise_modes > FIL_MAX_NOISE_MODES)
             return fil_error_set(err, FIL_EINVAL, "initial.noise_modes: %d is not in [1, %d]",
-                                 init->noise_modes, MAX_NOISE_MODES);
+                                 init->noise_modes, FIL_MAX_NOISE_MODES);
         gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
         if (!rng) return fil_error_set(err, FIL_ENOMEM, "initial noise: out of memory");
         gsl_rng_set(rng, (unsigned long)seed);

@@ -301,7 +301,7 @@ static int parse_initial(const json_t *v, fil_initial *in, fil_error *err)
     TRY(get_number(v, "initial", "gap", 0, 0.0, 0.5, 1, &in->gap, err));
     TRY(get_number(v, "initial", "fold", 0, 0.0, 1.0, 1, &in->fold, err));
     TRY(get_number(v, "initial", "noise", 0, 0.0, 0.5, 0, &in->noise, err));
-    TRY(get_int(v, "initial", "noise_modes", 0, 1, 64, &nm, err));
+    TRY(get_int(v, "initial", "noise_modes", 0, 1, FIL_MAX_NOISE_MODES, &nm, err));
     in->noise_modes = (int)nm;
     if (in->shape == FIL_SHAPE_FILE) {
         json_t *p = json_object_get(v, "path");

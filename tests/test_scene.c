@@ -39,6 +39,7 @@ START_TEST(bad_scenes_name_the_field)
         {"{\"omega\": 1, \"initial\": {\"shape\": \"sine\", \"amplitude\": 0.1}, \"t_end\": 1}", "initial.mode: missing"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"sine\", \"mode\": 0, \"amplitude\": 0.1}, \"t_end\": 1}", "initial.mode: 0"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"blob\"}, \"t_end\": 1}", "initial.shape: \"blob\""},
+        {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\", \"noise\": 1e-4, \"noise_modes\": 257}, \"t_end\": 1}", "initial.noise_modes: 257 is out of range"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\", \"k\": 3}, \"t_end\": 1}", "initial.k: unknown field"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"resolution\": \"fine\"}", "resolution: unknown preset \"fine\""},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"resolution\": {\"M\": 4, \"dt\": 1e-8}}", "resolution.M: 4"},
