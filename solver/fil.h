@@ -99,9 +99,9 @@ enum fil_shape {
 const char *fil_shape_name(int shape);
 
 /* The most sine modes the initial noise may take: mode m has wavenumber
- * m pi, and a long filament's fastest wavenumber k* reaches 272 at
- * Omega = 3e5 (docs/validation.md, "Long filaments: the first folds"),
- * beyond the 64 modes that sufficed at epsilon = 0.01. */
+ * m pi, and a long filament's fastest wavenumber k* (eq. dispersion,
+ * `filament linear`) reaches 272 at Omega = 3e5 (configs/long), beyond the
+ * 201 of the 64 modes that sufficed at epsilon = 0.01. */
 #define FIL_MAX_NOISE_MODES 256
 
 typedef struct fil_initial {
