@@ -21,7 +21,9 @@ shape(i, j) = sprintf("%s/%s-shape-%d.dat", data, word(cases, i), j)
 exponent = floor(log10(tscale) + 1e-9)
 tunit = sprintf("10^{%d}", exponent)
 
-set multiplot title heading." (".preset." preset, stopped at equilibrium)" font ",14"
+# subtitle, when set, replaces the preset note (a scene run without the stop)
+if (!exists("subtitle")) subtitle = preset." preset, stopped at equilibrium"
+set multiplot title heading." (".subtitle.")" font ",14"
 
 # ------------------------------------------------------------ energy panel(s)
 set ylabel "energy E  [B/L]"
