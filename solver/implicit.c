@@ -194,12 +194,18 @@ void fil_implicit_free(fil_sim *sim)
  * pair within 4 epsilon, and nothing moved enough to make one) are kept:
  * the rule is zero beyond 4 epsilon (taper), so they change nothing, and
  * the state does not depend on whether the search ran. */
+/* an end's partner: the closest point reads CLOSEST_REACH stations each side */
+static int end_partner(long j, long M)
+{
+    return (int)(j < CLOSEST_REACH ? CLOSEST_REACH : j > M - CLOSEST_REACH ? M - CLOSEST_REACH : j);
+}
+
 static int partner_of(const fil_sim *sim, size_t i)
 {
     const int M = (int)sim->M, j = sim->partner[i];
     if (j < 0) return -1;
     if (i == 0 || i == sim->M) /* an end sees the whole other strand, its tip too */
-        return j < CLOSEST_REACH ? CLOSEST_REACH : j > M - CLOSEST_REACH ? M - CLOSEST_REACH : j;
+        return end_partner(j, M);
     if (i < 2 || i + 2 > sim->M) return -1;
     const int last = M - 2 - CLOSEST_REACH;
     return j < 2 + CLOSEST_REACH ? 2 + CLOSEST_REACH : j > last ? last : j;
@@ -345,8 +351,7 @@ static int second_partner(const fil_sim *sim, size_t t)
             best = j;
         }
     }
-    if (best < 0) return -1;
-    return (int)(best < CLOSEST_REACH ? CLOSEST_REACH : best > M - CLOSEST_REACH ? M - CLOSEST_REACH : best);
+    return best < 0 ? -1 : end_partner(best, M);
 }
 
 static void tip_contact(fil_sim *sim, const double *X, const double *Y)
