@@ -569,10 +569,12 @@ static int covered(const struct fil_implicit *w, size_t i, int j)
 /* The stations whose rows station k's unknowns enter: k-BAND..k+BAND, the end
  * windows, the stations whose rule takes k as the partner and their
  * neighbours (their Delta is in the neighbours' tension rows), and for an
- * end with a partner p, when k is that end or in p's window, the stations
- * the end's push on the other strand is spread on and one more each side
- * (their force rows and their neighbours' tension rows). Runs BODY with `touched`
- * set to each, possibly more than once. */
+ * end with a partner p (the search's or its second, second_partner), when k
+ * is that end or in p's window, the stations the end's push on the other
+ * strand is spread on and one more each side (their force rows and their
+ * neighbours' tension rows) and, for a second partner, the end's own rows
+ * (the reverse lists hold them for the first). Runs BODY with `touched` set
+ * to each, possibly more than once. */
 #define FOR_TOUCHED(sim, k, BODY)                                                          \
     do {                                                                                   \
         const long M_ = (long)(sim)->M, k_ = (long)(k);                                    \
@@ -603,7 +605,7 @@ static int covered(const struct fil_implicit *w, size_t i, int j)
                 long touched = i_;                                                         \
                 BODY;                                                                      \
             }                                                                              \
-            for (long i_ = t_ ? t_ - 1 : 0; i_ <= t_ + 1 && i_ <= M_; i_++) {              \
+            for (long i_ = t_ ? t_ - 1 : 0; e_ >= 2 && i_ <= t_ + 1 && i_ <= M_; i_++) {   \
                 long touched = i_;                                                         \
                 BODY;                                                                      \
             }                                                                              \

@@ -13,6 +13,25 @@ export BIN FIGURES FIG_JOBS
 
 log() { echo "figures: $*" >&2; }
 
+# run_kept DIR NAME: runs the scene DIR/NAME.json.new into DIR/NAME.h5 (its
+# stderr in DIR/NAME.log), the scene kept as DIR/NAME.json, and logs its
+# status; a run file newer than bin/filament made from the same scene is kept
+# instead (the same code on the same scene gives the same file). Exits if the
+# run fails.
+run_kept() {
+    _dir=$1 _name=$2
+    if [ -f "$_dir/$_name.h5" ] && [ -n "$(find "$_dir/$_name.h5" -newer "$BIN/filament")" ] &&
+        cmp -s "$_dir/$_name.json.new" "$_dir/$_name.json"; then
+        rm "$_dir/$_name.json.new"
+        log "$_name: kept $_dir/$_name.h5"
+        return 0
+    fi
+    mv "$_dir/$_name.json.new" "$_dir/$_name.json"
+    _summary=$("$BIN/filament" run "$_dir/$_name.json" -o "$_dir/$_name.h5" --force --json \
+        2>"$_dir/$_name.log") || { log "$_name: filament run failed (see $_dir/$_name.log)"; exit 1; }
+    log "$_name: $(printf '%s\n' "$_summary" | jq -r '"\(.status) at t = \(.t) after \(.wall_s * 10 | round / 10) s"')"
+}
+
 # pi_multiples N: the wavenumbers n pi, n = 1..N, one per line
 pi_multiples() {
     awk -v n="$1" 'BEGIN { for (i = 1; i <= n; i++) printf "%.17g\n", i * atan2(0, -1) }'
