@@ -100,6 +100,12 @@ typedef struct cat_shape {
     double total_curvature;       /* integral of |kappa| ds */
     double max_curvature;         /* max |kappa| over the stations */
     double tail0, tail1;          /* arc length from each end to the first contact */
+    /* The transverse wave: the deviation of the centreline from its
+     * end-to-end chord as a sine series in arc length, sum_n b_n sin(n pi s/L)
+     * (docs/shapes.md). wave_mode is the power-weighted mean n (a sine
+     * a sin(k pi s) gives k), wave_amplitude the largest deviation; both NaN
+     * when the ends coincide. Meaningful for a buckled, unfolded filament. */
+    double wave_mode, wave_amplitude;
     size_t n;
     double *curvature;            /* n signed values at the stations (malloc'ed) */
     size_t nbands;

@@ -7,6 +7,7 @@
  *   3. the decision between the classes. */
 #include "cat.h"
 
+#include <gsl/gsl_fft_real.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -421,6 +422,56 @@ static void classify(cat_shape *s, const bend *bends, size_t nb, const cat_shape
     s->cls = decide(s, bends, nb, o, anti, par);
 }
 
+/* The transverse wave on the resampled centreline (uniform in arc length):
+ * the chord deviation d_k at s_k = k h, k = 0..N, continued oddly to a period
+ * of 2N, whose real FFT (GSL, any length) gives the sine coefficients
+ * b_n = (2/N) sum_k d_k sin(pi n k/N) = -Im F_n / N. Modes up to N/4 (at
+ * least 8 samples a wavelength: a sine of any such n gives back n to
+ * rounding, tests/test_shapes.c) enter the mean. */
+static int wave(const curve *c, cat_shape *out, cat_error *err)
+{
+    const size_t N = c->m - 1, len = 2 * N, nmax = N / 4;
+    double ex = c->x[N] - c->x[0], ey = c->y[N] - c->y[0], chord = hypot(ex, ey);
+    out->wave_mode = out->wave_amplitude = NAN;
+    if (!(chord > c->h) || nmax < 1) return CAT_OK;
+    ex /= chord;
+    ey /= chord;
+    double *f = malloc(len * sizeof *f);
+    gsl_fft_real_wavetable *table = gsl_fft_real_wavetable_alloc(len);
+    gsl_fft_real_workspace *work = gsl_fft_real_workspace_alloc(len);
+    int rc = CAT_OK;
+    if (!f || !table || !work) {
+        rc = cat_error_set(err, CAT_ENOMEM, "out of memory (the wave's %zu samples)", len);
+        goto done;
+    }
+    double amp = 0;
+    f[0] = f[N] = 0;
+    for (size_t k = 1; k < N; k++) {
+        double d = cross2(ex, ey, c->x[k] - c->x[0], c->y[k] - c->y[0]);
+        f[k] = d;
+        f[len - k] = -d;
+        amp = fmax(amp, fabs(d));
+    }
+    if (gsl_fft_real_transform(f, 1, len, table, work) != 0) {
+        rc = cat_error_set(err, CAT_EINVAL, "the wave's FFT of %zu samples failed", len);
+        goto done;
+    }
+    /* halfcomplex order: F_n = f[2n - 1] + i f[2n] for 0 < n < len/2 */
+    double power = 0, moment = 0;
+    for (size_t n = 1; n <= nmax; n++) {
+        double b = -f[2 * n] / (double)N, p = b * b;
+        power += p;
+        moment += (double)n * p;
+    }
+    out->wave_amplitude = amp;
+    out->wave_mode = power > 0 ? moment / power : 0;
+done:
+    gsl_fft_real_workspace_free(work);
+    gsl_fft_real_wavetable_free(table);
+    free(f);
+    return rc;
+}
+
 static int check_opts(const cat_shape_opts *o, cat_error *err)
 {
     const struct { const char *name; double v; } f[] = {
@@ -460,6 +511,7 @@ int cat_classify(const double *x, const double *y, size_t n, const cat_shape_opt
     if (!rc && !(bends = malloc(c.m * sizeof *bends)))
         rc = cat_error_set(err, CAT_ENOMEM, "out of memory (bends)");
     if (!rc) rc = find_bands(&c, opts, out, err);
+    if (!rc) rc = wave(&c, out, err);
     if (!rc) {
         size_t nb = find_bends(&c, opts->bend_min, bends);
         out->crossings = count_crossings(&c);

@@ -304,6 +304,65 @@ START_TEST(test_sine_modes)
 }
 END_TEST
 
+/* The transverse wave of small graphs y = sum a_j sin(k_j pi x) (arc length
+ * and x agree to (a k pi)^2/4 < 1e-3): the power-weighted mean mode
+ * sum k_j a_j^2 / sum a_j^2 and the largest deviation from the chord, under
+ * rigid motions, reversal and resolution, at the long filaments' epsilon. */
+static void wave_graph(const double *a, const int *k, int terms, size_t n, double *x, double *y)
+{
+    double *px = malloc(DENSE * sizeof *px), *py = malloc(DENSE * sizeof *py);
+    for (size_t j = 0; j < DENSE; j++) {
+        px[j] = (double)j / (DENSE - 1);
+        py[j] = 0;
+        for (int t = 0; t < terms; t++) py[j] += a[t] * sin(k[t] * PI * px[j]);
+    }
+    resample(px, py, DENSE, n, x, y);
+    free(px);
+    free(py);
+}
+
+START_TEST(test_wave_mode)
+{
+    cat_shape_opts o;
+    cat_shape_defaults(&o, 2e-3); /* 2000 resampled intervals: modes up to 500 */
+    const struct { double a[2]; int k[2]; int terms; double mode; } cases[] = {
+        {{1e-4, 0}, {1, 0}, 1, 1},
+        {{1e-4, 0}, {27, 0}, 1, 27},
+        {{2e-6, 0}, {157, 0}, 1, 157},
+        {{1e-4, 5e-5}, {20, 40}, 2, (20 * 1e-8 + 40 * 2.5e-9) / (1e-8 + 2.5e-9)},
+    };
+    size_t ns[] = {1001, 4001};
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++)
+        for (int r = 0; r < 2; r++) {
+            double *x = malloc(ns[r] * sizeof *x), *y = malloc(ns[r] * sizeof *y);
+            wave_graph(cases[c].a, cases[c].k, cases[c].terms, ns[r], x, y);
+            double peak = 0;
+            for (size_t i = 0; i < ns[r]; i++) peak = fmax(peak, fabs(y[i]));
+            perturb(x, y, ns[r], 0, r == 1);
+            cat_shape s;
+            ck_assert_int_eq(cat_classify(x, y, ns[r], &o, &s, NULL), CAT_OK);
+            ck_assert_msg(fabs(s.wave_mode - cases[c].mode) < 2e-3 * cases[c].mode,
+                          "case %zu, N = %zu: wave_mode %.6f, expected %.6f", c, ns[r],
+                          s.wave_mode, cases[c].mode);
+            ck_assert_msg(fabs(s.wave_amplitude - peak) < 0.01 * peak,
+                          "case %zu, N = %zu: wave_amplitude %g, expected %g", c, ns[r],
+                          s.wave_amplitude, peak);
+            cat_shape_free(&s);
+            free(x);
+            free(y);
+        }
+    /* a closed circle has no chord: no wave */
+    double x[401], y[401];
+    for (int i = 0; i <= 400; i++) {
+        x[i] = cos(2 * PI * (i % 400) / 400) / (2 * PI);
+        y[i] = sin(2 * PI * (i % 400) / 400) / (2 * PI);
+    }
+    cat_shape s = classify_ok(x, y, 401);
+    ck_assert(isnan(s.wave_mode) && isnan(s.wave_amplitude));
+    cat_shape_free(&s);
+}
+END_TEST
+
 START_TEST(test_coil_is_loop)
 {
     size_t ns[] = {100, 400, 1600};
@@ -530,6 +589,7 @@ Suite *shapes_suite(void)
     tcase_add_test(c, test_archetypes_invariant);
     tcase_add_test(c, test_archetype_bands);
     tcase_add_test(c, test_sine_modes);
+    tcase_add_test(c, test_wave_mode);
     tcase_add_test(c, test_coil_is_loop);
     tcase_add_test(c, test_stacked_folds);
     tcase_add_test(c, test_crossing_is_other);
