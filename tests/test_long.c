@@ -1,12 +1,15 @@
 /* Long filaments (issue 16; configs/long): the scenes load with the
  * long filaments' radius and Omega, and their first steps run, on grids of
  * M = 2000 where the kernel's pair sum goes to the tree (solver/tree.c). */
+#include "cat.h"
 #include "fil.h"
 #include "testutil.h"
 
 #include <check.h>
 #include <glob.h>
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 
 START_TEST(long_scenes_load_and_step)
 {
@@ -105,6 +108,66 @@ START_TEST(long_tip_in_a_corner_keeps_its_step)
 }
 END_TEST
 
+/* The first folds of a straight filament seeded with noise (1e-6 in each of
+ * the first 256 sine modes, delta = epsilon = 2e-3) sit at the fastest
+ * wavenumber k_star of the linear theory (eq. dispersion, fil_linear_analyse)
+ * and appear after the few e-folds of sigma* that take the noise to
+ * epsilon/2: at the first snapshot whose chord deviation reaches epsilon/2
+ * the wave's mean mode (cat_classify, wave_mode) was 1.04 and 0.97 of
+ * k_star/pi at Omega = 3e4 and 1e5 (seed 1), at sigma* t = 5.4 and 9.2
+ * (docs/validation.md section 9; 1.04-1.15 and 0.96-0.98 over three
+ * seeds). At Omega = 3e5 the noise saturates before epsilon/2 and the mode
+ * falls to 0.72-0.78 of k_star/pi, which this test does not cover. */
+static void first_fold_at_k_star(double omega)
+{
+    fil_linear lin;
+    ck_assert_int_eq(fil_linear_analyse(omega, 0, &lin, NULL), FIL_OK);
+    const double eps = 2e-3, t_end = 12.0 / lin.sigma_star;
+    char scene[512];
+    snprintf(scene, sizeof scene,
+             "{\"omega\": %.17g, \"delta\": %g, \"seed\": 1,"
+             " \"initial\": {\"shape\": \"straight\", \"noise\": 1e-6, \"noise_modes\": 256},"
+             " \"resolution\": {\"tol\": 1e-5, \"M\": 2000, \"integrator\": \"implicit\"},"
+             " \"t_end\": %.17g, \"output\": {\"every\": %.17g}}",
+             omega, eps, t_end, t_end / 60);
+    fil_result r;
+    tu_run_scene(scene, &r);
+    ck_assert_msg(r.status == FIL_RUN_OK, "status %s (%s)", fil_status_name(r.status), r.reason);
+    cat_shape_opts o;
+    cat_shape_defaults(&o, eps);
+    const size_t n = r.M + 1;
+    double *x = malloc(2 * n * sizeof *x), *y = x + n;
+    ck_assert_ptr_nonnull(x);
+    size_t k = 0;
+    cat_shape s = {0};
+    for (; k < r.n_snap; k++) {
+        for (size_t i = 0; i < n; i++) {
+            x[i] = r.snap_xy[2 * (n * k + i)];
+            y[i] = r.snap_xy[2 * (n * k + i) + 1];
+        }
+        ck_assert_int_eq(cat_classify(x, y, n, &o, &s, NULL), CAT_OK);
+        if (s.wave_amplitude >= eps / 2) break;
+        cat_shape_free(&s);
+    }
+    ck_assert_msg(k < r.n_snap, "Omega %g: the noise did not reach epsilon/2 by sigma* t = 12",
+                  omega);
+    const double mode = s.wave_mode / (lin.k_star / M_PI), e_folds = r.snap_t[k] * lin.sigma_star;
+    ck_assert_msg(fabs(mode - 1) < 0.15, "Omega %g: wave_mode %.2f, %.3f of k*/pi = %.2f", omega,
+                  s.wave_mode, mode, lin.k_star / M_PI);
+    ck_assert_msg(e_folds > 3 && e_folds < 11, "Omega %g: epsilon/2 at sigma* t = %.2f", omega,
+                  e_folds);
+    cat_shape_free(&s);
+    free(x);
+    fil_result_free(&r);
+}
+
+START_TEST(long_first_folds_at_k_star)
+{
+    first_fold_at_k_star(3e4);
+    first_fold_at_k_star(1e5);
+}
+END_TEST
+
 Suite *long_suite(void)
 {
     Suite *s = suite_create("long");
@@ -114,6 +177,7 @@ Suite *long_suite(void)
     tcase_add_test(tc, long_hairpin_stays_inextensible);
     tcase_add_test(tc, long_sine_passes_its_zipped_accordion);
     tcase_add_test(tc, long_tip_in_a_corner_keeps_its_step);
+    tcase_add_test(tc, long_first_folds_at_k_star);
     suite_add_tcase(s, tc);
     return s;
 }
