@@ -267,6 +267,7 @@ static void visit_loop(struct pass *p, fil_loop *l)
     dbl(p, "loop/h_tension", &l->h_tension, 1);
     dbl(p, "loop/h_want", &l->h_want, 1);
     dbl(p, "loop/t_near", &l->t_near, 1);
+    lng(p, "loop/bend_calm", &l->bend_calm);
     dbl(p, "loop/next_trace", &l->next_trace, 1);
     dbl(p, "loop/next_snap", &l->next_snap, 1);
     dbl(p, "loop/dt_logged", &l->dt_logged, 1);
@@ -370,11 +371,11 @@ int fil_checkpoint_restore(const fil_checkpoint *ck, const fil_scene *sc, fil_si
      * simulation; the pass then overwrites all of its state */
     const long *M = item_data(ck, "sim/M", CK_LONG, 1, err);
     if (!M) return FIL_EINVAL;
-    if (*M < 8 || *M > (long)fil_scene_contact_M(sc) || (*M != sc->M && *M != fil_scene_contact_M(sc)))
+    if (*M < 8 || (*M != sc->M && *M != fil_scene_contact_M(sc) && *M != fil_scene_finest_M(sc)))
         return fil_error_set(err, FIL_EINVAL,
-                             "checkpoint: sim/M: %ld is neither the scene's grid %d nor its grid "
-                             "in contact %d",
-                             *M, sc->M, fil_scene_contact_M(sc));
+                             "checkpoint: sim/M: %ld is not one of the scene's grids %d, %d in "
+                             "contact, %d at tight bends",
+                             *M, sc->M, fil_scene_contact_M(sc), fil_scene_finest_M(sc));
     const size_t n = (size_t)*M + 1;
     const double *x = item_data(ck, "sim/x", CK_DOUBLE, n, err);
     const double *y = item_data(ck, "sim/y", CK_DOUBLE, n, err);

@@ -157,6 +157,9 @@ typedef struct fil_scene {
                                    within 3 epsilon the grid is refined to h <= epsilon/refine,
                                    and coarsened back once they part (docs/scene.md); 0: M
                                    throughout. Default: the preset's (4; draft 0) */
+    int refine_bends;           /* 1 (default): in contact the grid doubles again while a bend
+                                   is tighter than the filament's radius (|x_ss| > 1/epsilon,
+                                   docs/scene.md); 0: the grid in contact at most */
     double contact_step;        /* near contact a step is at most contact_step / rate, rate the
                                    regularised force's rate of change with the gap (appendix A:
                                    "the timestep size is decreased"). Default: the preset's
@@ -206,6 +209,10 @@ int fil_scene_limits(const json_t *limits, fil_scene *scene, fil_error *err);
 /* The grid in contact: max(M, ceil(refine/epsilon)), or M when refine = 0 or
  * contact is off. */
 int fil_scene_contact_M(const fil_scene *scene);
+/* The finest grid a run may use: with refine_bends twice the grid in
+ * contact (at most the largest M a scene may ask for, 20000), else the grid
+ * in contact. */
+int fil_scene_finest_M(const fil_scene *scene);
 
 /* Resolution presets: fills M, dt, tol, integrator, beta, refine,
  * contact_step and tension for "draft", "standard", "paper". */

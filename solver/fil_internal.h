@@ -285,9 +285,17 @@ int fil_sim_remesh(fil_sim *sim, const fil_scene *scene, size_t M_new, fil_error
 /* Whether a contact search found two stations close enough for the grid in
  * contact (remesh.c, REFINE_RANGE); also where the penalty stiffens. */
 int fil_sim_in_contact(const fil_sim *sim);
-/* The grid sim should be on: M_contact in contact, back to M_base a while
- * (COARSEN_AFTER) after the last contact at t_near, else its own. */
-size_t fil_grid_wanted(const fil_sim *sim, size_t M_base, size_t M_contact, double t_near);
+/* A run's grids: the scene's, the grid in contact, and the finest, for bends
+ * too tight for the grid in contact (fil_scene_finest_M). */
+typedef struct fil_grids {
+    size_t base, contact, finest;
+} fil_grids;
+/* The grid sim should be on: the contact grid in contact, back to the base
+ * grid a while (COARSEN_AFTER) after the last contact at t_near; in contact,
+ * the finest grid while a bend is too tight for the contact grid, back to
+ * the contact grid once bends have been loose for BEND_CALM steps, which
+ * *calm counts (remesh.c); else its own. */
+size_t fil_grid_wanted(const fil_sim *sim, const fil_grids *g, double t_near, long *calm);
 
 /* The state restarted from the positions (x, y) on M_new intervals at the
  * same time and pulling direction; no past states, so the next step is
@@ -350,7 +358,7 @@ int fil_rest_check(fil_rest *r, fil_sim *sim, const fil_scene *sc, int in_contac
  * the result so far, everything the next step depends on. */
 typedef struct fil_loop {
     double *x2, *y2;       /* x^{n-2}, for the error estimate */
-    size_t n_max;          /* room in x2, y2: the stations of the grid in contact */
+    size_t n_max;          /* room in x2, y2: the stations of the finest grid */
     double dt2;            /* t_{n-1} - t_{n-2} */
     double E_prev;         /* the error controller: E of the last accepted step */
     int after_reject;      /* the last candidate was rejected */
@@ -359,6 +367,8 @@ typedef struct fil_loop {
     double h_tension;      /* the tension cap, which grows back likewise */
     double h_want;         /* the step the error control wants */
     double t_near;         /* the last time a contact search found a pair */
+    long bend_calm;        /* accepted steps since a bend was last too tight for the
+                              grid in contact (fil_grid_wanted) */
     double next_trace, next_snap; /* the output schedule */
     double dt_logged;      /* the step of the last adaptivity event */
     double stretch;        /* at the last step */

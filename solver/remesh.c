@@ -8,6 +8,7 @@
 
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_spline.h>
+#include <math.h>
 #include <stdlib.h>
 
 int fil_resample(const double *u, size_t M, double *out, size_t M_new, fil_error *err)
@@ -84,10 +85,51 @@ int fil_sim_in_contact(const fil_sim *sim)
     return sim->contact_nearest < REFINE_RANGE * sim->epsilon;
 }
 
-size_t fil_grid_wanted(const fil_sim *sim, size_t M_base, size_t M_contact, double t_near)
+/* Bends too tight for the grid in contact. The filament can bend tighter
+ * than its own radius (nothing in the centreline model forbids it), and at
+ * Omega = 1e5, epsilon = 2e-3 its strands do: a compressed strand between two
+ * others (configs/long/straight-1e5.json at t = 1.6e-6) buckled into bends
+ * that went from k epsilon = 0.3 to 2.5 in 5e-8, and at h = epsilon/4 the
+ * run tore (stretch 0.2) at k epsilon = 2.5, at tol 1e-5 as at 1e-6. From
+ * the state at k epsilon = 1.08 on h = epsilon/8 the same bends rose to 1.8
+ * and relaxed, the run untorn (docs/validation.md section 9). So while a
+ * bend is tighter than the filament's radius (k epsilon > BEND_REFINE) the
+ * grid doubles; it returns once every bend has been below BEND_COARSEN /
+ * epsilon for BEND_CALM accepted steps, so that a bend at the threshold does
+ * not remesh every step. The threshold is the radius, not a fraction of h:
+ * at 0.25 / h the coarser grids in contact of tests/test_stepping.c
+ * (h = epsilon/2, epsilon/3) doubled at the loose tips of Fig. 5a's
+ * accordion. The curvature is the second difference |x_{i+1} - 2 x_i + x_{i-1}|
+ * / h^2 of the positions, which is |x_ss| on a grid in arc length. */
+#define BEND_REFINE 1.0
+#define BEND_COARSEN 0.7
+#define BEND_CALM 500
+static double max_curvature(const fil_sim *sim)
 {
-    if (sim->M < M_contact && fil_sim_in_contact(sim)) return M_contact;
-    if (sim->M > M_base && !fil_sim_in_contact(sim) && sim->t - t_near >= COARSEN_AFTER)
-        return M_base;
+    const double ih2 = 1.0 / (sim->h * sim->h);
+    double k2 = 0.0;
+    for (size_t i = 1; i < sim->M; i++) {
+        double ax = sim->x[i + 1] - 2.0 * sim->x[i] + sim->x[i - 1];
+        double ay = sim->y[i + 1] - 2.0 * sim->y[i] + sim->y[i - 1];
+        double a2 = ax * ax + ay * ay;
+        if (!(a2 <= k2)) k2 = a2;
+    }
+    return sqrt(k2) * ih2;
+}
+
+size_t fil_grid_wanted(const fil_sim *sim, const fil_grids *g, double t_near, long *calm)
+{
+    if (sim->M < g->contact && fil_sim_in_contact(sim)) return g->contact;
+    if (sim->M > g->base && !fil_sim_in_contact(sim) && sim->t - t_near >= COARSEN_AFTER)
+        return g->base;
+    if (g->finest > g->contact && sim->M >= g->contact) {
+        double k_eps = max_curvature(sim) * sim->epsilon;
+        if (!(k_eps <= BEND_REFINE)) {
+            *calm = 0;
+            return g->finest;
+        }
+        *calm = k_eps < BEND_COARSEN ? *calm + 1 : 0;
+        if (sim->M == g->finest && *calm >= BEND_CALM) return g->contact;
+    }
     return sim->M;
 }

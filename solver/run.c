@@ -25,7 +25,7 @@ typedef struct run {
     fil_sim sim;
     fil_rest rest;
     fil_loop lp;
-    size_t M, M_contact;       /* the scene's grid, and the grid in contact */
+    fil_grids grid;            /* the scene's grid, the grid in contact, the finest */
     int stop_at_rest;
     double trace_dt, snap_dt;  /* the output schedule, in time: the step adapts */
     double dt_base, dt_min;    /* the largest step, and the floor below which it diverged */
@@ -206,14 +206,14 @@ static int start_fresh(run *u, fil_error *err)
     const fil_scene *sc = u->sc;
     fil_result *r = u->r;
     fil_loop *lp = &u->lp;
-    const size_t n = u->M + 1;
+    const size_t n = u->grid.base + 1;
     double *x0 = malloc(2 * n * sizeof(double));
     int rc = x0 ? FIL_OK : fil_error_set(err, FIL_ENOMEM, "run: out of memory");
-    if (!rc) rc = fil_initial_shape(&sc->initial, sc->seed, u->M, x0, x0 + n, err);
-    if (!rc) rc = fil_sim_init(&u->sim, sc, x0, x0 + n, u->M, err);
+    if (!rc) rc = fil_initial_shape(&sc->initial, sc->seed, u->grid.base, x0, x0 + n, err);
+    if (!rc) rc = fil_sim_init(&u->sim, sc, x0, x0 + n, u->grid.base, err);
     free(x0);
     if (rc) return rc;
-    r->M = u->M;
+    r->M = u->grid.base;
     lp->next_trace = u->trace_dt;
     lp->next_snap = u->snap_dt;
     lp->dt_logged = u->dt_base;
@@ -224,7 +224,7 @@ static int start_fresh(run *u, fil_error *err)
         return nomem(err);
     r->energy_initial = r->energy;
     r->status = FIL_RUN_OK;
-    if (u->dt_base < sc->dt && fil_result_add_event(r, 0.0, u->dt_base, (long)u->M))
+    if (u->dt_base < sc->dt && fil_result_add_event(r, 0.0, u->dt_base, (long)u->grid.base))
         return nomem(err);
     r->t_rest = NAN;
     if (u->stop_at_rest) fil_rest_restart(&u->rest, &u->sim);
@@ -237,16 +237,16 @@ static int start_fresh(run *u, fil_error *err)
 static int start(run *u, fil_error *err)
 {
     const fil_scene *sc = u->sc;
-    u->M = (size_t)sc->M;
-    u->M_contact = (size_t)fil_scene_contact_M(sc);
+    u->grid = (fil_grids){(size_t)sc->M, (size_t)fil_scene_contact_M(sc),
+                          (size_t)fil_scene_finest_M(sc)};
     u->stop_at_rest = sc->equilibrium_tol > 0;
-    u->lp.n_max = u->M_contact + 1;
+    u->lp.n_max = u->grid.finest + 1;
     /* x^{n-2} and t_{n-1} - t_{n-2}; zeroed, as a checkpoint stores them
      * before the first steps set them */
     u->lp.x2 = calloc(2 * u->lp.n_max, sizeof(double));
     if (!u->lp.x2) return fil_error_set(err, FIL_ENOMEM, "run: out of memory");
     u->lp.y2 = u->lp.x2 + u->lp.n_max;
-    int rc = u->stop_at_rest ? fil_rest_init(&u->rest, sc, u->M_contact, err) : FIL_OK;
+    int rc = u->stop_at_rest ? fil_rest_init(&u->rest, sc, u->grid.finest, err) : FIL_OK;
     if (rc) return rc;
     schedule(u);
     if (u->opts->resume) {
@@ -295,13 +295,13 @@ static int diverged(run *u)
     return 1;
 }
 
-/* The grid refined in contact and coarsened after it (remesh.c). */
+/* The grid refined in contact and at tight bends, and coarsened after (remesh.c). */
 static int remesh(run *u, double h, fil_error *err)
 {
     fil_sim *sim = &u->sim;
     fil_result *r = u->r;
     if (fil_sim_in_contact(sim)) u->lp.t_near = sim->t;
-    size_t M_want = fil_grid_wanted(sim, u->M, u->M_contact, u->lp.t_near);
+    size_t M_want = fil_grid_wanted(sim, &u->grid, u->lp.t_near, &u->lp.bend_calm);
     if (M_want == sim->M) return FIL_OK;
     long its, jacs; /* the remeshed state has a new implicit workspace */
     fil_implicit_stats(sim, &its, &jacs);

@@ -36,6 +36,7 @@ void fil_scene_defaults(fil_scene *sc)
     sc->initial.gap = 0.1;
     sc->initial.fold = 0.5;
     sc->contact = 1;
+    sc->refine_bends = 1;
     sc->equilibrium_probe = FIL_REST_PROBE;
     fil_preset("standard", sc, NULL);
 }
@@ -123,6 +124,13 @@ int fil_scene_contact_M(const fil_scene *sc)
     if (!sc->contact || sc->refine <= 0) return sc->M;
     double need = ceil(sc->refine / sc->epsilon * (1 - 1e-12));
     return need > sc->M ? (int)fmin(need, 1e9) : sc->M;
+}
+
+int fil_scene_finest_M(const fil_scene *sc)
+{
+    int contact = fil_scene_contact_M(sc);
+    if (!sc->refine_bends || !sc->contact || contact >= M_MAX) return contact;
+    return 2 * contact < M_MAX ? 2 * contact : M_MAX;
 }
 
 int fil_preset(const char *name, fil_scene *sc, fil_error *err)
@@ -432,8 +440,8 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     static const char *const keys[] = {"omega",  "force",  "delta",      "epsilon", "p",
                                        "beta",   "kernel_domain", "initial", "resolution",
                                        "t_end",  "output", "seed",       "limits",  "contact",
-                                       "equilibrium", "tension", "refine", "contact_step",
-                                       "comment", NULL};
+                                       "equilibrium", "tension", "refine", "refine_bends",
+                                       "contact_step", "comment", NULL};
     TRY(base_json_keys(root, "", keys, err));
     TRY(get_number(root, "", "omega", 1, 0.0, 1e6, 0, &sc->omega, err));
     json_t *f = json_object_get(root, "force");
@@ -475,6 +483,12 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     if (c) {
         if (!json_is_boolean(c)) return fil_error_set(err, FIL_EINVAL, "contact: not true or false");
         sc->contact = json_is_true(c);
+    }
+    json_t *rb = json_object_get(root, "refine_bends");
+    if (rb) {
+        if (!json_is_boolean(rb))
+            return fil_error_set(err, FIL_EINVAL, "refine_bends: not true or false");
+        sc->refine_bends = json_is_true(rb);
     }
     TRY(get_object(root, "equilibrium", &eq, err));
     if (eq) {
