@@ -4,9 +4,11 @@
  * and coarsens back when they are pulled apart; the paper preset through
  * contact; the tension and the end forces under the contact rule. */
 #include "fil_internal.h"
+#include "testutil.h"
 
 #include <check.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 
 /* 0.05 sin(3 pi x/l), sampled at exact uniform arc length by the initial
@@ -130,6 +132,7 @@ START_TEST(run_refines_in_contact_and_coarsens_back)
     sc.t_end = 2e-4;
     sc.output_every = 1e-5;
     ck_assert_int_eq(fil_scene_contact_M(&sc), 400);
+    ck_assert_int_eq(fil_scene_finest_M(&sc), 800);
     fil_result r;
     fil_error err;
     ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
@@ -155,6 +158,44 @@ START_TEST(run_refines_in_contact_and_coarsens_back)
     ck_assert(hypot(last[800] - last[0], last[801] - last[1]) > 0.95);
     ck_assert(r.max_stretch < 0.1);
     fil_result_free(&r);
+}
+END_TEST
+
+/* A hairpin of gap g at epsilon = 0.01 has a tip of radius g/2: k epsilon
+ * = 2 epsilon/g, 1.11 at g = 0.018 and 0.83 at g = 0.024, both in contact
+ * (legs closer than 3 epsilon). The tighter tip takes the finest grid,
+ * twice the grid in contact, at the first step and gives it back once the
+ * tip has opened below 0.7/epsilon; the looser one never needs it, nor
+ * does the tighter one with refine_bends off. */
+static long finest_used(double gap, int refine_bends, double *t_back)
+{
+    fil_result r;
+    char scene[512];
+    snprintf(scene, sizeof scene,
+             "{\"omega\": 1000, \"initial\": {\"shape\": \"hairpin\", \"gap\": %g},"
+             " \"resolution\": {\"M\": 400, \"tol\": 1e-5, \"integrator\": \"implicit\"},"
+             " \"refine_bends\": %s, \"t_end\": 2e-4, \"output\": {\"every\": 1e-5}}",
+             gap, refine_bends ? "true" : "false");
+    tu_run_scene(scene, &r);
+    ck_assert_msg(r.status == FIL_RUN_OK, "gap %g: %s (%s)", gap, fil_status_name(r.status),
+                  r.reason);
+    long finest = 0;
+    *t_back = -1;
+    for (size_t i = 0; i < r.n_events; i++) {
+        if (r.event_M[i] > finest) finest = r.event_M[i];
+        if (finest == 800 && r.event_M[i] == 400 && *t_back < 0) *t_back = r.event_t[i];
+    }
+    fil_result_free(&r);
+    return finest;
+}
+
+START_TEST(a_bend_tighter_than_the_radius_takes_the_finest_grid)
+{
+    double t_back;
+    ck_assert_int_eq(finest_used(0.018, 1, &t_back), 800);
+    ck_assert_msg(t_back > 0 && t_back < 2e-4, "the finest grid given back at %g", t_back);
+    ck_assert_int_eq(finest_used(0.024, 1, &t_back), 400);
+    ck_assert_int_eq(finest_used(0.018, 0, &t_back), 400);
 }
 END_TEST
 
@@ -245,6 +286,7 @@ Suite *remesh_suite(void)
     tcase_add_test(tc, resampling_is_fourth_order_and_keeps_arc_length);
     tcase_add_test(tc, remeshing_carries_the_state);
     tcase_add_test(tc, run_refines_in_contact_and_coarsens_back);
+    tcase_add_test(tc, a_bend_tighter_than_the_radius_takes_the_finest_grid);
     tcase_add_test(tc, paper_preset_folds_like_the_refined_standard);
     tcase_add_test(tc, folding_in_contact_keeps_length_and_loses_energy);
     tcase_add_test(tc, an_end_pulled_into_a_strand_is_held_off);
