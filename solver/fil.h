@@ -157,9 +157,9 @@ typedef struct fil_scene {
                                    within 3 epsilon the grid is refined to h <= epsilon/refine,
                                    and coarsened back once they part (docs/scene.md); 0: M
                                    throughout. Default: the preset's (4; draft 0) */
-    int refine_bends;           /* 1 (default): in contact the grid doubles again while a bend
-                                   is tighter than the filament's radius (|x_ss| > 1/epsilon,
-                                   docs/scene.md); 0: the grid in contact at most */
+    int refine_bends;           /* 1: in contact the grid doubles again while a bend is
+                                   tighter than the filament's radius (|x_ss| > 1/epsilon,
+                                   docs/scene.md); 0 (default): the grid in contact at most */
     double contact_step;        /* near contact a step is at most contact_step / rate, rate the
                                    regularised force's rate of change with the gap (appendix A:
                                    "the timestep size is decreased"). Default: the preset's

@@ -36,7 +36,7 @@ void fil_scene_defaults(fil_scene *sc)
     sc->initial.gap = 0.1;
     sc->initial.fold = 0.5;
     sc->contact = 1;
-    sc->refine_bends = 1;
+    sc->refine_bends = 0;
     sc->equilibrium_probe = FIL_REST_PROBE;
     fil_preset("standard", sc, NULL);
 }

@@ -132,7 +132,10 @@ START_TEST(run_refines_in_contact_and_coarsens_back)
     sc.t_end = 2e-4;
     sc.output_every = 1e-5;
     ck_assert_int_eq(fil_scene_contact_M(&sc), 400);
+    ck_assert_int_eq(fil_scene_finest_M(&sc), 400); /* refine_bends is off by default */
+    sc.refine_bends = 1;
     ck_assert_int_eq(fil_scene_finest_M(&sc), 800);
+    sc.refine_bends = 0;
     fil_result r;
     fil_error err;
     ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
