@@ -73,6 +73,8 @@ static herr_t write_parameters(hid_t file, const fil_scene *sc, const char *scen
     st |= put_double(g, "contact_step", sc->contact_step);
     int M_contact = fil_scene_contact_M(sc);
     st |= put_attr(g, "M_contact", H5T_NATIVE_INT, 1, &M_contact);
+    int M_finest = fil_scene_finest_M(sc);
+    st |= put_attr(g, "M_finest", H5T_NATIVE_INT, 1, &M_finest);
     st |= put_attr(g, "seed", H5T_NATIVE_LONG, 1, &sc->seed);
     st |= put_attr(g, "force_t_start", H5T_NATIVE_DOUBLE, (hsize_t)sc->force.n, sc->force.t_start);
     st |= put_attr(g, "force", H5T_NATIVE_DOUBLE, (hsize_t)sc->force.n, sc->force.force);

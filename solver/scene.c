@@ -416,6 +416,16 @@ static int check_resolution(const fil_scene *sc, fil_error *err)
     return FIL_OK;
 }
 
+/* A boolean field into *flag (1 or 0), unchanged when the field is absent. */
+static int get_bool(const json_t *obj, const char *key, int *flag, fil_error *err)
+{
+    json_t *v = json_object_get(obj, key);
+    if (!v) return FIL_OK;
+    if (!json_is_boolean(v)) return fil_error_set(err, FIL_EINVAL, "%s: not true or false", key);
+    *flag = json_is_true(v);
+    return FIL_OK;
+}
+
 /* A field that is one of two words: *which is 0 for words[0], 1 for
  * words[1], unchanged when the field is absent. */
 static int get_word(const json_t *obj, const char *key, const char *const words[2], int *which,
@@ -479,17 +489,8 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     }
     TRY(get_int(root, "", "seed", 0, 0, 0x7fffffffL, &sc->seed, err));
     if ((lim = json_object_get(root, "limits"))) TRY(fil_scene_limits(lim, sc, err));
-    json_t *c = json_object_get(root, "contact");
-    if (c) {
-        if (!json_is_boolean(c)) return fil_error_set(err, FIL_EINVAL, "contact: not true or false");
-        sc->contact = json_is_true(c);
-    }
-    json_t *rb = json_object_get(root, "refine_bends");
-    if (rb) {
-        if (!json_is_boolean(rb))
-            return fil_error_set(err, FIL_EINVAL, "refine_bends: not true or false");
-        sc->refine_bends = json_is_true(rb);
-    }
+    TRY(get_bool(root, "contact", &sc->contact, err));
+    TRY(get_bool(root, "refine_bends", &sc->refine_bends, err));
     TRY(get_object(root, "equilibrium", &eq, err));
     if (eq) {
         /* tol is a length since the rest stop became relative: the absolute
