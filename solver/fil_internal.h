@@ -270,6 +270,8 @@ typedef struct fil_energy {
 void fil_sim_energy(fil_sim *sim, fil_energy *out);
 /* max_i |1 - |x_s(s_i)|| at the current state. */
 double fil_sim_stretch(fil_sim *sim);
+/* max_i |x_ss(s_i)| of the current positions (x_ss and y_ss overwritten). */
+double fil_sim_max_curvature(fil_sim *sim);
 
 /* ---- remeshing near contact (remesh.c) ---- */
 /* u sampled at s_i = i/M, i = 0..M, resampled at s_j = j/M_new by a natural
@@ -295,7 +297,7 @@ typedef struct fil_grids {
  * the finest grid while a bend is too tight for the contact grid, back to
  * the contact grid once bends have been loose for BEND_CALM steps, which
  * *calm counts (remesh.c); else its own. */
-size_t fil_grid_wanted(const fil_sim *sim, const fil_grids *g, double t_near, long *calm);
+size_t fil_grid_wanted(fil_sim *sim, const fil_grids *g, double t_near, long *calm);
 
 /* The state restarted from the positions (x, y) on M_new intervals at the
  * same time and pulling direction; no past states, so the next step is

@@ -8,7 +8,6 @@
 
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_spline.h>
-#include <math.h>
 #include <stdlib.h>
 
 int fil_resample(const double *u, size_t M, double *out, size_t M_new, fil_error *err)
@@ -99,31 +98,19 @@ int fil_sim_in_contact(const fil_sim *sim)
  * not remesh every step. The threshold is the radius, not a fraction of h:
  * at 0.25 / h the coarser grids in contact of tests/test_stepping.c
  * (h = epsilon/2, epsilon/3) doubled at the loose tips of Fig. 5a's
- * accordion. The curvature is the second difference |x_{i+1} - 2 x_i + x_{i-1}|
- * / h^2 of the positions, which is |x_ss| on a grid in arc length. */
+ * accordion. The curvature is |x_ss| of the positions after the step
+ * (fil_sim_max_curvature). */
 #define BEND_REFINE 1.0
 #define BEND_COARSEN 0.7
 #define BEND_CALM 500
-static double max_curvature(const fil_sim *sim)
-{
-    const double ih2 = 1.0 / (sim->h * sim->h);
-    double k2 = 0.0;
-    for (size_t i = 1; i < sim->M; i++) {
-        double ax = sim->x[i + 1] - 2.0 * sim->x[i] + sim->x[i - 1];
-        double ay = sim->y[i + 1] - 2.0 * sim->y[i] + sim->y[i - 1];
-        double a2 = ax * ax + ay * ay;
-        if (!(a2 <= k2)) k2 = a2;
-    }
-    return sqrt(k2) * ih2;
-}
 
-size_t fil_grid_wanted(const fil_sim *sim, const fil_grids *g, double t_near, long *calm)
+size_t fil_grid_wanted(fil_sim *sim, const fil_grids *g, double t_near, long *calm)
 {
     if (sim->M < g->contact && fil_sim_in_contact(sim)) return g->contact;
     if (sim->M > g->base && !fil_sim_in_contact(sim) && sim->t - t_near >= COARSEN_AFTER)
         return g->base;
     if (g->finest > g->contact && sim->M >= g->contact) {
-        double k_eps = max_curvature(sim) * sim->epsilon;
+        double k_eps = fil_sim_max_curvature(sim) * sim->epsilon;
         if (!(k_eps <= BEND_REFINE)) {
             *calm = 0;
             return g->finest;

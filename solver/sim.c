@@ -467,6 +467,18 @@ double fil_sim_stretch(fil_sim *sim)
     return isnan(lo) || isnan(hi) ? NAN : (a > b ? a : b);
 }
 
+double fil_sim_max_curvature(fil_sim *sim)
+{
+    fil_fd_apply(&sim->fd, 2, sim->x, sim->xss);
+    fil_fd_apply(&sim->fd, 2, sim->y, sim->yss);
+    double k2 = 0.0;
+    for (size_t i = 0; i <= sim->M; i++) {
+        double a2 = sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i];
+        if (!(a2 <= k2)) k2 = a2; /* NaN propagates */
+    }
+    return sqrt(k2);
+}
+
 void fil_sim_energy(fil_sim *sim, fil_energy *out)
 {
     const size_t M = sim->M;

@@ -32,6 +32,16 @@ run_kept() {
     log "$_name: $(printf '%s\n' "$_summary" | jq -r '"\(.status) at t = \(.t) after \(.wall_s * 10 | round / 10) s"')"
 }
 
+# noise_scene OMEGA SEED T_END SNAPSHOTS: the scene of
+# configs/long/straight-1e5.json (a straight filament with noise of 1e-6 in
+# its first 256 sine modes, epsilon = 2e-3, M = 2000, the implicit step) at
+# OMEGA with SEED, to T_END with SNAPSHOTS snapshots and no stop, on stdout
+noise_scene() {
+    jq --argjson w "$1" --argjson s "$2" --argjson t "$3" --argjson n "$4" \
+        '.omega = $w | .seed = $s | .t_end = $t | .output = {"every": ($t / $n)} |
+         del(.equilibrium, .comment)' "$ROOT/configs/long/straight-1e5.json"
+}
+
 # pi_multiples N: the wavenumbers n pi, n = 1..N, one per line
 pi_multiples() {
     awk -v n="$1" 'BEGIN { for (i = 1; i <= n; i++) printf "%.17g\n", i * atan2(0, -1) }'
