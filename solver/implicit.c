@@ -72,9 +72,26 @@
 #define PARTNER_WINDOW 2
 #define CLOSEST_REACH 1
 /* Modified Newton: the factorised Jacobian is kept across iterations and
- * steps while Newton contracts by at least NEWTON_RATE per iteration and
- * a0 = (1+2w)/((1+w) dt) stays within A0_DRIFT of the one it was formed
- * with, and for at most REUSE_STEPS steps. */
+ * steps while a0 = (1+2w)/((1+w) dt) stays within A0_DRIFT of the one it
+ * was formed with, for at most REUSE_STEPS steps, and while Newton either
+ * contracts by NEWTON_RATE per iteration or, contracting more slowly, is
+ * predicted to converge within NEWTON_MAX iterations at the rate it shows
+ * (Hairer and Wanner's test for their Radau IIA code). A new Jacobian costs
+ * 30 to 50 iterations (its residuals and KLU's factorisation), and in
+ * contact a kept one is mostly slow for a stale pattern, not a wrong one:
+ * at M = 4000 in configs/long/straight-1e5.json's accordion 607 of 609
+ * Jacobians were formed for a contraction slower than 0.3 (0.49 on
+ * average), each on a pattern rebuilt because partners had moved (by two
+ * stations, or to the strand on the other side). Reforming at any rate
+ * above 0.3 instead: that run from its state at t = 1.6e-6 reached
+ * 5.17e-8 later in 80 s against 8.64e-8, the default sweep's runs took
+ * 1.32 times the CPU time (180.6 s against 137.0 s, the same statuses
+ * and classes, one evolving row 7 loops instead of 6, energies within
+ * 4.6e-5), Fig. 5a at standard to t = 2e-3 6.9 s against 6.0 s (413
+ * Jacobians against 352, energy -2729.79987 against -2729.80069). At
+ * NEWTON_MAX = 20 the same run got to 1.09e-7, but the default grid's
+ * hairpin at Omega = 3000, F = 100 crawled on slow chords to its step
+ * floor at t = 2.08e-3. */
 #define NEWTON_RATE 0.3
 #define NEWTON_DIVERGE 0.9
 #define NEWTON_REFORM 4
@@ -881,7 +898,8 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
             return FIL_OK;
         }
         if (!isfinite(upd) || (!first && rate > NEWTON_DIVERGE)) break;
-        if (!first && rate > NEWTON_RATE) {
+        if (!first && rate > NEWTON_RATE &&
+            upd * pow(rate, NEWTON_MAX - 1 - it) / (1.0 - rate) > NEWTON_TOL * tol) {
             /* a chord that contracts slowly (the Jacobian of the contact
              * rule changes fast with the gap): form it at this iterate */
             if (fresh >= NEWTON_REFORM) break;
