@@ -38,8 +38,8 @@
 /* Newton: converged when the error left in the positions (the update, and
  * beyond the first iteration the update times rate/(1 - rate)) is below
  * NEWTON_TOL times the step's error tolerance (RMS over stations); at most
- * NEWTON_MAX iterations, else the step is refused and the run loop
- * shortens it. Looser tests were measured and not kept. Fig. 5a at standard
+ * NEWTON_MAX iterations on one Jacobian and NEWTON_REFORM Jacobians formed
+ * in the step, else the step is refused and the run loop shortens it. Looser tests were measured and not kept. Fig. 5a at standard
  * to t = 2e-3: 26335 iterations and 6.6 s at 1e-3, 19396 and 6.0 s at 1e-2,
  * 17731 and 5.7 s at 3e-2, 17312 and 5.5 s at 1e-1, the energy within 4e-3
  * of -2729.800 at all four. But the test leaves the tension to follow the
@@ -84,14 +84,23 @@
  * average), each on a pattern rebuilt because partners had moved (by two
  * stations, or to the strand on the other side). Reforming at any rate
  * above 0.3 instead: that run from its state at t = 1.6e-6 reached
- * 5.17e-8 later in 80 s against 8.64e-8, the default sweep's runs took
- * 1.32 times the CPU time (180.6 s against 137.0 s, the same statuses
- * and classes, one evolving row 7 loops instead of 6, energies within
- * 4.6e-5), Fig. 5a at standard to t = 2e-3 6.9 s against 6.0 s (413
- * Jacobians against 352, energy -2729.79987 against -2729.80069). At
+ * 5.17e-8 later in 80 s against 8.66e-8, the default sweep's runs took
+ * 1.19 times the CPU time (180.6 s against 151.3 s; the same classes and
+ * energies within 1.1e-4, but its sine 1 at Omega = 2000, certified with
+ * the rate test, was still moving at t_end with the prediction, its
+ * energy within 1.2e-6), Fig. 5a at standard to t = 2e-3 6.9 s against
+ * 6.2 s (413 Jacobians against 352, energy -2729.79987 against
+ * -2729.80069); the stress grid (docs/validation.md section 8) stable
+ * 24, evolving 3, diverged 1, time_limit 8 against 25, 3, 2, 6. At
  * NEWTON_MAX = 20 the same run got to 1.09e-7, but the default grid's
  * hairpin at Omega = 3000, F = 100 crawled on slow chords to its step
- * floor at t = 2.08e-3. */
+ * floor at t = 2.08e-3. The budget of NEWTON_MAX is a Jacobian's: with
+ * one budget for the whole step a chord found slow near its end was
+ * re-formed with no iterations left, and the stress grid's sine 5 at
+ * Omega = 2.5e4 refused 596 steps for Newton (11 before the prediction)
+ * and ran into its wall limit of 300 s at t = 3.7e-3; with a budget for
+ * each Jacobian it refuses 7 and is certified at 1.87e-3, as before
+ * (1.97e-3), Fig. 5a and the Omega = 1e5 accordion as with one budget. */
 #define NEWTON_RATE 0.3
 #define NEWTON_DIVERGE 0.9
 #define NEWTON_REFORM 4
@@ -873,7 +882,7 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
         fresh = 1;
     }
     double prev = INFINITY;
-    for (int it = 0; it < NEWTON_MAX; it++) {
+    for (int its_J = 1;; its_J++) { /* its_J: iterations on the Jacobian in hand */
         residual(sim, w->z, w->dz);
         for (size_t j = 0; j < w->nz; j++) w->dz[j] = -w->dz[j];
         if (!klu_solve(w->sym, w->num, (int)w->nz, 1, w->dz, &w->common))
@@ -898,14 +907,17 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
             return FIL_OK;
         }
         if (!isfinite(upd) || (!first && rate > NEWTON_DIVERGE)) break;
-        if (!first && rate > NEWTON_RATE &&
-            upd * pow(rate, NEWTON_MAX - 1 - it) / (1.0 - rate) > NEWTON_TOL * tol) {
-            /* a chord that contracts slowly (the Jacobian of the contact
-             * rule changes fast with the gap): form it at this iterate */
+        if (its_J >= NEWTON_MAX ||
+            (!first && rate > NEWTON_RATE &&
+             upd * pow(rate, NEWTON_MAX - its_J) / (1.0 - rate) > NEWTON_TOL * tol)) {
+            /* a chord that contracts too slowly (the Jacobian of the
+             * contact rule changes fast with the gap, or its pattern
+             * misses a partner that moved): form it at this iterate */
             if (fresh >= NEWTON_REFORM) break;
             if ((rc = jacobian_here(sim, err))) return rc;
             fresh++;
             prev = INFINITY;
+            its_J = 0;
             continue;
         }
         prev = upd;
