@@ -39,7 +39,8 @@
  * beyond the first iteration the update times rate/(1 - rate)) is below
  * NEWTON_TOL times the step's error tolerance (RMS over stations); at most
  * NEWTON_MAX iterations on one Jacobian and NEWTON_REFORM Jacobians formed
- * in the step, else the step is refused and the run loop shortens it. Looser tests were measured and not kept. Fig. 5a at standard
+ * in the step, else the step is refused and the run loop shortens it.
+ * Looser tests were measured and not kept. Fig. 5a at standard
  * to t = 2e-3: 26335 iterations and 6.6 s at 1e-3, 19396 and 6.0 s at 1e-2,
  * 17731 and 5.7 s at 3e-2, 17312 and 5.5 s at 1e-1, the energy within 4e-3
  * of -2729.800 at all four. But the test leaves the tension to follow the
