@@ -29,8 +29,9 @@
 
 /* the format of /checkpoint; a reader refuses another (2: the implicit
  * step's kept Jacobian, the contact partners and the Newton counters, which
- * a checkpoint of format 1 lacks) */
-#define CHECKPOINT_FORMAT 2
+ * a checkpoint of format 1 lacks; 3: the partners on the other side of
+ * "contact_partners": "both_sides") */
+#define CHECKPOINT_FORMAT 3
 
 enum ck_type { CK_DOUBLE, CK_LONG, CK_INT };
 
@@ -189,6 +190,7 @@ static void visit_sim(struct pass *p, fil_sim *sim)
      * run had skipped it (Fig. 5a's seed resumed at step 155, pairs 5
      * epsilon apart, ended 7.9e-7 off in energy) */
     field(p, "sim/partner", CK_INT, sim->partner, n);
+    field(p, "sim/partner_other", CK_INT, sim->partner_other, n);
     dbl(p, "sim/contact_margin", &sim->contact_margin, 1);
     dbl(p, "sim/contact_nearest", &sim->contact_nearest, 1);
     integer(p, "sim/contact_active", &sim->contact_active);

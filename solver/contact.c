@@ -207,9 +207,25 @@ static void consider(const double *x, const double *y, ptrdiff_t i, ptrdiff_t j,
     if (better(d2, j, b)) *b = (struct best){d2, j};
 }
 
-/* Station i's partner: candidates j with |j - i| >= kmin. */
+/* A candidate's side: for the second partner, stations at least kmin from
+ * the first partner along the arc and on the other side of station i from it
+ * ((x_j - x_i).(x_first - x_i) < 0); first < 0 admits every station. */
+struct side {
+    ptrdiff_t first, kmin;
+    double vx, vy;
+};
+
+static int on_side(const double *x, const double *y, ptrdiff_t i, ptrdiff_t j,
+                   const struct side *sd)
+{
+    if (sd->first < 0) return 1;
+    if (j > sd->first - sd->kmin && j < sd->first + sd->kmin) return 0;
+    return (x[j] - x[i]) * sd->vx + (y[j] - y[i]) * sd->vy < 0.0;
+}
+
+/* Station i's partner: candidates j with |j - i| >= kmin on side sd. */
 static void query(const struct node *node, size_t leaves, const double *x, const double *y,
-                  ptrdiff_t i, ptrdiff_t kmin, struct best *b)
+                  ptrdiff_t i, ptrdiff_t kmin, const struct side *sd, struct best *b)
 {
     /* Depth-first, each internal node pushing at most its two children, so
      * the stack never holds more than depth + 1 < 64 entries. */
@@ -228,7 +244,8 @@ static void query(const struct node *node, size_t leaves, const double *x, const
         if (t->lo > i - kmin && t->hi <= i + kmin) continue; /* all too close along s */
         if (it.k >= leaves) {
             for (ptrdiff_t j = t->lo; j < t->hi; j++)
-                if (j <= i - kmin || j >= i + kmin) consider(x, y, i, j, b);
+                if ((j <= i - kmin || j >= i + kmin) && on_side(x, y, i, j, sd))
+                    consider(x, y, i, j, b);
             continue;
         }
         /* the farther child goes in first, so the nearer one is opened first */
@@ -270,10 +287,30 @@ int fil_contact_find(fil_contact *w, const double *x, const double *y, size_t n,
             for (ptrdiff_t j = last - 1; j <= last + 1; j++)
                 if (j >= 0 && j < (ptrdiff_t)n && (j <= i - kmin || j >= i + kmin))
                     consider(x, y, i, j, &b);
-        query(w->node, leaves, x, y, i, kmin, &b);
+        const struct side all = {-1, 0, 0.0, 0.0};
+        query(w->node, leaves, x, y, i, kmin, &all, &b);
         emit(i, b.j, b.d2, partner, dist, &min_d2);
         last = b.j;
     }
     finish(min_d2, min_dist);
+    return FIL_OK;
+}
+
+int fil_contact_find_other(fil_contact *w, const double *x, const double *y, size_t n, double h,
+                           double exclude, double radius, const int *partner, int *other)
+{
+    if (leaf_count(n) > w->leaves) return FIL_EINVAL;
+    size_t leaves = leaf_count(n);
+    ptrdiff_t kmin = min_gap(n, h, exclude);
+    double r2 = radius * radius;
+    for (ptrdiff_t i = 0; i < (ptrdiff_t)n; i++) {
+        other[i] = -1;
+        ptrdiff_t j = partner[i];
+        if (j < 0) continue;
+        struct side sd = {j, kmin, x[j] - x[i], y[j] - y[i]};
+        struct best b = {r2, -1};
+        query(w->node, leaves, x, y, i, kmin, &sd, &b);
+        other[i] = (int)b.j;
+    }
     return FIL_OK;
 }

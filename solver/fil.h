@@ -160,6 +160,11 @@ typedef struct fil_scene {
     int refine_bends;           /* 1: in contact the grid doubles again while a bend is
                                    tighter than the filament's radius (|x_ss| > 1/epsilon,
                                    docs/scene.md); 0 (default): the grid in contact at most */
+    int contact_both_sides;     /* 1 ("contact_partners": "both_sides"): a station's rule sees its
+                                   nearest partner and the nearest on its other side, as two
+                                   rules added (docs/model.md, "A strand between two others");
+                                   0 (default, "nearest"): the nearest alone (appendix A).
+                                   The implicit integrator only */
     double contact_step;        /* near contact a step is at most contact_step / rate, rate the
                                    regularised force's rate of change with the gap (appendix A:
                                    "the timestep size is decreased"). Default: the preset's

@@ -145,6 +145,7 @@ typedef struct fil_sim {
                                     -e and e unless an end is near contact (sim.c) */
     fil_force_schedule force;
     int contact;
+    int contact_both_sides;      /* the scene's: partner_other is searched */
     int tension_implicit;        /* the tension force is in the implicit operator */
     /* state: x^n, x^{n-1} and the explicit forces N^n, N^{n-1} */
     double t, dt_prev;
@@ -170,6 +171,7 @@ typedef struct fil_sim {
     /* near contact (appendix A): partner station and distance of each station */
     struct fil_contact *contact_ws;
     int *partner;
+    int *partner_other;          /* the nearest station on the other side (implicit.c) */
     double *partner_dist;        /* then the distance to the (remapped) partner */
     double *contact_nx, *contact_ny, *contact_q; /* nu and (2 eps/d)^p; q = 0: no partner */
     double *contact_ab;          /* the tension's band matrix in contact */
@@ -473,6 +475,12 @@ void fil_contact_free(fil_contact *w);
 int fil_contact_find(fil_contact *w, const double *x, const double *y, size_t n, double h,
                      double exclude, double radius, int *partner, double *dist,
                      double *min_dist, fil_error *err);
+/* After fil_contact_find on the same positions: for each station i with a
+ * partner j, the nearest station within radius, |k - i| h and |k - j| h
+ * above exclude, on the other side of i from j ((x_k - x_i).(x_j - x_i) < 0),
+ * or -1, into other[i]. */
+int fil_contact_find_other(fil_contact *w, const double *x, const double *y, size_t n, double h,
+                           double exclude, double radius, const int *partner, int *other);
 /* The O(n^2) oracle of the tests and benchmark, identical results; w is
  * unused and may be NULL. */
 int fil_contact_find_brute(fil_contact *w, const double *x, const double *y, size_t n, double h,

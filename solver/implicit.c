@@ -12,7 +12,8 @@
  *       push included; q and nu from the positions at t_{n+1} and the
  *       partner found at t_n; for q > 1 the reversal's part, (q - 1)
  *       times the closing force, is taken with the predictor's tension:
- *       contact_rule);
+ *       contact_rule; with "contact_partners": "both_sides" the same
+ *       towards the nearest station on the other side, added);
  *   rows of stations 0, 1, M-1, M: eqs. bcs0-bcs1 (as in imex.c);
  *   rows 3i+2: eq. filten in S with x_s.Delta_s of the rule's removal (sim.c), its
  *       tension terms by the product rule (tension_rows), and
@@ -69,7 +70,12 @@
  * narrow: at 2 (one partner per station) Fig. 5a to t = 2e-3 took 10.3 s,
  * at 3 (and up to three partners per station, which the per-step rebuild
  * needed) 40.5 s, the same 4e3 steps; at 1 the closest point left the
- * window at the first slide and the step collapsed at t = 1.9e-4. */
+ * window at the first slide and the step collapsed at t = 1.9e-4. The
+ * partner on the other side ("contact_partners": "both_sides", other_of)
+ * is not in the pattern: with its window too, Fig. 5a's LU factors held
+ * 2.5 times the entries (224 000 against 88 000 on average) and the run to
+ * t = 2e-3 took 7.9 s against 3.4 s, for the same energy to 1e-7 and 289
+ * Jacobians against 292. */
 #define PARTNER_WINDOW 2
 #define CLOSEST_REACH 1
 /* Modified Newton: the factorised Jacobian is kept across iterations and
@@ -234,6 +240,16 @@ static int partner_of(const fil_sim *sim, size_t i)
     if (i == 0 || i == sim->M) /* an end sees the whole other strand, its tip too */
         return end_partner(j, M);
     if (i < 2 || i + 2 > sim->M) return -1;
+    const int last = M - 2 - CLOSEST_REACH;
+    return j < 2 + CLOSEST_REACH ? 2 + CLOSEST_REACH : j > last ? last : j;
+}
+
+/* Station i's partner on the other side of it from its partner (a strand
+ * between two others), clamped as partner_of's, or -1. */
+static int other_of(const fil_sim *sim, size_t i)
+{
+    const int M = (int)sim->M, j = sim->partner_other[i];
+    if (j < 0 || i < 2 || i + 2 > sim->M || partner_of(sim, i) < 0) return -1;
     const int last = M - 2 - CLOSEST_REACH;
     return j < 2 + CLOSEST_REACH ? 2 + CLOSEST_REACH : j > last ? last : j;
 }
@@ -420,77 +436,93 @@ static void tip_contact(fil_sim *sim, const double *X, const double *Y)
     }
 }
 
+/* The rule of station i towards partner j on the force G + P, added to
+ * Delta and to the part of it the tension takes. */
+static void rule_towards(fil_sim *sim, size_t i, int j, const double *Gx, const double *Gy)
+{
+    struct fil_implicit *w = sim->imp;
+    const double h = sim->h, omega = sim->omega, eps = sim->epsilon, *C = sim->kernel.C;
+    const double *X = w->X, *Y = w->Y;
+    double nx, ny, u, d = closest_point(X, Y, i, j, FIL_CONTACT_RANGE * eps / h, &nx, &ny, &u);
+    if (!(d > 0.0)) return;
+    double g = (Gx[i] + w->Px[i]) * nx + (Gy[i] + w->Py[i]) * ny;
+    double q = fil_contact_power(2.0 * eps / d, sim->p) * taper(d / eps);
+    /* The rule is the removal of the closing force, min(q, 1) g+, and,
+     * closer than 2 epsilon, its reversal (q - 1) g+. The reversal's g
+     * takes the predictor's tension (extrapolated to t_{n+1}, as the
+     * kernel is) with the new positions: with the new tension in it the
+     * step's equations carry a reversed and amplified tension force
+     * along the normal, (1 - q) S k, which the penalty couples back into
+     * S as the unstable S_ss + (q - 1) k^2 S (the tension row below).
+     * In configs/long/sine-3e4.json's zipped accordion (t = 3.95e-6,
+     * q = 8 to 13, strands at 1.6 epsilon) the Jacobian's condition
+     * estimate was 1e18 to 1e21, Newton's S correction exceeded S, and
+     * Newton failed at any step (damped by Deuflhard's monotonicity
+     * test, its correction grew even at lambda = 1/16, a Jacobian formed
+     * at each base point): the step fell to 1e-12 while the error
+     * estimate stood at 1e-3 to 5e-2 of the tolerance. Lagged, the run
+     * went on from t = 3.951e-6 to 4.71e-6 in 40 s of wall time, with
+     * 13 Newton failures, against 3.99e-6 and 127 (docs/model.md). */
+    double removal = g > 0.0 ? fmin(q, 1.0) * g : 0.0, reversal = 0.0;
+    if (q > 1.0) {
+        double al = w->Sp[i] - omega * C[i];
+        double gl = (w->Sps[i] * sim->xs[i] + al * sim->xss[i] + w->Ex[i] + w->Px[i]) * nx +
+                    (w->Sps[i] * sim->ys[i] + al * sim->yss[i] + w->Ey[i] + w->Py[i]) * ny;
+        if (gl > 0.0) reversal = (q - 1.0) * gl;
+    }
+    if (removal == 0.0 && reversal == 0.0) return;
+    w->Dx[i] -= (removal + reversal) * nx;
+    w->Dy[i] -= (removal + reversal) * ny;
+    double k2 = sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i];
+    /* as tension_couples (sim.c), a tight bend (k epsilon > 1) keeps the
+     * plain tension, but with a weight that falls from 1 to 0 between
+     * (k epsilon)^2 = 0.8 and 1.2: the switch made the new state jump
+     * when a zipping bend crossed it, the error estimate stayed near 1
+     * at any step and the step collapsed (Fig. 5a at tol 1e-6 with the
+     * rest stop, t = 1.98e-4) */
+    double couples = fmin(1.0, fmax(0.0, (COUPLE_HI - k2 * eps * eps) / (COUPLE_HI - COUPLE_LO)));
+    /* The tension takes the removal, not the reversal. Along a strand
+     * bent towards its partner (x_ss.nu = k) a coupled reversal makes
+     * the row S_ss - (1 - q) k^2 S + ...: elliptic for q <= 1,
+     * oscillatory beyond, and singular where (q - 1) k^2 l^2 reaches
+     * pi^2 over a zipped length l. configs/long/sine-3e4.json met it at
+     * t = 3.847e-6 (its accordion's strands at 1.8 epsilon, q = 3.5;
+     * the IMEX step's coupled tension there went to -1.2e8 over 25
+     * stations) and the step fell below its floor; uncoupled, it ran to
+     * 4.67e-6 in 400 s with the stretch below 0.8% (the reversal's work
+     * on the stretch is left to the penalty), and Fig. 5a at standard
+     * to t = 2e-3 moved by 5e-7 in energy (8314 steps against 8391). */
+    w->Ux[i] -= couples * removal * nx;
+    w->Uy[i] -= couples * removal * ny;
+}
+
 /* The non-bending force G = S_s x_s + (S - Omega C) x_ss + Omega K* at the
  * unpacked iterate, into (Gx, Gy), and appendix A's correction Delta where
  * the rule closes on G + P (tip_contact first: the ends' push is a
  * non-bending force too, docs/model.md), with the weight it enters the
- * tension by. */
+ * tension by. With "contact_partners": "both_sides" a station's rule is
+ * also taken towards its partner on the other side (other_of), the two
+ * added, each on G + P: a strand between two others is then held by the
+ * one it is pressed towards, whichever is nearer, and its force is
+ * continuous as it passes the middle, where the nearest alone switches
+ * from one strand to the other (docs/model.md, "A strand between two
+ * others"). */
 static void contact_rule(fil_sim *sim, double *Gx, double *Gy)
 {
     struct fil_implicit *w = sim->imp;
     const size_t M = sim->M, n = M + 1;
-    const double h = sim->h, omega = sim->omega, eps = sim->epsilon, *C = sim->kernel.C;
-    const double *X = w->X, *Y = w->Y, *S = w->S;
+    const double omega = sim->omega, *C = sim->kernel.C, *S = w->S;
     for (size_t i = 0; i < n; i++) {
         double a = S[i] - omega * C[i];
         Gx[i] = sim->Ss[i] * sim->xs[i] + a * sim->xss[i] + w->Ex[i];
         Gy[i] = sim->Ss[i] * sim->ys[i] + a * sim->yss[i] + w->Ey[i];
         w->Dx[i] = w->Dy[i] = 0.0;
         w->Ux[i] = w->Uy[i] = 0.0;
-        if (i < 2 || i + 2 > M) continue; /* the ends' contact: tip_contact */
-        int j = partner_of(sim, i);
-        if (j < 0) continue;
-        double nx, ny, u, d = closest_point(X, Y, i, j, FIL_CONTACT_RANGE * eps / h, &nx, &ny, &u);
-        if (!(d > 0.0)) continue;
-        double g = (Gx[i] + w->Px[i]) * nx + (Gy[i] + w->Py[i]) * ny;
-        double q = fil_contact_power(2.0 * eps / d, sim->p) * taper(d / eps);
-        /* The rule is the removal of the closing force, min(q, 1) g+, and,
-         * closer than 2 epsilon, its reversal (q - 1) g+. The reversal's g
-         * takes the predictor's tension (extrapolated to t_{n+1}, as the
-         * kernel is) with the new positions: with the new tension in it the
-         * step's equations carry a reversed and amplified tension force
-         * along the normal, (1 - q) S k, which the penalty couples back into
-         * S as the unstable S_ss + (q - 1) k^2 S (the tension row below).
-         * In configs/long/sine-3e4.json's zipped accordion (t = 3.95e-6,
-         * q = 8 to 13, strands at 1.6 epsilon) the Jacobian's condition
-         * estimate was 1e18 to 1e21, Newton's S correction exceeded S, and
-         * Newton failed at any step (damped by Deuflhard's monotonicity
-         * test, its correction grew even at lambda = 1/16, a Jacobian formed
-         * at each base point): the step fell to 1e-12 while the error
-         * estimate stood at 1e-3 to 5e-2 of the tolerance. Lagged, the run
-         * went on from t = 3.951e-6 to 4.71e-6 in 40 s of wall time, with
-         * 13 Newton failures, against 3.99e-6 and 127 (docs/model.md). */
-        double removal = g > 0.0 ? fmin(q, 1.0) * g : 0.0, reversal = 0.0;
-        if (q > 1.0) {
-            double al = w->Sp[i] - omega * C[i];
-            double gl = (w->Sps[i] * sim->xs[i] + al * sim->xss[i] + w->Ex[i] + w->Px[i]) * nx +
-                        (w->Sps[i] * sim->ys[i] + al * sim->yss[i] + w->Ey[i] + w->Py[i]) * ny;
-            if (gl > 0.0) reversal = (q - 1.0) * gl;
-        }
-        if (removal == 0.0 && reversal == 0.0) continue;
-        w->Dx[i] = -(removal + reversal) * nx;
-        w->Dy[i] = -(removal + reversal) * ny;
-        double k2 = sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i];
-        /* as tension_couples (sim.c), a tight bend (k epsilon > 1) keeps the
-         * plain tension, but with a weight that falls from 1 to 0 between
-         * (k epsilon)^2 = 0.8 and 1.2: the switch made the new state jump
-         * when a zipping bend crossed it, the error estimate stayed near 1
-         * at any step and the step collapsed (Fig. 5a at tol 1e-6 with the
-         * rest stop, t = 1.98e-4) */
-        double couples = fmin(1.0, fmax(0.0, (COUPLE_HI - k2 * eps * eps) / (COUPLE_HI - COUPLE_LO)));
-        /* The tension takes the removal, not the reversal. Along a strand
-         * bent towards its partner (x_ss.nu = k) a coupled reversal makes
-         * the row S_ss - (1 - q) k^2 S + ...: elliptic for q <= 1,
-         * oscillatory beyond, and singular where (q - 1) k^2 l^2 reaches
-         * pi^2 over a zipped length l. configs/long/sine-3e4.json met it at
-         * t = 3.847e-6 (its accordion's strands at 1.8 epsilon, q = 3.5;
-         * the IMEX step's coupled tension there went to -1.2e8 over 25
-         * stations) and the step fell below its floor; uncoupled, it ran to
-         * 4.67e-6 in 400 s with the stretch below 0.8% (the reversal's work
-         * on the stretch is left to the penalty), and Fig. 5a at standard
-         * to t = 2e-3 moved by 5e-7 in energy (8314 steps against 8391). */
-        w->Ux[i] = -couples * removal * nx;
-        w->Uy[i] = -couples * removal * ny;
+    }
+    for (size_t i = 2; i + 2 <= M; i++) { /* the ends' contact: tip_contact */
+        int j = partner_of(sim, i), o = other_of(sim, i);
+        if (j >= 0) rule_towards(sim, i, j, Gx, Gy);
+        if (o >= 0) rule_towards(sim, i, o, Gx, Gy);
     }
 }
 

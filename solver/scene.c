@@ -433,14 +433,16 @@ static int get_word(const json_t *obj, const char *key, const char *const words[
 {
     json_t *v = json_object_get(obj, key);
     if (!v) return FIL_OK;
-    const char *s = json_is_string(v) ? json_string_value(v) : "";
-    for (int i = 0; i < 2; i++)
+    const char *s = json_is_string(v) ? json_string_value(v) : NULL;
+    for (int i = 0; s && i < 2; i++)
         if (!strcmp(s, words[i])) {
             *which = i;
             return FIL_OK;
         }
-    return fil_error_set(err, FIL_EINVAL, "%s: must be \"%s\" or \"%s\"", key, words[0],
-                         words[1]);
+    if (!s) return fil_error_set(err, FIL_EINVAL, "%s: not a string; must be \"%s\" or \"%s\"",
+                                 key, words[0], words[1]);
+    return fil_error_set(err, FIL_EINVAL, "%s: \"%s\"; must be \"%s\" or \"%s\"", key, s,
+                         words[0], words[1]);
 }
 
 int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
@@ -451,7 +453,7 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
                                        "beta",   "kernel_domain", "initial", "resolution",
                                        "t_end",  "output", "seed",       "limits",  "contact",
                                        "equilibrium", "tension", "refine", "refine_bends",
-                                       "contact_step", "comment", NULL};
+                                       "contact_step", "contact_partners", "comment", NULL};
     TRY(base_json_keys(root, "", keys, err));
     TRY(get_number(root, "", "omega", 1, 0.0, 1e6, 0, &sc->omega, err));
     json_t *f = json_object_get(root, "force");
@@ -491,6 +493,8 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     if ((lim = json_object_get(root, "limits"))) TRY(fil_scene_limits(lim, sc, err));
     TRY(get_bool(root, "contact", &sc->contact, err));
     TRY(get_bool(root, "refine_bends", &sc->refine_bends, err));
+    static const char *const partners[] = {"nearest", "both_sides"};
+    TRY(get_word(root, "contact_partners", partners, &sc->contact_both_sides, err));
     TRY(get_object(root, "equilibrium", &eq, err));
     if (eq) {
         /* tol is a length since the rest stop became relative: the absolute
@@ -508,6 +512,12 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     if (sc->integrator == FIL_INTEGRATOR_IMPLICIT)
         sc->beta = fmax(IMPLICIT_BETA, IMPLICIT_BETA_SCALE * sc->omega / (sc->epsilon * sc->epsilon));
     TRY(check_resolution(sc, err));
+    if (sc->contact_both_sides && sc->integrator != FIL_INTEGRATOR_IMPLICIT)
+        return fil_error_set(err, FIL_EINVAL, "contact_partners: \"both_sides\" needs the "
+                             "implicit integrator (resolution %s is the IMEX step's)", sc->preset);
+    if (sc->contact_both_sides && !sc->contact)
+        return fil_error_set(err, FIL_EINVAL, "contact_partners: \"both_sides\" with contact "
+                             "false");
     if (fil_scene_contact_M(sc) > M_MAX)
         return fil_error_set(err, FIL_EINVAL,
                              "refine: %g stations per epsilon = %g needs M = %d in contact, above "

@@ -35,6 +35,7 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
     sim->beta = scene->beta;
     sim->force = scene->force;
     sim->contact = scene->contact;
+    sim->contact_both_sides = scene->contact_both_sides;
     sim->tension_implicit = scene->tension_implicit;
     const size_t n = M + 1;
     /* the workspace of one array of n per station each, in one block; tri is
@@ -55,14 +56,15 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
     sim->ipiv = calloc(n + n, sizeof(int));
     sim->contact_ab = calloc(TENSION_LD * n, sizeof(double));
     sim->partner = calloc(n, sizeof(int));
+    sim->partner_other = calloc(n, sizeof(int));
     sim->partner_dist = calloc(n, sizeof(double));
     sim->contact_ws = fil_contact_new(n);
-    if (!block || !sim->ab || !sim->ipiv || !sim->partner || !sim->partner_dist ||
+    if (!block || !sim->ab || !sim->ipiv || !sim->partner || !sim->partner_other || !sim->partner_dist ||
         !sim->contact_ws || !sim->contact_ab) {
         fil_sim_free(sim); /* frees what was allocated: the rest is NULL */
         return fil_error_set(err, FIL_ENOMEM, "solver: out of memory at M = %zu", M);
     }
-    for (size_t i = 0; i < n; i++) sim->partner[i] = -1; /* no search yet: no partners */
+    for (size_t i = 0; i < n; i++) sim->partner[i] = sim->partner_other[i] = -1; /* no search yet */
     for (size_t a = 0; a < na; a++) *arrays[a] = block + a * n;
     fil_fd_init(&sim->fd, M);
     int rc = fil_kernel_init(&sim->kernel, M, scene->delta,
@@ -106,6 +108,7 @@ void fil_sim_free(fil_sim *sim)
     free(sim->contact_ab);
     free(sim->ipiv);
     free(sim->partner);
+    free(sim->partner_other);
     free(sim->partner_dist);
     fil_contact_free(sim->contact_ws);
     fil_kernel_free(&sim->kernel);
@@ -196,6 +199,9 @@ static int contact_geometry(fil_sim *sim, const double *x, const double *y)
         sim->contact_margin = 0.0; /* non-finite positions: the run loop declares divergence */
         return 0;
     }
+    if (sim->contact_both_sides)
+        fil_contact_find_other(sim->contact_ws, x, y, n, sim->h, reach, reach, sim->partner,
+                               sim->partner_other);
     sim->contact_margin = (isfinite(min_d) ? min_d : CONTACT_REACH * eps) - reach;
     sim->contact_nearest = min_d;
     memcpy(sim->x_searched, x, n * sizeof(double));

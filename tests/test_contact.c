@@ -1,7 +1,9 @@
 /* Contact detection (solver/contact.c): the fast finder against the brute
  * force, exactly, on clouds, curves and folded shapes; folded shapes and a
  * closed circle against their analytic partners; the exclusion and radius
- * rules at their boundaries; bad and degenerate input. */
+ * rules at their boundaries; bad and degenerate input. The partners on the
+ * other side (fil_contact_find_other) against a brute force of their own
+ * rule and against a stacked accordion's strand above. */
 #include "fil_internal.h"
 
 #include <check.h>
@@ -470,6 +472,132 @@ START_TEST(test_workspace_reuse)
 }
 END_TEST
 
+/* ------------------------------------------------ the other side */
+
+/* The other side's rule as stated (fil_internal.h): for i with partner j,
+ * the nearest k within radius, |k - i| h and |k - j| h above exclude, with
+ * (x_k - x_i).(x_j - x_i) < 0; ties to the smaller k. */
+static void other_brute(const struct cloud *c, double h, double exclude, double radius,
+                        const int *partner, int *other)
+{
+    for (size_t i = 0; i < c->n; i++) {
+        other[i] = -1;
+        int j = partner[i];
+        if (j < 0) continue;
+        double best = radius * radius, vx = c->x[j] - c->x[i], vy = c->y[j] - c->y[i];
+        for (size_t k = 0; k < c->n; k++) {
+            double di = fabs((double)k - (double)i), dj = fabs((double)k - (double)j);
+            if (!(di * h > exclude) || !(dj * h > exclude)) continue;
+            double dx = c->x[k] - c->x[i], dy = c->y[k] - c->y[i];
+            if (!(dx * vx + dy * vy < 0.0)) continue;
+            double d2 = dx * dx + dy * dy;
+            if (d2 < best) {
+                best = d2;
+                other[i] = (int)k;
+            }
+        }
+    }
+}
+
+/* fil_contact_find then fil_contact_find_other on c, against other_brute;
+ * returns the other side's partners (the caller frees them). */
+static int *other_both(const struct cloud *c, double h, double exclude, double radius,
+                       size_t *found)
+{
+    struct found f = find_both(NULL, c, h, exclude, radius);
+    int *fast = malloc(c->n * sizeof(int)), *slow = malloc(c->n * sizeof(int));
+    ck_assert(fast && slow);
+    fil_contact *w = fil_contact_new(c->n);
+    ck_assert(w);
+    fil_error err = {0};
+    /* the tree of the search that found the partners is the one queried */
+    ck_assert_int_eq(fil_contact_find(w, c->x, c->y, c->n, h, exclude, radius, f.partner, f.dist,
+                                      NULL, &err),
+                     FIL_OK);
+    ck_assert_int_eq(fil_contact_find_other(w, c->x, c->y, c->n, h, exclude, radius, f.partner,
+                                            fast),
+                     FIL_OK);
+    other_brute(c, h, exclude, radius, f.partner, slow);
+    *found = 0;
+    for (size_t i = 0; i < c->n; i++) {
+        ck_assert_msg(fast[i] == slow[i], "n %zu station %zu: other %d, brute %d", c->n, i,
+                      fast[i], slow[i]);
+        *found += fast[i] >= 0;
+    }
+    fil_contact_free(w);
+    found_free(&f);
+    free(slow);
+    return fast;
+}
+
+START_TEST(test_other_brute)
+{
+    size_t found;
+    for (size_t s = 0; s < NSIZES; s++) {
+        size_t n = SIZES[s];
+        struct cloud c = random_cloud(n, 11 + s, 1);
+        double h = 1.0 / (double)(n - 1), spacing = 1 / sqrt((double)n);
+        free(other_both(&c, h, 4 * EPS, 4 * spacing, &found));
+        ck_assert_uint_gt(found, 0);
+        cloud_free(&c);
+        /* a smooth random curve, folded on itself many times */
+        uint64_t st = 77 + s;
+        double a[6], phi[6];
+        for (int k = 0; k < 6; k++) {
+            a[k] = 14 * (2 * uniform(&st) - 1) / (k + 1);
+            phi[k] = 2 * PI * uniform(&st);
+        }
+        c = cloud_new(n);
+        for (size_t i = 1; i < n; i++) {
+            double sm = ((double)i - 0.5) * h, th = 0;
+            for (int k = 0; k < 6; k++) th += a[k] * sin((k + 1) * PI * sm + phi[k]);
+            c.x[i] = c.x[i - 1] + h * cos(th);
+            c.y[i] = c.y[i - 1] + h * sin(th);
+        }
+        free(other_both(&c, h, 4 * EPS, 4 * EPS, &found));
+        cloud_free(&c);
+    }
+}
+END_TEST
+
+/* In the stacked accordion every station of an inner leg far from the turns
+ * has its partner on the leg below and, on the other side, the station of
+ * the leg above that faces it, at exactly g; the outer legs have nothing on
+ * their other side. */
+START_TEST(test_other_accordion)
+{
+    const int K = 6;
+    for (size_t s = 1; s < NSIZES; s++) {
+        size_t m = SIZES[s], nl, first[16];
+        double g = 2 * EPS, h = 1.0 / (double)(m - 1);
+        struct cloud c = accordion(K, m, h, &nl, first);
+        size_t found;
+        int *other = other_both(&c, h, 4 * EPS, 4 * EPS, &found);
+        size_t checked = 0;
+        for (int k = 0; k < K; k++)
+            for (size_t q = 0; q <= nl; q++) {
+                double xq = (double)q * h;
+                if (xq < 2 * g || xq > (double)nl * h - 2 * g) continue;
+                size_t i = first[k] + (k % 2 ? nl - q : q);
+                if (k == 0 || k == K - 1) {
+                    ck_assert_msg(other[i] == -1, "m %zu leg %d station %zu: other %d", m, k, i,
+                                  other[i]);
+                    continue;
+                }
+                size_t j = first[k + 1] + ((k + 1) % 2 ? nl - q : q);
+                ck_assert_msg(other[i] == (int)j, "m %zu leg %d station %zu: other %d, not %zu", m,
+                              k, i, other[i], j);
+                double dx = c.x[j] - c.x[i], dy = c.y[j] - c.y[i];
+                ck_assert(sqrt(dx * dx + dy * dy) == g);
+                checked++;
+            }
+        ck_assert_uint_gt(checked, c.n / 4); /* four inner legs of six */
+        free(other);
+        cloud_free(&c);
+    }
+}
+END_TEST
+
 Suite *contact_suite(void)
 {
     Suite *s = suite_create("contact");
@@ -491,5 +619,9 @@ Suite *contact_suite(void)
     tcase_add_test(rules, test_huge_box);
     tcase_add_test(rules, test_workspace_reuse);
     suite_add_tcase(s, rules);
+    TCase *other = tcase_create("the other side");
+    tcase_add_test(other, test_other_brute);
+    tcase_add_test(other, test_other_accordion);
+    suite_add_tcase(s, other);
     return s;
 }

@@ -8,6 +8,7 @@
 #include <check.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 /* eq. T0 holds along a straight filament under pull (Omega and F both on):
  * the tension the Newton step solves for is the straight state's, station by
@@ -159,6 +160,100 @@ START_TEST(ends_keep_out_of_strands)
 }
 END_TEST
 
+/* Four straight legs of an accordion (eps = 0.01) joined by half-circles:
+ * A at y = 0, B at y_B, C at 3.6 epsilon, D 2 epsilon above C; A and C are
+ * 3.6 epsilon apart, so B is squeezed (within 2 epsilon of both when near
+ * the middle), and the pull of C and D above it presses it towards C. The
+ * CSV is written finely (the loader resamples by arc length). Returns the
+ * leg length. */
+static double squeeze_csv(const char *path, double yB)
+{
+    const double eps = 0.01, PI = 3.14159265358979323846;
+    const double y[4] = {0.0, yB, 3.6 * eps, 5.6 * eps};
+    double turns = 0.0;
+    for (int k = 0; k < 3; k++) turns += PI * (y[k + 1] - y[k]) / 2.0;
+    const double L = (1.0 - turns) / 4.0;
+    FILE *f = fopen(path, "w");
+    ck_assert(f);
+    const int per_leg = 2000, per_turn = 200;
+    for (int k = 0; k < 4; k++) {
+        for (int q = 0; q < per_leg; q++) {
+            double u = (double)q / per_leg * L;
+            fprintf(f, "%.17g,%.17g\n", k % 2 ? L - u : u, y[k]);
+        }
+        double cx = k % 2 ? 0.0 : L, r = k < 3 ? (y[k + 1] - y[k]) / 2.0 : 0.0;
+        if (k == 3) {
+            fprintf(f, "%.17g,%.17g\n", cx, y[k]);
+            break;
+        }
+        for (int q = 0; q < per_turn; q++) {
+            double a = PI * (double)q / per_turn;
+            fprintf(f, "%.17g,%.17g\n", cx + (k % 2 ? -1.0 : 1.0) * r * sin(a),
+                    y[k] + r * (1.0 - cos(a)));
+        }
+    }
+    fclose(f);
+    return L;
+}
+
+/* The normal displacement, over a few steps, of B's station at the middle
+ * of its leg, for B at y_B. */
+static double squeeze_response(const char *dir, double yB, const char *partners)
+{
+    char csv[4200], scene[8600];
+    snprintf(csv, sizeof csv, "%s/squeeze.csv", dir);
+    double L = squeeze_csv(csv, yB);
+    snprintf(scene, sizeof scene,
+             "{\"omega\": 2500, \"initial\": {\"shape\": \"file\", \"path\": \"%s\"},"
+             " \"resolution\": {\"tol\": 1e-5, \"M\": 400, \"dt\": 1e-9, \"integrator\": \"implicit\"},"
+             " \"refine\": 0, \"contact_partners\": \"%s\", \"t_end\": 1e-9}",
+             csv, partners);
+    fil_result r;
+    tu_run_scene(scene, &r);
+    ck_assert_msg(r.status == FIL_RUN_OK, "%s at y_B = %g: %s (%s)", partners, yB,
+                  fil_status_name(r.status), r.reason);
+    const size_t n = r.M + 1;
+    const double *x0 = r.snap_xy, *x1 = r.snap_xy + 2 * n * (r.n_snap - 1);
+    size_t mid = 0;
+    double best = INFINITY;
+    for (size_t i = 0; i < n; i++) {
+        double d = hypot(x0[2 * i] - L / 2, x0[2 * i + 1] - yB);
+        if (d < best) best = d, mid = i;
+    }
+    ck_assert(best < 0.01 * 0.5);
+    double dy = x1[2 * mid + 1] - x0[2 * mid + 1];
+    fil_result_free(&r);
+    return dy;
+}
+
+/* A strand between two others closer than 4 epsilon ("contact_partners":
+ * "both_sides", docs/model.md): B placed 0.005 epsilon below and above the
+ * middle of A and C, and moved for 1e-9 (less than that, 2e-5). With the
+ * nearest partner alone the rule switches with the partner: on C's side it
+ * throws B back towards A, on A's side the press towards C passes, and B
+ * moves the other way, a jump in the response (the chatter that held the
+ * steps of the Omega = 1e5 accordions). With both sides B is thrown back
+ * from C on either side, and the response changes only as the rule's factor
+ * (q_C - 1) does across 0.01 epsilon, by about 7% (q = (2 epsilon/d)^12 at
+ * d = 1.8 epsilon). */
+START_TEST(a_strand_between_two_others_is_held_continuously)
+{
+    char *dir = tu_tmpdir();
+    const double eps = 0.01, mid = 1.8 * eps, d = 0.005 * eps;
+    double near_lo = squeeze_response(dir, mid - d, "nearest");
+    double near_hi = squeeze_response(dir, mid + d, "nearest");
+    double both_lo = squeeze_response(dir, mid - d, "both_sides");
+    double both_hi = squeeze_response(dir, mid + d, "both_sides");
+    ck_assert_msg(near_lo > 0.0 && near_hi < 0.0, "nearest: %g below the middle, %g above",
+                  near_lo, near_hi);
+    ck_assert_msg(both_lo < 0.0 && both_hi < 0.0, "both sides: %g below the middle, %g above",
+                  both_lo, both_hi);
+    ck_assert_msg(fabs(both_hi - both_lo) < 0.15 * fabs(both_hi),
+                  "both sides: %g below the middle, %g above", both_lo, both_hi);
+    free(dir);
+}
+END_TEST
+
 Suite *implicit_suite(void)
 {
     Suite *s = suite_create("implicit");
@@ -169,6 +264,7 @@ Suite *implicit_suite(void)
     tcase_add_test(tc, strong_pulls_hold);
     tcase_add_test(tc, agrees_with_imex_before_contact);
     tcase_add_test(tc, ends_keep_out_of_strands);
+    tcase_add_test(tc, a_strand_between_two_others_is_held_continuously);
     suite_add_tcase(s, tc);
     return s;
 }
