@@ -88,6 +88,7 @@ typedef struct cat_band {
     double gap;       /* mean distance between the strands */
     double alignment; /* mean tangent dot product, in [-1, 1] */
     int loop;         /* 1 when the band closes a loop (see docs/shapes.md) */
+    int generation;   /* 1: a fold, 2: a fold of a fold, ...; 0: parallel (cat_fold_generations) */
 } cat_band;
 
 typedef struct cat_shape {
@@ -106,6 +107,8 @@ typedef struct cat_shape {
      * a sin(k pi s) gives k), wave_amplitude the largest deviation; both NaN
      * when the ends coincide. Meaningful for a buckled, unfolded filament. */
     double wave_mode, wave_amplitude;
+    int generations;              /* the deepest fold generation (cat_fold_generations):
+                                     1 folds, 2 folds of folds, ...; 0 without a fold band */
     size_t n;
     double *curvature;            /* n signed values at the stations (malloc'ed) */
     size_t nbands;
@@ -119,6 +122,15 @@ typedef struct cat_shape {
 int cat_classify(const double *x, const double *y, size_t n, const cat_shape_opts *opts,
                  cat_shape *out, cat_error *err);
 void cat_shape_free(cat_shape *shape);
+
+/* Sets each band's generation (docs/shapes.md, "Folds of folds"): 0 for a
+ * parallel band; an antiparallel band (a fold) is of generation 1 unless
+ * its span [a0, b1] lies within one side of another antiparallel band (to
+ * within that band's gap), a strand already zipped that folds again, and
+ * then one more than the deepest such band's. Returns the deepest (0 when
+ * there is no antiparallel band). cat_classify calls it, and so does
+ * cat_read_run on the bands it reads (the catalogue does not store it). */
+int cat_fold_generations(cat_band *bands, size_t nbands);
 
 /* Signed curvature at each station: the Menger curvature of the station and
  * its neighbours (exact on a circle), the ends copy their neighbour. */
@@ -154,6 +166,7 @@ typedef struct cat_row {
     double wall_s, max_stretch;
     double t_rest;        /* time of the rest that ended the run (stable, rest), else NaN */
     int32_t probes, escapes; /* stability probes made, and those the state escaped from */
+    int32_t generations;  /* the final shape's deepest fold generation (cat_shape) */
 } cat_row;
 
 /* Where a run ended: the solver's statuses (fil_status_name), then the

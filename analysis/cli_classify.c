@@ -30,7 +30,8 @@ static const char classify_usage[] =
     "Prints one JSON object: class, loops, folds, contacts, the descriptors\n"
     "(length, end_to_end, radius_of_gyration, aspect_ratio, turning_angle,\n"
     "total_curvature, max_curvature, bends, inflections, crossings, free_tails,\n"
-    "wave_mode, wave_amplitude), the contact bands, and time (the snapshot's\n"
+    "wave_mode, wave_amplitude, generations: 2 when folds fold again), the\n"
+    "contact bands (each with its fold generation), and time (the snapshot's\n"
     "time, H5MD input only).\n";
 
 static json_t *shape_json(const cat_shape *s, int with_curvature, double time)
@@ -47,6 +48,7 @@ static json_t *shape_json(const cat_shape *s, int with_curvature, double time)
         cli_real(s->max_curvature), "bends", s->bends, "inflections", s->inflections,
         "crossings", s->crossings, "free_tails", cli_real(s->tail0), cli_real(s->tail1), "bands",
         bands);
+    json_object_set_new(o, "generations", json_integer(s->generations));
     json_object_set_new(o, "wave_mode", cli_real(s->wave_mode));
     json_object_set_new(o, "wave_amplitude", cli_real(s->wave_amplitude));
     if (!isnan(time)) json_object_set_new(o, "time", cli_real(time));

@@ -26,11 +26,12 @@ json_t *cli_row_json(const cat_row *row)
 
 json_t *cli_band_json(const cat_band *b)
 {
-    return json_pack("{s:s s:[o,o] s:[o,o] s:o s:o s:o s:o s:b}", "type",
+    return json_pack("{s:s s:[o,o] s:[o,o] s:o s:o s:o s:o s:b s:i}", "type",
                      b->parallel ? "parallel" : "antiparallel", "s_a", cli_real(b->a0),
                      cli_real(b->a1), "s_b", cli_real(b->b0), cli_real(b->b1), "length",
                      cli_real(b->length), "eye", cli_real(b->eye), "gap", cli_real(b->gap),
-                     "alignment", cli_real(b->alignment), "loop", b->loop);
+                     "alignment", cli_real(b->alignment), "loop", b->loop, "generation",
+                     b->generation);
 }
 
 int cli_load_rows(const char *verb, const char *path, const char *where, cat_row **rows,

@@ -368,6 +368,43 @@ static int count_crossings(const curve *c)
     return n;
 }
 
+/* Whether band y's span lies within a side of band x, to within x's gap. */
+static int folds_a_side_of(const cat_band *y, const cat_band *x)
+{
+    double tol = x->gap;
+    return (y->a0 >= x->a0 - tol && y->b1 <= x->a1 + tol) ||
+           (y->a0 >= x->b0 - tol && y->b1 <= x->b1 + tol);
+}
+
+int cat_fold_generations(cat_band *bands, size_t nbands)
+{
+    /* A band within a side of another is shorter in span than that side, so
+     * settling the bands in order of span, longest first, settles every
+     * parent before its children (O(n^2) in the bands, a few dozen at most) */
+    int deepest = 0;
+    for (size_t k = 0; k < nbands; k++) bands[k].generation = -1;
+    for (size_t left = nbands; left; left--) {
+        size_t pick = 0;
+        double longest = -1;
+        for (size_t k = 0; k < nbands; k++) {
+            double span = bands[k].b1 - bands[k].a0;
+            if (bands[k].generation < 0 && span > longest) longest = span, pick = k;
+        }
+        cat_band *y = &bands[pick];
+        int g = 0;
+        if (!y->parallel) {
+            g = 1;
+            for (size_t k = 0; k < nbands; k++)
+                if (k != pick && bands[k].generation > 0 && folds_a_side_of(y, &bands[k]) &&
+                    bands[k].generation + 1 > g)
+                    g = bands[k].generation + 1;
+        }
+        y->generation = g;
+        deepest = g > deepest ? g : deepest;
+    }
+    return deepest;
+}
+
 /* ------------------------------------------------------- 3. the decision */
 
 static enum cat_class decide(const cat_shape *s, const bend *bends, size_t nb,
@@ -417,6 +454,7 @@ static void classify(cat_shape *s, const bend *bends, size_t nb, const cat_shape
         open += !held;
     }
     s->folds = anti + open;
+    s->generations = cat_fold_generations(s->bands, s->nbands);
     s->contacts = (int)s->nbands;
     s->bends = (int)nb;
     s->inflections = nb ? (int)nb - 1 : 0;

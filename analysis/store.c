@@ -520,6 +520,7 @@ void cat_run_attach_shape(cat_run *run, const cat_shape *shape)
     run->row.loops = shape->loops;
     run->row.folds = shape->folds;
     run->row.contacts = shape->contacts;
+    run->row.generations = shape->generations;
     run->curvature = shape->curvature;
     run->nbands = shape->nbands;
     run->bands = shape->bands;
@@ -710,6 +711,8 @@ static int read_run(cat_catalogue *cat, const char *run_id, cat_run *out, cat_er
         return cat_error_set(err, CAT_EFORMAT, "%s: the arrays of run %s are corrupt or missing",
                              cat->path, run_id);
     }
+    /* derived from the bands, not stored (older catalogues have bands too) */
+    cat_fold_generations(out->bands, out->nbands);
     return CAT_OK;
 }
 

@@ -45,6 +45,9 @@ static const cat_column columns[] = {
           "NaN otherwise"),
     ADDED(probes, CAT_COL_INT, "", "stability probes made"),
     ADDED(escapes, CAT_COL_INT, "", "stability probes the state escaped from"),
+    ADDED(generations, CAT_COL_INT, "",
+          "fold generations of the final shape: 1 folds, 2 folds of folds (docs/shapes.md); 0 "
+          "without a fold"),
 };
 
 const cat_column *cat_columns(size_t *count)

@@ -421,6 +421,99 @@ START_TEST(test_stacked_folds)
 }
 END_TEST
 
+/* A ribbon (a hairpin whose two strands are zipped 2 epsilon apart)
+ * folded into `legs` legs of the ribbon stacked 4 epsilon apart, at
+ * epsilon = 0.01: strand A runs the ribbon's legs out, turns in a
+ * half-circle of radius epsilon at the far end (the hairpin's tip) and
+ * strand B runs them back. Ribbon leg k has its midline at
+ * y = 4 epsilon k + epsilon; at each of the ribbon's turns the two strands
+ * make concentric half-circles (radius epsilon inside, 3 epsilon outside)
+ * about (end, 4 epsilon k + 3 epsilon). The inner strand of each ribbon
+ * turn faces itself across it: a fold of a strand already zipped to the
+ * other, the cascade's second generation. */
+static void folded_ribbon(int legs, size_t n, double *x, double *y)
+{
+    const double e = 0.01;
+    const double L = (1.0 - 4.0 * PI * e * (legs - 1) - PI * e) / (2.0 * legs);
+    size_t per = DENSE / (size_t)(4 * legs), m = 0;
+    double *px = malloc(2 * DENSE * sizeof *px), *py = malloc(2 * DENSE * sizeof *py);
+    /* strand s (0: A, 1: B) on ribbon leg k: its offset from the midline,
+     * -e on leg 0 for A, alternating with k; B the opposite */
+    for (int s = 0; s < 2; s++)
+        for (int q = 0; q < legs; q++) {
+            int k = s ? legs - 1 - q : q, right = (k % 2 == 0) != (s == 1);
+            double off = ((k % 2) ? e : -e) * (s ? -1.0 : 1.0), yk = 4 * e * k + e + off;
+            for (size_t j = 0; j < per; j++) { /* the leg */
+                double u = (double)j / per * L;
+                px[m] = (k % 2 == 0) == right ? (right ? u : L - u) : (right ? u : L - u);
+                py[m++] = yk;
+            }
+            int last = s ? q == legs - 1 : q == legs - 1;
+            if (s == 0 && last) { /* the hairpin's tip: to B on the same ribbon leg */
+                double cx = right ? L : 0.0, cy = 4 * e * k + e;
+                for (size_t j = 0; j < per; j++) {
+                    double a = PI * (double)j / per;
+                    px[m] = cx + (right ? 1.0 : -1.0) * e * sin(a);
+                    py[m++] = cy + (off < 0 ? -1.0 : 1.0) * e * cos(a);
+                }
+                continue;
+            }
+            if (s == 1 && last) break;
+            /* the ribbon's turn to the next leg (k + 1 out, k - 1 back) */
+            int next = s ? k - 1 : k + 1, lo = k < next ? k : next;
+            double cx = right ? L : 0.0, cy = 4 * e * lo + 3 * e, r = fabs(yk - cy);
+            double sgn = yk < cy ? -1.0 : 1.0; /* which side of the centre the strand starts */
+            for (size_t j = 0; j < per; j++) {
+                double a = PI * (double)j / per;
+                px[m] = cx + (right ? 1.0 : -1.0) * r * sin(a);
+                py[m++] = cy + sgn * r * cos(a);
+            }
+        }
+    px[m] = px[m - 1] + (px[m - 1] - px[m - 2]);
+    py[m] = py[m - 1] + (py[m - 1] - py[m - 2]);
+    m++;
+    resample(px, py, m, n, x, y);
+    free(px);
+    free(py);
+}
+
+/* Folds of folds (docs/shapes.md): the ribbon is one fold of the first
+ * generation; each of its own turns adds a fold of the second (the inner
+ * strand across the turn), nested in one side of the ribbon's band. A plain
+ * accordion's folds are all of the first, however many. */
+START_TEST(test_folds_of_folds)
+{
+    for (int legs = 1; legs <= 4; legs++)
+        for (int r = 0; r < 2; r++) {
+            size_t n = r ? 3000 : 1500;
+            double *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y);
+            folded_ribbon(legs, n, x, y);
+            perturb(x, y, n, 1e-5, r);
+            cat_shape s = classify_ok(x, y, n);
+            ck_assert_int_eq(s.crossings, 0);
+            ck_assert_msg(s.folds == legs, "%d legs: %d folds", legs, s.folds);
+            ck_assert_msg(s.generations == (legs > 1 ? 2 : 1), "%d legs: %d generations", legs,
+                          s.generations);
+            int first = 0, second = 0;
+            for (size_t k = 0; k < s.nbands; k++) {
+                first += s.bands[k].generation == 1;
+                second += s.bands[k].generation == 2;
+            }
+            ck_assert_msg(first == 1 && second == legs - 1, "%d legs: %d and %d", legs, first,
+                          second);
+            cat_shape_free(&s);
+            free(x);
+            free(y);
+        }
+    double x[1600], y[1600];
+    stacked(6, 0.02, (1 - 6 * PI * 0.01) / 7, 1600, x, y);
+    cat_shape s = classify_ok(x, y, 1600);
+    ck_assert_int_eq(s.generations, 1);
+    for (size_t k = 0; k < s.nbands; k++) ck_assert_int_eq(s.bands[k].generation, 1);
+    cat_shape_free(&s);
+}
+END_TEST
+
 START_TEST(test_crossing_is_other)
 {
     /* A figure of eight made with one crossing: the contact model forbids it. */
@@ -592,6 +685,7 @@ Suite *shapes_suite(void)
     tcase_add_test(c, test_wave_mode);
     tcase_add_test(c, test_coil_is_loop);
     tcase_add_test(c, test_stacked_folds);
+    tcase_add_test(c, test_folds_of_folds);
     tcase_add_test(c, test_crossing_is_other);
     suite_add_tcase(s, c);
     TCase *k = tcase_create("command");
