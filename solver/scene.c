@@ -471,13 +471,13 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     TRY(parse_initial(in, &sc->initial, err));
     json_t *res = json_object_get(root, "resolution");
     if (res) TRY(parse_resolution(res, sc, err));
-    if (sc->tol > 0 && json_object_get(root, "beta"))
+    const int beta_given = json_object_get(root, "beta") != NULL;
+    if (sc->tol > 0 && beta_given && sc->integrator != FIL_INTEGRATOR_IMPLICIT)
         return fil_error_set(err, FIL_EINVAL,
-                             "beta: not with an error tolerance (resolution %s: the IMEX step's "
-                             "beta is %g/dt, dt its largest step; the implicit step's the "
-                             "larger of %g and %g Omega/epsilon^2)",
-                             sc->preset, BETA_DT, IMPLICIT_BETA, IMPLICIT_BETA_SCALE);
-    TRY(get_number(root, "", "beta", 0, 0.0, 1e12, 0, &sc->beta, err));
+                             "beta: not with an error tolerance and the IMEX step (resolution %s: "
+                             "its beta is %g/dt, dt its largest step)",
+                             sc->preset, BETA_DT);
+    TRY(get_number(root, "", "beta", 0, 0.0, 1e16, 0, &sc->beta, err));
     TRY(get_word(root, "tension", tensions, &sc->tension_implicit, err));
     TRY(get_number(root, "", "refine", 0, 0.0, 16.0, 0, &sc->refine, err));
     TRY(get_number(root, "", "contact_step", 0, 0.0, 1.0, 1, &sc->contact_step, err));
@@ -507,9 +507,10 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     }
     if (sc->epsilon < 0.0) sc->epsilon = sc->delta;
     /* the implicit step's penalty, once omega and epsilon are known, for
-     * its presets and {"tol", "integrator": "implicit"} alike (an explicit
-     * beta is refused with a tolerance, above) */
-    if (sc->integrator == FIL_INTEGRATOR_IMPLICIT)
+     * its presets and {"tol", "integrator": "implicit"} alike, unless the
+     * scene sets it (the long filaments: docs/model.md, "A strand between
+     * two others") */
+    if (sc->integrator == FIL_INTEGRATOR_IMPLICIT && !beta_given)
         sc->beta = fmax(IMPLICIT_BETA, IMPLICIT_BETA_SCALE * sc->omega / (sc->epsilon * sc->epsilon));
     TRY(check_resolution(sc, err));
     if (sc->contact_both_sides && sc->integrator != FIL_INTEGRATOR_IMPLICIT)

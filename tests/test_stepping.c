@@ -155,13 +155,23 @@ START_TEST(tolerance_scenes)
                            " \"resolution\": \"standard\"}", &sc, &err), FIL_OK);
     ck_assert(sc.tol == 1e-5 && sc.integrator == FIL_INTEGRATOR_IMPLICIT);
     ck_assert_str_eq(sc.preset, "standard");
+    ck_assert(sc.beta == 1e10); /* the implicit step's own: 40 Omega/epsilon^2 is below */
+    /* a scene may set the implicit step's penalty */
+    ck_assert_int_eq(parse("{\"omega\": 1e5, \"delta\": 2e-3, \"initial\": {\"shape\": \"straight\"},"
+                           " \"t_end\": 1, \"resolution\": {\"tol\": 1e-5, \"M\": 2000, \"integrator\": \"implicit\"}, \"beta\": 1e15}", &sc, &err),
+                     FIL_OK);
+    ck_assert(sc.beta == 1e15);
+    ck_assert_int_eq(parse("{\"omega\": 1e5, \"delta\": 2e-3, \"initial\": {\"shape\": \"straight\"},"
+                           " \"t_end\": 1, \"resolution\": {\"tol\": 1e-5, \"M\": 2000, \"integrator\": \"implicit\"}}", &sc, &err),
+                     FIL_OK);
+    ck_assert(sc.beta == 40.0 * 1e5 / (2e-3 * 2e-3));
     static const struct { const char *resolution, *extra, *needle; } bad[] = {
         {"{\"tol\": 0}", "", "resolution.tol: 0 is out of range"},
         {"{\"tol\": 0.5}", "", "resolution.tol: 0.5 is out of range"},
         {"{\"tol\": \"tight\"}", "", "resolution.tol: \"tight\" is not a number"},
         {"{\"tol\": 1e-8, \"steps\": 3}", "", "resolution.steps: unknown field"},
         {"{\"tol\": 1e-8, \"M\": 8}", "", "resolution.M: 8 is out of range"},
-        {"{\"tol\": 1e-8}", ", \"beta\": 1e6", "beta: not with an error tolerance (resolution tol 1e-08"},
+        {"{\"tol\": 1e-8}", ", \"beta\": 1e6", "beta: not with an error tolerance and the IMEX step (resolution tol 1e-08"},
         {"{\"M\": 200}", "", "resolution.dt: missing"},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
