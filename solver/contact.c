@@ -299,8 +299,8 @@ int fil_contact_find(fil_contact *w, const double *x, const double *y, size_t n,
 int fil_contact_find_other(fil_contact *w, const double *x, const double *y, size_t n, double h,
                            double exclude, double radius, const int *partner, int *other)
 {
-    if (leaf_count(n) > w->leaves) return FIL_EINVAL;
-    size_t leaves = leaf_count(n);
+    const size_t leaves = leaf_count(n); /* the tree fil_contact_find built for n stations */
+    if (leaves > w->leaves) return FIL_EINVAL;
     ptrdiff_t kmin = min_gap(n, h, exclude);
     double r2 = radius * radius;
     for (ptrdiff_t i = 0; i < (ptrdiff_t)n; i++) {
