@@ -233,6 +233,13 @@ static int end_partner(long j, long M)
     return (int)(j < CLOSEST_REACH ? CLOSEST_REACH : j > M - CLOSEST_REACH ? M - CLOSEST_REACH : j);
 }
 
+/* a station's partner, within the stations the rule's closest point may read */
+static int strand_partner(int j, int M)
+{
+    const int last = M - 2 - CLOSEST_REACH;
+    return j < 2 + CLOSEST_REACH ? 2 + CLOSEST_REACH : j > last ? last : j;
+}
+
 static int partner_of(const fil_sim *sim, size_t i)
 {
     const int M = (int)sim->M, j = sim->partner[i];
@@ -240,18 +247,16 @@ static int partner_of(const fil_sim *sim, size_t i)
     if (i == 0 || i == sim->M) /* an end sees the whole other strand, its tip too */
         return end_partner(j, M);
     if (i < 2 || i + 2 > sim->M) return -1;
-    const int last = M - 2 - CLOSEST_REACH;
-    return j < 2 + CLOSEST_REACH ? 2 + CLOSEST_REACH : j > last ? last : j;
+    return strand_partner(j, M);
 }
 
 /* Station i's partner on the other side of it from its partner (a strand
  * between two others), clamped as partner_of's, or -1. */
 static int other_of(const fil_sim *sim, size_t i)
 {
-    const int M = (int)sim->M, j = sim->partner_other[i];
+    const int j = sim->partner_other[i];
     if (j < 0 || i < 2 || i + 2 > sim->M || partner_of(sim, i) < 0) return -1;
-    const int last = M - 2 - CLOSEST_REACH;
-    return j < 2 + CLOSEST_REACH ? 2 + CLOSEST_REACH : j > last ? last : j;
+    return strand_partner(j, (int)sim->M);
 }
 
 /* Station i's closest point on the other strand (appendix A: x(s*), a point
