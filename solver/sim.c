@@ -59,8 +59,8 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
     sim->partner_other = calloc(n, sizeof(int));
     sim->partner_dist = calloc(n, sizeof(double));
     sim->contact_ws = fil_contact_new(n);
-    if (!block || !sim->ab || !sim->ipiv || !sim->partner || !sim->partner_other || !sim->partner_dist ||
-        !sim->contact_ws || !sim->contact_ab) {
+    if (!block || !sim->ab || !sim->ipiv || !sim->partner || !sim->partner_other ||
+        !sim->partner_dist || !sim->contact_ws || !sim->contact_ab) {
         fil_sim_free(sim); /* frees what was allocated: the rest is NULL */
         return fil_error_set(err, FIL_ENOMEM, "solver: out of memory at M = %zu", M);
     }
@@ -199,6 +199,7 @@ static int contact_geometry(fil_sim *sim, const double *x, const double *y)
         sim->contact_margin = 0.0; /* non-finite positions: the run loop declares divergence */
         return 0;
     }
+    /* on the tree the search just built, which therefore fits n */
     if (sim->contact_both_sides)
         fil_contact_find_other(sim->contact_ws, x, y, n, sim->h, reach, reach, sim->partner,
                                sim->partner_other);
