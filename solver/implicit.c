@@ -112,6 +112,26 @@
 #define NEWTON_DIVERGE 0.9
 #define NEWTON_REFORM 4
 #define X_STEP 1e-5
+/* Each tension row's penalty is at least BETA_BEND times its bending source
+ * |4 x_ss.x_ssss + 3|x_sss|^2| at the predictor (held through the step, so
+ * that Newton's rows stay fixed functions). The row's discretisation error
+ * is a fraction (k h)^2 of its largest terms, and at a sharp bend the
+ * largest are the bending source and the tension that balances it: the
+ * stretch the row leaves is that error over beta, so a penalty scaled with
+ * the source bounds it by (k h)^2/BETA_BEND whatever the bend. Measured
+ * (docs/model.md, "Implicit steps"): a bend of k epsilon = 2 at Omega = 1e5,
+ * epsilon = 2e-3, M = 4000 lengthened its chords by 1.8% in 2e-11 under the
+ * flat beta = 1e12, by 1e-4 with the scaled one (tests/test_implicit.c); the
+ * Omega = 1e5 accordion of configs/long/straight-1e5.json, from its state
+ * at t = 1.6e-6 with both sides, ended 7.49e-8 later where a nested apex's
+ * source of 4e13 met a penalty term of 1e11 and the apex shortened by 20%,
+ * and reached 1.37e-7, 1.84e-7 and 9.9e-8 in 80 s at BETA_BEND = 10, 30 and
+ * 300 (stretch at most 3.7%, 3.2%, 2.9%); at 30 it also passed with the
+ * step held short (the trace interval's 1e-10; tol 1e-6), where a flat
+ * 1e15 ended at the apex. The default grid: the same classes and statuses,
+ * energies within 6.4e-5; Fig. 5a at standard to t = 2e-3: -2729.7938
+ * against -2729.8007, 8440 steps against 8451. */
+#define BETA_BEND 30.0
 #define A0_DRIFT 0.3
 #define REUSE_STEPS 50
 
@@ -124,6 +144,7 @@ struct fil_implicit {
     double *b;                   /* BDF history part of the right-hand side, 2n */
     double *Ux, *Uy;             /* the part of Delta the tension takes (contact_rule) */
     double *Sp, *Sps;            /* the predictor's S and S_s, for the rule's reversal */
+    double *beta_row;            /* each tension row's penalty this step (step_setup) */
     double *Px, *Py;             /* the ends' contact, as a force density on the other strand */
     double tip_f[2][2];          /* the contact force on each end (a point force, eqs. bcs1) */
     /* Jacobian in compressed columns */
@@ -191,6 +212,7 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->Uy = p += n;
     w->Sp = p += n;
     w->Sps = p += n;
+    w->beta_row = p += n;
     for (size_t i = 0; i < n; i++) w->pattern_partner[i] = -1;
     w->second[0] = w->second[1] = w->pattern_second[0] = w->pattern_second[1] = -1;
     klu_defaults(&w->common);
@@ -536,9 +558,10 @@ static void tension_rows(fil_sim *sim, double *R)
 {
     const struct fil_implicit *w = sim->imp;
     const size_t M = sim->M;
-    const double h = sim->h, ih2 = 1.0 / (h * h), omega = sim->omega, beta = sim->beta;
+    const double h = sim->h, ih2 = 1.0 / (h * h), omega = sim->omega;
     const double *C = sim->kernel.C, *S = w->S;
     for (size_t i = 1; i < M; i++) {
+        const double beta = w->beta_row[i];
         double k2 = sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i];
         double bend = 4.0 * (sim->xss[i] * sim->xssss[i] + sim->yss[i] * sim->yssss[i]) +
                       3.0 * (sim->xsss[i] * sim->xsss[i] + sim->ysss[i] * sim->ysss[i]);
@@ -897,6 +920,16 @@ static void step_setup(fil_sim *sim, double dt, double tol)
         w->z[3 * i + 2] = w->Sp[i] = (1.0 + w_) * sim->S[i] - w_ * sim->So[i];
     }
     fil_fd_apply(&sim->fd, 1, w->Sp, w->Sps);
+    for (size_t i = 0; i < n; i++) {
+        w->X[i] = w->z[3 * i];
+        w->Y[i] = w->z[3 * i + 1];
+    }
+    fil_sim_derivatives(sim, w->X, w->Y);
+    for (size_t i = 0; i < n; i++) {
+        double bend = 4.0 * (sim->xss[i] * sim->xssss[i] + sim->yss[i] * sim->yssss[i]) +
+                      3.0 * (sim->xsss[i] * sim->xsss[i] + sim->ysss[i] * sim->ysss[i]);
+        w->beta_row[i] = fmax(sim->beta, BETA_BEND * fabs(bend));
+    }
 }
 
 /* A Jacobian formed at the iterate w->z. */

@@ -254,6 +254,60 @@ START_TEST(a_strand_between_two_others_is_held_continuously)
 }
 END_TEST
 
+/* A bend sharper than the filament's radius keeps its length (implicit.c,
+ * BETA_BEND): a curvature peak k(s) = (2/epsilon) exp(-(s - 1/2)^2 /
+ * (2 w^2)), w = epsilon/2, at Omega = 2.5e4, epsilon = 4e-3 (Omega
+ * epsilon^2 as the long filaments' 1e5 at 2e-3), M = 2000 (h = epsilon/8),
+ * relaxing for 3.2e-10. The chords of an inextensible filament stay h. With
+ * the flat penalty (6.25e10 here) the peak's chords lengthened by 1.8% in
+ * the first 1.6e-11, where the bending source of its tension row is 1e12
+ * and the row's error a fraction (k h)^2 = 0.06 of it; with the penalty
+ * scaled with that source they stay within 8e-4 of h (the resampling of the
+ * seed onto the grid leaves 2.5e-3 at t = 0, which the test skips). */
+START_TEST(a_sharp_bend_keeps_its_length)
+{
+    char *dir = tu_tmpdir(), csv[4200], scene[8600];
+    snprintf(csv, sizeof csv, "%s/bend.csv", dir);
+    const double eps = 4e-3, w = eps / 2.0;
+    const int N = 20000;
+    FILE *f = fopen(csv, "w");
+    ck_assert(f);
+    double x = 0.0, y = 0.0, theta = 0.0;
+    fprintf(f, "%.17g,%.17g\n", x, y);
+    for (int q = 0; q < N; q++) {
+        /* the angle at the segment's middle, by the midpoint rule of its
+         * integral: the chords are exact to O(1/N^2) */
+        double s = (q + 0.5) / N, u = (s - 0.5) / w;
+        double mid = theta + 0.5 / N * (2.0 / eps) * exp(-0.5 * u * u);
+        theta = mid + 0.5 / N * (2.0 / eps) * exp(-0.5 * u * u);
+        x += cos(mid) / N;
+        y += sin(mid) / N;
+        fprintf(f, "%.17g,%.17g\n", x, y);
+    }
+    fclose(f);
+    snprintf(scene, sizeof scene,
+             "{\"omega\": 2.5e4, \"delta\": 4e-3, \"initial\": {\"shape\": \"file\", \"path\": \"%s\"},"
+             " \"resolution\": {\"tol\": 1e-5, \"M\": 2000, \"integrator\": \"implicit\"},"
+             " \"t_end\": 3.2e-10, \"output\": {\"every\": 1.6e-11}}",
+             csv);
+    fil_result r;
+    tu_run_scene(scene, &r);
+    ck_assert_msg(r.status == FIL_RUN_OK, "%s (%s)", fil_status_name(r.status), r.reason);
+    const size_t n = r.M + 1;
+    double worst = 0.0, at = 0.0;
+    for (size_t k = 1; k < r.n_snap; k++) {
+        const double *p = r.snap_xy + 2 * n * k;
+        for (size_t i = 0; i + 1 < n; i++) {
+            double c = hypot(p[2 * i + 2] - p[2 * i], p[2 * i + 3] - p[2 * i + 1]) * (double)r.M;
+            if (fabs(c - 1.0) > worst) worst = fabs(c - 1.0), at = r.snap_t[k];
+        }
+    }
+    ck_assert_msg(worst < 3e-3, "a chord off h by %g at t = %g", worst, at);
+    fil_result_free(&r);
+    free(dir);
+}
+END_TEST
+
 Suite *implicit_suite(void)
 {
     Suite *s = suite_create("implicit");
@@ -265,6 +319,7 @@ Suite *implicit_suite(void)
     tcase_add_test(tc, agrees_with_imex_before_contact);
     tcase_add_test(tc, ends_keep_out_of_strands);
     tcase_add_test(tc, a_strand_between_two_others_is_held_continuously);
+    tcase_add_test(tc, a_sharp_bend_keeps_its_length);
     suite_add_tcase(s, tc);
     return s;
 }
