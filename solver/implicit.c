@@ -119,9 +119,11 @@
  * largest are the bending source and the tension that balances it: the
  * stretch the row leaves is that error over beta, so a penalty scaled with
  * the source bounds it by (k h)^2/BETA_BEND whatever the bend. Measured
- * (docs/model.md, "Implicit steps"): a bend of k epsilon = 2 at Omega = 1e5,
- * epsilon = 2e-3, M = 4000 lengthened its chords by 1.8% in 2e-11 under the
- * flat beta = 1e12, by 1e-4 with the scaled one (tests/test_implicit.c); the
+ * (docs/model.md, "Implicit steps"): a curvature peak of k epsilon = 2 at
+ * Omega = 2.5e4, epsilon = 4e-3, M = 2000 lengthened its chords by 1.8%
+ * within 1.6e-11 under the flat beta = 6.25e10, by 8e-4 with the scaled one
+ * (tests/test_implicit.c; at Omega = 1e5, epsilon = 2e-3, M = 4000 1.8%
+ * against 1e-4); the
  * Omega = 1e5 accordion of configs/long/straight-1e5.json, from its state
  * at t = 1.6e-6 with both sides, ended 7.49e-8 later where a nested apex's
  * source of 4e13 met a penalty term of 1e11 and the apex shortened by 20%,
@@ -553,6 +555,14 @@ static void contact_rule(fil_sim *sim, double *Gx, double *Gy)
     }
 }
 
+/* eq. filten's bending terms 4 x_ss.x_ssss + 3|x_sss|^2 at station i, from
+ * the derivatives fil_sim_derivatives last computed */
+static double bending_source(const fil_sim *sim, size_t i)
+{
+    return 4.0 * (sim->xss[i] * sim->xssss[i] + sim->yss[i] * sim->yssss[i]) +
+           3.0 * (sim->xsss[i] * sim->xsss[i] + sim->ysss[i] * sim->ysss[i]);
+}
+
 /* eq. filten in S (sim.c) at stations 1..M-1, rows scaled by h^2 */
 static void tension_rows(fil_sim *sim, double *R)
 {
@@ -563,8 +573,7 @@ static void tension_rows(fil_sim *sim, double *R)
     for (size_t i = 1; i < M; i++) {
         const double beta = w->beta_row[i];
         double k2 = sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i];
-        double bend = 4.0 * (sim->xss[i] * sim->xssss[i] + sim->yss[i] * sim->yssss[i]) +
-                      3.0 * (sim->xsss[i] * sim->xsss[i] + sim->ysss[i] * sim->ysss[i]);
+        double bend = bending_source(sim, i);
         double g2 = sim->xs[i] * sim->xs[i] + sim->ys[i] * sim->ys[i];
         /* The penalty's target is the central difference's |x_s|^2 on a
          * curve parametrised by arc length, (sin(k h)/(k h))^2 = 1 -
@@ -926,9 +935,7 @@ static void step_setup(fil_sim *sim, double dt, double tol)
     }
     fil_sim_derivatives(sim, w->X, w->Y);
     for (size_t i = 0; i < n; i++) {
-        double bend = 4.0 * (sim->xss[i] * sim->xssss[i] + sim->yss[i] * sim->yssss[i]) +
-                      3.0 * (sim->xsss[i] * sim->xsss[i] + sim->ysss[i] * sim->ysss[i]);
-        w->beta_row[i] = fmax(sim->beta, BETA_BEND * fabs(bend));
+        w->beta_row[i] = fmax(sim->beta, BETA_BEND * fabs(bending_source(sim, i)));
     }
 }
 
