@@ -611,6 +611,18 @@ static void tension_rows(fil_sim *sim, double *R)
     }
 }
 
+/* z into the unpacked X, Y, S, and the positions' derivatives into sim */
+static void unpack(fil_sim *sim, const double *z)
+{
+    struct fil_implicit *w = sim->imp;
+    for (size_t i = 0; i <= sim->M; i++) {
+        w->X[i] = z[3 * i];
+        w->Y[i] = z[3 * i + 1];
+        w->S[i] = z[3 * i + 2];
+    }
+    fil_sim_derivatives(sim, w->X, w->Y);
+}
+
 /* The residual of the step's equations at z. */
 static void residual(fil_sim *sim, const double *z, double *R)
 {
@@ -618,12 +630,7 @@ static void residual(fil_sim *sim, const double *z, double *R)
     const size_t M = sim->M, n = M + 1;
     const double omega = sim->omega, *C = sim->kernel.C;
     double *X = w->X, *Y = w->Y, *S = w->S;
-    for (size_t i = 0; i < n; i++) {
-        X[i] = z[3 * i];
-        Y[i] = z[3 * i + 1];
-        S[i] = z[3 * i + 2];
-    }
-    fil_sim_derivatives(sim, X, Y);
+    unpack(sim, z);
     fil_fd_apply(&sim->fd, 1, S, sim->Ss);
     double *Gx = sim->bx, *Gy = sim->by; /* free: the candidate is in w->z */
     tip_contact(sim, X, Y);
@@ -929,14 +936,9 @@ static void step_setup(fil_sim *sim, double dt, double tol)
         w->z[3 * i + 2] = w->Sp[i] = (1.0 + w_) * sim->S[i] - w_ * sim->So[i];
     }
     fil_fd_apply(&sim->fd, 1, w->Sp, w->Sps);
-    for (size_t i = 0; i < n; i++) {
-        w->X[i] = w->z[3 * i];
-        w->Y[i] = w->z[3 * i + 1];
-    }
-    fil_sim_derivatives(sim, w->X, w->Y);
-    for (size_t i = 0; i < n; i++) {
+    unpack(sim, w->z);
+    for (size_t i = 0; i < n; i++)
         w->beta_row[i] = fmax(sim->beta, BETA_BEND * fabs(bending_source(sim, i)));
-    }
 }
 
 /* A Jacobian formed at the iterate w->z. */

@@ -275,11 +275,11 @@ START_TEST(a_sharp_bend_keeps_its_length)
     double x = 0.0, y = 0.0, theta = 0.0;
     fprintf(f, "%.17g,%.17g\n", x, y);
     for (int q = 0; q < N; q++) {
-        /* the angle at the segment's middle, by the midpoint rule of its
-         * integral: the chords are exact to O(1/N^2) */
-        double s = (q + 0.5) / N, u = (s - 0.5) / w;
-        double mid = theta + 0.5 / N * (2.0 / eps) * exp(-0.5 * u * u);
-        theta = mid + 0.5 / N * (2.0 / eps) * exp(-0.5 * u * u);
+        /* each chord 1/N long, at the angle of its middle (the curvature
+         * integrated by the midpoint rule) */
+        double s = (q + 0.5) / N, u = (s - 0.5) / w, k = (2.0 / eps) * exp(-0.5 * u * u);
+        double mid = theta + 0.5 / N * k;
+        theta = mid + 0.5 / N * k;
         x += cos(mid) / N;
         y += sin(mid) / N;
         fprintf(f, "%.17g,%.17g\n", x, y);
