@@ -188,12 +188,20 @@ typedef struct fil_scene {
                                    1e-3 when the scene has an equilibrium object */
     double equilibrium_probe;   /* the stability probe's kick at each candidate rest, as a shape
                                    distance; 0: none, the run ends `rest`. Default 1e-3 */
+    double equilibrium_window;  /* the rest test's time unit: shapes are compared every
+                                   window, the probe kicks for a fifth of it and follows for
+                                   at least one in contact. Default FIL_REST_WINDOW */
 } fil_scene;
 
 /* The defaults of an equilibrium object: the rest tolerance and the probe's
  * kick, shape distances in filament lengths (docs/scene.md). */
 #define FIL_REST_TOL 1e-3
 #define FIL_REST_PROBE 1e-3
+/* ... and the window, set on the folding of Omega <= 3e4, where every
+ * certificate of the default and stress grids was measured; a long
+ * filament's shape moves a hundred times faster (docs/scene.md, "Rest and
+ * stability") */
+#define FIL_REST_WINDOW 5e-5
 
 /* Fills the defaults of every optional field. */
 void fil_scene_defaults(fil_scene *scene);
@@ -210,6 +218,10 @@ int fil_scene_load(const char *path, fil_scene *scene, char **text, fil_error *e
 /* A scene's "limits" object {"wall_s", "steps"} into scene->max_wall_s and
  * scene->max_steps; the sweep's limits are checked with it too. */
 int fil_scene_limits(const json_t *limits, fil_scene *scene, fil_error *err);
+
+/* The interval of the trace points (energy, tension, the rest test; the step
+ * lands on them): ten a snapshot interval, and at least 1000 a run. */
+double fil_scene_trace_interval(const fil_scene *scene);
 
 /* The grid in contact: max(M, ceil(refine/epsilon)), or M when refine = 0 or
  * contact is off. */

@@ -89,6 +89,7 @@ static herr_t write_parameters(hid_t file, const fil_scene *sc, const char *scen
     st |= put_double(g, "max_stretch", r->max_stretch);
     st |= put_double(g, "equilibrium_tol", sc->equilibrium_tol);
     st |= put_double(g, "equilibrium_probe", sc->equilibrium_probe);
+    st |= put_double(g, "equilibrium_window", sc->equilibrium_window);
     st |= put_double(g, "t_rest", r->t_rest);
     st |= put_attr(g, "probes", H5T_NATIVE_LONG, 1, &r->n_probes);
     st |= put_attr(g, "escapes", H5T_NATIVE_LONG, 1, &r->n_escapes);

@@ -2,7 +2,8 @@
  * candidate rests relative to the state's own motion, and a stability probe
  * that kicks each candidate and follows it.
  *
- * Detector. Every REST_WINDOW of time the shape is compared with the shape
+ * Detector. Every window of time (equilibrium.window, FIL_REST_WINDOW by
+ * default: the scene's time unit here) the shape is compared with the shape
  * one window earlier (RMS distance after the best rigid superposition,
  * fil_shape_distance), which gives the shape's mean speed over each window.
  * A state relaxing exponentially at rate lambda = log(v0/v1)/dt (v0, v1 the
@@ -19,7 +20,7 @@
  * and 1e-3), so the speeds of a true rest are noise.
  *
  * Probe. The candidate is kicked by a smooth random normal body force for
- * KICK_TIME (modes cos(n pi s), n = 1..FIL_KICK_MODES, weights 1/n,
+ * KICK_WINDOWS windows (modes cos(n pi s), n = 1..FIL_KICK_MODES, weights 1/n,
  * reproducible from the run's seed and the probe's number), through the
  * dynamics, so that the tension keeps it inextensible and the contact rule
  * holds zipped strands apart: a kick of the positions pushed strands 2
@@ -31,8 +32,8 @@
  * PROBE_RETURN d_kick, and followed for as long again while it comes closer, up
  * to PROBE_EXTEND times; moving away, or not back by then, it has escaped.
  * The probe's time is PROBE_EFOLDS times the slowest time that decides,
- * from the linear theory out of contact (probe_rate), PROBE_MIN in
- * contact. */
+ * from the linear theory out of contact (probe_rate), PROBE_MIN_WINDOWS
+ * windows in contact. */
 #include "fil_internal.h"
 
 #include <gsl/gsl_rng.h>
@@ -41,11 +42,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define REST_WINDOW 5e-5
 #define REST_NOISE 1e-2 /* the noise floor, in units of tol */
-/* The kick lasts KICK_TIME: short beside the probe, long beside a step in
- * contact, so that the contact rule regularises it like any other force. */
-#define KICK_TIME 1e-5
+/* The kick lasts KICK_WINDOWS windows (1e-5 at the default): short beside
+ * the probe, long beside a step in contact, so that the contact rule
+ * regularises it like any other force. */
+#define KICK_WINDOWS 0.2
 /* a kick that moved the shape by less than this (in units of `kick`) is
  * judged as if it had moved it this far: the chatter of contacts is 1e-6 */
 #define KICK_FLOOR 0.05
@@ -60,7 +61,7 @@ enum { PROBE_OFF, PROBE_KICKING, PROBE_FOLLOWING };
  * to 0.05. */
 #define PROBE_RETURN 0.1
 #define PROBE_EFOLDS 3.0
-#define PROBE_MIN 5e-5
+#define PROBE_MIN_WINDOWS 1.0
 #define PROBE_MAX 1e-2
 #define PROBE_EXTEND 8
 /* docs/validation.md, section 5: the free filament's arc mode grows at
@@ -104,7 +105,7 @@ int fil_rest_init(fil_rest *r, const fil_scene *sc, size_t M_max, fil_error *err
     r->kick = sc->equilibrium_probe;
     r->omega = sc->omega;
     r->seed = sc->seed;
-    r->window = REST_WINDOW;
+    r->window = sc->equilibrium_window;
     /* zeroed: a checkpoint stores the shapes before the first probe sets them */
     r->buf = calloc(6 * (M_max + 1), sizeof(double));
     if (!r->buf) return fil_error_set(err, FIL_ENOMEM, "rest: out of memory");
@@ -154,7 +155,7 @@ int fil_rest_regrid(fil_rest *r, const fil_sim *sim, fil_error *err)
  * mode, 4.6 (Omega - 109.9) at F = 0 (docs/validation.md, section 5: its
  * value at Omega = 0, -506, is the free-free beam's lambda_1^4 = 500.6);
  * a pull F adds the decay F lambda_1^2 of the arc's tension (eq. dispersion's
- * F k^2 at k = lambda_1). 0 in contact: PROBE_MIN. */
+ * F k^2 at k = lambda_1). 0 in contact: PROBE_MIN_WINDOWS. */
 static double probe_rate(const fil_rest *r, double force, int in_contact)
 {
     if (in_contact) return 0.0;
@@ -168,7 +169,7 @@ static double probe_rate(const fil_rest *r, double force, int in_contact)
 }
 
 /* The kick: the normal body force of fil_sim's kick, phi(s) = sum_k c_k
- * cos(k pi s) with c_k ~ N(0, 1)/k, for KICK_TIME, of a size that would move
+ * cos(k pi s) with c_k ~ N(0, 1)/k, for KICK_WINDOWS, of a size that would move
  * a free, force-free filament by `kick` in RMS. */
 static int start_kick(fil_rest *r, fil_sim *sim)
 {
@@ -180,8 +181,9 @@ static int start_kick(fil_rest *r, fil_sim *sim)
     /* int_0^1 phi^2 ds = sum_k c_k^2 / 2: the cosines are orthogonal */
     double acc = 0.0;
     for (int k = 0; k < FIL_KICK_MODES; k++) acc += 0.5 * sim->kick.c[k] * sim->kick.c[k];
-    sim->kick.force = r->kick / (KICK_TIME * sqrt(acc));
-    sim->kick.until = sim->t + KICK_TIME;
+    const double kick_time = KICK_WINDOWS * r->window;
+    sim->kick.force = r->kick / (kick_time * sqrt(acc));
+    sim->kick.until = sim->t + kick_time;
     return FIL_OK;
 }
 
@@ -269,7 +271,7 @@ int fil_rest_check(fil_rest *r, fil_sim *sim, const fil_scene *sc, int in_contac
     if (start_kick(r, sim)) return fil_error_set(err, FIL_ENOMEM, "rest: out of memory");
     double rate = probe_rate(r, fil_force_at(&sc->force, sim->t), in_contact);
     r->probe_len0 = rate > 0 ? PROBE_EFOLDS / rate : 0.0;
-    if (r->probe_len0 < PROBE_MIN) r->probe_len0 = PROBE_MIN;
+    if (r->probe_len0 < PROBE_MIN_WINDOWS * r->window) r->probe_len0 = PROBE_MIN_WINDOWS * r->window;
     if (r->probe_len0 > PROBE_MAX) r->probe_len0 = PROBE_MAX;
     r->probe_len = r->probe_len0;
     r->d_check = INFINITY;

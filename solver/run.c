@@ -13,8 +13,6 @@
 /* A run is declared diverged when the stretch |1 - |x_s|| passes this: the
  * penalty keeps it near 1e-4 in healthy runs, so 0.2 means the scheme lost it. */
 #define DIVERGED_STRETCH 0.2
-/* Trace points per run at the least. */
-#define TRACE_POINTS 1000
 
 /* The driver's state: what the scene fixes for the whole run, the state
  * that one step hands to the next, and the result so far. */
@@ -189,10 +187,7 @@ int fil_run(const fil_scene *sc, fil_result *r, fil_progress_fn progress, void *
 static void schedule(run *u)
 {
     const fil_scene *sc = u->sc;
-    /* ten trace points per snapshot interval, and at least TRACE_POINTS */
-    u->trace_dt = sc->output_every > 0 && sc->output_every / 10 < sc->t_end / TRACE_POINTS
-                      ? sc->output_every / 10
-                      : sc->t_end / TRACE_POINTS;
+    u->trace_dt = fil_scene_trace_interval(sc);
     u->dt_base = fil_step_base(sc, u->trace_dt);
     u->dt_min = 1e-6 * u->dt_base;
     u->snap_dt = sc->output_every > 0 ? sc->output_every : 2.0 * sc->t_end;

@@ -38,6 +38,7 @@ void fil_scene_defaults(fil_scene *sc)
     sc->contact = 1;
     sc->refine_bends = 0;
     sc->equilibrium_probe = FIL_REST_PROBE;
+    sc->equilibrium_window = FIL_REST_WINDOW;
     fil_preset("standard", sc, NULL);
 }
 
@@ -118,6 +119,16 @@ static const struct preset {
      FIL_INTEGRATOR_IMPLICIT},
     {"paper", 600, 1e-8, 0.0, 5e6, REFINE, CONTACT_STEP_SAFE, 0, FIL_INTEGRATOR_IMEX},
 };
+
+/* Trace points per run at the least. */
+#define TRACE_POINTS 1000
+
+double fil_scene_trace_interval(const fil_scene *sc)
+{
+    return sc->output_every > 0 && sc->output_every / 10 < sc->t_end / TRACE_POINTS
+               ? sc->output_every / 10
+               : sc->t_end / TRACE_POINTS;
+}
 
 int fil_scene_contact_M(const fil_scene *sc)
 {
@@ -499,11 +510,20 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     if (eq) {
         /* tol is a length since the rest stop became relative: the absolute
          * shape rates of older scenes (10) are out of its range, and said so */
-        static const char *const ekeys[] = {"tol", "probe", NULL};
+        static const char *const ekeys[] = {"tol", "probe", "window", NULL};
         TRY(base_json_keys(eq, "equilibrium", ekeys, err));
         sc->equilibrium_tol = FIL_REST_TOL;
         TRY(get_number(eq, "equilibrium", "tol", 0, 0.0, 0.1, 1, &sc->equilibrium_tol, err));
         TRY(get_number(eq, "equilibrium", "probe", 0, 0.0, 0.01, 0, &sc->equilibrium_probe, err));
+        TRY(get_number(eq, "equilibrium", "window", 0, 0.0, 1e-2, 1, &sc->equilibrium_window, err));
+        /* the rest test runs at trace points: a shorter window would be
+         * the trace interval without saying so */
+        if (json_object_get(eq, "window") && sc->equilibrium_window < fil_scene_trace_interval(sc))
+            return fil_error_set(err, FIL_EINVAL,
+                                 "equilibrium.window: %g is shorter than the trace interval %g "
+                                 "(output.every/10, at most t_end/1000), at which the rest test "
+                                 "runs; set output.every to 10 windows or less",
+                                 sc->equilibrium_window, fil_scene_trace_interval(sc));
     }
     if (sc->epsilon < 0.0) sc->epsilon = sc->delta;
     /* the implicit step's penalty, once omega and epsilon are known, for

@@ -150,6 +150,42 @@ START_TEST(folded_accordion_is_certified_stable)
 }
 END_TEST
 
+START_TEST(the_window_is_the_rest_tests_time_unit)
+{
+    /* Fig. 5a at M = 100 with the default window and with one ten times
+     * shorter: the same accordion certified (the rest is the state's, not
+     * the window's), and in contact the probe follows the kick for a window
+     * at least, so the shorter window's certificate takes less time */
+    fil_result r[2];
+    const double window[2] = {FIL_REST_WINDOW, 0.1 * FIL_REST_WINDOW};
+    int loops[2];
+    for (int k = 0; k < 2; k++) {
+        fil_scene sc;
+        seeded(&sc, 2500, 0, 1, 0.05, 1e-3);
+        sc.initial.shape = FIL_SHAPE_SINE;
+        sc.equilibrium_window = window[k];
+        fil_error err;
+        ck_assert_int_eq(fil_run(&sc, &r[k], NULL, NULL, &err), 0);
+        ck_assert_msg(r[k].status == FIL_RUN_STABLE, "window %g: %s (%s)", window[k],
+                      fil_status_name(r[k].status), r[k].reason);
+        ck_assert_str_eq(tu_final_class(&r[k], sc.epsilon, &loops[k]), "accordion");
+        size_t last = r[k].n_probe_log - 1;
+        ck_assert_int_eq(r[k].probe_outcome[last], FIL_PROBE_STABLE);
+        ck_assert_msg(r[k].probe_duration[last] >= window[k] * (1 - 1e-9),
+                      "window %g: the certifying probe lasted %g", window[k],
+                      r[k].probe_duration[last]);
+    }
+    ck_assert_int_eq(loops[0], loops[1]);
+    ck_assert_msg(fabs(r[1].energy - r[0].energy) < 1e-4 * fabs(r[0].energy),
+                  "energies %.8g and %.8g", r[0].energy, r[1].energy);
+    ck_assert_msg(r[1].probe_duration[r[1].n_probe_log - 1] < window[0],
+                  "the short window's probe lasted %g",
+                  r[1].probe_duration[r[1].n_probe_log - 1]);
+    fil_result_free(&r[0]);
+    fil_result_free(&r[1]);
+}
+END_TEST
+
 START_TEST(a_racquet_is_a_saddle_left_by_the_probe)
 {
     /* The hairpin at Omega = 2000, F = 100 zips into a racquet that rests
@@ -246,6 +282,7 @@ Suite *rest_suite(void)
     tcase_add_test(tc, near_threshold_the_stop_waits_for_the_mode_to_grow);
     tcase_add_test(tc, below_threshold_the_run_ends_stable_and_straight);
     tcase_add_test(tc, folded_accordion_is_certified_stable);
+    tcase_add_test(tc, the_window_is_the_rest_tests_time_unit);
     tcase_add_test(tc, a_racquet_is_a_saddle_left_by_the_probe);
     tcase_add_test(tc, rest_skips_to_the_next_force_phase);
     tcase_add_test(tc, the_stop_keeps_every_snapshot);
