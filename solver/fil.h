@@ -198,8 +198,8 @@ typedef struct fil_scene {
 #define FIL_REST_TOL 1e-3
 #define FIL_REST_PROBE 1e-3
 /* ... and the window, set on the folding of Omega <= 3e4, where every
- * certificate of the default and stress grids was measured; a long
- * filament's shape moves a hundred times faster (docs/scene.md, "Rest and
+ * certificate of the default and stress grids was measured; the Omega = 1e5
+ * spiral relaxes at 70 times its inverse (docs/scene.md, "Rest and
  * stability") */
 #define FIL_REST_WINDOW 5e-5
 

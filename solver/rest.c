@@ -169,7 +169,7 @@ static double probe_rate(const fil_rest *r, double force, int in_contact)
 }
 
 /* The kick: the normal body force of fil_sim's kick, phi(s) = sum_k c_k
- * cos(k pi s) with c_k ~ N(0, 1)/k, for KICK_WINDOWS, of a size that would move
+ * cos(k pi s) with c_k ~ N(0, 1)/k, for KICK_WINDOWS windows, of a size that would move
  * a free, force-free filament by `kick` in RMS. */
 static int start_kick(fil_rest *r, fil_sim *sim)
 {
@@ -271,7 +271,8 @@ int fil_rest_check(fil_rest *r, fil_sim *sim, const fil_scene *sc, int in_contac
     if (start_kick(r, sim)) return fil_error_set(err, FIL_ENOMEM, "rest: out of memory");
     double rate = probe_rate(r, fil_force_at(&sc->force, sim->t), in_contact);
     r->probe_len0 = rate > 0 ? PROBE_EFOLDS / rate : 0.0;
-    if (r->probe_len0 < PROBE_MIN_WINDOWS * r->window) r->probe_len0 = PROBE_MIN_WINDOWS * r->window;
+    const double probe_min = PROBE_MIN_WINDOWS * r->window;
+    if (r->probe_len0 < probe_min) r->probe_len0 = probe_min;
     if (r->probe_len0 > PROBE_MAX) r->probe_len0 = PROBE_MAX;
     r->probe_len = r->probe_len0;
     r->d_check = INFINITY;
