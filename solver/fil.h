@@ -165,6 +165,11 @@ typedef struct fil_scene {
                                    rules added (docs/model.md, "A strand between two others");
                                    0 (default, "nearest"): the nearest alone (appendix A).
                                    The implicit integrator only */
+    int contact_barrier;        /* 1 ("contact_force": "barrier"): near contact each station and
+                                   its partners' strands repel by a pair force, equal and
+                                   opposite (docs/model.md, "A contact force between the
+                                   strands"); 0 (default, "rule"): appendix A's correction of
+                                   the station's own force. The implicit integrator only */
     double contact_step;        /* near contact a step is at most contact_step / rate, rate the
                                    regularised force's rate of change with the gap (appendix A:
                                    "the timestep size is decreased"). Default: the preset's

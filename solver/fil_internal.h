@@ -146,6 +146,7 @@ typedef struct fil_sim {
     fil_force_schedule force;
     int contact;
     int contact_both_sides;      /* the scene's: partner_other is searched */
+    int contact_barrier;         /* the scene's: the implicit step's contact is a pair force */
     int tension_implicit;        /* the tension force is in the implicit operator */
     /* state: x^n, x^{n-1} and the explicit forces N^n, N^{n-1} */
     double t, dt_prev;
@@ -235,6 +236,12 @@ void fil_implicit_free(fil_sim *sim);
  * tolerance); *converged = 0 when Newton did not converge (the caller
  * shortens the step). Errors: FIL_ENOMEM, FIL_ENUMERIC. */
 int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_error *err);
+/* The barrier's pair force density ("contact_force": "barrier") between
+ * station i and the closest point of the parabola through stations c-1, c,
+ * c+1 of X, Y: f[0..1] on i, f[2..7] on c-1, c, c+1. Returns 0 (f untouched)
+ * when the point is 2 epsilon or more away. */
+int fil_implicit_barrier_pair(const double *X, const double *Y, size_t i, int c, double epsilon,
+                              double h, double omega, double f[8]);
 /* After fil_sim_commit's force evaluation: S from Newton, T, and N reduced
  * to the explicit force. */
 void fil_implicit_commit(fil_sim *sim);

@@ -13,7 +13,9 @@
  *       partner found at t_n; for q > 1 the reversal's part, (q - 1)
  *       times the closing force, is taken with the predictor's tension:
  *       contact_rule; with "contact_partners": "both_sides" the same
- *       towards the nearest station on the other side, added);
+ *       towards the nearest station on the other side, added; with
+ *       "contact_force": "barrier" Delta = 0, and P holds the barrier's
+ *       pair forces as well, barrier_towards);
  *   rows of stations 0, 1, M-1, M: eqs. bcs0-bcs1 (as in imex.c);
  *   rows 3i+2: eq. filten in S with x_s.Delta_s of the rule's removal (sim.c), its
  *       tension terms by the product rule (tension_rows), and
@@ -525,6 +527,52 @@ static void rule_towards(fil_sim *sim, size_t i, int j, const double *Gx, const 
     w->Uy[i] -= couples * removal * ny;
 }
 
+/* The pair force of "contact_force": "barrier" (docs/model.md, "A contact
+ * force between the strands"): station i and the closest point x(u) of its
+ * partner's strand (closest_point) repel with f(d) = A ((2 eps/d)^6 - 1)^2 / 2
+ * inside 2 epsilon, zero and flat at 2 epsilon, on i along -nu and on the
+ * parabola's three stations along +nu by their weights in x(u). That is the
+ * gradient of sum_i h V(d_i), V' = -f (d is stationary in u at the closest
+ * point), so the forces sum to zero in force and torque and do no work
+ * beside the energy they store: appendix A's rule corrects the station's
+ * own force with no reaction, and in the Omega = 1e5 spiral that
+ * correction turned the disc at 2e6 and made its material flow along it
+ * (docs/validation.md, section 9). A = BARRIER_SCALE max(Omega, 1/epsilon)
+ * / epsilon, the capillary force's scale near contact (or, without it,
+ * the ends' push's, tip_push); each partner the search finds (both sides
+ * with "contact_partners": "both_sides") adds its pair. Into P, the
+ * non-bending force density the tension rows and the ends' contact share. */
+#define BARRIER_SCALE 10.0
+int fil_implicit_barrier_pair(const double *X, const double *Y, size_t i, int c, double epsilon,
+                              double h, double omega, double f[8])
+{
+    double nx, ny, u, d = closest_point(X, Y, i, c, FIL_CONTACT_RANGE * epsilon / h, &nx, &ny, &u);
+    if (!(d > 0.0) || d >= 2.0 * epsilon) return 0;
+    const double A = BARRIER_SCALE * fmax(omega, 1.0 / epsilon) / epsilon;
+    double r = fil_contact_power(2.0 * epsilon / d, TIP_POWER) - 1.0, g = 0.5 * A * r * r;
+    const double weight[3] = {0.5 * u * (u - 1.0), 1.0 - u * u, 0.5 * u * (u + 1.0)};
+    f[0] = -g * nx;
+    f[1] = -g * ny;
+    for (int k = 0; k < 3; k++) {
+        f[2 + 2 * k] = weight[k] * g * nx;
+        f[3 + 2 * k] = weight[k] * g * ny;
+    }
+    return 1;
+}
+
+static void barrier_towards(fil_sim *sim, size_t i, int c)
+{
+    struct fil_implicit *w = sim->imp;
+    double f[8];
+    if (!fil_implicit_barrier_pair(w->X, w->Y, i, c, sim->epsilon, sim->h, sim->omega, f)) return;
+    w->Px[i] += f[0];
+    w->Py[i] += f[1];
+    for (int k = 0; k < 3; k++) {
+        w->Px[c - 1 + k] += f[2 + 2 * k];
+        w->Py[c - 1 + k] += f[3 + 2 * k];
+    }
+}
+
 /* The non-bending force G = S_s x_s + (S - Omega C) x_ss + Omega K* at the
  * unpacked iterate, into (Gx, Gy), and appendix A's correction Delta where
  * the rule closes on G + P (tip_contact first: the ends' push is a
@@ -550,8 +598,13 @@ static void contact_rule(fil_sim *sim, double *Gx, double *Gy)
     }
     for (size_t i = 2; i + 2 <= M; i++) { /* the ends' contact: tip_contact */
         int j = partner_of(sim, i), o = other_of(sim, i);
-        if (j >= 0) rule_towards(sim, i, j, Gx, Gy);
-        if (o >= 0) rule_towards(sim, i, o, Gx, Gy);
+        if (sim->contact_barrier) {
+            if (j >= 0) barrier_towards(sim, i, j);
+            if (o >= 0) barrier_towards(sim, i, o);
+        } else {
+            if (j >= 0) rule_towards(sim, i, j, Gx, Gy);
+            if (o >= 0) rule_towards(sim, i, o, Gx, Gy);
+        }
     }
 }
 
@@ -671,7 +724,9 @@ static int covered(const struct fil_implicit *w, size_t i, int j)
 
 /* The stations whose rows station k's unknowns enter: k-BAND..k+BAND, the end
  * windows, the stations whose rule takes k as the partner and their
- * neighbours (their Delta is in the neighbours' tension rows), and for an
+ * neighbours (their Delta is in the neighbours' tension rows), with the
+ * barrier the window of k's own partner and one more each side (the
+ * reaction's rows and their neighbours' tension rows), and for an
  * end with a partner p (the search's or its second, second_partner), when k
  * is that end or in p's window, the stations the end's push on the other
  * strand is spread on and one more each side (their force rows and their
@@ -691,6 +746,14 @@ static int covered(const struct fil_implicit *w, size_t i, int j)
             BODY;                                                                          \
         }                                                                                  \
         const struct fil_implicit *w_ = (sim)->imp;                                        \
+        if ((sim)->contact_barrier && w_->pattern_partner[k_] >= 0) {                      \
+            long p_ = w_->pattern_partner[k_];                                             \
+            long a_ = p_ - PARTNER_WINDOW - 1, b_ = p_ + PARTNER_WINDOW + 1;                 \
+            for (long i_ = a_ < 0 ? 0 : a_; i_ <= b_ && i_ <= M_; i_++) {                  \
+                long touched = i_;                                                         \
+                BODY;                                                                      \
+            }                                                                              \
+        }                                                                                  \
         for (int r_ = w_->rev_start[k_]; r_ < w_->rev_start[k_ + 1]; r_++) {               \
             long j_ = w_->rev[r_];                                                         \
             for (long i_ = j_ > 0 ? j_ - 1 : 0; i_ <= j_ + 1 && i_ <= M_; i_++) {          \

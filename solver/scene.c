@@ -464,7 +464,8 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
                                        "beta",   "kernel_domain", "initial", "resolution",
                                        "t_end",  "output", "seed",       "limits",  "contact",
                                        "equilibrium", "tension", "refine", "refine_bends",
-                                       "contact_step", "contact_partners", "comment", NULL};
+                                       "contact_step", "contact_partners", "contact_force",
+                                       "comment", NULL};
     TRY(base_json_keys(root, "", keys, err));
     TRY(get_number(root, "", "omega", 1, 0.0, 1e6, 0, &sc->omega, err));
     json_t *f = json_object_get(root, "force");
@@ -506,6 +507,8 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     TRY(get_bool(root, "refine_bends", &sc->refine_bends, err));
     static const char *const partners[] = {"nearest", "both_sides"};
     TRY(get_word(root, "contact_partners", partners, &sc->contact_both_sides, err));
+    static const char *const contact_forces[] = {"rule", "barrier"};
+    TRY(get_word(root, "contact_force", contact_forces, &sc->contact_barrier, err));
     TRY(get_object(root, "equilibrium", &eq, err));
     if (eq) {
         /* tol is a length since the rest stop became relative: the absolute
@@ -536,6 +539,9 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     if (sc->contact_both_sides && sc->integrator != FIL_INTEGRATOR_IMPLICIT)
         return fil_error_set(err, FIL_EINVAL, "contact_partners: \"both_sides\" needs the "
                              "implicit integrator (resolution %s is the IMEX step's)", sc->preset);
+    if (sc->contact_barrier && sc->integrator != FIL_INTEGRATOR_IMPLICIT)
+        return fil_error_set(err, FIL_EINVAL, "contact_force: \"barrier\" needs the implicit "
+                             "integrator (resolution %s is the IMEX step's)", sc->preset);
     if (sc->contact_both_sides && !sc->contact)
         return fil_error_set(err, FIL_EINVAL, "contact_partners: \"both_sides\" with contact "
                              "false");

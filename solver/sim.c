@@ -36,6 +36,7 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
     sim->force = scene->force;
     sim->contact = scene->contact;
     sim->contact_both_sides = scene->contact_both_sides;
+    sim->contact_barrier = scene->contact_barrier;
     sim->tension_implicit = scene->tension_implicit;
     const size_t n = M + 1;
     /* the workspace of one array of n per station each, in one block; tri is

@@ -598,6 +598,104 @@ START_TEST(test_other_accordion)
 }
 END_TEST
 
+/* The barrier's pair force ("contact_force": "barrier", implicit.c) against
+ * its energy, computed here apart: station i and a curved partner strand of
+ * radius 0.05 whose parabola through stations c-1, c, c+1 holds the
+ * closest point inside the cell (u = 0.3). The forces sum to zero in force
+ * and torque (to rounding), each is minus the gradient of
+ * V(d) = A/2 [a^12 (d^-11 - a^-11)/11 - 2 a^6 (d^-5 - a^-5)/5 + a - d],
+ * a = 2 epsilon (the integral of f(r) = A/2 ((a/r)^6 - 1)^2 from d to a),
+ * A = 10 Omega/epsilon, with d the distance from i to the parabola found
+ * by a dense search and golden sections (central differences of step
+ * 1e-7 epsilon), and nothing acts from 2 epsilon on. */
+static double parabola_distance(const double *X, const double *Y, size_t i, int c)
+{
+    double best = INFINITY, at = 0.0;
+    for (int q = -1000; q <= 1000; q++) {
+        double u = q / 1000.0;
+        double px = X[c] + 0.5 * u * (X[c + 1] - X[c - 1]) + 0.5 * u * u * (X[c + 1] - 2 * X[c] + X[c - 1]);
+        double py = Y[c] + 0.5 * u * (Y[c + 1] - Y[c - 1]) + 0.5 * u * u * (Y[c + 1] - 2 * Y[c] + Y[c - 1]);
+        double d = hypot(px - X[i], py - Y[i]);
+        if (d < best) best = d, at = u;
+    }
+    double lo = at - 1e-3, hi = at + 1e-3;
+    for (int it = 0; it < 80; it++) {
+        double m1 = lo + 0.382 * (hi - lo), m2 = lo + 0.618 * (hi - lo), dm[2];
+        for (int k = 0; k < 2; k++) {
+            double u = k ? m2 : m1;
+            double px = X[c] + 0.5 * u * (X[c + 1] - X[c - 1]) + 0.5 * u * u * (X[c + 1] - 2 * X[c] + X[c - 1]);
+            double py = Y[c] + 0.5 * u * (Y[c + 1] - Y[c - 1]) + 0.5 * u * u * (Y[c + 1] - 2 * Y[c] + Y[c - 1]);
+            dm[k] = hypot(px - X[i], py - Y[i]);
+        }
+        if (dm[0] < dm[1]) hi = m2;
+        else lo = m1;
+    }
+    double u = 0.5 * (lo + hi);
+    double px = X[c] + 0.5 * u * (X[c + 1] - X[c - 1]) + 0.5 * u * u * (X[c + 1] - 2 * X[c] + X[c - 1]);
+    double py = Y[c] + 0.5 * u * (Y[c + 1] - Y[c - 1]) + 0.5 * u * u * (Y[c + 1] - 2 * Y[c] + Y[c - 1]);
+    return hypot(px - X[i], py - Y[i]);
+}
+
+static double barrier_energy(double d, double eps, double omega)
+{
+    const double a = 2.0 * eps, A = 10.0 * omega / eps;
+    return 0.5 * A * (pow(a, 12) * (pow(d, -11) - pow(a, -11)) / 11.0 -
+                      2.0 * pow(a, 6) * (pow(d, -5) - pow(a, -5)) / 5.0 + a - d);
+}
+
+START_TEST(test_barrier_is_a_pair_force)
+{
+    enum { N = 60 };
+    const double eps = 2e-3, h = 1e-3, omega = 1e5, R = 0.05;
+    const size_t i = 5;
+    const int c = 40;
+    double X[N], Y[N];
+    for (int k = 0; k < N; k++) X[k] = Y[k] = 0.0;
+    for (int k = c - 1; k <= c + 1; k++) { /* a strand bent with radius R about (0, R) */
+        double a = (k - c) * h / R;
+        X[k] = R * sin(a);
+        Y[k] = R * (1.0 - cos(a));
+    }
+    for (double gap = 1.7; gap <= 2.3; gap += 0.3) {
+        /* station i below the point at u = 0.3, gap epsilon from it */
+        double a = 0.3 * h / R, px = R * sin(a), py = R * (1.0 - cos(a));
+        X[i] = px + gap * eps * sin(a);
+        Y[i] = py - gap * eps * cos(a);
+        double f[8] = {0};
+        int acts = fil_implicit_barrier_pair(X, Y, i, c, eps, h, omega, f);
+        if (gap >= 2.0) {
+            ck_assert_msg(!acts, "a pair force at %g epsilon", gap);
+            continue;
+        }
+        ck_assert(acts);
+        const size_t at[4] = {i, (size_t)c - 1, (size_t)c, (size_t)c + 1};
+        double sum[2] = {0, 0}, torque = 0, scale = 0;
+        for (int k = 0; k < 4; k++) {
+            sum[0] += f[2 * k];
+            sum[1] += f[2 * k + 1];
+            torque += X[at[k]] * f[2 * k + 1] - Y[at[k]] * f[2 * k];
+            scale = fmax(scale, hypot(f[2 * k], f[2 * k + 1]));
+        }
+        ck_assert_msg(hypot(sum[0], sum[1]) < 1e-12 * scale, "net force %g of %g", hypot(sum[0], sum[1]), scale);
+        ck_assert_msg(fabs(torque) < 1e-12 * scale * R, "torque %g", torque);
+        const double step = 1e-7 * eps;
+        for (int k = 0; k < 4; k++)
+            for (int comp = 0; comp < 2; comp++) {
+                double *v = comp ? &Y[at[k]] : &X[at[k]], keep = *v;
+                *v = keep + step;
+                double up = barrier_energy(parabola_distance(X, Y, i, c), eps, omega);
+                *v = keep - step;
+                double down = barrier_energy(parabola_distance(X, Y, i, c), eps, omega);
+                *v = keep;
+                double grad = (up - down) / (2.0 * step);
+                ck_assert_msg(fabs(f[2 * k + comp] + grad) < 1e-5 * scale,
+                              "gap %g, station %zu, component %d: force %g, -dV %g", gap, at[k],
+                              comp, f[2 * k + comp], -grad);
+            }
+    }
+}
+END_TEST
+
 Suite *contact_suite(void)
 {
     Suite *s = suite_create("contact");
@@ -623,5 +721,8 @@ Suite *contact_suite(void)
     tcase_add_test(other, test_other_brute);
     tcase_add_test(other, test_other_accordion);
     suite_add_tcase(s, other);
+    TCase *barrier = tcase_create("the barrier");
+    tcase_add_test(barrier, test_barrier_is_a_pair_force);
+    suite_add_tcase(s, barrier);
     return s;
 }

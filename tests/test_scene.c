@@ -63,6 +63,8 @@ START_TEST(bad_scenes_name_the_field)
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_step\": 2}", "contact_step: 2 is out of range (0, 1]"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"refine\": \"fine\"}", "refine: \"fine\" is not a number"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"epsilon\": 0.0005, \"refine\": 16}", "refine: 16 stations per epsilon = 0.0005 needs M = 32000 in contact, above 20000"},
+        {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_force\": \"spring\"}", "contact_force: \"spring\"; must be \"rule\" or \"barrier\""},
+        {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"resolution\": \"paper\", \"contact_force\": \"barrier\"}", "contact_force: \"barrier\" needs the implicit integrator (resolution paper"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"equilibrium\": {\"window\": 0}}", "equilibrium.window: 0 is out of range (0, 0.01]"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"equilibrium\": {\"window\": 0.1}}", "equilibrium.window: 0.1 is out of range (0, 0.01]"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"equilibrium\": {\"window\": 5e-4}}", "equilibrium.window: 0.0005 is shorter than the trace interval 0.001"},
