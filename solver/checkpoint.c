@@ -214,6 +214,7 @@ static void visit_implicit(struct pass *p, fil_sim *sim)
     fil_implicit_kept_state(sim, &k);
     field(p, "implicit/pattern_partner", CK_INT, k.pattern_partner, k.n);
     field(p, "implicit/pattern_second", CK_INT, k.pattern_second, 2);
+    if (sim->contact_barrier) field(p, "implicit/pattern_other", CK_INT, k.pattern_other, k.n);
     integer(p, "implicit/have_pattern", k.have_pattern);
     dbl(p, "implicit/a0_J", k.a0_J, 1);
     lng(p, "implicit/steps_J", k.steps_J);

@@ -258,6 +258,7 @@ typedef struct fil_implicit_kept {
     size_t n; /* stations, the length of pattern_partner */
     int *pattern_partner, *have_pattern;
     int *pattern_second; /* the ends' second partners (implicit.c, second_partner): 2 */
+    int *pattern_other;  /* with the barrier, the partners on the other side: n */
     double *a0_J;
     long *steps_J, *newton_iterations, *jacobians;
     double *Ax;

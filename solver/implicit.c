@@ -155,7 +155,9 @@ struct fil_implicit {
     int *Ap, *Ai, nnz, cap;
     double *Ax;
     int *color, ncolor;          /* colour of each station's columns */
-    int *pattern_partner;        /* the partner the pattern holds for each station, -1 for none */
+    int *pattern_partner;        /* the partner the pattern holds for each station, -1 for none;
+                                    then, with the barrier, each one's partner on the other
+                                    side (2n) */
     int have_pattern;
     int second[2];               /* each end's partner on another strand this step, -1: none */
     int pattern_second[2];       /* the second partner the pattern holds for each end */
@@ -183,11 +185,11 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->nz = nz;
     w->z = xcalloc(5 * nz + 18 * n, sizeof(double));
     w->color = xcalloc(n, sizeof(int));
-    w->pattern_partner = xcalloc(n, sizeof(int));
+    w->pattern_partner = xcalloc(2 * n, sizeof(int));
     w->mark = xcalloc(n, sizeof(int));
     w->list = xcalloc(n, sizeof(int));
     w->rev_start = xcalloc(n + 1, sizeof(int));
-    w->rev = xcalloc((2 * PARTNER_WINDOW + 1) * n, sizeof(int));
+    w->rev = xcalloc((2 * PARTNER_WINDOW + 1) * 2 * n, sizeof(int));
     w->Ap = xcalloc(nz + 1, sizeof(int));
     if (!w->z || !w->color || !w->pattern_partner || !w->mark || !w->list || !w->Ap ||
         !w->rev_start || !w->rev) {
@@ -217,7 +219,7 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->Sp = p += n;
     w->Sps = p += n;
     w->beta_row = p += n;
-    for (size_t i = 0; i < n; i++) w->pattern_partner[i] = -1;
+    for (size_t i = 0; i < 2 * n; i++) w->pattern_partner[i] = -1;
     w->second[0] = w->second[1] = w->pattern_second[0] = w->pattern_second[1] = -1;
     klu_defaults(&w->common);
     sim->imp = w;
@@ -715,10 +717,11 @@ static void residual(fil_sim *sim, const double *z, double *R)
     R[3 * M + 2] = S[M] - omega * C[M] - end_f[1][0] * sim->xs[M] - end_f[1][1] * sim->ys[M];
 }
 
-/* whether the pattern holds station i's partner j's closest-point stations */
-static int covered(const struct fil_implicit *w, size_t i, int j)
+/* whether the pattern holds station i's partner j's closest-point stations
+ * (side 0: the nearest, 1: the other side's, held for the barrier only) */
+static int covered(const struct fil_implicit *w, size_t i, int side, int j)
 {
-    int p = w->pattern_partner[i];
+    int p = w->pattern_partner[side * w->n + i];
     return p >= 0 && abs(j - p) <= PARTNER_WINDOW - CLOSEST_REACH;
 }
 
@@ -746,8 +749,9 @@ static int covered(const struct fil_implicit *w, size_t i, int j)
             BODY;                                                                          \
         }                                                                                  \
         const struct fil_implicit *w_ = (sim)->imp;                                        \
-        if ((sim)->contact_barrier && w_->pattern_partner[k_] >= 0) {                      \
-            long p_ = w_->pattern_partner[k_];                                             \
+        for (int s_ = 0; (sim)->contact_barrier && s_ < 2; s_++) {                         \
+            long p_ = w_->pattern_partner[(size_t)s_ * w_->n + (size_t)k_];                 \
+            if (p_ < 0) continue;                                                          \
             long a_ = p_ - PARTNER_WINDOW - 1, b_ = p_ + PARTNER_WINDOW + 1;                 \
             for (long i_ = a_ < 0 ? 0 : a_; i_ <= b_ && i_ <= M_; i_++) {                  \
                 long touched = i_;                                                         \
@@ -778,25 +782,25 @@ static int covered(const struct fil_implicit *w, size_t i, int j)
         }                                                                                  \
     } while (0)
 
-/* The reverse lists: the stations j whose pattern partner's window holds
+/* The reverse lists: the stations j whose pattern partners' windows hold
  * station k, rev[rev_start[k] .. rev_start[k+1]-1]. */
 static void reverse_lists(struct fil_implicit *w)
 {
     const size_t n = w->n;
     memset(w->rev_start, 0, (n + 1) * sizeof(int));
-    for (size_t j = 0; j < n; j++) {
-        int p = w->pattern_partner[j];
+    for (size_t q = 0; q < 2 * n; q++) {
+        int p = w->pattern_partner[q];
         if (p < 0) continue;
         for (int k = p - PARTNER_WINDOW; k <= p + PARTNER_WINDOW; k++)
             if (k >= 0 && k < (int)n) w->rev_start[k + 1]++;
     }
     for (size_t k = 0; k < n; k++) w->rev_start[k + 1] += w->rev_start[k];
     for (size_t k = 0; k < n; k++) w->mark[k] = w->rev_start[k];
-    for (size_t j = 0; j < n; j++) {
-        int p = w->pattern_partner[j];
+    for (size_t q = 0; q < 2 * n; q++) {
+        int p = w->pattern_partner[q];
         if (p < 0) continue;
         for (int k = p - PARTNER_WINDOW; k <= p + PARTNER_WINDOW; k++)
-            if (k >= 0 && k < (int)n) w->rev[w->mark[k]++] = (int)j;
+            if (k >= 0 && k < (int)n) w->rev[w->mark[k]++] = (int)(q % n);
     }
 }
 
@@ -890,8 +894,9 @@ static int build_pattern(fil_sim *sim)
 {
     struct fil_implicit *w = sim->imp;
     for (size_t i = 0; i < w->n; i++) {
-        int j = partner_of(sim, i);
-        if (j >= 0 && !covered(w, i, j)) w->pattern_partner[i] = j;
+        int j = partner_of(sim, i), o = sim->contact_barrier ? other_of(sim, i) : -1;
+        if (j >= 0 && !covered(w, i, 0, j)) w->pattern_partner[i] = j;
+        if (o >= 0 && !covered(w, i, 1, o)) w->pattern_partner[w->n + i] = o;
     }
     for (int e = 0; e < 2; e++)
         if (!second_covered(w, e)) w->pattern_second[e] = w->second[e];
@@ -903,8 +908,8 @@ static int pattern_current(const fil_sim *sim)
     const struct fil_implicit *w = sim->imp;
     if (!w->have_pattern) return 0;
     for (size_t i = 0; i < w->n; i++) {
-        int j = partner_of(sim, i);
-        if (j >= 0 && !covered(w, i, j)) return 0;
+        int j = partner_of(sim, i), o = sim->contact_barrier ? other_of(sim, i) : -1;
+        if ((j >= 0 && !covered(w, i, 0, j)) || (o >= 0 && !covered(w, i, 1, o))) return 0;
     }
     return second_covered(w, 0) && second_covered(w, 1);
 }
@@ -1107,6 +1112,7 @@ void fil_implicit_kept_state(fil_sim *sim, fil_implicit_kept *k)
     struct fil_implicit *w = sim->imp;
     k->n = w->n;
     k->pattern_partner = w->pattern_partner;
+    k->pattern_other = w->pattern_partner + w->n;
     k->pattern_second = w->pattern_second;
     k->have_pattern = &w->have_pattern;
     k->a0_J = &w->a0_J;
@@ -1121,10 +1127,11 @@ int fil_implicit_restore_pattern(fil_sim *sim, fil_error *err)
 {
     struct fil_implicit *w = sim->imp;
     /* the partners index the pattern's lists: a file's are checked first */
-    for (size_t i = 0; i < w->n; i++)
-        if (w->pattern_partner[i] < -1 || w->pattern_partner[i] >= (int)w->n)
+    for (size_t q = 0; q < 2 * w->n; q++)
+        if (w->pattern_partner[q] < -1 || w->pattern_partner[q] >= (int)w->n)
             return fil_error_set(err, FIL_EINVAL, "implicit: station %zu's pattern partner %d is "
-                                 "off the grid of %zu stations", i, w->pattern_partner[i], w->n);
+                                 "off the grid of %zu stations", q % w->n, w->pattern_partner[q],
+                                 w->n);
     for (int e = 0; e < 2; e++)
         if (w->pattern_second[e] < -1 || w->pattern_second[e] >= (int)w->n)
             return fil_error_set(err, FIL_EINVAL, "implicit: end %d's second pattern partner %d "

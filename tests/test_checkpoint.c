@@ -54,6 +54,13 @@ static const char implicit_contact_scene[] =
     "{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05},"
     " \"resolution\": {\"tol\": 1e-5, \"M\": 100, \"integrator\": \"implicit\"}, \"t_end\": 1e-4}";
 
+/* The same with the barrier on both sides (1039 steps, 2 s): in contact
+ * from t = 7.8e-5 on M = 400, its pattern holding the reaction's rows. */
+static const char implicit_barrier_scene[] =
+    "{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05},"
+    " \"resolution\": {\"tol\": 1e-5, \"M\": 100, \"integrator\": \"implicit\"}, \"t_end\": 1.3e-4,"
+    " \"contact_force\": \"barrier\", \"contact_partners\": \"both_sides\"}";
+
 /* Everything a run's file says about its trajectory, which a resumed run
  * must reproduce to the bit. */
 static const char *const trajectory[] = {
@@ -296,6 +303,15 @@ START_TEST(sigint_under_the_implicit_integrator_then_resume_is_bit_identical)
 }
 END_TEST
 
+/* The barrier's pattern (its reaction's rows, the partners on the other
+ * side) is rebuilt from the checkpoint as it was. */
+START_TEST(sigint_with_the_barrier_then_resume_is_bit_identical)
+{
+    interrupt_and_resume(implicit_barrier_scene, 1, "INT", 130, in_contact_with_a_kept_jacobian,
+                         0.65, 0.9);
+}
+END_TEST
+
 /* kill -9 leaves the last periodic checkpoint, which goes on exactly; the
  * checkpoints written before did not disturb the run either. */
 START_TEST(sigkill_resumes_from_the_periodic_checkpoint)
@@ -371,6 +387,7 @@ Suite *checkpoint_suite(void)
     tcase_add_test(tc, sigint_at_standard_refined_in_contact_then_resume_is_bit_identical);
     tcase_add_test(tc, sigterm_under_error_control_then_resume_is_bit_identical);
     tcase_add_test(tc, sigint_under_the_implicit_integrator_then_resume_is_bit_identical);
+    tcase_add_test(tc, sigint_with_the_barrier_then_resume_is_bit_identical);
     tcase_add_test(tc, sigkill_resumes_from_the_periodic_checkpoint);
     suite_add_tcase(s, tc);
     return s;
