@@ -74,7 +74,8 @@
  * needed) 40.5 s, the same 4e3 steps; at 1 the closest point left the
  * window at the first slide and the step collapsed at t = 1.9e-4. The
  * partner on the other side ("contact_partners": "both_sides", other_of)
- * is not in the pattern: with its window too, Fig. 5a's LU factors held
+ * is not in the rule's pattern (the barrier's holds it, docs/model.md):
+ * with its window too, Fig. 5a's LU factors held
  * 2.5 times the entries (224 000 against 88 000 on average) and the run to
  * t = 2e-3 took 7.9 s against 3.4 s, for the same energy to 1e-7 and 289
  * Jacobians against 292. */
