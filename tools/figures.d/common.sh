@@ -107,3 +107,17 @@ h5columns() {
     # shellcheck disable=SC2086
     rm -f $_cols
 }
+
+# h5snapshot FILE K: snapshot K of a run file (negative: from the end) as
+# lines "x y", one per station, 17 digits
+h5snapshot() {
+    _dims=$(h5dump -H -d /particles/filament/position/value "$1" |
+        sed -n 's/.*SIMPLE { ( \([0-9]*\), \([0-9]*\), 2 ).*/\1 \2/p')
+    _snap=$2 _nsnap=${_dims% *} _nst=${_dims#* }
+    [ "$_snap" -ge 0 ] || _snap=$((_nsnap + _snap))
+    _h5=$(mktemp)
+    h5dump -d /particles/filament/position/value -s "$_snap,0,0" -c "1,$_nst,2" -m '%.17g' -y -w 0 \
+        -o "$_h5" "$1" > /dev/null
+    tr -s ', \n\t' '\n\n\n\n' < "$_h5" | grep -v '^$' | paste -d ' ' - -
+    rm -f "$_h5"
+}
