@@ -5,6 +5,7 @@
 #   make sweep    the default sweep (configs/grid.json) into runs/
 #   make bench    benchmarks (long; figures go in docs/)
 #   make figures  PNG figures into figures/
+#   make cascade  the long filament's cascade, rerun into docs/data/ (50 min)
 #
 # Layout: each folder's sources form one library (base -> libbase, solver ->
 # libfil, analysis -> libcat, sweep -> libsweep); the command of a folder is
@@ -57,7 +58,7 @@ LIBS_ALL := $(LIBCAT) $(LIBFIL) $(LIBBASE)
 PROGRAMS := $(BIN)/filament $(if $(ANALYSIS_CLI),$(BIN)/catalogue) $(if $(SWEEP_CLI),$(BIN)/sweep)
 TEST_RUNNER := $(BUILD)/tests/run_tests
 
-.PHONY: all deps test asan sweep bench figures tradeoff clean
+.PHONY: all deps test asan sweep bench figures tradeoff cascade clean
 all: $(PROGRAMS)
 
 deps: $(DEPS_OK)
@@ -144,6 +145,9 @@ figures: $(PROGRAMS)
 
 tradeoff: $(PROGRAMS)
 	tools/tradeoff
+
+cascade: $(PROGRAMS)
+	tools/cascade
 
 clean:
 	rm -rf $(BUILD) build-asan $(BIN)

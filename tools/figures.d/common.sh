@@ -121,3 +121,9 @@ h5snapshot() {
     tr -s ', \n\t' '\n\n\n\n' < "$_h5" | grep -v '^$' | paste -d ' ' - -
     rm -f "$_h5"
 }
+
+# h5attr FILE NAME: the scalar attribute NAME of a run file's /parameters
+# (a string without its quotes, or a number)
+h5attr() {
+    h5dump -w 0 -m '%.17g' -a "/parameters/$2" "$1" | sed -n 's/^ *(0): //p' | sed 's/^"\(.*\)"$/\1/'
+}
