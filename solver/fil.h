@@ -170,6 +170,10 @@ typedef struct fil_scene {
                                    opposite (docs/model.md, "A contact force between the
                                    strands"); 0 (default, "rule"): appendix A's correction of
                                    the station's own force. The implicit integrator only */
+    double contact_width;       /* the barrier's width, in epsilon: it acts where two strands'
+                                   centrelines are closer than (2 + contact_width) epsilon, and
+                                   is infinite at 2 epsilon (docs/model.md). Default
+                                   FIL_BARRIER_WIDTH; the barrier only */
     double contact_step;        /* near contact a step is at most contact_step / rate, rate the
                                    regularised force's rate of change with the gap (appendix A:
                                    "the timestep size is decreased"). Default: the preset's
@@ -201,6 +205,9 @@ typedef struct fil_scene {
 /* The defaults of an equilibrium object: the rest tolerance and the probe's
  * kick, shape distances in filament lengths (docs/scene.md). */
 #define FIL_REST_TOL 1e-3
+/* The barrier's default width, in epsilon (docs/model.md, "A contact force
+ * with an energy": the widths it was converged in) */
+#define FIL_BARRIER_WIDTH 0.5
 #define FIL_REST_PROBE 1e-3
 /* ... and the window, set on the folding of Omega <= 3e4, where every
  * certificate of the default and stress grids was measured; the Omega = 1e5

@@ -122,6 +122,43 @@ void fil_tree_far(fil_tree *t, const double *x, const double *y, double *sx, dou
 int fil_tree_last_used(const fil_tree *t);
 void fil_tree_set_used(fil_tree *t, int used);
 
+/* ---- near contact with an energy (barrier.c; docs/model.md, "A contact
+ * force with an energy") ---- */
+/* kappa sets the barrier's force density at half its width to this many
+ * times pi max(Omega, 1/epsilon) (barrier.c says why that scale) */
+#define FIL_BARRIER_LOAD 1.0
+/* the fraction of the first time of contact a Newton update may go */
+#define FIL_BARRIER_CCD_KEEP 0.9
+typedef struct fil_barrier {
+    double core;  /* the hard core, 2 epsilon: the strands' diameter */
+    double width; /* the barrier acts for gaps below it: contact_width epsilon */
+    double kappa; /* stiffness: energy per length per area */
+    long exclude; /* stations this close along the arc are not paired: FIL_CONTACT_RANGE epsilon */
+    long half;    /* stations of a piece each side of the partner */
+} fil_barrier;
+void fil_barrier_init(fil_barrier *b, double epsilon, double omega, double width, double h);
+/* The pieces of the other strand station i of 0..M sees: the stations half
+ * each side of its partner j and of its partner on the other side o (-1:
+ * none), clipped to the grid and to exclude along the arc; one piece where
+ * the two overlap on one side of i. Fills lo[], hi[]; returns their count. */
+int fil_barrier_pieces(const fil_barrier *b, size_t M, size_t i, int j, int o, long lo[2],
+                       long hi[2]);
+/* Station i's energy with the piece [lo, hi], weighted by its length
+ * `weight`; with gx, gy, its gradient added to theirs (per station).
+ * INFINITY when a pair is inside the core. */
+double fil_barrier_station(const fil_barrier *b, const double *X, const double *Y, size_t i,
+                           long lo, long hi, double weight, double *gx, double *gy);
+/* The whole energy for the search's partners, and its gradient added to gx,
+ * gy unless they are NULL; INFINITY when a pair is inside the core. */
+double fil_barrier_energy(const fil_barrier *b, const double *X, const double *Y, size_t M,
+                          double h, const int *partner, const int *other, double *gx, double *gy);
+/* The largest a in [0, 1] for which x + a dx keeps every pair the pieces
+ * hold out of the core, as FIL_BARRIER_CCD_KEEP of the first time of
+ * contact (1 when there is none); Xw, Yw are M+1 scratch each. */
+double fil_barrier_step_bound(const fil_barrier *b, const double *X, const double *Y,
+                              const double *dX, const double *dY, size_t M, const int *partner,
+                              const int *other, double *Xw, double *Yw);
+
 /* ---- the simulation (sim.c: state and forces; imex.c: time step) ---- */
 /* The arc-length penalty's relaxation per step, beta dt, of the draft and
  * standard presets and of every run in contact: the stiffest that is safely
@@ -146,7 +183,9 @@ typedef struct fil_sim {
     fil_force_schedule force;
     int contact;
     int contact_both_sides;      /* the scene's: partner_other is searched */
-    int contact_barrier;         /* the scene's: the implicit step's contact is a pair force */
+    int contact_barrier;         /* the scene's: the implicit step's contact is a force with
+                                    an energy (barrier.c), whose geometry is `barrier` */
+    fil_barrier barrier;
     int tension_implicit;        /* the tension force is in the implicit operator */
     /* state: x^n, x^{n-1} and the explicit forces N^n, N^{n-1} */
     double t, dt_prev;
@@ -236,12 +275,6 @@ void fil_implicit_free(fil_sim *sim);
  * tolerance); *converged = 0 when Newton did not converge (the caller
  * shortens the step). Errors: FIL_ENOMEM, FIL_ENUMERIC. */
 int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_error *err);
-/* The barrier's pair force density ("contact_force": "barrier") between
- * station i and the closest point of the parabola through stations c-1, c,
- * c+1 of X, Y: f[0..1] on i, f[2..7] on c-1, c, c+1. Returns 0 (f untouched)
- * when the point is 2 epsilon or more away. */
-int fil_implicit_barrier_pair(const double *X, const double *Y, size_t i, int c, double epsilon,
-                              double h, double omega, double f[8]);
 /* After fil_sim_commit's force evaluation: S from Newton, T, and N reduced
  * to the explicit force. */
 void fil_implicit_commit(fil_sim *sim);
@@ -275,8 +308,10 @@ int fil_implicit_refactor(fil_sim *sim, fil_error *err);
 
 typedef struct fil_energy {
     double total, bending, capillary, tension, work;
+    double contact; /* the barrier's energy (barrier.c); 0 with the rule */
 } fil_energy;
-/* eq. Energy plus the work of the end forces, at the current state. */
+/* eq. Energy plus the work of the end forces, and the barrier's energy, at
+ * the current state. */
 void fil_sim_energy(fil_sim *sim, fil_energy *out);
 /* max_i |1 - |x_s(s_i)|| at the current state. */
 double fil_sim_stretch(fil_sim *sim);

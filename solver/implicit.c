@@ -150,7 +150,10 @@ struct fil_implicit {
     double *Ux, *Uy;             /* the part of Delta the tension takes (contact_rule) */
     double *Sp, *Sps;            /* the predictor's S and S_s, for the rule's reversal */
     double *beta_row;            /* each tension row's penalty this step (step_setup) */
-    double *Px, *Py;             /* the ends' contact, as a force density on the other strand */
+    double *Px, *Py;             /* the ends' contact, as a force density on the other strand;
+                                    with the barrier, its force density */
+    double *gx, *gy;             /* the barrier's energy gradient, per station */
+    double *Xw, *Yw, *dX, *dY;   /* the barrier's step bound: scratch, and the update */
     double tip_f[2][2];          /* the contact force on each end (a point force, eqs. bcs1) */
     /* Jacobian in compressed columns */
     int *Ap, *Ai, nnz, cap;
@@ -184,7 +187,7 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     if (!w) return fil_error_set(err, FIL_ENOMEM, "implicit: out of memory");
     w->n = n;
     w->nz = nz;
-    w->z = xcalloc(5 * nz + 18 * n, sizeof(double));
+    w->z = xcalloc(5 * nz + 24 * n, sizeof(double));
     w->color = xcalloc(n, sizeof(int));
     w->pattern_partner = xcalloc(2 * n, sizeof(int));
     w->mark = xcalloc(n, sizeof(int));
@@ -220,6 +223,12 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->Sp = p += n;
     w->Sps = p += n;
     w->beta_row = p += n;
+    w->gx = p += n;
+    w->gy = p += n;
+    w->Xw = p += n;
+    w->Yw = p += n;
+    w->dX = p += n;
+    w->dY = p += n;
     for (size_t i = 0; i < 2 * n; i++) w->pattern_partner[i] = -1;
     w->second[0] = w->second[1] = w->pattern_second[0] = w->pattern_second[1] = -1;
     klu_defaults(&w->common);
@@ -272,7 +281,7 @@ static int strand_partner(int j, int M)
 static int partner_of(const fil_sim *sim, size_t i)
 {
     const int M = (int)sim->M, j = sim->partner[i];
-    if (j < 0) return -1;
+    if (j < 0 || sim->contact_barrier) return j; /* the barrier pairs every station */
     if (i == 0 || i == sim->M) /* an end sees the whole other strand, its tip too */
         return end_partner(j, M);
     if (i < 2 || i + 2 > sim->M) return -1;
@@ -284,6 +293,7 @@ static int partner_of(const fil_sim *sim, size_t i)
 static int other_of(const fil_sim *sim, size_t i)
 {
     const int j = sim->partner_other[i];
+    if (sim->contact_barrier) return sim->partner[i] >= 0 ? j : -1;
     if (j < 0 || i < 2 || i + 2 > sim->M || partner_of(sim, i) < 0) return -1;
     return strand_partner(j, (int)sim->M);
 }
@@ -415,7 +425,7 @@ static double tip_spread(const fil_sim *sim) { return fmax(1.5, sim->epsilon / s
 static int second_partner(const fil_sim *sim, size_t t)
 {
     const int first = partner_of(sim, t);
-    if (first < 0) return -1;
+    if (first < 0 || sim->contact_barrier) return -1; /* the barrier pairs every strand near */
     const long M = (long)sim->M, apart = (long)ceil(FIL_CONTACT_RANGE * sim->epsilon / sim->h);
     const double *x = sim->x, *y = sim->y;
     double best_d2 = SECOND_REACH * SECOND_REACH * sim->epsilon * sim->epsilon;
@@ -438,6 +448,7 @@ static void tip_contact(fil_sim *sim, const double *X, const double *Y)
     const double eps = sim->epsilon, h = sim->h;
     memset(w->Px, 0, 2 * n * sizeof(double)); /* Px, Py */
     memset(w->tip_f, 0, sizeof w->tip_f);
+    if (sim->contact_barrier) return; /* the barrier holds the ends too (barrier_force) */
     for (int e = 0; e < 2; e++) {
         size_t t = e ? M : 0;
         for (int which = 0; which < 2; which++) {
@@ -530,50 +541,33 @@ static void rule_towards(fil_sim *sim, size_t i, int j, const double *Gx, const 
     w->Uy[i] -= couples * removal * ny;
 }
 
-/* The pair force of "contact_force": "barrier" (docs/model.md, "A contact
- * force between the strands"): station i and the closest point x(u) of its
- * partner's strand (closest_point) repel with f(d) = A ((2 eps/d)^6 - 1)^2 / 2
- * inside 2 epsilon, zero and flat at 2 epsilon, on i along -nu and on the
- * parabola's three stations along +nu by their weights in x(u). That is the
- * gradient of sum_i h V(d_i), V' = -f (d is stationary in u at the closest
- * point), so the forces sum to zero in force and torque and do no work
- * beside the energy they store: appendix A's rule corrects the station's
- * own force with no reaction, and in the Omega = 1e5 spiral that
- * correction turned the disc at 2e6 and made its material flow along it
- * (docs/validation.md, section 9). A = BARRIER_SCALE max(Omega, 1/epsilon)
- * / epsilon, the capillary force's scale near contact (or, without it,
- * the ends' push's, tip_push); each partner the search finds (both sides
- * with "contact_partners": "both_sides") adds its pair. Into P, the
- * non-bending force density the tension rows and the ends' contact share. */
-#define BARRIER_SCALE 10.0
-int fil_implicit_barrier_pair(const double *X, const double *Y, size_t i, int c, double epsilon,
-                              double h, double omega, double f[8])
-{
-    double nx, ny, u, d = closest_point(X, Y, i, c, FIL_CONTACT_RANGE * epsilon / h, &nx, &ny, &u);
-    if (!(d > 0.0) || d >= 2.0 * epsilon) return 0;
-    const double A = BARRIER_SCALE * fmax(omega, 1.0 / epsilon) / epsilon;
-    double r = fil_contact_power(2.0 * epsilon / d, TIP_POWER) - 1.0, g = 0.5 * A * r * r;
-    const double weight[3] = {0.5 * u * (u - 1.0), 1.0 - u * u, 0.5 * u * (u + 1.0)};
-    f[0] = -g * nx;
-    f[1] = -g * ny;
-    for (int k = 0; k < 3; k++) {
-        f[2 + 2 * k] = weight[k] * g * nx;
-        f[3 + 2 * k] = weight[k] * g * ny;
-    }
-    return 1;
-}
-
-static void barrier_towards(fil_sim *sim, size_t i, int c)
+/* The barrier's force -grad E (barrier.c, "contact_force": "barrier"): on
+ * stations 2..M-2 a force density in P, which the tension rows see as they
+ * see the ends' push; on the stations the end conditions place (0, 1 and
+ * M-1, M) a point force on that end, beside the end force. Returns 0, or -1
+ * when a pair is inside the core. */
+static int barrier_force(fil_sim *sim)
 {
     struct fil_implicit *w = sim->imp;
-    double f[8];
-    if (!fil_implicit_barrier_pair(w->X, w->Y, i, c, sim->epsilon, sim->h, sim->omega, f)) return;
-    w->Px[i] += f[0];
-    w->Py[i] += f[1];
-    for (int k = 0; k < 3; k++) {
-        w->Px[c - 1 + k] += f[2 + 2 * k];
-        w->Py[c - 1 + k] += f[3 + 2 * k];
+    const size_t M = sim->M, n = M + 1;
+    const double h = sim->h;
+    memset(w->gx, 0, n * sizeof(double));
+    memset(w->gy, 0, n * sizeof(double));
+    double E = fil_barrier_energy(&sim->barrier, w->X, w->Y, M, h, sim->partner,
+                                  sim->partner_other, w->gx, w->gy);
+    if (!isfinite(E)) return -1;
+    for (size_t k = 0; k <= M; k++) {
+        if (w->gx[k] == 0.0 && w->gy[k] == 0.0) continue;
+        if (k < 2 || k + 2 > M) {
+            int e = k < 2 ? 0 : 1;
+            w->tip_f[e][0] -= w->gx[k];
+            w->tip_f[e][1] -= w->gy[k];
+        } else {
+            w->Px[k] -= w->gx[k] / h;
+            w->Py[k] -= w->gy[k] / h;
+        }
     }
+    return 0;
 }
 
 /* The non-bending force G = S_s x_s + (S - Omega C) x_ss + Omega K* at the
@@ -586,8 +580,9 @@ static void barrier_towards(fil_sim *sim, size_t i, int c)
  * one it is pressed towards, whichever is nearer, and its force is
  * continuous as it passes the middle, where the nearest alone switches
  * from one strand to the other (docs/model.md, "A strand between two
- * others"). */
-static void contact_rule(fil_sim *sim, double *Gx, double *Gy)
+ * others"). With the barrier, P takes its force instead and Delta is 0.
+ * Returns -1 when the barrier finds strands inside the core, else 0. */
+static int contact_rule(fil_sim *sim, double *Gx, double *Gy)
 {
     struct fil_implicit *w = sim->imp;
     const size_t M = sim->M, n = M + 1;
@@ -599,16 +594,13 @@ static void contact_rule(fil_sim *sim, double *Gx, double *Gy)
         w->Dx[i] = w->Dy[i] = 0.0;
         w->Ux[i] = w->Uy[i] = 0.0;
     }
+    if (sim->contact_barrier) return barrier_force(sim);
     for (size_t i = 2; i + 2 <= M; i++) { /* the ends' contact: tip_contact */
         int j = partner_of(sim, i), o = other_of(sim, i);
-        if (sim->contact_barrier) {
-            if (j >= 0) barrier_towards(sim, i, j);
-            if (o >= 0) barrier_towards(sim, i, o);
-        } else {
-            if (j >= 0) rule_towards(sim, i, j, Gx, Gy);
-            if (o >= 0) rule_towards(sim, i, o, Gx, Gy);
-        }
+        if (j >= 0) rule_towards(sim, i, j, Gx, Gy);
+        if (o >= 0) rule_towards(sim, i, o, Gx, Gy);
     }
+    return 0;
 }
 
 /* eq. filten's bending terms 4 x_ss.x_ssss + 3|x_sss|^2 at station i, from
@@ -690,7 +682,10 @@ static void residual(fil_sim *sim, const double *z, double *R)
     fil_fd_apply(&sim->fd, 1, S, sim->Ss);
     double *Gx = sim->bx, *Gy = sim->by; /* free: the candidate is in w->z */
     tip_contact(sim, X, Y);
-    contact_rule(sim, Gx, Gy);
+    if (contact_rule(sim, Gx, Gy)) { /* strands inside the core: no state */
+        for (size_t j = 0; j < w->nz; j++) R[j] = NAN;
+        return;
+    }
     const double a0 = w->a0;
     for (size_t i = 2; i + 2 <= M; i++) {
         R[3 * i] = a0 * X[i] - w->b[i] + sim->xssss[i] - Gx[i] - w->Dx[i] - w->Px[i];
@@ -766,7 +761,7 @@ static int covered(const struct fil_implicit *w, size_t i, int side, int j)
                 BODY;                                                                      \
             }                                                                              \
         }                                                                                  \
-        for (int e_ = 0; e_ < 4; e_++) {                                                   \
+        for (int e_ = 0; e_ < 4 && !(sim)->contact_barrier; e_++) {                         \
             long t_ = e_ % 2 ? M_ : 0;                                                     \
             long p_ = e_ < 2 ? w_->pattern_partner[t_] : w_->pattern_second[e_ % 2];       \
             if (p_ < 0 || (k_ != t_ && labs(k_ - p_) > PARTNER_WINDOW)) continue;          \
@@ -965,6 +960,22 @@ static int jacobian(fil_sim *sim)
     return w->num ? FIL_OK : FIL_ENUMERIC;
 }
 
+/* How far along the update dz (interleaved as z) from the positions (X, Y)
+ * Newton may go with the barrier: FIL_BARRIER_CCD_KEEP of the way to the
+ * first contact of two strands' cores, or 1 (barrier.c). No iterate then
+ * has strands inside each other, where the barrier has no value, and none
+ * passes through a strand between two iterates. */
+static double barrier_bound(fil_sim *sim, const double *X, const double *Y, const double *dz)
+{
+    struct fil_implicit *w = sim->imp;
+    for (size_t i = 0; i < w->n; i++) {
+        w->dX[i] = dz[3 * i];
+        w->dY[i] = dz[3 * i + 1];
+    }
+    return fil_barrier_step_bound(&sim->barrier, X, Y, w->dX, w->dY, sim->M, sim->partner,
+                                  sim->partner_other, w->Xw, w->Yw);
+}
+
 /* The step's BDF2 coefficients (variable step, ratio w = dt/dt_prev), the
  * explicit force extrapolated to t_{n+1}, the history part of the
  * right-hand side, and the predictor (x and S extrapolated) in w->z. */
@@ -1005,6 +1016,17 @@ static void step_setup(fil_sim *sim, double dt, double tol)
         w->z[3 * i + 2] = w->Sp[i] = (1.0 + w_) * sim->S[i] - w_ * sim->So[i];
     }
     fil_fd_apply(&sim->fd, 1, w->Sp, w->Sps);
+    if (sim->contact_barrier) { /* a predictor inside the core: back along the way from x^n */
+        for (size_t i = 0; i < n; i++) {
+            w->dz[3 * i] = w->z[3 * i] - sim->x[i];
+            w->dz[3 * i + 1] = w->z[3 * i + 1] - sim->y[i];
+        }
+        double a = barrier_bound(sim, sim->x, sim->y, w->dz);
+        for (size_t i = 0; a < 1.0 && i < n; i++) {
+            w->z[3 * i] = sim->x[i] + a * w->dz[3 * i];
+            w->z[3 * i + 1] = sim->y[i] + a * w->dz[3 * i + 1];
+        }
+    }
     unpack(sim, w->z);
     for (size_t i = 0; i < n; i++)
         w->beta_row[i] = fmax(sim->beta, BETA_BEND * fabs(bending_source(sim, i)));
@@ -1036,6 +1058,16 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
         for (size_t j = 0; j < w->nz; j++) w->dz[j] = -w->dz[j];
         if (!klu_solve(w->sym, w->num, (int)w->nz, 1, w->dz, &w->common))
             return fil_error_set(err, FIL_ENUMERIC, "implicit: KLU solve failed");
+        double cap = 1.0;
+        if (sim->contact_barrier) {
+            for (size_t i = 0; i < n; i++) { /* the iterate's positions (gx, gy are free) */
+                w->gx[i] = w->z[3 * i];
+                w->gy[i] = w->z[3 * i + 1];
+            }
+            cap = barrier_bound(sim, w->gx, w->gy, w->dz);
+            if (cap < 1.0)
+                for (size_t j = 0; j < w->nz; j++) w->dz[j] *= cap;
+        }
         double acc = 0.0;
         for (size_t j = 0; j < w->nz; j++) {
             w->z[j] += w->dz[j];
@@ -1046,7 +1078,7 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
         int first = prev == INFINITY;
         /* the error left after this update, for a contraction by rate */
         double left = first ? upd : upd * rate / (1.0 - fmin(rate, 0.9));
-        if (isfinite(upd) && left <= NEWTON_TOL * tol) {
+        if (isfinite(upd) && cap == 1.0 && left <= NEWTON_TOL * tol) {
             for (size_t i = 0; i < n; i++) {
                 sim->bx[i] = w->z[3 * i];
                 sim->by[i] = w->z[3 * i + 1];

@@ -36,6 +36,7 @@ void fil_scene_defaults(fil_scene *sc)
     sc->initial.gap = 0.1;
     sc->initial.fold = 0.5;
     sc->contact = 1;
+    sc->contact_width = FIL_BARRIER_WIDTH;
     sc->refine_bends = 0;
     sc->equilibrium_probe = FIL_REST_PROBE;
     sc->equilibrium_window = FIL_REST_WINDOW;
@@ -464,7 +465,7 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
                                        "beta",   "kernel_domain", "initial", "resolution",
                                        "t_end",  "output", "seed",       "limits",  "contact",
                                        "equilibrium", "tension", "refine", "refine_bends",
-                                       "contact_step", "contact_partners", "contact_force",
+                                       "contact_step", "contact_partners", "contact_force", "contact_width",
                                        "comment", NULL};
     TRY(base_json_keys(root, "", keys, err));
     TRY(get_number(root, "", "omega", 1, 0.0, 1e6, 0, &sc->omega, err));
@@ -509,6 +510,7 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     TRY(get_word(root, "contact_partners", partners, &sc->contact_both_sides, err));
     static const char *const contact_forces[] = {"rule", "barrier"};
     TRY(get_word(root, "contact_force", contact_forces, &sc->contact_barrier, err));
+    TRY(get_number(root, "", "contact_width", 0, 0.0, 2.0, 1, &sc->contact_width, err));
     TRY(get_object(root, "equilibrium", &eq, err));
     if (eq) {
         /* tol is a length since the rest stop became relative: the absolute
@@ -542,6 +544,9 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     if (sc->contact_barrier && sc->integrator != FIL_INTEGRATOR_IMPLICIT)
         return fil_error_set(err, FIL_EINVAL, "contact_force: \"barrier\" needs the implicit "
                              "integrator (resolution %s is the IMEX step's)", sc->preset);
+    if (json_object_get(root, "contact_width") && !sc->contact_barrier)
+        return fil_error_set(err, FIL_EINVAL, "contact_width: %g is the barrier's width, and "
+                             "contact_force is \"rule\"", sc->contact_width);
     if (sc->contact_both_sides && !sc->contact)
         return fil_error_set(err, FIL_EINVAL, "contact_partners: \"both_sides\" with contact "
                              "false");

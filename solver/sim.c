@@ -35,8 +35,11 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
     sim->beta = scene->beta;
     sim->force = scene->force;
     sim->contact = scene->contact;
-    sim->contact_both_sides = scene->contact_both_sides;
+    /* a barrier's energy sums every strand a station is near, so it
+     * always searches both sides */
+    sim->contact_both_sides = scene->contact_both_sides || scene->contact_barrier;
     sim->contact_barrier = scene->contact_barrier;
+    fil_barrier_init(&sim->barrier, scene->epsilon, scene->omega, scene->contact_width, sim->h);
     sim->tension_implicit = scene->tension_implicit;
     const size_t n = M + 1;
     /* the workspace of one array of n per station each, in one block; tri is
@@ -213,7 +216,7 @@ static int contact_geometry(fil_sim *sim, const double *x, const double *y)
      * them with the end station's partner, so an end pulled into a strand
      * is held off it instead of tearing the station next to it (Fig. 5d's
      * wrapped end under F = 3500). */
-    for (int k = 0; k < 2; k++) {
+    for (int k = 0; k < 2 && !sim->contact_barrier; k++) {
         size_t i = k ? sim->M : 0;
         int j = sim->partner[i];
         if (j < 0 || !(sim->partner_dist[i] < reach) || sim->partner_dist[i] == 0.0) continue;
@@ -510,5 +513,9 @@ void fil_sim_energy(fil_sim *sim, fil_energy *out)
     /* E_F = -F0.x(0) - F1.x(1) = -F e.(x(1) - x(0)) */
     double F = fil_force_at(&sim->force, sim->t);
     out->work = -F * (sim->e[0] * (sim->x[M] - sim->x[0]) + sim->e[1] * (sim->y[M] - sim->y[0]));
-    out->total = out->bending + out->tension + out->capillary + out->work;
+    out->contact = sim->contact_barrier
+                       ? fil_barrier_energy(&sim->barrier, sim->x, sim->y, M, h, sim->partner,
+                                            sim->partner_other, NULL, NULL)
+                       : 0.0;
+    out->total = out->bending + out->tension + out->capillary + out->work + out->contact;
 }

@@ -10,6 +10,7 @@
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
+#include <string.h>
 
 static const double PI = 3.14159265358979323846;
 
@@ -598,101 +599,156 @@ START_TEST(test_other_accordion)
 }
 END_TEST
 
-/* The barrier's pair force ("contact_force": "barrier", implicit.c) against
- * its energy, computed here apart: station i and a curved partner strand of
- * radius 0.05 whose parabola through stations c-1, c, c+1 holds the
- * closest point inside the cell (u = 0.3). The forces sum to zero in force
- * and torque (to rounding), each is minus the gradient of
- * V(d) = A/2 [a^12 (d^-11 - a^-11)/11 - 2 a^6 (d^-5 - a^-5)/5 + a - d],
- * a = 2 epsilon (the integral of f(r) = A/2 ((a/r)^6 - 1)^2 from d to a),
- * A = 10 Omega/epsilon, with d the distance from i to the parabola found
- * by a dense search and golden sections (central differences of step
- * 1e-7 epsilon), and nothing acts from 2 epsilon on. */
-static double parabola_distance(const double *X, const double *Y, size_t i, int c)
+/* The barrier (barrier.c) on a hairpin whose legs are (2 + gap) epsilon
+ * apart, with noise of `noise` epsilon across, and the search's partners on
+ * both sides, as a run has them. */
+static void barrier_hairpin(size_t M, double eps, double gap, double noise, unsigned seed,
+                            double *X, double *Y, int *partner, int *other)
 {
-    double best = INFINITY, at = 0.0;
-    for (int q = -1000; q <= 1000; q++) {
-        double u = q / 1000.0;
-        double px = X[c] + 0.5 * u * (X[c + 1] - X[c - 1]) + 0.5 * u * u * (X[c + 1] - 2 * X[c] + X[c - 1]);
-        double py = Y[c] + 0.5 * u * (Y[c + 1] - Y[c - 1]) + 0.5 * u * u * (Y[c + 1] - 2 * Y[c] + Y[c - 1]);
-        double d = hypot(px - X[i], py - Y[i]);
-        if (d < best) best = d, at = u;
-    }
-    double lo = at - 1e-3, hi = at + 1e-3;
-    for (int it = 0; it < 80; it++) {
-        double m1 = lo + 0.382 * (hi - lo), m2 = lo + 0.618 * (hi - lo), dm[2];
-        for (int k = 0; k < 2; k++) {
-            double u = k ? m2 : m1;
-            double px = X[c] + 0.5 * u * (X[c + 1] - X[c - 1]) + 0.5 * u * u * (X[c + 1] - 2 * X[c] + X[c - 1]);
-            double py = Y[c] + 0.5 * u * (Y[c + 1] - Y[c - 1]) + 0.5 * u * u * (Y[c + 1] - 2 * Y[c] + Y[c - 1]);
-            dm[k] = hypot(px - X[i], py - Y[i]);
+    const double h = 1.0 / (double)M, R = 0.5 * (2.0 + gap) * eps;
+    const double straight = 0.5 * (1.0 - M_PI * R);
+    srand(seed);
+    for (size_t k = 0; k <= M; k++) {
+        double s = k * h, n = noise * eps * (2.0 * rand() / (double)RAND_MAX - 1.0);
+        if (s < straight) {
+            X[k] = s - straight;
+            Y[k] = -R - n;
+        } else if (s > 1.0 - straight) {
+            X[k] = (1.0 - straight) - s;
+            Y[k] = R + n;
+        } else {
+            double a = (s - straight) / R - 0.5 * M_PI;
+            X[k] = (R + n) * cos(a);
+            Y[k] = (R + n) * sin(a);
         }
-        if (dm[0] < dm[1]) hi = m2;
-        else lo = m1;
     }
-    double u = 0.5 * (lo + hi);
-    double px = X[c] + 0.5 * u * (X[c + 1] - X[c - 1]) + 0.5 * u * u * (X[c + 1] - 2 * X[c] + X[c - 1]);
-    double py = Y[c] + 0.5 * u * (Y[c + 1] - Y[c - 1]) + 0.5 * u * u * (Y[c + 1] - 2 * Y[c] + Y[c - 1]);
-    return hypot(px - X[i], py - Y[i]);
+    fil_contact *ws = fil_contact_new(M + 1);
+    double *dist = malloc((M + 1) * sizeof *dist), min_d;
+    ck_assert(ws && dist);
+    ck_assert_int_eq(fil_contact_find(ws, X, Y, M + 1, h, FIL_CONTACT_RANGE * eps, 8.0 * eps,
+                                      partner, dist, &min_d, NULL), FIL_OK);
+    ck_assert_int_eq(fil_contact_find_other(ws, X, Y, M + 1, h, FIL_CONTACT_RANGE * eps,
+                                            FIL_CONTACT_RANGE * eps, partner, other), FIL_OK);
+    free(dist);
+    fil_contact_free(ws);
 }
 
-static double barrier_energy(double d, double eps, double omega)
+/* The barrier's forces -grad E on a noisy hairpin sum to zero in force and
+ * torque to rounding (every term depends on distances alone), and each
+ * component is minus the central difference of the energy computed apart. */
+START_TEST(test_barrier_conserves_and_is_a_gradient)
 {
-    const double a = 2.0 * eps, A = 10.0 * omega / eps;
-    return 0.5 * A * (pow(a, 12) * (pow(d, -11) - pow(a, -11)) / 11.0 -
-                      2.0 * pow(a, 6) * (pow(d, -5) - pow(a, -5)) / 5.0 + a - d);
-}
-
-START_TEST(test_barrier_is_a_pair_force)
-{
-    enum { N = 60 };
-    const double eps = 2e-3, h = 1e-3, omega = 1e5, R = 0.05;
-    const size_t i = 5;
-    const int c = 40;
-    double X[N], Y[N];
-    for (int k = 0; k < N; k++) X[k] = Y[k] = 0.0;
-    for (int k = c - 1; k <= c + 1; k++) { /* a strand bent with radius R about (0, R) */
-        double a = (k - c) * h / R;
-        X[k] = R * sin(a);
-        Y[k] = R * (1.0 - cos(a));
-    }
-    for (double gap = 1.7; gap <= 2.3; gap += 0.3) {
-        /* station i below the point at u = 0.3, gap epsilon from it */
-        double a = 0.3 * h / R, px = R * sin(a), py = R * (1.0 - cos(a));
-        X[i] = px + gap * eps * sin(a);
-        Y[i] = py - gap * eps * cos(a);
-        double f[8] = {0};
-        int acts = fil_implicit_barrier_pair(X, Y, i, c, eps, h, omega, f);
-        if (gap >= 2.0) {
-            ck_assert_msg(!acts, "a pair force at %g epsilon", gap);
-            continue;
+    enum { M = 400 };
+    const double eps = 0.01, h = 1.0 / M;
+    double X[M + 1], Y[M + 1], gx[M + 1], gy[M + 1];
+    int partner[M + 1], other[M + 1];
+    fil_barrier b;
+    fil_barrier_init(&b, eps, 2500.0, 0.5, h);
+    for (unsigned seed = 1; seed <= 5; seed++) {
+        barrier_hairpin(M, eps, 0.2, 0.1, seed, X, Y, partner, other);
+        memset(gx, 0, sizeof gx);
+        memset(gy, 0, sizeof gy);
+        double E = fil_barrier_energy(&b, X, Y, M, h, partner, other, gx, gy);
+        ck_assert_msg(isfinite(E) && E > 0.0, "seed %u: energy %g", seed, E);
+        double fx = 0, fy = 0, torque = 0, scale = 0;
+        for (size_t k = 0; k <= M; k++) {
+            fx -= gx[k];
+            fy -= gy[k];
+            torque -= X[k] * gy[k] - Y[k] * gx[k];
+            scale = fmax(scale, hypot(gx[k], gy[k]));
         }
-        ck_assert(acts);
-        const size_t at[4] = {i, (size_t)c - 1, (size_t)c, (size_t)c + 1};
-        double sum[2] = {0, 0}, torque = 0, scale = 0;
-        for (int k = 0; k < 4; k++) {
-            sum[0] += f[2 * k];
-            sum[1] += f[2 * k + 1];
-            torque += X[at[k]] * f[2 * k + 1] - Y[at[k]] * f[2 * k];
-            scale = fmax(scale, hypot(f[2 * k], f[2 * k + 1]));
-        }
-        ck_assert_msg(hypot(sum[0], sum[1]) < 1e-12 * scale, "net force %g of %g", hypot(sum[0], sum[1]), scale);
-        ck_assert_msg(fabs(torque) < 1e-12 * scale * R, "torque %g", torque);
-        const double step = 1e-7 * eps;
-        for (int k = 0; k < 4; k++)
-            for (int comp = 0; comp < 2; comp++) {
-                double *v = comp ? &Y[at[k]] : &X[at[k]], keep = *v;
+        ck_assert(scale > 0.0);
+        ck_assert_msg(hypot(fx, fy) < 1e-12 * scale * M, "seed %u: net force %g of %g", seed,
+                      hypot(fx, fy), scale);
+        ck_assert_msg(fabs(torque) < 1e-12 * scale * M, "seed %u: torque %g", seed, torque);
+        const double step = 1e-6 * eps;
+        for (size_t k = 0; k <= M; k += 7)
+            for (int c = 0; c < 2; c++) {
+                double *v = c ? &Y[k] : &X[k], keep = *v;
                 *v = keep + step;
-                double up = barrier_energy(parabola_distance(X, Y, i, c), eps, omega);
+                double up = fil_barrier_energy(&b, X, Y, M, h, partner, other, NULL, NULL);
                 *v = keep - step;
-                double down = barrier_energy(parabola_distance(X, Y, i, c), eps, omega);
+                double down = fil_barrier_energy(&b, X, Y, M, h, partner, other, NULL, NULL);
                 *v = keep;
-                double grad = (up - down) / (2.0 * step);
-                ck_assert_msg(fabs(f[2 * k + comp] + grad) < 1e-5 * scale,
-                              "gap %g, station %zu, component %d: force %g, -dV %g", gap, at[k],
-                              comp, f[2 * k + comp], -grad);
+                double fd = (up - down) / (2.0 * step), g = c ? gy[k] : gx[k];
+                ck_assert_msg(fabs(fd - g) < 1e-6 * scale, "seed %u station %zu: %g against %g",
+                              seed, k, g, fd);
             }
     }
+}
+END_TEST
+
+/* Beside a straight strand the energy is the barrier of the distance to
+ * the strand, kappa h b(d - 2 epsilon), exactly, wherever along the strand
+ * the station stands: the segments' terms that the vertices' cancel leave
+ * no ripple as the nearest point passes from one segment to the next. */
+START_TEST(test_barrier_slides_without_ripple)
+{
+    enum { M = 400 };
+    const double eps = 0.01, h = 1.0 / M, w = 0.5 * eps;
+    double X[M + 1], Y[M + 1];
+    int partner[M + 1], other[M + 1];
+    fil_barrier b;
+    fil_barrier_init(&b, eps, 2500.0, 0.5, h);
+    for (size_t k = 0; k <= M; k++) { /* station 10 above the strand 100..400 */
+        X[k] = k * h;
+        Y[k] = 0.0;
+        partner[k] = other[k] = -1;
+    }
+    for (double d = 2.05; d < 2.5; d += 0.1)
+        for (int q = 0; q <= 20; q++) {
+            double along = 0.6 + q * h / 20.0;
+            X[10] = along;
+            Y[10] = d * eps;
+            partner[10] = (int)lround(along / h);
+            double E = fil_barrier_energy(&b, X, Y, M, h, partner, other, NULL, NULL);
+            double u = (d - 2.0) * eps / w, exact = b.kappa * h * w * w * -(u - 1) * (u - 1) * log(u);
+            ck_assert_msg(fabs(E - exact) < 1e-12 * exact, "d %g epsilon, offset %d/20: %.15g "
+                          "against %.15g", d, q, E, exact);
+        }
+}
+END_TEST
+
+/* The step bound keeps every pair out of the core along the whole update:
+ * random updates of the noisy hairpin, sampled at 200 points along the
+ * part the bound allows, never bring a station within 2 epsilon of a
+ * segment of its pieces; an update that moves the legs apart is allowed
+ * whole. */
+START_TEST(test_barrier_step_bound)
+{
+    enum { M = 400 };
+    const double eps = 0.01, h = 1.0 / M;
+    double X[M + 1], Y[M + 1], dX[M + 1], dY[M + 1], Xw[M + 1], Yw[M + 1];
+    int partner[M + 1], other[M + 1];
+    fil_barrier b;
+    fil_barrier_init(&b, eps, 2500.0, 0.5, h);
+    barrier_hairpin(M, eps, 0.2, 0.1, 7, X, Y, partner, other);
+    for (size_t k = 0; k <= M; k++) { /* apart: each leg away from the axis */
+        dX[k] = 0.0;
+        dY[k] = Y[k] > 0.0 ? 0.1 * eps : -0.1 * eps;
+    }
+    ck_assert(fil_barrier_step_bound(&b, X, Y, dX, dY, M, partner, other, Xw, Yw) == 1.0);
+    int capped = 0;
+    for (int trial = 0; trial < 20; trial++) {
+        for (size_t k = 0; k <= M; k++) {
+            dX[k] = 2.0 * eps * (2.0 * rand() / (double)RAND_MAX - 1.0);
+            dY[k] = 2.0 * eps * (2.0 * rand() / (double)RAND_MAX - 1.0);
+        }
+        double a = fil_barrier_step_bound(&b, X, Y, dX, dY, M, partner, other, Xw, Yw);
+        ck_assert(a >= 0.0 && a <= 1.0);
+        capped += a < 1.0;
+        for (int q = 1; q <= 200; q++) {
+            double t = a * q / 200.0;
+            for (size_t k = 0; k <= M; k++) {
+                Xw[k] = X[k] + t * dX[k];
+                Yw[k] = Y[k] + t * dY[k];
+            }
+            double E = fil_barrier_energy(&b, Xw, Yw, M, h, partner, other, NULL, NULL);
+            ck_assert_msg(isfinite(E), "trial %d: inside the core at %g of the update (bound %g)",
+                          trial, t, a);
+        }
+    }
+    ck_assert_msg(capped > 0, "no random update was capped");
 }
 END_TEST
 
@@ -722,7 +778,9 @@ Suite *contact_suite(void)
     tcase_add_test(other, test_other_accordion);
     suite_add_tcase(s, other);
     TCase *barrier = tcase_create("the barrier");
-    tcase_add_test(barrier, test_barrier_is_a_pair_force);
+    tcase_add_test(barrier, test_barrier_conserves_and_is_a_gradient);
+    tcase_add_test(barrier, test_barrier_slides_without_ripple);
+    tcase_add_test(barrier, test_barrier_step_bound);
     suite_add_tcase(s, barrier);
     return s;
 }
