@@ -293,6 +293,10 @@ static void visit_result(struct pass *p, fil_result *r)
     dbl(p, "result/energy_capillary", &r->energy_capillary, 1);
     dbl(p, "result/energy_work", &r->energy_work, 1);
     dbl(p, "result/max_stretch", &r->max_stretch, 1);
+    lng(p, "result/energy_rises", &r->energy_rises);
+    lng(p, "result/energy_checked", &r->energy_checked);
+    dbl(p, "result/energy_rise_max", &r->energy_rise_max, 1);
+    dbl(p, "result/energy_rise_sum", &r->energy_rise_sum, 1);
     dbl(p, "result/t_rest", &r->t_rest, 1);
     count(p, "result/M", &r->M);
     count(p, "result/n_snap", &r->n_snap);

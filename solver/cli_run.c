@@ -29,7 +29,9 @@ static const char usage[] =
     "  --json             print a summary object on stdout: status, t, steps,\n"
     "                     steps_rejected (error-controlled runs), energy,\n"
     "                     energy_initial, energy_bending, energy_capillary,\n"
-    "                     max_stretch, wall_s, reason, output\n"
+    "                     max_stretch, wall_s, reason, output, t_rest, probes,\n"
+    "                     escapes, energy_rises, energy_checked, energy_rise_max\n"
+    "                     (the energy law, docs/model.md)\n"
     "  --progress-every S when stderr is not a terminal, a progress line every S\n"
     "                     seconds of wall time (default 10; 0: at every trace\n"
     "                     point, about 1000 a run)\n"
@@ -264,6 +266,9 @@ static int print_summary(const fil_result *res, const char *out)
     json_object_set_new(o, "t_rest", isnan(res->t_rest) ? json_null() : json_real(res->t_rest));
     json_object_set_new(o, "probes", json_integer((json_int_t)res->n_probes));
     json_object_set_new(o, "escapes", json_integer((json_int_t)res->n_escapes));
+    json_object_set_new(o, "energy_rises", json_integer((json_int_t)res->energy_rises));
+    json_object_set_new(o, "energy_checked", json_integer((json_int_t)res->energy_checked));
+    json_object_set_new(o, "energy_rise_max", json_real(res->energy_rise_max));
     if (res->newton_iterations > 0) {
         json_object_set_new(o, "newton_iterations", json_integer(res->newton_iterations));
         json_object_set_new(o, "jacobians", json_integer(res->jacobians));

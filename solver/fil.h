@@ -205,6 +205,9 @@ typedef struct fil_scene {
 /* The defaults of an equilibrium object: the rest tolerance and the probe's
  * kick, shape distances in filament lengths (docs/scene.md). */
 #define FIL_REST_TOL 1e-3
+/* A rise of the traced energy between two trace points counts against the
+ * energy law above this fraction of |E| (docs/model.md, "The energy law") */
+#define FIL_ENERGY_RISE_TOL 1e-5
 /* The barrier's default width, in epsilon (docs/model.md, "A contact force
  * with an energy": the widths it was converged in) */
 #define FIL_BARRIER_WIDTH 0.5
@@ -291,6 +294,13 @@ typedef struct fil_result {
     double energy_initial;   /* eq. Energy plus the work of the end forces at t = 0 */
     double energy, energy_bending, energy_capillary, energy_work; /* at the end */
     double max_stretch;      /* max over the run of max_i |1 - |x_s(s_i)|| */
+    /* the energy law (docs/model.md, "The energy law"): the trace intervals
+     * in which the traced energy rose by more than FIL_ENERGY_RISE_TOL |E|,
+     * the intervals checked (those without a probe's kick or a change of
+     * the end force, which do work), and the largest rise and the sum of
+     * the rises, in B/L */
+    long energy_rises, energy_checked;
+    double energy_rise_max, energy_rise_sum;
     double t_rest;           /* stable, rest: time of the rest that ended the run; else NaN */
     long n_probes, n_escapes; /* stability probes made, and those the state escaped from */
     /* the probes, one entry each: kick time, time followed, kick, final

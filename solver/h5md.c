@@ -3,6 +3,7 @@
 #include "fil_internal.h"
 
 #include <hdf5.h>
+#include <math.h>
 #include <stdlib.h>
 #include <errno.h>
 #include <sys/stat.h>
@@ -87,6 +88,13 @@ static herr_t write_parameters(hid_t file, const fil_scene *sc, const char *scen
     st |= put_string(g, "reason", r->reason);
     st |= put_double(g, "wall_s", r->wall_s);
     st |= put_double(g, "max_stretch", r->max_stretch);
+    st |= put_string(g, "contact_force", sc->contact_barrier ? "barrier" : "rule");
+    st |= put_double(g, "contact_width", sc->contact_barrier ? sc->contact_width : NAN);
+    st |= put_attr(g, "energy_rises", H5T_NATIVE_LONG, 1, &r->energy_rises);
+    st |= put_attr(g, "energy_checked", H5T_NATIVE_LONG, 1, &r->energy_checked);
+    st |= put_double(g, "energy_rise_max", r->energy_rise_max);
+    st |= put_double(g, "energy_rise_sum", r->energy_rise_sum);
+    st |= put_attr(g, "newton_failures", H5T_NATIVE_LONG, 1, &r->newton_failures);
     st |= put_double(g, "equilibrium_tol", sc->equilibrium_tol);
     st |= put_double(g, "equilibrium_probe", sc->equilibrium_probe);
     st |= put_double(g, "equilibrium_window", sc->equilibrium_window);

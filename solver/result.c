@@ -2,6 +2,7 @@
  * adaptivity log and the probes, each a set of arrays grown together. */
 #include "fil_internal.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -110,6 +111,18 @@ int fil_result_add_trace(fil_result *r, fil_sim *sim, double stretch, double dt)
     fil_energy e;
     fil_sim_energy(sim, &e);
     size_t k = r->n_trace++;
+    if (k > 0) {
+        const double t0 = r->trace_t[k - 1];
+        const int kicked = sim->kick.force != 0.0 && sim->kick.until > t0;
+        const int pulled = fil_force_at(&sim->force, t0) != fil_force_at(&sim->force, sim->t);
+        if (!kicked && !pulled) {
+            double rise = e.total - r->trace_energy[k - 1];
+            r->energy_checked++;
+            if (rise > 0.0) r->energy_rise_sum += rise;
+            if (rise > r->energy_rise_max) r->energy_rise_max = rise;
+            if (rise > FIL_ENERGY_RISE_TOL * fabs(e.total)) r->energy_rises++;
+        }
+    }
     r->trace_step[k] = sim->step;
     r->trace_t[k] = sim->t;
     r->trace_energy[k] = e.total;
