@@ -78,7 +78,12 @@
  * with its window too, Fig. 5a's LU factors held
  * 2.5 times the entries (224 000 against 88 000 on average) and the run to
  * t = 2e-3 took 7.9 s against 3.4 s, for the same energy to 1e-7 and 289
- * Jacobians against 292. */
+ * Jacobians against 292. The barrier's pieces reach further (barrier.c, 8
+ * stations each side of the partner at h = epsilon/4 and the default
+ * width), but where the nearest point of a segment is a vertex its term
+ * cancels that vertex's, so its rows hardly depend on the piece's far
+ * stations: on Fig. 5a at standard with the certified stop, windows of 2,
+ * 4 and 8 took 3.7 s, 5.2 s and 14.2 s, with 5, 5 and 6 Newton failures. */
 #define PARTNER_WINDOW 2
 #define CLOSEST_REACH 1
 /* Modified Newton: the factorised Jacobian is kept across iterations and
@@ -1087,7 +1092,18 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
             *converged = 1;
             return FIL_OK;
         }
-        if (!isfinite(upd) || (!first && rate > NEWTON_DIVERGE)) break;
+        if (!isfinite(upd) || (!first && rate > NEWTON_DIVERGE)) {
+            /* With the barrier a chord formed before the strands closed in
+             * misses the barrier's stiffness and overshoots: back to the
+             * iterate before the update, and a Jacobian formed there */
+            if (!sim->contact_barrier || !isfinite(upd) || fresh >= NEWTON_REFORM) break;
+            for (size_t j = 0; j < w->nz; j++) w->z[j] -= w->dz[j];
+            if ((rc = jacobian_here(sim, err))) return rc;
+            fresh++;
+            prev = INFINITY;
+            its_J = 0;
+            continue;
+        }
         if (its_J >= NEWTON_MAX ||
             (!first && rate > NEWTON_RATE &&
              upd * pow(rate, NEWTON_MAX - its_J) / (1.0 - rate) > NEWTON_TOL * tol)) {

@@ -501,8 +501,17 @@ void fil_sim_energy(fil_sim *sim, fil_energy *out)
     double bend = 0.0, ten = 0.0;
     for (size_t i = 0; i <= M; i++) {
         double w = (i == 0 || i == M) ? 0.5 * h : h;
-        bend += w * 0.5 * (sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i]);
-        ten += w * sim->T[i] * (sim->xs[i] * sim->xs[i] + sim->ys[i] * sim->ys[i] - 1.0);
+        double k2 = sim->xss[i] * sim->xss[i] + sim->yss[i] * sim->yss[i];
+        bend += w * 0.5 * k2;
+        /* the multiplier's term, on the constraint the tension holds: the
+         * implicit step's is the central difference's |x_s|^2 on an
+         * arc-length curve, 1 - (k h)^2/3 (implicit.c, tension_rows), and
+         * against 1 the term followed the tension at the bends (+5.2 in
+         * Fig. 5a's accordion at standard) and rose by about 0.01 a trace
+         * interval as the accordion settled, while bending and capillary
+         * energy together fell */
+        double target = sim->imp ? 1.0 - k2 * h * h / 3.0 : 1.0;
+        ten += w * sim->T[i] * (sim->xs[i] * sim->xs[i] + sim->ys[i] * sim->ys[i] - target);
     }
     out->bending = bend;
     out->tension = ten;
