@@ -1037,13 +1037,25 @@ static void step_setup(fil_sim *sim, double dt, double tol)
         w->beta_row[i] = fmax(sim->beta, BETA_BEND * fabs(bending_source(sim, i)));
 }
 
-/* A Jacobian formed at the iterate w->z. */
+/* A Jacobian formed at the iterate w->z. A factorisation that fails (a
+ * singular Jacobian) is FIL_ENUMERIC without a message: the step's Newton
+ * has failed, and a shorter step is tried, as SUNDIALS treats a failed
+ * linear setup (the default grid's Omega = 3000, F = 100 sine with the
+ * barrier ended on it at t = 8.78e-5). */
 static int jacobian_here(fil_sim *sim, fil_error *err)
 {
     struct fil_implicit *w = sim->imp;
     residual(sim, w->z, w->R0);
     int rc = jacobian(sim);
+    if (rc == FIL_ENUMERIC && w->sym) return rc;
     return rc ? fil_error_set(err, rc, "implicit: the Jacobian failed at t = %g", sim->t) : FIL_OK;
+}
+
+/* The step is refused and the next try forms a new Jacobian. */
+static int newton_failed(struct fil_implicit *w)
+{
+    w->a0_J = 0.0;
+    return FIL_OK;
 }
 
 int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_error *err)
@@ -1054,7 +1066,7 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
     step_setup(sim, dt, tol);
     int fresh = 0, rc; /* Jacobians formed in this step */
     if (w->a0_J == 0.0 || fabs(w->a0 / w->a0_J - 1.0) > A0_DRIFT || w->steps_J >= REUSE_STEPS) {
-        if ((rc = jacobian_here(sim, err))) return rc;
+        if ((rc = jacobian_here(sim, err))) return rc == FIL_ENUMERIC ? newton_failed(w) : rc;
         fresh = 1;
     }
     double prev = INFINITY;
@@ -1098,7 +1110,7 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
              * iterate before the update, and a Jacobian formed there */
             if (!sim->contact_barrier || !isfinite(upd) || fresh >= NEWTON_REFORM) break;
             for (size_t j = 0; j < w->nz; j++) w->z[j] -= w->dz[j];
-            if ((rc = jacobian_here(sim, err))) return rc;
+            if ((rc = jacobian_here(sim, err))) return rc == FIL_ENUMERIC ? newton_failed(w) : rc;
             fresh++;
             prev = INFINITY;
             its_J = 0;
@@ -1111,7 +1123,7 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
              * contact rule changes fast with the gap, or its pattern
              * misses a partner that moved): form it at this iterate */
             if (fresh >= NEWTON_REFORM) break;
-            if ((rc = jacobian_here(sim, err))) return rc;
+            if ((rc = jacobian_here(sim, err))) return rc == FIL_ENUMERIC ? newton_failed(w) : rc;
             fresh++;
             prev = INFINITY;
             its_J = 0;
@@ -1119,8 +1131,7 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
         }
         prev = upd;
     }
-    w->a0_J = 0.0; /* the next try forms a new Jacobian */
-    return FIL_OK;
+    return newton_failed(w);
 }
 
 void fil_implicit_commit(fil_sim *sim)
