@@ -113,7 +113,10 @@ int fil_result_add_trace(fil_result *r, fil_sim *sim, double stretch, double dt)
     size_t k = r->n_trace++;
     if (k > 0) {
         const double t0 = r->trace_t[k - 1];
-        const int kicked = sim->kick.force != 0.0 && sim->kick.until > t0;
+        /* the kick is in the explicit force the step after it ends
+         * extrapolates from (as minus w times the last kick), so the
+         * interval that starts as it ends has its work too */
+        const int kicked = sim->kick.force != 0.0 && sim->kick.until >= t0;
         const int pulled = fil_force_at(&sim->force, t0) != fil_force_at(&sim->force, sim->t);
         if (!kicked && !pulled) {
             double rise = e.total - r->trace_energy[k - 1];

@@ -309,25 +309,67 @@ START_TEST(a_sharp_bend_keeps_its_length)
 END_TEST
 
 /* The barrier ("contact_force": "barrier", docs/model.md, "A contact force
- * between the strands") through a whole fold: Fig. 5a's scene at draft with
- * both sides folds, zips and is certified stable, every pair of stations
- * more than 4 epsilon apart along the arc kept 1.85 epsilon apart or more
- * in every snapshot (the barrier's gap in the folded accordion is 1.965
- * epsilon at the median), and the probe's kick comes back. */
+ * with an energy") through a whole fold: Fig. 5a's scene at draft folds,
+ * zips and is certified stable, an accordion; no two stations more than
+ * 4 epsilon apart along the arc ever come inside the hard core of
+ * 2 epsilon (a station and a segment cannot, by the step bound, and two
+ * stations are no closer than a station and the segments at the other);
+ * and the traced energy, the barrier's included, never rose by more than
+ * FIL_ENERGY_RISE_TOL |E| between two trace points. */
 START_TEST(a_barrier_holds_the_folded_accordion)
 {
     fil_result r;
     tu_run_scene("{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05},"
                  " \"resolution\": \"draft\", \"contact_force\": \"barrier\","
-                 " \"contact_partners\": \"both_sides\", \"t_end\": 5e-3, \"equilibrium\": {},"
-                 " \"output\": {\"every\": 5e-5}}",
+                 " \"t_end\": 5e-3, \"equilibrium\": {}, \"output\": {\"every\": 5e-5}}",
                  &r);
     ck_assert_msg(r.status == FIL_RUN_STABLE, "%s (%s)", fil_status_name(r.status), r.reason);
     int loops;
     ck_assert_str_eq(tu_final_class(&r, 0.01, &loops), "accordion");
     double closest = tu_closest_far_pair(&r, 4 * 0.01);
-    ck_assert_msg(closest > 1.85 * 0.01, "two strands %g epsilon apart", closest / 0.01);
+    ck_assert_msg(closest > 2.0 * 0.01, "two strands %.6g epsilon apart", closest / 0.01);
+    ck_assert_msg(r.energy_checked > 50 && r.energy_rises == 0,
+                  "the energy rose in %ld of %ld intervals, at most by %g", r.energy_rises,
+                  r.energy_checked, r.energy_rise_max);
     fil_result_free(&r);
+}
+END_TEST
+
+/* The energy law with the barrier, free and pulled (docs/model.md, "The
+ * energy law"): a hairpin at F = 0 zips, and one under F = 300 is pulled
+ * open; the traced energy, with the end forces' work -F0.x(0) - F1.x(1) in
+ * it, never rises by more than FIL_ENERGY_RISE_TOL |E| between two trace
+ * points, and nothing crosses the hard core. The pulled one takes the
+ * kernel over [0, 1]: the tangent continuation beyond the ends is in the
+ * force but not in the energy, and there its pulled state crept up by 0.6
+ * over 2e-3 (at most 1.4e-5 |E| an interval; the rule's 1.8), 0.3 with the
+ * kernel over [0, 1] (at most 6.4e-6 |E|). */
+START_TEST(the_barrier_obeys_the_energy_law)
+{
+    static const char *const scenes[] = {
+        "{\"omega\": 2000, \"force\": 0, \"initial\": {\"shape\": \"hairpin\"},"
+        " \"resolution\": \"draft\", \"contact_force\": \"barrier\", \"t_end\": 2e-3,"
+        " \"output\": {\"every\": 1e-4}}",
+        "{\"omega\": 1500, \"force\": 300, \"initial\": {\"shape\": \"hairpin\"},"
+        " \"kernel_domain\": \"unit\","
+        " \"resolution\": \"draft\", \"contact_force\": \"barrier\", \"t_end\": 2e-3,"
+        " \"output\": {\"every\": 1e-4}}",
+    };
+    for (size_t q = 0; q < sizeof scenes / sizeof *scenes; q++) {
+        fil_result r;
+        tu_run_scene(scenes[q], &r);
+        ck_assert_msg(r.status == FIL_RUN_OK, "scene %zu: %s (%s)", q, fil_status_name(r.status),
+                      r.reason);
+        ck_assert_msg(r.energy < r.energy_initial, "scene %zu: %g from %g", q, r.energy,
+                      r.energy_initial);
+        ck_assert_msg(r.energy_checked >= 999 && r.energy_rises == 0,
+                      "scene %zu: the energy rose in %ld of %ld intervals, at most by %g", q,
+                      r.energy_rises, r.energy_checked, r.energy_rise_max);
+        double closest = tu_closest_far_pair(&r, 4 * 0.01);
+        ck_assert_msg(closest > 2.0 * 0.01, "scene %zu: two strands %.6g epsilon apart", q,
+                      closest / 0.01);
+        fil_result_free(&r);
+    }
 }
 END_TEST
 
@@ -344,6 +386,7 @@ Suite *implicit_suite(void)
     tcase_add_test(tc, a_strand_between_two_others_is_held_continuously);
     tcase_add_test(tc, a_sharp_bend_keeps_its_length);
     tcase_add_test(tc, a_barrier_holds_the_folded_accordion);
+    tcase_add_test(tc, the_barrier_obeys_the_energy_law);
     suite_add_tcase(s, tc);
     return s;
 }
