@@ -167,6 +167,15 @@ typedef struct cat_row {
     double t_rest;        /* time of the rest that ended the run (stable, rest), else NaN */
     int32_t probes, escapes; /* stability probes made, and those the state escaped from */
     int32_t generations;  /* the final shape's deepest fold generation (cat_shape) */
+    char contact_force[16]; /* the scene's near-contact model, "rule" or "barrier"; "" in
+                               catalogues written before it was recorded */
+    double contact_width; /* the barrier's width in epsilon; NaN for the rule */
+    /* the energy law (docs/model.md, "The energy law"): the trace intervals
+     * whose traced energy rose by more than 1e-5 |E|, of those checked, and
+     * the largest rise */
+    int64_t energy_rises, energy_checked;
+    double energy_rise_max;
+    int64_t newton_failures; /* implicit steps refused because Newton did not converge */
 } cat_row;
 
 /* Where a run ended: the solver's statuses (fil_status_name), then the

@@ -4,6 +4,7 @@
 #include "fil_positions.h"
 
 #include <getopt.h>
+#include <hdf5.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -32,7 +33,60 @@ static const char classify_usage[] =
     "total_curvature, max_curvature, bends, inflections, crossings, free_tails,\n"
     "wave_mode, wave_amplitude, generations: 2 when folds fold again), the\n"
     "contact bands (each with its fold generation), and time (the snapshot's\n"
-    "time, H5MD input only).\n";
+    "time, H5MD input only). From a run file also \"run\": the run's\n"
+    "near-contact model and energy law, named as the catalogue's columns\n"
+    "(docs/catalogue.md): contact_force (\"rule\" or \"barrier\"), contact_width\n"
+    "(null for the rule), energy_rises, energy_checked, energy_rise_max,\n"
+    "newton_failures; \"\", null and 0 from a run file written before they were\n"
+    "recorded.\n";
+
+/* A scalar attribute of the run file's /parameters into `value`, left as it
+ * is when the attribute is absent or unreadable: a run file written before
+ * it existed keeps the caller's default. */
+static void get_parameter(hid_t params, const char *name, hid_t type, void *value, size_t size)
+{
+    unsigned char got[16]; /* the largest value asked for, contact_force's */
+    if (size > sizeof got || H5Aexists(params, name) <= 0) return;
+    hid_t a = H5Aopen(params, name, H5P_DEFAULT);
+    if (a >= 0 && H5Aread(a, type, got) >= 0) memcpy(value, got, size);
+    if (a >= 0) H5Aclose(a);
+}
+
+/* The run file's contact model and energy law (docs/runfile.md), as the
+ * sweep's row has them (sweep/record.c); NULL for a CSV. */
+static json_t *run_json(const char *path)
+{
+    char model[16] = "";
+    double width = NAN, rise_max = NAN;
+    int64_t rises = 0, checked = 0, failures = 0;
+    base_h5_printer printer;
+    base_h5_quiet(&printer);
+    if (H5Fis_hdf5(path) <= 0) {
+        base_h5_restore(&printer);
+        return NULL;
+    }
+    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT), text = H5Tcopy(H5T_C_S1);
+    H5Tset_size(text, sizeof model);
+    hid_t g = file >= 0 && H5Lexists(file, "parameters", H5P_DEFAULT) > 0
+                  ? H5Gopen2(file, "parameters", H5P_DEFAULT) : -1;
+    if (g >= 0) {
+        get_parameter(g, "contact_force", text, model, sizeof model);
+        get_parameter(g, "contact_width", H5T_NATIVE_DOUBLE, &width, sizeof width);
+        get_parameter(g, "energy_rises", H5T_NATIVE_INT64, &rises, sizeof rises);
+        get_parameter(g, "energy_checked", H5T_NATIVE_INT64, &checked, sizeof checked);
+        get_parameter(g, "energy_rise_max", H5T_NATIVE_DOUBLE, &rise_max, sizeof rise_max);
+        get_parameter(g, "newton_failures", H5T_NATIVE_INT64, &failures, sizeof failures);
+        H5Gclose(g);
+    }
+    model[sizeof model - 1] = '\0';
+    H5Tclose(text);
+    if (file >= 0) H5Fclose(file);
+    base_h5_restore(&printer);
+    return json_pack("{s:s s:o s:I s:I s:o s:I}", "contact_force", model, "contact_width",
+                     cli_real(width), "energy_rises", (json_int_t)rises, "energy_checked",
+                     (json_int_t)checked, "energy_rise_max", cli_real(rise_max),
+                     "newton_failures", (json_int_t)failures);
+}
 
 static json_t *shape_json(const cat_shape *s, int with_curvature, double time)
 {
@@ -103,24 +157,36 @@ int cli_classify(int argc, char **argv)
     }
     const char *path = argv[optind];
     size_t count = 1;
+    json_t *run = NULL; /* a run file's, read with its first snapshot */
+    int rc = 0;
     for (long k = all ? 0 : (long)snapshot; all ? k < (long)count : k == (long)snapshot; k++) {
         fil_positions p;
         fil_error ferr = {0};
-        int rc = fil_read_positions(path, k, &p, &ferr);
+        rc = fil_read_positions(path, k, &p, &ferr);
         /* a file that is not positions is bad input, as a bad option is */
-        if (rc) return cli_fail("classify", rc == FIL_ENOMEM ? 1 : 2, "%s", ferr.msg);
+        if (rc) {
+            rc = cli_fail("classify", rc == FIL_ENOMEM ? 1 : 2, "%s", ferr.msg);
+            break;
+        }
         count = p.count;
+        if (!run) run = run_json(path);
         cat_shape s;
         cat_error err = {0};
         rc = cat_classify(p.x, p.y, p.n, &o, &s, &err);
         double time = p.time;
         fil_positions_free(&p);
-        if (rc) return cli_fail("classify", base_exit_code(rc), "%s: %s", path, err.msg);
-        rc = cli_print_json(shape_json(&s, with_curvature, time));
+        if (rc) {
+            rc = cli_fail("classify", base_exit_code(rc), "%s: %s", path, err.msg);
+            break;
+        }
+        json_t *out = shape_json(&s, with_curvature, time);
+        if (run) json_object_set(out, "run", run);
+        rc = cli_print_json(out);
         cat_shape_free(&s);
-        if (rc) return rc;
+        if (rc) break;
     }
-    return 0;
+    json_decref(run);
+    return rc;
 }
 
 static const char archetype_usage[] =

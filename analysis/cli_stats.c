@@ -17,7 +17,10 @@ static const char usage[] =
     "\n"
     "Uses only the runs whose status is \"stable\" (a rest the stability probe\n"
     "certified), unless --all; first it prints the selection, the runs read,\n"
-    "the runs used and the count of each status over the runs read.\n"
+    "the runs used and the count of each status over the runs read, then per\n"
+    "near-contact model (contact_force) among the runs read their number, the\n"
+    "energy law's intervals in which the energy rose (energy_rises) of those\n"
+    "checked, and the Newton failures.\n"
     "\n"
     "Groups the runs used by the values of the --by columns (one group when\n"
     "none) and prints per group: the number of runs, the count of each shape\n"
@@ -46,6 +49,9 @@ static const char usage[] =
     "  --json          one JSON object {\"by\", \"confidence\", \"selection\"\n"
     "                  (\"stable\" or \"all\"), \"runs\" (read), \"rows_used\",\n"
     "                  \"statuses\" (the count of each over the runs read),\n"
+    "                  \"contact_models\" ({\"rule\": {\"runs\", \"energy_rises\",\n"
+    "                  \"energy_checked\", \"newton_failures\"}, \"barrier\": ...},\n"
+    "                  the models present),\n"
     "                  \"groups\":\n"
     "                  [{\"key\", \"runs\", \"classes\", \"loops\", \"energy_final\",\n"
     "                  \"varies\", \"class_probability\", \"loops_probability\"}]}\n"
@@ -324,6 +330,44 @@ static json_t *status_counts(const cat_row *rows, size_t n)
     return o;
 }
 
+/* Per near-contact model over the rows read: the runs, the energy law's
+ * rises of the intervals checked, and the Newton failures, so that the
+ * models' summaries stand side by side; "unrecorded" for the rows of a
+ * catalogue written before the model was recorded. */
+static json_t *contact_models(const cat_row *rows, size_t n)
+{
+    json_t *o = json_pack("{s:{} s:{}}", "rule", "barrier"), *m;
+    static const char *const fields[] = {"runs", "energy_rises", "energy_checked",
+                                         "newton_failures"};
+    for (size_t i = 0; i < n; i++) {
+        const char *name = rows[i].contact_force[0] ? rows[i].contact_force : "unrecorded";
+        if (!(m = json_object_get(o, name))) json_object_set_new(o, name, m = json_object());
+        const json_int_t add[] = {1, rows[i].energy_rises, rows[i].energy_checked,
+                                  rows[i].newton_failures};
+        for (size_t f = 0; f < sizeof fields / sizeof fields[0]; f++)
+            json_object_set_new(
+                m, fields[f],
+                json_integer(json_integer_value(json_object_get(m, fields[f])) + add[f]));
+    }
+    const char *name;
+    void *tmp;
+    json_object_foreach_safe(o, tmp, name, m) if (!json_object_size(m)) json_object_del(o, name);
+    return o;
+}
+
+static void print_contact_models(const json_t *models)
+{
+    const char *name;
+    json_t *m;
+    json_object_foreach((json_t *)models, name, m)
+        printf("contact %s: %lld runs, energy rose in %lld of %lld intervals checked, %lld Newton "
+               "failures\n",
+               name, (long long)json_integer_value(json_object_get(m, "runs")),
+               (long long)json_integer_value(json_object_get(m, "energy_rises")),
+               (long long)json_integer_value(json_object_get(m, "energy_checked")),
+               (long long)json_integer_value(json_object_get(m, "newton_failures")));
+}
+
 /* "selection: stable, 5 of 8 runs (stable 5, rest 2, diverged 1)", and what
  * to do when no run is stable. */
 static void print_selection(const json_t *result, enum cat_selection sel)
@@ -399,7 +443,7 @@ int cli_stats(int argc, char **argv)
     size_t n, used = 0, ngroups = 0, cap = 0;
     int rc = cli_load_rows("stats", argv[optind], where, &rows, &n);
     if (rc) return rc;
-    json_t *statuses = status_counts(rows, n);
+    json_t *statuses = status_counts(rows, n), *models = contact_models(rows, n);
     for (size_t i = 0; i < n; i++)
         if (cat_row_selected(&rows[i], sel)) rows[used++] = rows[i];
     group *groups = NULL;
@@ -415,10 +459,10 @@ int cli_stats(int argc, char **argv)
         for (size_t r = 0; r < sizeof reducers / sizeof reducers[0] && !rc; r++)
             rc = reducers[r](groups[g].rows, groups[g].n, &sopts, o);
     }
-    json_t *result = json_pack("{s:o s:o s:s s:I s:I s:o s:o}", "by", by, "confidence",
+    json_t *result = json_pack("{s:o s:o s:s s:I s:I s:o s:o s:o}", "by", by, "confidence",
                                json_real(sopts.confidence), "selection", cat_selection_name(sel),
                                "runs", (json_int_t)n, "rows_used", (json_int_t)used, "statuses",
-                               statuses, "groups", out_groups);
+                               statuses, "contact_models", models, "groups", out_groups);
     for (size_t g = 0; g < ngroups; g++) free(groups[g].rows);
     free(groups);
     free(rows);
@@ -428,6 +472,7 @@ int cli_stats(int argc, char **argv)
     }
     if (json) return cli_print_json(result);
     print_selection(result, sel);
+    print_contact_models(models);
     size_t i;
     json_t *g;
     json_array_foreach(out_groups, i, g) print_group(g, sopts.confidence);

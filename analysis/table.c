@@ -48,6 +48,19 @@ static const cat_column columns[] = {
     ADDED(generations, CAT_COL_INT, "",
           "fold generations of the final shape: 1 folds, 2 folds of folds (docs/shapes.md); 0 "
           "without a fold"),
+    ADDED(contact_force, CAT_COL_STRING, "",
+          "near-contact model of the scene: rule or barrier (docs/model.md)"),
+    ADDED(contact_width, CAT_COL_DOUBLE, "epsilon",
+          "the barrier's width (it acts below (2 + contact_width) epsilon); NaN for the rule"),
+    ADDED(energy_rises, CAT_COL_INT64, "",
+          "trace intervals in which the traced energy rose by more than 1e-5 |E| (the energy law, "
+          "docs/model.md)"),
+    ADDED(energy_checked, CAT_COL_INT64, "",
+          "trace intervals checked for energy_rises (those without a kick or a change of force)"),
+    ADDED(energy_rise_max, CAT_COL_DOUBLE, "B/L",
+          "largest rise of the traced energy in one checked interval"),
+    ADDED(newton_failures, CAT_COL_INT64, "",
+          "implicit steps refused because Newton did not converge"),
 };
 
 const cat_column *cat_columns(size_t *count)

@@ -38,13 +38,16 @@ static void fill_params(const swp_run *run, const fil_scene *sc, cat_row *row)
     row->seed = sc->seed;
     snprintf(row->preset, sizeof row->preset, "%.15s", sc->preset);
     row->M = sc->M;
+    snprintf(row->contact_force, sizeof row->contact_force, "%s",
+             sc->contact_barrier ? "barrier" : "rule");
+    row->contact_width = sc->contact_barrier ? sc->contact_width : NAN;
 }
 
 /* What a run has not reached until its result says otherwise. */
 static void unreached(cat_row *row)
 {
     row->energy_initial = row->energy_final = row->energy_bending = row->energy_capillary = NAN;
-    row->t_final = row->max_stretch = row->t_rest = NAN;
+    row->t_final = row->max_stretch = row->t_rest = row->energy_rise_max = NAN;
 }
 
 static void set_failed(swp_record *rec, const char *why)
@@ -59,6 +62,7 @@ void swp_record_failed(const swp_run *run, const char *why, swp_record *rec)
     memset(rec, 0, sizeof *rec);
     snprintf(rec->run.row.run_id, sizeof rec->run.row.run_id, "%s", run->id);
     unreached(&rec->run.row);
+    rec->run.row.contact_width = NAN; /* no scene, no contact model */
     set_failed(rec, why);
 }
 
@@ -81,6 +85,10 @@ static int fill_result(swp_record *rec, const fil_scene *sc, const fil_result *r
     row->t_rest = res->t_rest;
     row->probes = (int32_t)res->n_probes;
     row->escapes = (int32_t)res->n_escapes;
+    row->energy_rises = res->energy_rises;
+    row->energy_checked = res->energy_checked;
+    row->energy_rise_max = res->energy_rise_max;
+    row->newton_failures = res->newton_failures;
 
     const size_t n = res->M + 1;
     r->nenergy = res->n_trace;

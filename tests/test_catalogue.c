@@ -7,6 +7,7 @@
 
 #include <check.h>
 #include <hdf5.h>
+#include <hdf5_hl.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -17,7 +18,9 @@
 
 /* Run i of a small fake sweep: omega 1000 * (i + 1), force 0 or 100, the
  * final shape the archetype of class i % 8, classified for real; runs 0-2
- * stable, 3 at an unprobed rest, 4 still evolving, 5 diverged. */
+ * stable, 3 at an unprobed rest, 4 still evolving, 5 diverged; the odd ones
+ * under the barrier of width 0.5, i energy rises in 1000 + i intervals and
+ * 2 i Newton failures. */
 typedef struct fake {
     cat_run run;
     cat_shape shape;
@@ -55,6 +58,13 @@ static void fake_run(int i, fake *f)
     r->t_rest = i < 4 ? 0.5 * r->t_final : NAN;
     r->probes = i < 3 ? i + 1 : i == 4 ? 2 : 0;
     r->escapes = i < 3 ? i : i == 4 ? 2 : 0;
+    /* the odd runs under the barrier */
+    snprintf(r->contact_force, sizeof r->contact_force, "%s", i % 2 ? "barrier" : "rule");
+    r->contact_width = i % 2 ? 0.5 : NAN;
+    r->energy_rises = i;
+    r->energy_checked = 1000 + i;
+    r->energy_rise_max = 1e-6 * i;
+    r->newton_failures = 2 * i;
     size_t n = 150 + 10 * (size_t)i;
     ck_assert_int_eq(cat_archetype(shapes[i % 8], n, &f->run.x, &f->run.y, NULL), CAT_OK);
     f->run.n = n;
@@ -185,6 +195,12 @@ START_TEST(test_round_trip)
                       "run %d: t_rest %g read as %g", i, a->t_rest, b->t_rest);
         ck_assert_int_eq(b->probes, a->probes);
         ck_assert_int_eq(b->escapes, a->escapes);
+        ck_assert_str_eq(b->contact_force, a->contact_force);
+        ck_assert(isnan(a->contact_width) ? isnan(b->contact_width)
+                                          : a->contact_width == b->contact_width);
+        ck_assert(b->energy_rises == a->energy_rises && b->energy_checked == a->energy_checked);
+        ck_assert(b->energy_rise_max == a->energy_rise_max);
+        ck_assert(b->newton_failures == a->newton_failures);
         cat_run r;
         ck_assert_msg(cat_read_run(cat, a->run_id, &r, &err) == CAT_OK, "%s", err.msg);
         ck_assert_int_eq(r.n, f.run.n);
@@ -361,6 +377,9 @@ START_TEST(test_where)
         {"energy_final != energy_final", 0},
         {"-1 < force", 1},
         {"status == \"stable\" && probes == 1 && escapes == 0 && t_rest < t_final", 1},
+        {"contact_force == \"rule\" && contact_width != contact_width", 1},
+        {"energy_rises == 0 && energy_checked == 1000 && energy_rise_max == 0", 1},
+        {"newton_failures > 0 || contact_force == \"barrier\"", 0},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         cat_where *w;
@@ -554,6 +573,15 @@ START_TEST(test_cli_query)
     free(out), free(err);
     ck_assert_int_eq(catalogue("query --help", &out, NULL), 0);
     ck_assert_ptr_nonnull(strstr(out, "usage: catalogue query"));
+    const cat_column *cols = cat_columns(&ncol);
+    for (size_t i = 0; i < ncol; i++) {
+        char word[64];
+        snprintf(word, sizeof word, " %s", cols[i].name);
+        const char *hit = strstr(out, word);
+        while (hit && hit[strlen(word)] != ' ' && hit[strlen(word)] != '\n')
+            hit = strstr(hit + 1, word);
+        ck_assert_msg(hit, "query --help does not list the column %s", cols[i].name);
+    }
     free(out);
     snprintf(args, sizeof args, "query %s --bogus", path);
     ck_assert_int_eq(catalogue(args, NULL, NULL), 2);
@@ -598,6 +626,19 @@ START_TEST(test_cli_stats)
     ck_assert_int_eq(json_integer_value(json_object_get(st, "rest")), 1);
     ck_assert_int_eq(json_integer_value(json_object_get(st, "evolving")), 1);
     ck_assert_int_eq(json_integer_value(json_object_get(st, "diverged")), 1);
+    /* the contact models over the runs read: rule 0, 2, 4 and barrier 1, 3, 5 */
+    json_t *models = json_object_get(j, "contact_models");
+    ck_assert_int_eq(json_object_size(models), 2);
+    static const struct { const char *model; json_int_t rises, checked, failures; } law[] = {
+        {"rule", 0 + 2 + 4, 3006, 12}, {"barrier", 1 + 3 + 5, 3009, 18}};
+    for (size_t m = 0; m < 2; m++) {
+        json_t *o = json_object_get(models, law[m].model);
+        ck_assert_int_eq(json_integer_value(json_object_get(o, "runs")), 3);
+        ck_assert_int_eq(json_integer_value(json_object_get(o, "energy_rises")), law[m].rises);
+        ck_assert_int_eq(json_integer_value(json_object_get(o, "energy_checked")), law[m].checked);
+        ck_assert_int_eq(json_integer_value(json_object_get(o, "newton_failures")),
+                         law[m].failures);
+    }
     ck_assert_int_eq(json_array_size(groups), 2);
     json_t *e = json_object_get(json_array_get(groups, 0), "energy_final");
     ck_assert_int_eq(json_integer_value(json_object_get(json_array_get(groups, 0), "runs")), 2);
@@ -643,6 +684,19 @@ START_TEST(test_cli_stats)
         strstr(out, "selection: stable, 3 of 6 runs (stable 3, rest 1, evolving 1, diverged 1)"));
     ck_assert_ptr_nonnull(strstr(out, "force=0 runs 2"));
     ck_assert_ptr_nonnull(strstr(out, "energy_final"));
+    ck_assert_msg(strstr(out, "contact rule: 3 runs, energy rose in 6 of 3006 intervals checked, "
+                              "12 Newton failures\ncontact barrier: 3 runs"),
+                  "%s", out);
+    free(out), free(err);
+    /* the models among the rows --where kept */
+    snprintf(args, sizeof args, "stats %s --json --where 'contact_force == \"barrier\"'", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    j = tu_json(out);
+    ck_assert_int_eq(json_object_size(json_object_get(j, "contact_models")), 1);
+    ck_assert_int_eq(json_integer_value(json_object_get(
+                         json_object_get(json_object_get(j, "contact_models"), "barrier"), "runs")),
+                     3);
+    json_decref(j);
     free(out), free(err);
     snprintf(args, sizeof args, "stats %s --by force --all", path);
     ck_assert_int_eq(catalogue(args, &out, &err), 0);
@@ -671,9 +725,10 @@ START_TEST(test_cli_stats)
 }
 END_TEST
 
-/* A catalogue as written before t_rest, probes and escapes existed: the
- * columns of this schema without the optional ones, a run at the legacy
- * "equilibrium" status and a diverged one. */
+/* A catalogue as written before t_rest, probes, escapes, the contact model
+ * and the energy law existed: the columns of this schema without the
+ * optional ones, a run at the legacy "equilibrium" status and a diverged
+ * one. */
 static void write_old_catalogue(const char *path)
 {
     size_t ncol;
@@ -702,6 +757,9 @@ static void write_old_catalogue(const char *path)
         /* what the file does not hold must not come back */
         rows[i].t_rest = 1.0;
         rows[i].probes = rows[i].escapes = 7;
+        snprintf(rows[i].contact_force, sizeof rows[i].contact_force, "barrier");
+        rows[i].contact_width = rows[i].energy_rise_max = 1.0;
+        rows[i].energy_rises = rows[i].energy_checked = rows[i].newton_failures = 7;
     }
     snprintf(rows[0].status, sizeof rows[0].status, "equilibrium");
     snprintf(rows[1].status, sizeof rows[1].status, "diverged");
@@ -737,6 +795,10 @@ START_TEST(test_old_catalogue)
         ck_assert_msg(isnan(rows[i].t_rest), "row %zu: t_rest %g", i, rows[i].t_rest);
         ck_assert_int_eq(rows[i].probes, 0);
         ck_assert_int_eq(rows[i].escapes, 0);
+        ck_assert_str_eq(rows[i].contact_force, "");
+        ck_assert(isnan(rows[i].contact_width) && isnan(rows[i].energy_rise_max));
+        ck_assert(rows[i].energy_rises == 0 && rows[i].energy_checked == 0);
+        ck_assert(rows[i].newton_failures == 0);
     }
     ck_assert_str_eq(rows[0].status, "equilibrium");
     ck_assert(rows[0].omega == 1000 && rows[1].omega == 2000);
@@ -751,13 +813,20 @@ START_TEST(test_old_catalogue)
     json_t *j = tu_json(strtok(out, "\n"));
     ck_assert(json_is_null(json_object_get(j, "t_rest")));
     ck_assert_int_eq(json_integer_value(json_object_get(j, "probes")), 0);
+    ck_assert(json_is_null(json_object_get(j, "contact_width")));
+    ck_assert_str_eq(json_string_value(json_object_get(j, "contact_force")), "");
     json_decref(j);
     free(out), free(err);
-    /* An uncertified rest is not stable: only --all uses it. */
+    /* An uncertified rest is not stable: only --all uses it. The contact
+     * model was not recorded. */
     snprintf(args, sizeof args, "stats %s --json", path);
     ck_assert_int_eq(catalogue(args, &out, &err), 0);
     j = tu_json(out);
     ck_assert_int_eq(json_integer_value(json_object_get(j, "rows_used")), 0);
+    json_t *models = json_object_get(j, "contact_models");
+    ck_assert_int_eq(json_object_size(models), 1);
+    ck_assert_int_eq(json_integer_value(json_object_get(json_object_get(models, "unrecorded"),
+                                                        "runs")), 2);
     ck_assert_int_eq(json_integer_value(json_object_get(json_object_get(j, "statuses"),
                                                         "equilibrium")), 1);
     json_decref(j);
@@ -839,9 +908,77 @@ START_TEST(test_cli_show_export)
 }
 END_TEST
 
+/* `classify` of a run file gives the run's contact model and energy law as
+ * the catalogue's columns; a run file written before they were recorded
+ * gives "", null and 0, a CSV no "run" at all. */
+START_TEST(test_cli_classify_run)
+{
+    char *dir = tu_tmpdir(), path[4200], csv[4200], args[8192], *out, *err;
+    double *x, *y;
+    const size_t n = 200;
+    ck_assert_int_eq(cat_archetype(CAT_LOOP, n, &x, &y, NULL), CAT_OK);
+    double *xy = malloc(2 * n * sizeof *xy);
+    for (size_t i = 0; i < n; i++) xy[2 * i] = x[i], xy[2 * i + 1] = y[i];
+    for (int recorded = 0; recorded < 2; recorded++) {
+        snprintf(path, sizeof path, "%s/run%d.h5", dir, recorded);
+        tu_write_positions_h5md(path, 1, n, xy, NULL);
+        if (recorded) {
+            hid_t f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+            H5Gclose(H5Gcreate2(f, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+            const long rises = 3, checked = 1000, failures = 4;
+            const double width = 0.5, rise_max = 2e-3;
+            ck_assert_int_ge(H5LTset_attribute_string(f, "parameters", "contact_force", "barrier"),
+                             0);
+            ck_assert_int_ge(H5LTset_attribute_double(f, "parameters", "contact_width", &width, 1),
+                             0);
+            ck_assert_int_ge(H5LTset_attribute_long(f, "parameters", "energy_rises", &rises, 1), 0);
+            ck_assert_int_ge(H5LTset_attribute_long(f, "parameters", "energy_checked", &checked, 1),
+                             0);
+            ck_assert_int_ge(
+                H5LTset_attribute_double(f, "parameters", "energy_rise_max", &rise_max, 1), 0);
+            ck_assert_int_ge(
+                H5LTset_attribute_long(f, "parameters", "newton_failures", &failures, 1), 0);
+            H5Fclose(f);
+        }
+        snprintf(args, sizeof args, "classify %s", path);
+        ck_assert_int_eq(catalogue(args, &out, &err), 0);
+        json_t *j = tu_json(out), *run = json_object_get(j, "run");
+        ck_assert_str_eq(json_string_value(json_object_get(j, "class")), "loop");
+        ck_assert_str_eq(json_string_value(json_object_get(run, "contact_force")),
+                         recorded ? "barrier" : "");
+        if (recorded)
+            ck_assert(json_real_value(json_object_get(run, "contact_width")) == 0.5 &&
+                      json_real_value(json_object_get(run, "energy_rise_max")) == 2e-3);
+        else
+            ck_assert(json_is_null(json_object_get(run, "contact_width")) &&
+                      json_is_null(json_object_get(run, "energy_rise_max")));
+        ck_assert_int_eq(json_integer_value(json_object_get(run, "energy_rises")), 3 * recorded);
+        ck_assert_int_eq(json_integer_value(json_object_get(run, "energy_checked")),
+                         1000 * recorded);
+        ck_assert_int_eq(json_integer_value(json_object_get(run, "newton_failures")),
+                         4 * recorded);
+        json_decref(j);
+        free(out), free(err);
+    }
+    snprintf(csv, sizeof csv, "%s/loop.csv", dir);
+    FILE *f = fopen(csv, "w");
+    for (size_t i = 0; i < n; i++) fprintf(f, "%.17g,%.17g\n", x[i], y[i]);
+    fclose(f);
+    snprintf(args, sizeof args, "classify %s", csv);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    json_t *j = tu_json(out);
+    ck_assert_ptr_null(json_object_get(j, "run"));
+    json_decref(j);
+    free(out), free(err);
+    free(xy), free(x), free(y);
+    free(dir);
+}
+END_TEST
+
 /* Every `catalogue ...` line in the ```sh blocks of docs/catalogue.md runs
- * against a test catalogue (standing in for runs/catalogue.h5), exits 0 and
- * prints something; the ```python block runs with Debian's python3 and h5py. */
+ * against a test catalogue (standing in for runs/catalogue.h5, and diff's
+ * second one for runs/barrier.h5), exits 0 and prints something; the
+ * ```python block runs with Debian's python3 and h5py. */
 static char *replace_all(const char *s, const char *from, const char *to)
 {
     size_t n = 0, lf = strlen(from), lt = strlen(to);
@@ -927,6 +1064,7 @@ Suite *catalogue_suite(void)
     tcase_add_test(cli, test_cli_query);
     tcase_add_test(cli, test_cli_stats);
     tcase_add_test(cli, test_cli_show_export);
+    tcase_add_test(cli, test_cli_classify_run);
     tcase_add_test(cli, test_docs_examples);
     suite_add_tcase(s, cli);
     return s;

@@ -1,7 +1,8 @@
 /* The MPI sweep (sweep/, docs/sweep.md): grid expansion and run ids; the same
  * records with 1, 2 and 3 ranks; kill -9 at a random moment and resume; bad
  * configs and foreign catalogues refused with exit 2, nothing touched;
- * diverging and failing runs recorded while the sweep completes. */
+ * diverging and failing runs recorded while the sweep completes; each
+ * record's contact model and energy law. */
 #include "sweep.h"
 #include "testutil.h"
 
@@ -510,6 +511,7 @@ START_TEST(diverged_and_failed_runs_are_records)
     ck_assert(isnan(rows[1].t_rest));
     ck_assert_str_eq(rows[2].status, "failed");
     ck_assert(isnan(rows[2].t_rest) && isnan(rows[2].energy_final) && rows[2].probes == 0);
+    ck_assert(isnan(rows[2].energy_rise_max) && rows[2].energy_checked == 0);
     /* the straight filament is at rest at once: not probed, the run ends there */
     ck_assert_str_eq(rows[4].status, "rest");
     ck_assert_msg(rows[4].t_rest > 0 && rows[4].t_rest <= rows[4].t_final, "t_rest %g, t_final %g",
@@ -531,6 +533,12 @@ START_TEST(diverged_and_failed_runs_are_records)
                       "run %zu: t_rest %g, the result's %g", i, rows[i].t_rest, res.t_rest);
         ck_assert_int_eq(rows[i].probes, res.n_probes);
         ck_assert_int_eq(rows[i].escapes, res.n_escapes);
+        ck_assert_str_eq(rows[i].contact_force, "rule");
+        ck_assert(isnan(rows[i].contact_width));
+        ck_assert(rows[i].energy_rises == res.energy_rises &&
+                  rows[i].energy_checked == res.energy_checked && rows[i].energy_checked > 0);
+        ck_assert(rows[i].energy_rise_max == res.energy_rise_max);
+        ck_assert(rows[i].newton_failures == res.newton_failures);
         fil_result_free(&res);
     }
     swp_config_free(&sc);
@@ -539,6 +547,51 @@ START_TEST(diverged_and_failed_runs_are_records)
     cat_close(cat, NULL);
     free(cfg);
     free(dir);
+}
+END_TEST
+
+/* A record has its scene's contact model and its result's energy law and
+ * Newton failures, under the rule and the barrier alike; a record of a run
+ * that could not run has no model. */
+START_TEST(records_know_their_contact_model)
+{
+    static const char text[] =
+        "{\"base\": {\"omega\": 2500, \"resolution\": \"draft\", \"t_end\": 2e-5,"
+        "          \"initial\": {\"shape\": \"sine\", \"mode\": 2, \"amplitude\": 0.05}},"
+        " \"runs\": [{}, {\"contact_force\": \"barrier\", \"contact_width\": 0.7}],"
+        " \"output\": \"m.h5\"}";
+    swp_config cfg;
+    swp_error serr = {0};
+    ck_assert_msg(swp_config_parse(text, "m.json", &cfg, &serr) == SWP_OK, "%s", serr.msg);
+    ck_assert_uint_eq(cfg.n, 2);
+    for (size_t i = 0; i < 2; i++) {
+        swp_record rec;
+        swp_run_opts opts = {0};
+        void *image;
+        size_t len;
+        ck_assert_msg(swp_record_make(&cfg.runs[i], &opts, &rec, &image, &len, &serr) == SWP_OK,
+                      "%s", serr.msg);
+        fil_scene scene;
+        fil_result res;
+        fil_error ferr = {0};
+        ck_assert_msg(fil_scene_from_json(cfg.runs[i].scene, &scene, &ferr) == 0, "%s", ferr.msg);
+        ck_assert_msg(fil_run(&scene, &res, NULL, NULL, &ferr) == 0, "%s", ferr.msg);
+        const cat_row *row = &rec.run.row;
+        ck_assert_str_eq(row->contact_force, i ? "barrier" : "rule");
+        ck_assert(i ? row->contact_width == 0.7 : isnan(row->contact_width));
+        ck_assert(row->energy_checked == res.energy_checked && row->energy_checked > 0);
+        ck_assert(row->energy_rises == res.energy_rises);
+        ck_assert(row->energy_rise_max == res.energy_rise_max);
+        ck_assert(row->newton_failures == res.newton_failures);
+        fil_result_free(&res);
+        swp_record_free(&rec);
+    }
+    swp_record rec;
+    swp_record_failed(&cfg.runs[1], "no memory", &rec);
+    ck_assert_str_eq(rec.run.row.contact_force, "");
+    ck_assert(isnan(rec.run.row.contact_width) && isnan(rec.run.row.energy_rise_max));
+    swp_record_free(&rec);
+    swp_config_free(&cfg);
 }
 END_TEST
 
@@ -690,6 +743,7 @@ Suite *sweep_suite(void)
     tcase_add_test(t, the_lock_names_its_holder);
     tcase_add_test(t, bad_configs_touch_nothing);
     tcase_add_test(t, diverged_and_failed_runs_are_records);
+    tcase_add_test(t, records_know_their_contact_model);
     tcase_add_test(t, force_and_adoption_reuse_runs);
     suite_add_tcase(s, t);
     TCase *eta = tcase_create("eta");
