@@ -224,6 +224,11 @@ const cat_column *cat_column_find(const char *name);
 double cat_row_number(const cat_row *row, const cat_column *col);
 /* A string column's value. */
 const char *cat_row_string(const cat_row *row, const cat_column *col);
+/* Orders rows by the columns `cols`, the first first: numbers numerically
+ * (NaN after every number and equal to NaN; int64 by every digit), strings
+ * by bytes. */
+int cat_row_compare(const cat_row *a, const cat_row *b, const cat_column *const *cols,
+                    size_t ncols);
 /* Checks run_id, status and class_name (CAT_EINVAL naming the field). */
 int cat_row_check(const cat_row *row, cat_error *err);
 
@@ -334,5 +339,40 @@ typedef struct cat_ensemble {
 int cat_ensemble_stats(const cat_row *const *rows, size_t n, double confidence,
                        cat_ensemble *out, cat_error *err);
 void cat_ensemble_free(cat_ensemble *e);
+
+/* ------------------------------- two catalogues side by side (diff.c) */
+
+/* The inputs that pair the runs of two catalogues: the set-up and the seed,
+ * not the resolution (preset, M) nor the near-contact model, so that one
+ * sweep run under two models, or at two resolutions, pairs up run by run. */
+#define CAT_DIFF_KEYS 8
+
+/* One pair: a run of each catalogue with the same inputs. */
+typedef struct cat_pair {
+    size_t a, b;          /* the rows' indices in each table */
+    int class_differs;    /* the final classes differ ("" when there is none) */
+    int loops_differ;     /* both have a class and their loop counts differ */
+} cat_pair;
+
+typedef struct cat_diff {
+    const cat_column *keys[CAT_DIFF_KEYS]; /* omega, force, delta, shape, mode, k,
+                                              amplitude, seed */
+    size_t npairs;
+    cat_pair *pairs;      /* every pair, in the order of a's rows (malloc'ed) */
+    size_t differ;        /* pairs whose class or loop count differ */
+    size_t class_differs, loops_differ;
+    /* of the differing pairs, those whose energy_final is the lower in a,
+     * in b (a NaN or a tie counts in neither) */
+    size_t lower_energy_a, lower_energy_b;
+    size_t only_in_a, only_in_b; /* rows without a partner */
+} cat_diff;
+
+/* Pairs the rows of two tables by their inputs (CAT_DIFF_KEYS; NaN equals
+ * NaN). Inputs that occur in two rows of one table are CAT_EINVAL, the
+ * message naming the table (name_a or name_b), both run_ids and the
+ * inputs. Free with cat_diff_free. */
+int cat_diff_rows(const cat_row *a, size_t na, const cat_row *b, size_t nb, const char *name_a,
+                  const char *name_b, cat_diff *out, cat_error *err);
+void cat_diff_free(cat_diff *d);
 
 #endif

@@ -16,9 +16,14 @@ int cli_query(int argc, char **argv);
 int cli_stats(int argc, char **argv);
 int cli_show(int argc, char **argv);
 int cli_export(int argc, char **argv);
+int cli_diff(int argc, char **argv);
 
 /* A finite number, or null (JSON has no NaN). */
 json_t *cli_real(double v);
+/* A column's value: a string, an integer, or a number or null. */
+json_t *cli_value_json(const cat_row *row, const cat_column *col);
+/* The columns `cols` of the row as an object, in that order. */
+json_t *cli_columns_json(const cat_row *row, const cat_column *const *cols, size_t ncols);
 /* Every column of the row, in table order. */
 json_t *cli_row_json(const cat_row *row);
 json_t *cli_band_json(const cat_band *band);

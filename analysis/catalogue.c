@@ -15,6 +15,8 @@ static const char usage[] =
     "  stats CAT [--by COLS]   class counts, loop histograms, energy summaries per group\n"
     "  show CAT RUN_ID         one run's record and the sizes of its arrays\n"
     "  export CAT --csv        the table as CSV\n"
+    "  diff A B                the runs of two catalogues paired by their inputs, where\n"
+    "                          their classes or loop counts differ\n"
     "  archetype CLASS         the synthetic archetype of a class as CSV\n"
     "\n"
     "`catalogue VERB --help` explains its options. Exit 0 on success, 2 on bad\n"
@@ -25,6 +27,7 @@ int main(int argc, char **argv)
     static const cli_sub verbs[] = {
         {"classify", cli_classify}, {"query", cli_query},   {"stats", cli_stats},
         {"show", cli_show},         {"export", cli_export}, {"archetype", cli_archetype},
+        {"diff", cli_diff},
     };
     return cli_main("catalogue", usage, verbs, sizeof verbs / sizeof verbs[0], argc, argv);
 }

@@ -8,19 +8,33 @@
 
 json_t *cli_real(double v) { return isfinite(v) ? json_real(v) : json_null(); }
 
+json_t *cli_value_json(const cat_row *row, const cat_column *col)
+{
+    const char *p = (const char *)row + col->offset;
+    switch (col->type) {
+    case CAT_COL_STRING: return json_string(p);
+    case CAT_COL_INT: return json_integer(*(const int32_t *)p);
+    case CAT_COL_INT64: return json_integer(*(const int64_t *)p);
+    case CAT_COL_DOUBLE: break;
+    }
+    return cli_real(cat_row_number(row, col));
+}
+
+json_t *cli_columns_json(const cat_row *row, const cat_column *const *cols, size_t ncols)
+{
+    json_t *o = json_object();
+    for (size_t i = 0; i < ncols; i++)
+        json_object_set_new(o, cols[i]->name, cli_value_json(row, cols[i]));
+    return o;
+}
+
 json_t *cli_row_json(const cat_row *row)
 {
     size_t ncol;
     const cat_column *col = cat_columns(&ncol);
     json_t *o = json_object();
-    for (size_t i = 0; i < ncol; i++) {
-        json_t *v;
-        if (col[i].type == CAT_COL_STRING) v = json_string(cat_row_string(row, &col[i]));
-        else if (col[i].type == CAT_COL_DOUBLE) v = cli_real(cat_row_number(row, &col[i]));
-        else if (col[i].type == CAT_COL_INT) v = json_integer(*(const int32_t *)((const char *)row + col[i].offset));
-        else v = json_integer(*(const int64_t *)((const char *)row + col[i].offset));
-        json_object_set_new(o, col[i].name, v);
-    }
+    for (size_t i = 0; i < ncol; i++)
+        json_object_set_new(o, col[i].name, cli_value_json(row, &col[i]));
     return o;
 }
 

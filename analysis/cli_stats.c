@@ -177,24 +177,6 @@ static int reduce_probabilities(const cat_row *const *rows, size_t n, const stat
 static const reducer reducers[] = {reduce_classes, reduce_loops, reduce_energy,
                                    reduce_probabilities};
 
-/* Orders rows by the key columns: numbers numerically (NaN last), strings
- * by bytes. */
-static int compare_keys(const cat_row *a, const cat_row *b, const cat_column *const *keys,
-                        size_t nkeys)
-{
-    for (size_t k = 0; k < nkeys; k++) {
-        int c;
-        if (keys[k]->type == CAT_COL_STRING) {
-            c = strcmp(cat_row_string(a, keys[k]), cat_row_string(b, keys[k]));
-        } else {
-            double x = cat_row_number(a, keys[k]), y = cat_row_number(b, keys[k]);
-            c = isnan(x) || isnan(y) ? isnan(x) - isnan(y) : (x > y) - (x < y);
-        }
-        if (c) return c;
-    }
-    return 0;
-}
-
 /* Groups kept sorted by key: a binary search finds or places each row's. */
 static int add_row(group **groups, size_t *ngroups, size_t *cap, const cat_row *row,
                    const cat_column *const *keys, size_t nkeys)
@@ -202,7 +184,7 @@ static int add_row(group **groups, size_t *ngroups, size_t *cap, const cat_row *
     size_t lo = 0, hi = *ngroups;
     while (lo < hi) {
         size_t mid = (lo + hi) / 2;
-        int c = compare_keys((*groups)[mid].rows[0], row, keys, nkeys);
+        int c = cat_row_compare((*groups)[mid].rows[0], row, keys, nkeys);
         if (!c) {
             lo = mid;
             break;
@@ -210,7 +192,7 @@ static int add_row(group **groups, size_t *ngroups, size_t *cap, const cat_row *
         if (c < 0) lo = mid + 1;
         else hi = mid;
     }
-    if (lo == *ngroups || compare_keys((*groups)[lo].rows[0], row, keys, nkeys)) {
+    if (lo == *ngroups || cat_row_compare((*groups)[lo].rows[0], row, keys, nkeys)) {
         if (*ngroups == *cap) {
             group *g = realloc(*groups, (*cap = *cap ? 2 * *cap : 16) * sizeof *g);
             if (!g) return -1;
@@ -228,17 +210,6 @@ static int add_row(group **groups, size_t *ngroups, size_t *cap, const cat_row *
     }
     g->rows[g->n++] = row;
     return 0;
-}
-
-static json_t *key_json(const cat_row *row, const cat_column *const *keys, size_t nkeys)
-{
-    json_t *o = json_object();
-    for (size_t k = 0; k < nkeys; k++)
-        json_object_set_new(o, keys[k]->name,
-                            keys[k]->type == CAT_COL_STRING
-                                ? json_string(cat_row_string(row, keys[k]))
-                                : cli_real(cat_row_number(row, keys[k])));
-    return o;
 }
 
 static void print_value(const json_t *v)
@@ -453,8 +424,9 @@ int cli_stats(int argc, char **argv)
     json_t *by = json_array(), *out_groups = json_array();
     for (size_t k = 0; k < nkeys; k++) json_array_append_new(by, json_string(keys[k]->name));
     for (size_t g = 0; g < ngroups && !rc; g++) {
-        json_t *o = json_pack("{s:o s:I}", "key", key_json(groups[g].rows[0], keys, nkeys),
-                              "runs", (json_int_t)groups[g].n);
+        json_t *o = json_pack("{s:o s:I}", "key",
+                              cli_columns_json(groups[g].rows[0], keys, nkeys), "runs",
+                              (json_int_t)groups[g].n);
         json_array_append_new(out_groups, o);
         for (size_t r = 0; r < sizeof reducers / sizeof reducers[0] && !rc; r++)
             rc = reducers[r](groups[g].rows, groups[g].n, &sopts, o);

@@ -33,12 +33,6 @@ static const char *const inputs[] = {"omega", "force",     "delta",  "shape", "m
                                      "k",     "amplitude", "preset", "M"};
 _Static_assert(sizeof inputs / sizeof inputs[0] == CAT_ENSEMBLE_INPUTS, "cat.h names them");
 
-static int same_value(const cat_row *a, const cat_row *b, const cat_column *c)
-{
-    if (c->type == CAT_COL_STRING) return !strcmp(cat_row_string(a, c), cat_row_string(b, c));
-    double x = cat_row_number(a, c), y = cat_row_number(b, c);
-    return x == y || (isnan(x) && isnan(y));
-}
 
 int cat_ensemble_stats(const cat_row *const *rows, size_t n, double confidence,
                        cat_ensemble *out, cat_error *err)
@@ -72,7 +66,7 @@ int cat_ensemble_stats(const cat_row *const *rows, size_t n, double confidence,
     for (size_t c = 0; c < sizeof inputs / sizeof inputs[0] && !rc; c++) {
         const cat_column *col = cat_column_find(inputs[c]);
         for (size_t i = 1; i < n; i++)
-            if (!same_value(rows[0], rows[i], col)) {
+            if (cat_row_compare(rows[0], rows[i], &col, 1)) {
                 out->varies[out->nvaries++] = col;
                 break;
             }

@@ -2,6 +2,7 @@
  * filters, the JSON and the CSV, so a new column is one line here. */
 #include "cat.h"
 
+#include <math.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <string.h>
@@ -94,6 +95,27 @@ double cat_row_number(const cat_row *row, const cat_column *col)
 const char *cat_row_string(const cat_row *row, const cat_column *col)
 {
     return (const char *)row + col->offset;
+}
+
+int cat_row_compare(const cat_row *a, const cat_row *b, const cat_column *const *cols,
+                    size_t ncols)
+{
+    for (size_t k = 0; k < ncols; k++) {
+        int c;
+        if (cols[k]->type == CAT_COL_STRING) {
+            c = strcmp(cat_row_string(a, cols[k]), cat_row_string(b, cols[k]));
+        } else if (cols[k]->type == CAT_COL_INT64) { /* every digit: a double has 53 bits */
+            int64_t x, y;
+            memcpy(&x, (const char *)a + cols[k]->offset, sizeof x);
+            memcpy(&y, (const char *)b + cols[k]->offset, sizeof y);
+            c = (x > y) - (x < y);
+        } else {
+            double x = cat_row_number(a, cols[k]), y = cat_row_number(b, cols[k]);
+            c = isnan(x) || isnan(y) ? isnan(x) - isnan(y) : (x > y) - (x < y);
+        }
+        if (c) return c;
+    }
+    return 0;
 }
 
 #define CAT_X(id, name) name,

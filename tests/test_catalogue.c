@@ -1,6 +1,7 @@
 /* The HDF5 catalogue: round trip, append, interrupted appends, h5dump,
- * damaged and foreign files, --where filters, and the query, stats, show and
- * export commands, including the examples of docs/catalogue.md. */
+ * damaged and foreign files, --where filters, two catalogues paired by
+ * cat_diff_rows, and the query, stats, show, export, diff and classify
+ * commands, including the examples of docs/catalogue.md. */
 #define _GNU_SOURCE /* memmem */
 #include "cat.h"
 #include "testutil.h"
@@ -415,6 +416,196 @@ START_TEST(test_where)
 }
 END_TEST
 
+/* ---------------------------------------------------------- diff */
+
+/* Catalogue B of diff's tests: the runs of make_catalogue's under other
+ * run_ids and the barrier, where run 1 ends in another class with a lower
+ * energy, run 2 with another loop count and a higher energy, run 3 diverged
+ * (another class, no loop count, no energy), run 4 is missing, and one run
+ * of another seed is B's alone. With `duplicate`, run 0 a second time. */
+static char *make_other_catalogue(const char *dir, int duplicate)
+{
+    char *path = malloc(4096);
+    snprintf(path, 4096, "%s/%s.h5", dir, duplicate ? "twice" : "barrier");
+    cat_catalogue *cat;
+    cat_error err = {0};
+    ck_assert_msg(cat_create(path, "v-test", config_text, 0, &cat, &err) == CAT_OK, "%s", err.msg);
+    for (int i = 0; i < NRUNS + 1 + duplicate; i++) {
+        if (i == 4) continue;
+        fake f;
+        fake_run(i < NRUNS ? i : 0, &f);
+        cat_row *r = &f.run.row;
+        snprintf(r->run_id, sizeof r->run_id, "%016llx", 0xbbb0000000000000ull + (unsigned)i);
+        snprintf(r->contact_force, sizeof r->contact_force, "barrier");
+        r->contact_width = 0.5;
+        if (i == 1) {
+            snprintf(r->class_name, sizeof r->class_name, "loop");
+            r->energy_final -= 1;
+        }
+        if (i == 2) {
+            r->loops += 1;
+            r->energy_final += 1;
+        }
+        if (i == 3) {
+            snprintf(r->status, sizeof r->status, "diverged");
+            r->class_name[0] = '\0';
+            r->loops = 5; /* what a classless row says of loops is no count */
+            r->energy_final = NAN;
+        }
+        if (i == NRUNS) r->seed = 1; /* B's alone */
+        ck_assert_msg(cat_append(cat, &f.run, &err) == CAT_OK, "%s", err.msg);
+        fake_free(&f);
+    }
+    ck_assert_int_eq(cat_close(cat, &err), CAT_OK);
+    return path;
+}
+
+static cat_row *read_rows(const char *path, size_t *n)
+{
+    cat_catalogue *cat;
+    cat_row *rows;
+    cat_error err = {0};
+    ck_assert_msg(cat_open(path, 0, &cat, &err) == CAT_OK, "%s", err.msg);
+    ck_assert_int_eq(cat_read_table(cat, &rows, n, &err), CAT_OK);
+    cat_close(cat, NULL);
+    return rows;
+}
+
+START_TEST(test_diff)
+{
+    char *dir, *path_a = make_catalogue(&dir), *path_b = make_other_catalogue(dir, 0);
+    size_t na, nb;
+    cat_row *a = read_rows(path_a, &na), *b = read_rows(path_b, &nb);
+    ck_assert_int_eq(na, NRUNS);
+    ck_assert_int_eq(nb, NRUNS);
+    cat_diff d;
+    cat_error err = {0};
+    ck_assert_msg(cat_diff_rows(a, na, b, nb, "A", "B", &d, &err) == CAT_OK, "%s", err.msg);
+    ck_assert_int_eq(d.npairs, NRUNS - 1);
+    ck_assert_int_eq(d.only_in_a, 1);
+    ck_assert_int_eq(d.only_in_b, 1);
+    ck_assert_int_eq(d.differ, 3);
+    ck_assert_int_eq(d.class_differs, 2);
+    ck_assert_int_eq(d.loops_differ, 1);
+    ck_assert_int_eq(d.lower_energy_a, 1); /* run 2 */
+    ck_assert_int_eq(d.lower_energy_b, 1); /* run 1; run 3 has no energy in B */
+    /* in A's order, each pair the same run under both models */
+    static const int want_class[] = {0, 1, 0, 1, 0}, want_loops[] = {0, 0, 1, 0, 0};
+    static const size_t want_a[] = {0, 1, 2, 3, 5};
+    for (size_t i = 0; i < d.npairs; i++) {
+        const cat_pair *p = &d.pairs[i];
+        ck_assert_int_eq(p->a, want_a[i]);
+        ck_assert_str_eq(b[p->b].run_id + 3, a[p->a].run_id + 3);
+        ck_assert_msg(p->class_differs == want_class[i] && p->loops_differ == want_loops[i],
+                      "pair %zu: class %d loops %d", i, p->class_differs, p->loops_differ);
+    }
+    ck_assert_str_eq(d.keys[0]->name, "omega");
+    ck_assert_str_eq(d.keys[CAT_DIFF_KEYS - 1]->name, "seed");
+    cat_diff_free(&d);
+    /* against itself: every run pairs, none differs */
+    ck_assert_int_eq(cat_diff_rows(a, na, a, na, "A", "A", &d, &err), CAT_OK);
+    ck_assert(d.npairs == NRUNS && d.differ == 0 && d.only_in_a == 0 && d.only_in_b == 0);
+    cat_diff_free(&d);
+    /* the same inputs twice in one catalogue: refused, naming it, the runs and the inputs */
+    char *path_twice = make_other_catalogue(dir, 1);
+    size_t nt;
+    cat_row *t = read_rows(path_twice, &nt);
+    ck_assert_int_eq(cat_diff_rows(a, na, t, nt, "A", "twice.h5", &d, &err), CAT_EINVAL);
+    ck_assert_msg(strstr(err.msg, "twice.h5: runs bbb0000000000000 and bbb0000000000007") &&
+                      strstr(err.msg, "omega 1000, force 0, delta 0.01, shape sine, mode 1") &&
+                      strstr(err.msg, "seed 1234567890123"),
+                  "%s", err.msg);
+    ck_assert_ptr_null(d.pairs);
+    ck_assert_int_eq(cat_diff_rows(t, nt, a, na, "twice.h5", "A", &d, &err), CAT_EINVAL);
+    ck_assert_ptr_nonnull(strstr(err.msg, "twice.h5: runs"));
+    free(t);
+    free(a);
+    free(b);
+    free(path_twice);
+    free(path_b);
+    free(path_a);
+    free(dir);
+}
+END_TEST
+
+START_TEST(test_cli_diff)
+{
+    char *dir, *path_a = make_catalogue(&dir), *path_b = make_other_catalogue(dir, 0);
+    char args[8192], *out, *err;
+    snprintf(args, sizeof args, "diff %s %s", path_a, path_b);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    ck_assert_int_eq(count_lines(out), 3 + 1);
+    json_t *j = tu_json(strtok(out, "\n")), *side = json_object_get(j, "a");
+    ck_assert(json_real_value(json_object_get(j, "omega")) == 2000); /* run 1 */
+    ck_assert_int_eq(json_integer_value(json_object_get(j, "seed")), 1234567890124ll);
+    ck_assert(json_is_true(json_object_get(j, "class_differs")));
+    ck_assert(json_is_false(json_object_get(j, "loops_differ")));
+    ck_assert_str_eq(json_string_value(json_object_get(side, "run_id")), "abc0000000000001");
+    ck_assert_str_eq(json_string_value(json_object_get(side, "class")), "racquet");
+    ck_assert_str_eq(json_string_value(json_object_get(side, "contact_force")), "barrier");
+    side = json_object_get(j, "b");
+    ck_assert_str_eq(json_string_value(json_object_get(side, "class")), "loop");
+    ck_assert(json_real_value(json_object_get(side, "contact_width")) == 0.5);
+    ck_assert(json_real_value(json_object_get(side, "energy_final")) == -201);
+    ck_assert_int_eq(json_object_size(side), 7);
+    json_decref(j);
+    strtok(NULL, "\n");
+    strtok(NULL, "\n");
+    j = tu_json(strtok(NULL, "\n"));
+    static const struct { const char *key; json_int_t n; } summary[] = {
+        {"pairs", 5},          {"differ", 3},         {"class_differs", 2}, {"loops_differ", 1},
+        {"lower_energy_a", 1}, {"lower_energy_b", 1}, {"only_in_a", 1},     {"only_in_b", 1}};
+    ck_assert_int_eq(json_object_size(j), 8);
+    for (size_t k = 0; k < 8; k++)
+        ck_assert_msg(json_integer_value(json_object_get(j, summary[k].key)) == summary[k].n,
+                      "%s", summary[k].key);
+    json_decref(j);
+    free(out), free(err);
+
+    snprintf(args, sizeof args, "diff %s %s --all", path_a, path_b);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    ck_assert_int_eq(count_lines(out), 5 + 1);
+    free(out), free(err);
+
+    snprintf(args, sizeof args, "diff %s %s --table", path_a, path_b);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    ck_assert_msg(strstr(out, "| omega | F | shape | mode | class/loops A | class/loops B | "
+                              "energy A | energy B |\n|---|"),
+                  "%s", out);
+    ck_assert_msg(strstr(out, "| 2000 | 100 | sine | 2 | racquet/") &&
+                      strstr(out, "| loop/") && strstr(out, "| -201 |\n"),
+                  "%s", out);
+    ck_assert_msg(strstr(out, "| needle/0 | diverged | -400 | - |"), "%s", out);
+    ck_assert_msg(strstr(out, "\n5 pairs, 3 differ (class 2, loops 1)"), "%s", out);
+    ck_assert_int_eq(count_lines(out), 2 + 3 + 2);
+    free(out), free(err);
+
+    /* bad input: exit 2, one line naming it */
+    char *twice = make_other_catalogue(dir, 1), text[4200];
+    snprintf(text, sizeof text, "%s/text.h5", dir);
+    tu_write(text, "run_id,omega\n");
+    const struct { const char *fmt, *a, *b, *msg; } bad[] = {
+        {"diff %s %s", path_a, twice, "have the same inputs"},
+        {"diff %s %s", path_a, text, "not an HDF5 file"},
+        {"diff %s %s", text, path_b, "text.h5"},
+        {"diff %s %s/missing.h5", path_a, dir, "missing.h5"},
+        {"diff %s%s", path_a, "", "expected A.h5 B.h5"},
+        {"diff %s %s --tabel", path_a, path_b, "'--tabel'"},
+    };
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        snprintf(args, sizeof args, bad[k].fmt, bad[k].a, bad[k].b);
+        ck_assert_int_eq(catalogue(args, &out, &err), 2);
+        ck_assert_msg(strstr(err, bad[k].msg) && count_lines(err) == 1, "%s: %s", args, err);
+        ck_assert_str_eq(out, "");
+        free(out), free(err);
+    }
+    free(twice);
+    free(path_b);
+    free(path_a);
+    free(dir);
+}
+END_TEST
+
 /* ----------------------------------------------------- files and tools */
 
 START_TEST(test_h5dump)
@@ -442,8 +633,9 @@ END_TEST
 static void expect_bad_file(const char *path, const char *msg)
 {
     char args[8192], *out, *err;
-    const char *verbs[] = {"query %s", "stats %s", "show %s abc0000000000001", "export %s --csv"};
-    for (size_t v = 0; v < 4; v++) {
+    const char *verbs[] = {"query %s", "stats %s", "show %s abc0000000000001", "export %s --csv",
+                           "diff %1$s %1$s"};
+    for (size_t v = 0; v < sizeof verbs / sizeof verbs[0]; v++) {
         snprintf(args, sizeof args, verbs[v], path);
         ck_assert_int_eq(catalogue(args, &out, &err), 2);
         ck_assert_msg(strstr(err, msg), "%s: expected '%s', got '%s'", args, msg, err);
@@ -895,8 +1087,8 @@ START_TEST(test_cli_show_export)
     ck_assert_int_eq(catalogue(args, &out, &err), 2);
     ck_assert_ptr_nonnull(strstr(err, "--csv"));
     free(out), free(err);
-    const char *verbs[] = {"show", "export", "stats", "archetype", "classify", "query"};
-    for (size_t v = 0; v < 6; v++) {
+    const char *verbs[] = {"show", "export", "stats", "archetype", "classify", "query", "diff"};
+    for (size_t v = 0; v < sizeof verbs / sizeof verbs[0]; v++) {
         snprintf(args, sizeof args, "%s --help", verbs[v]);
         ck_assert_int_eq(catalogue(args, &out, NULL), 0);
         ck_assert_ptr_nonnull(strstr(out, "usage: catalogue"));
@@ -997,6 +1189,7 @@ static char *replace_all(const char *s, const char *from, const char *to)
 START_TEST(test_docs_examples)
 {
     char *dir, *path = make_catalogue(&dir), *out, *err, line[4096];
+    char *other = make_other_catalogue(dir, 0); /* runs/barrier.h5 */
     FILE *doc = fopen("docs/catalogue.md", "r");
     ck_assert_msg(doc != NULL, "docs/catalogue.md not found (run from the repository root)");
     char bin[4096], script[4096];
@@ -1012,11 +1205,12 @@ START_TEST(test_docs_examples)
         }
         if (in_py) fputs(line, py);
         if (!in_sh || strncmp(line, "catalogue ", 10)) continue;
-        char *a = replace_all(line, "runs/catalogue.h5", path), *cmd = replace_all(a, "catalogue ", bin);
+        char *b = replace_all(line, "runs/barrier.h5", other);
+        char *a = replace_all(b, "runs/catalogue.h5", path), *cmd = replace_all(a, "catalogue ", bin);
         /* the binary's own path contains no "catalogue " with a space, the verbs do not either */
         int rc = tu_run(cmd, &out, &err);
         ck_assert_msg(rc == 0 && *out, "docs example failed (%d): %s%s", rc, line, err);
-        free(out), free(err), free(a), free(cmd);
+        free(out), free(err), free(a), free(b), free(cmd);
         ran++;
     }
     fclose(doc);
@@ -1039,6 +1233,7 @@ START_TEST(test_docs_examples)
     int rc = tu_run(cmd, &out, &err);
     ck_assert_msg(rc == 0 && strstr(out, "abc0000000000000"), "python snippet: %s%s", out, err);
     free(out), free(err), free(text), free(fixed);
+    free(other);
     free(path);
     free(dir);
 }
@@ -1054,6 +1249,7 @@ Suite *catalogue_suite(void)
     tcase_add_test(lib, test_run_ids_distinct);
     tcase_add_test(lib, test_interrupted_append);
     tcase_add_test(lib, test_where);
+    tcase_add_test(lib, test_diff);
     suite_add_tcase(s, lib);
     TCase *files = tcase_create("files");
     tcase_add_test(files, test_h5dump);
@@ -1064,6 +1260,7 @@ Suite *catalogue_suite(void)
     tcase_add_test(cli, test_cli_query);
     tcase_add_test(cli, test_cli_stats);
     tcase_add_test(cli, test_cli_show_export);
+    tcase_add_test(cli, test_cli_diff);
     tcase_add_test(cli, test_cli_classify_run);
     tcase_add_test(cli, test_docs_examples);
     suite_add_tcase(s, cli);
