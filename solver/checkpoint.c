@@ -269,6 +269,7 @@ static void visit_loop(struct pass *p, fil_loop *l)
     dbl(p, "loop/h_limit_prev", &l->h_limit_prev, 1);
     dbl(p, "loop/h_tension", &l->h_tension, 1);
     dbl(p, "loop/h_want", &l->h_want, 1);
+    dbl(p, "loop/h_newton", &l->h_newton, 1);
     dbl(p, "loop/t_near", &l->t_near, 1);
     lng(p, "loop/bend_calm", &l->bend_calm);
     dbl(p, "loop/next_trace", &l->next_trace, 1);

@@ -275,6 +275,12 @@ void fil_implicit_free(fil_sim *sim);
  * tolerance); *converged = 0 when Newton did not converge (the caller
  * shortens the step). Errors: FIL_ENOMEM, FIL_ENUMERIC. */
 int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_error *err);
+/* The Jacobian's pattern against the residual's dependences, for the tests
+ * (issue 33): at the predictor of a step of size dt, each unknown is
+ * perturbed alone and every row's change measured; returns the largest
+ * ratio, over the rows, of a change outside the row's pattern to the
+ * largest inside it, with its row and column (NAN: out of memory). */
+double fil_implicit_pattern_leak(fil_sim *sim, double dt, double tol, size_t *row, size_t *col);
 /* After fil_sim_commit's force evaluation: S from Newton, T, and N reduced
  * to the explicit force. */
 void fil_implicit_commit(fil_sim *sim);
@@ -413,6 +419,8 @@ typedef struct fil_loop {
     double h_limit_prev;   /* the limits' last step, from which they grow back */
     double h_tension;      /* the tension cap, which grows back likewise */
     double h_want;         /* the step the error control wants */
+    double h_newton;       /* the implicit step's Newton: below the last step it failed at,
+                              growing back slowly (step.c) */
     double t_near;         /* the last time a contact search found a pair */
     long bend_calm;        /* accepted steps since a bend was last too tight for the
                               grid in contact (fil_grid_wanted) */

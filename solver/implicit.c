@@ -1212,3 +1212,42 @@ int fil_implicit_refactor(fil_sim *sim, fil_error *err)
     return w->num ? FIL_OK : fil_error_set(err, FIL_ENUMERIC, "implicit: the restored Jacobian "
                                            "failed to factorise");
 }
+
+double fil_implicit_pattern_leak(fil_sim *sim, double dt, double tol, size_t *row, size_t *col)
+{
+    struct fil_implicit *w = sim->imp;
+    const size_t nz = w->nz;
+    step_setup(sim, dt, tol);
+    if (!pattern_current(sim) && build_pattern(sim)) return NAN;
+    double *R0 = malloc(nz * sizeof *R0), *in = calloc(nz, sizeof *in), *out = calloc(nz, sizeof *out);
+    size_t *out_col = calloc(nz, sizeof *out_col);
+    char *held = calloc(nz, 1);
+    if (!R0 || !in || !out || !out_col || !held) {
+        free(R0), free(in), free(out), free(out_col), free(held);
+        return NAN;
+    }
+    residual(sim, w->z, R0);
+    const double x_step = X_STEP * sim->h * sim->h;
+    for (size_t j = 0; j < nz; j++) {
+        for (int p = w->Ap[j]; p < w->Ap[j + 1]; p++) held[w->Ai[p]] = 1;
+        memcpy(w->zp, w->z, nz * sizeof(double));
+        double e = j % 3 == 2 ? 1.4901161193847656e-08 * fmax(fabs(w->z[j]), 1.0) : x_step;
+        w->zp[j] += e;
+        residual(sim, w->zp, w->R);
+        for (size_t r = 0; r < nz; r++) {
+            double d = fabs(w->R[r] - R0[r]) / e;
+            if (held[r]) in[r] = fmax(in[r], d);
+            else if (d > out[r]) out[r] = d, out_col[r] = j;
+        }
+        for (int p = w->Ap[j]; p < w->Ap[j + 1]; p++) held[w->Ai[p]] = 0;
+    }
+    double worst = 0.0;
+    for (size_t r = 0; r < nz; r++)
+        if (in[r] > 0.0 && out[r] / in[r] > worst) {
+            worst = out[r] / in[r];
+            *row = r;
+            *col = out_col[r];
+        }
+    free(R0), free(in), free(out), free(out_col), free(held);
+    return worst;
+}

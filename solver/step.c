@@ -94,6 +94,19 @@ double fil_step_tension_time(const fil_sim *sim)
     return T_max > 0 ? PHYSICAL_STEP_FRACTION / (T_max * T_max) : INFINITY;
 }
 
+/* With the barrier, after Newton failed at a step h, steps stay below
+ * NEWTON_BACKOFF h and grow back by NEWTON_REGROW an accepted step: the
+ * error control, growing by 1.5 a step, was back at the failing step within
+ * four, and at rest on the grid h = epsilon/8 Newton failed every five to
+ * ten steps. Fig. 5a at standard with the certified stop, refine 8: 84
+ * failures in 616 steps and 112 s without, 18 in 542 and 51 s at (0.7,
+ * 1.02), 11 in 564 at (0.5, 1.02), 10 in 605 and 35 s at (0.7, 1.01); at
+ * refine 4, 4 in 527 against 5 in 303. The rule fails less (6 in 2117
+ * steps on Fig. 5a) and the memory held its steps down after each contact
+ * event: 6606 steps and 6.8 s against 2117 and 2.3 s, so it has none. */
+#define NEWTON_BACKOFF 0.7
+#define NEWTON_REGROW 1.01
+
 static int implicit_run(const fil_scene *sc) { return sc->integrator == FIL_INTEGRATOR_IMPLICIT; }
 
 double fil_step_base(const fil_scene *sc, double trace_dt)
@@ -110,7 +123,7 @@ void fil_step_start(const fil_scene *sc, fil_loop *lp, double dt_base)
      * contact; the penalty follows it. h: the step taken, h_limit or, under
      * error control, shorter. */
     lp->h = lp->h_limit_prev = dt_base;
-    lp->h_tension = INFINITY;
+    lp->h_tension = lp->h_newton = INFINITY;
     lp->h_want = sc->tol > 0 ? CONTROL_FIRST * dt_base : INFINITY;
 }
 
@@ -132,7 +145,7 @@ void fil_step_limits(const fil_scene *sc, const fil_sim *sim, fil_loop *lp, doub
      * control wanted grows back from the last one taken. */
     s->controlled = sc->tol > 0 && (implicit || sim->contact_active == 0);
     s->h_limit = h_limit;
-    s->h = lp->h = fmin(fmin(lp->h_want, h_limit), lp->h_tension);
+    s->h = lp->h = fmin(fmin(fmin(lp->h_want, h_limit), lp->h_tension), lp->h_newton);
 }
 
 void fil_step_land(const fil_scene *sc, const fil_sim *sim, fil_loop *lp, fil_step_size *s)
@@ -197,8 +210,10 @@ int fil_step_try(const fil_scene *sc, fil_sim *sim, fil_loop *lp, fil_result *r,
             r->steps_rejected++;
             r->newton_failures++;
             lp->h_want = fil_control_reject(lp, s->h, NAN);
+            if (sim->contact_barrier) lp->h_newton = NEWTON_BACKOFF * s->h;
             return FIL_OK;
         }
+        lp->h_newton *= NEWTON_REGROW;
     } else {
         sim->beta = penalty(sc, sim, s->h_limit);
         rc = fil_sim_solve(sim, s->h, err);

@@ -2,7 +2,7 @@
  * steps"): exact equilibria stay exact, the same semi-discrete problem as the
  * IMEX step, Newton's convergence, and the scenes whose step the explicit
  * terms bounded (issue: steps limited by accuracy). */
-#include "fil.h"
+#include "fil_internal.h"
 #include "testutil.h"
 
 #include <check.h>
@@ -373,6 +373,63 @@ START_TEST(the_barrier_obeys_the_energy_law)
 }
 END_TEST
 
+/* The Jacobian's pattern holds every dependence of the residual: in Fig.
+ * 5a's folding at the first zipped necks (t = 1.3e-4, draft, refined to
+ * M = 400 in contact), under each contact model, no unknown outside a row's
+ * pattern changes that row by more than 1e-6 of the row's largest entry
+ * inside it, measured by dense forward differences of every unknown
+ * (fil_implicit_pattern_leak). A dependence the pattern missed would be
+ * added to another column's entry by the grouped differences. */
+START_TEST(the_pattern_holds_every_dependence)
+{
+    static const char *const models[] = {"rule", "barrier"};
+    for (int m = 0; m < 2; m++) {
+        char text[512];
+        snprintf(text, sizeof text,
+                 "{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05},"
+                 " \"resolution\": \"draft\", \"contact_force\": \"%s\", \"t_end\": 1.3e-4,"
+                 " \"output\": {\"every\": 1.3e-4}}",
+                 models[m]);
+        fil_result r;
+        tu_run_scene(text, &r);
+        ck_assert_msg(r.status == FIL_RUN_OK && r.M == 400, "%s: %s at M = %zu", models[m],
+                      fil_status_name(r.status), r.M);
+        snprintf(text, sizeof text,
+                 "{\"omega\": 2500, \"initial\": {\"shape\": \"straight\"}, \"contact_force\": \"%s\","
+                 " \"resolution\": {\"tol\": 1e-5, \"M\": 400, \"integrator\": \"implicit\"},"
+                 " \"refine\": 0, \"t_end\": 1e-3}",
+                 models[m]);
+        json_error_t jerr;
+        json_t *json = json_loads(text, 0, &jerr);
+        fil_scene sc;
+        fil_error err = {0};
+        ck_assert_msg(json && fil_scene_from_json(json, &sc, &err) == FIL_OK, "%s", err.msg);
+        json_decref(json);
+        const size_t n = r.M + 1;
+        double *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y);
+        const double *last = r.snap_xy + 2 * n * (r.n_snap - 1);
+        for (size_t i = 0; i < n; i++) {
+            x[i] = last[2 * i];
+            y[i] = last[2 * i + 1];
+        }
+        fil_sim sim;
+        ck_assert_msg(fil_sim_init(&sim, &sc, x, y, r.M, &err) == FIL_OK, "%s", err.msg);
+        int pairs = 0;
+        for (size_t i = 0; i < n; i++) pairs += sim.partner[i] >= 0;
+        ck_assert_msg(pairs > 20, "%s: only %d stations have a partner", models[m], pairs);
+        size_t row = 0, col = 0;
+        double leak = fil_implicit_pattern_leak(&sim, 1e-7, 1e-5, &row, &col);
+        ck_assert_msg(leak < 1e-6, "%s: row %zu (station %zu) depends on unknown %zu (station %zu) "
+                      "outside the pattern, %g of its entries", models[m], row, row / 3, col,
+                      col / 3, leak);
+        fil_sim_free(&sim);
+        free(x);
+        free(y);
+        fil_result_free(&r);
+    }
+}
+END_TEST
+
 Suite *implicit_suite(void)
 {
     Suite *s = suite_create("implicit");
@@ -387,6 +444,7 @@ Suite *implicit_suite(void)
     tcase_add_test(tc, a_sharp_bend_keeps_its_length);
     tcase_add_test(tc, a_barrier_holds_the_folded_accordion);
     tcase_add_test(tc, the_barrier_obeys_the_energy_law);
+    tcase_add_test(tc, the_pattern_holds_every_dependence);
     suite_add_tcase(s, tc);
     return s;
 }
