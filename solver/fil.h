@@ -165,11 +165,12 @@ typedef struct fil_scene {
                                    rules added (docs/model.md, "A strand between two others");
                                    0 (default, "nearest"): the nearest alone (appendix A).
                                    The implicit integrator only */
-    int contact_barrier;        /* 1 ("contact_force": "barrier"): near contact each station and
-                                   its partners' strands repel by a pair force, equal and
-                                   opposite (docs/model.md, "A contact force between the
-                                   strands"); 0 (default, "rule"): appendix A's correction of
-                                   the station's own force. The implicit integrator only */
+    int contact_barrier;        /* 1 ("contact_force": "barrier"): the strands are tubes of
+                                   radius epsilon with a barrier energy between them, whose
+                                   forces are equal and opposite (docs/model.md, "A contact
+                                   force with an energy"); 0 (default, "rule"): appendix A's
+                                   correction of the station's own force. The implicit
+                                   integrator only */
     double contact_width;       /* the barrier's width, in epsilon: it acts where two strands'
                                    centrelines are closer than (2 + contact_width) epsilon, and
                                    is infinite at 2 epsilon (docs/model.md). Default
