@@ -34,6 +34,7 @@ void fil_barrier_init(fil_barrier *b, double epsilon, double omega, double width
      * range on a straight strand at the core, and two stations more */
     const double reach = b->core + b->width;
     b->half = (long)ceil(sqrt(reach * reach - b->core * b->core) / h) + 2;
+    b->h = h;
 }
 
 /* b(g)/w^2 and its derivative in g times w: phi(u) = -(u-1)^2 log u, u = g/w */
@@ -116,12 +117,30 @@ static int term(const fil_barrier *b, double d, double sign, double weight, doub
     return 0;
 }
 
+/* The squared distance from p to station k. A segment of the grid is shorter
+ * than 1.5 h (the stretch is a few percent at most), so a segment whose
+ * nearer end is further than r + 0.75 h from p is further than r: the test
+ * that skips most of a piece before the exact distance (segment_distance
+ * was a fifth of Fig. 5a's run time, the barrier two fifths). */
+static double d2_to(double px, double py, const double *X, const double *Y, long k)
+{
+    double dx = px - X[k], dy = py - Y[k];
+    return dx * dx + dy * dy;
+}
+static int segment_beyond(double px, double py, const double *X, const double *Y, long s,
+                          double r2)
+{
+    return d2_to(px, py, X, Y, s) > r2 && d2_to(px, py, X, Y, s + 1) > r2;
+}
+
 double fil_barrier_station(const fil_barrier *b, const double *X, const double *Y, size_t i,
                            long lo, long hi, double weight, double *gx, double *gy)
 {
     double E = 0.0;
-    const double px = X[i], py = Y[i];
+    const double px = X[i], py = Y[i], reach = b->core + b->width;
+    const double seg_r = reach + 0.75 * b->h, seg_r2 = seg_r * seg_r, vert_r2 = reach * reach;
     for (long s = lo; s < hi; s++) {
+        if (segment_beyond(px, py, X, Y, s, seg_r2)) continue;
         double t, nx, ny;
         double d = segment_distance(px, py, X[s], Y[s], X[s + 1], Y[s + 1], &t, &nx, &ny);
         if (d >= b->core + b->width) continue;
@@ -130,8 +149,9 @@ double fil_barrier_station(const fil_barrier *b, const double *X, const double *
         if (term(b, d, 1.0, weight, nx, ny, i, k, c, 2, &E, gx, gy)) return INFINITY;
     }
     for (long v = lo + 1; v < hi; v++) {
-        double dx = px - X[v], dy = py - Y[v], d = sqrt(dx * dx + dy * dy);
-        if (d >= b->core + b->width) continue;
+        double dx = px - X[v], dy = py - Y[v], d2 = dx * dx + dy * dy;
+        if (d2 >= vert_r2) continue;
+        double d = sqrt(d2);
         size_t k[1] = {(size_t)v};
         double c[1] = {1.0};
         if (term(b, d, -1.0, weight, dx / d, dy / d, i, k, c, 1, &E, gx, gy)) return INFINITY;
@@ -175,13 +195,17 @@ double fil_barrier_step_bound(const fil_barrier *b, const double *X, const doubl
             const double dp = sqrt(dX[i] * dX[i] + dY[i] * dY[i]);
             for (int q = 0; q < n; q++)
                 for (long s = lo[q]; s < hi[q]; s++) {
+                    double d0 = sqrt(dX[s] * dX[s] + dY[s] * dY[s]);
+                    double d1 = sqrt(dX[s + 1] * dX[s + 1] + dY[s + 1] * dY[s + 1]);
+                    double move = dp + (d0 > d1 ? d0 : d1);
+                    /* a pair that cannot close to the core in the rest of
+                     * the update bounds nothing (as in fil_barrier_station) */
+                    double r = b->core + 0.75 * b->h + (1.0 - a) * move;
+                    if (segment_beyond(Xw[i], Yw[i], Xw, Yw, s, r * r)) continue;
                     double t, nx, ny;
                     double gap = segment_distance(Xw[i], Yw[i], Xw[s], Yw[s], Xw[s + 1],
                                                   Yw[s + 1], &t, &nx, &ny) - b->core;
                     if (!(gap > 0.0)) return 0.0;
-                    double d0 = sqrt(dX[s] * dX[s] + dY[s] * dY[s]);
-                    double d1 = sqrt(dX[s + 1] * dX[s + 1] + dY[s + 1] * dY[s + 1]);
-                    double move = dp + (d0 > d1 ? d0 : d1);
                     if (move > 0.0 && gap / move < first) first = gap / move;
                 }
         }

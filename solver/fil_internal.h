@@ -135,6 +135,7 @@ typedef struct fil_barrier {
     double kappa; /* stiffness: energy per length per area */
     long exclude; /* stations this close along the arc are not paired: FIL_CONTACT_RANGE epsilon */
     long half;    /* stations of a piece each side of the partner */
+    double h;     /* the grid's spacing */
 } fil_barrier;
 void fil_barrier_init(fil_barrier *b, double epsilon, double omega, double width, double h);
 /* The pieces of the other strand station i of 0..M sees: the stations half
