@@ -23,6 +23,7 @@
 
 #include <hdf5.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -103,6 +104,7 @@ struct pass {
     int restore;
     int rc;
     fil_error *err;
+    const fil_scene *sc; /* restoring: the scene, whose grids are the only ones a run allocates */
 };
 
 /* n values at `data`, which in a restore must be allocated for them. */
@@ -143,13 +145,74 @@ static void count(struct pass *p, const char *name, size_t *n)
     else *n = (size_t)v;
 }
 
-/* An array that a restore allocates: n elements of `size` bytes at *ptr. */
+/* Whether M is one of the scene's grids: the scene's, the grid in contact,
+ * the finest (run.c, fil_grids), for which alone a run allocates. */
+static int scene_grid(const fil_scene *sc, const char *name, long M, fil_error *err)
+{
+    if (M == sc->M || M == fil_scene_contact_M(sc) || M == fil_scene_finest_M(sc)) return FIL_OK;
+    return fil_error_set(err, FIL_EINVAL,
+                         "checkpoint: %s: %ld is not one of the scene's grids %d, %d in contact, "
+                         "%d at tight bends",
+                         name, M, sc->M, fil_scene_contact_M(sc), fil_scene_finest_M(sc));
+}
+
+/* A grid M that sizes arrays, restored only when it is one of the scene's. */
+static void grid(struct pass *p, const char *name, size_t *M)
+{
+    count(p, name, M);
+    if (p->restore && !p->rc) p->rc = scene_grid(p->sc, name, (long)*M, p->err);
+}
+
+/* The number of entries of arrays the checkpoint holds, `array` one of
+ * them: a restore refuses a count that is not its length, so that no count
+ * from a file sizes an allocation by itself. */
+static void entries(struct pass *p, const char *name, size_t *n, const char *array)
+{
+    count(p, name, n);
+    if (!p->restore || p->rc) return;
+    const struct ck_item *it = find(p->ck, array);
+    size_t held = it ? it->n : 0;
+    if (held != *n)
+        p->rc = fil_error_set(p->err, FIL_EINVAL, "checkpoint: %s: %zu, but %s holds %zu values",
+                              name, *n, array, held);
+}
+
+/* a b, or 0 with p->rc set when it overflows */
+static size_t product(struct pass *p, const char *what, size_t a, size_t b)
+{
+    if (b == 0 || a <= SIZE_MAX / b) return a * b;
+    if (!p->rc)
+        p->rc = fil_error_set(p->err, FIL_EINVAL, "checkpoint: %s: %zu by %zu overflows", what, a,
+                              b);
+    return 0;
+}
+
+/* Stations' partners, -1 for none, restored only when they are stations. */
+static void partners(struct pass *p, const char *name, int *partner, size_t n)
+{
+    field(p, name, CK_INT, partner, n);
+    if (!p->restore || p->rc) return;
+    for (size_t i = 0; i < n; i++)
+        if (partner[i] < -1 || partner[i] >= (long)n) {
+            p->rc = fil_error_set(p->err, FIL_EINVAL,
+                                  "checkpoint: %s: station %zu's partner %d is off the grid of %zu "
+                                  "stations",
+                                  name, i, partner[i], n);
+            return;
+        }
+}
+
+/* An array that a restore allocates: n elements of `size` bytes at *ptr,
+ * n checked against the stored array before the allocation. */
 static void owned(struct pass *p, const char *name, enum ck_type type, void **ptr, size_t n)
 {
     if (p->rc || n == 0) return;
-    if (p->restore && !(*ptr = malloc(n * type_size(type)))) {
-        p->rc = fil_error_set(p->err, FIL_ENOMEM, "checkpoint: out of memory");
-        return;
+    if (p->restore) {
+        const struct ck_item *it = find(p->ck, name);
+        if (it && it->type == type && it->n == n && !(*ptr = malloc(n * type_size(type)))) {
+            p->rc = fil_error_set(p->err, FIL_ENOMEM, "checkpoint: out of memory");
+            return;
+        }
     }
     field(p, name, type, *ptr, n);
 }
@@ -189,8 +252,8 @@ static void visit_sim(struct pass *p, fil_sim *sim)
      * search at x^n: the search on restore would find them fresh where the
      * run had skipped it (Fig. 5a's seed resumed at step 155, pairs 5
      * epsilon apart, ended 7.9e-7 off in energy) */
-    field(p, "sim/partner", CK_INT, sim->partner, n);
-    field(p, "sim/partner_other", CK_INT, sim->partner_other, n);
+    partners(p, "sim/partner", sim->partner, n);
+    partners(p, "sim/partner_other", sim->partner_other, n);
     dbl(p, "sim/contact_margin", &sim->contact_margin, 1);
     dbl(p, "sim/contact_nearest", &sim->contact_nearest, 1);
     integer(p, "sim/contact_active", &sim->contact_active);
@@ -231,7 +294,9 @@ static void visit_implicit(struct pass *p, fil_sim *sim)
 static void visit_rest(struct pass *p, fil_rest *r)
 {
     if (!r->buf) return;
-    count(p, "rest/M", &r->M);
+    /* the grid of the window's shape and the rest shape, which rest.c
+     * copies and resamples within buf, sized for the finest */
+    grid(p, "rest/M", &r->M);
     dbl(p, "rest/t_win", &r->t_win, 1);
     dbl(p, "rest/v0", &r->v0, 1);
     dbl(p, "rest/W0", &r->W0, 1);
@@ -299,11 +364,16 @@ static void visit_result(struct pass *p, fil_result *r)
     dbl(p, "result/energy_rise_max", &r->energy_rise_max, 1);
     dbl(p, "result/energy_rise_sum", &r->energy_rise_sum, 1);
     dbl(p, "result/t_rest", &r->t_rest, 1);
-    count(p, "result/M", &r->M);
-    count(p, "result/n_snap", &r->n_snap);
-    count(p, "result/n_trace", &r->n_trace);
-    count(p, "result/n_events", &r->n_events);
-    count(p, "result/n_probe_log", &r->n_probe_log);
+    grid(p, "result/M", &r->M);
+    entries(p, "result/n_snap", &r->n_snap, "result/snap_step");
+    entries(p, "result/n_trace", &r->n_trace, "result/trace_step");
+    entries(p, "result/n_events", &r->n_events, "result/event_t");
+    entries(p, "result/n_probe_log", &r->n_probe_log, "result/probe_t");
+    /* a run's result holds its first trace point from the start, and
+     * run.c's finish reads the last */
+    if (p->restore && !p->rc && r->n_trace == 0)
+        p->rc = fil_error_set(p->err, FIL_EINVAL,
+                              "checkpoint: result/n_trace: 0, not even the first trace point");
     if (p->restore) {
         r->cap_snap = r->n_snap;
         r->cap_trace = r->n_trace;
@@ -311,10 +381,12 @@ static void visit_result(struct pass *p, fil_result *r)
         r->cap_probes = r->n_probe_log;
     }
     const size_t ns = r->n_snap, nst = r->M + 1, nt = r->n_trace;
+    const size_t n_tension = product(p, "result/snap_tension", ns, nst);
     owned(p, "result/snap_step", CK_LONG, (void **)&r->snap_step, ns);
     owned(p, "result/snap_t", CK_DOUBLE, (void **)&r->snap_t, ns);
-    owned(p, "result/snap_xy", CK_DOUBLE, (void **)&r->snap_xy, 2 * ns * nst);
-    owned(p, "result/snap_tension", CK_DOUBLE, (void **)&r->snap_tension, ns * nst);
+    owned(p, "result/snap_xy", CK_DOUBLE, (void **)&r->snap_xy,
+          product(p, "result/snap_xy", 2, n_tension));
+    owned(p, "result/snap_tension", CK_DOUBLE, (void **)&r->snap_tension, n_tension);
     owned(p, "result/trace_step", CK_LONG, (void **)&r->trace_step, nt);
     owned(p, "result/trace_t", CK_DOUBLE, (void **)&r->trace_t, nt);
     owned(p, "result/trace_energy", CK_DOUBLE, (void **)&r->trace_energy, nt);
@@ -336,7 +408,7 @@ int fil_checkpoint_take(const fil_sim *sim, const fil_rest *rest, const fil_loop
                         const fil_result *r, fil_checkpoint **out)
 {
     *out = NULL;
-    struct pass p = {checkpoint_new(), 0, FIL_OK, NULL};
+    struct pass p = {checkpoint_new(), 0, FIL_OK, NULL, NULL};
     if (!p.ck) return FIL_ENOMEM;
     /* taking only reads: the casts serve the visitors' two directions */
     visit_sim(&p, (fil_sim *)sim);
@@ -352,9 +424,10 @@ int fil_checkpoint_take(const fil_sim *sim, const fil_rest *rest, const fil_loop
     return FIL_OK;
 }
 
-int fil_checkpoint_result(const fil_checkpoint *ck, fil_result *r, fil_error *err)
+int fil_checkpoint_result(const fil_checkpoint *ck, const fil_scene *sc, fil_result *r,
+                          fil_error *err)
 {
-    struct pass p = {(fil_checkpoint *)ck, 1, FIL_OK, err};
+    struct pass p = {(fil_checkpoint *)ck, 1, FIL_OK, err, sc};
     visit_result(&p, r);
     if (p.rc) fil_result_free(r);
     return p.rc;
@@ -379,20 +452,17 @@ int fil_checkpoint_restore(const fil_checkpoint *ck, const fil_scene *sc, fil_si
      * simulation; the pass then overwrites all of its state */
     const long *M = item_data(ck, "sim/M", CK_LONG, 1, err);
     if (!M) return FIL_EINVAL;
-    if (*M < 8 || (*M != sc->M && *M != fil_scene_contact_M(sc) && *M != fil_scene_finest_M(sc)))
-        return fil_error_set(err, FIL_EINVAL,
-                             "checkpoint: sim/M: %ld is not one of the scene's grids %d, %d in "
-                             "contact, %d at tight bends",
-                             *M, sc->M, fil_scene_contact_M(sc), fil_scene_finest_M(sc));
+    int rc = scene_grid(sc, "sim/M", *M, err);
+    if (rc) return rc;
     const size_t n = (size_t)*M + 1;
     const double *x = item_data(ck, "sim/x", CK_DOUBLE, n, err);
     const double *y = item_data(ck, "sim/y", CK_DOUBLE, n, err);
     const double *t = item_data(ck, "sim/t", CK_DOUBLE, 1, err);
     const double *e = item_data(ck, "sim/e", CK_DOUBLE, 2, err);
     if (!x || !y || !t || !e) return FIL_EINVAL;
-    int rc = fil_sim_init_at(sim, sc, x, y, (size_t)*M, *t, e, err);
+    rc = fil_sim_init_at(sim, sc, x, y, (size_t)*M, *t, e, err);
     if (rc) return rc;
-    struct pass p = {(fil_checkpoint *)ck, 1, FIL_OK, err};
+    struct pass p = {(fil_checkpoint *)ck, 1, FIL_OK, err, sc};
     visit_sim(&p, sim);
     visit_implicit(&p, sim);
     visit_rest(&p, rest);
@@ -446,30 +516,51 @@ int fil_checkpoint_put_h5(int64_t file, const fil_checkpoint *ck)
 /* Reading: H5Ovisit over /checkpoint, each dataset an item. */
 struct reader {
     fil_checkpoint *ck;
+    const char *file;
     int rc;
+    fil_error *err;
 };
+
+/* Why a dataset of n values of class cls cannot be a piece of a
+ * checkpoint, or NULL: told before its size is allocated. */
+static const char *not_a_piece(const char *name, H5T_class_t cls, hssize_t n, enum ck_type t)
+{
+    if (strlen(name) >= sizeof ((struct ck_item *)NULL)->name) return "a name no piece has";
+    if (cls != H5T_FLOAT && cls != H5T_INTEGER) return "not numbers";
+    if (n <= 0) return "empty";
+    if ((unsigned long long)n > SIZE_MAX / type_size(t)) return "more values than memory holds";
+    return NULL;
+}
 
 static herr_t read_item(hid_t g, const char *name, const H5O_info_t *info, void *data)
 {
     struct reader *rd = data;
     if (info->type != H5O_TYPE_DATASET) return 0;
     hid_t ds = H5Dopen2(g, name, H5P_DEFAULT);
-    if (ds < 0) return rd->rc = FIL_EIO, -1;
-    hid_t type = H5Dget_type(ds), space = H5Dget_space(ds);
-    H5T_class_t cls = H5Tget_class(type);
-    size_t size = H5Tget_size(type);
-    hssize_t n = H5Sget_simple_extent_npoints(space);
-    H5Tclose(type);
-    H5Sclose(space);
+    hid_t type = ds < 0 ? -1 : H5Dget_type(ds), space = ds < 0 ? -1 : H5Dget_space(ds);
+    H5T_class_t cls = type < 0 ? H5T_NO_CLASS : H5Tget_class(type);
+    size_t size = type < 0 ? 0 : H5Tget_size(type);
+    hssize_t n = space < 0 ? -1 : H5Sget_simple_extent_npoints(space);
+    if (type >= 0) H5Tclose(type);
+    if (space >= 0) H5Sclose(space);
     enum ck_type t = cls == H5T_FLOAT ? CK_DOUBLE : size == sizeof(long) ? CK_LONG : CK_INT;
-    void *buf = n > 0 && strlen(name) < 48 ? malloc((size_t)n * type_size(t)) : NULL;
-    int ok = buf && (cls == H5T_FLOAT || cls == H5T_INTEGER) &&
-             H5Dread(ds, h5_type(t), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) >= 0 &&
-             append(rd->ck, name, t, buf, (size_t)n) == FIL_OK;
+    const char *why = ds < 0 ? "cannot be opened" : not_a_piece(name, cls, n, t);
+    if (why) {
+        if (ds >= 0) H5Dclose(ds);
+        rd->rc = fil_error_set(rd->err, FIL_EINVAL, "%s: /checkpoint/%s: %s", rd->file, name, why);
+        return -1;
+    }
+    void *buf = malloc((size_t)n * type_size(t));
+    int rc = !buf ? FIL_ENOMEM
+             : H5Dread(ds, h5_type(t), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) < 0
+                 ? FIL_EIO
+                 : append(rd->ck, name, t, buf, (size_t)n);
     free(buf);
     H5Dclose(ds);
-    if (!ok) return rd->rc = FIL_EIO, -1;
-    return 0;
+    if (!rc) return 0;
+    rd->rc = fil_error_set(rd->err, rc, "%s: /checkpoint/%s: %s", rd->file, name,
+                           rc == FIL_EIO ? "cannot be read" : "out of memory");
+    return -1;
 }
 
 int fil_checkpoint_get_h5(int64_t file, const char *name, fil_checkpoint **out, fil_error *err)
@@ -486,8 +577,11 @@ int fil_checkpoint_get_h5(int64_t file, const char *name, fil_checkpoint **out, 
     }
     a = H5Aopen(g, "code_version", H5P_DEFAULT);
     if (a >= 0) {
+        /* a fixed string with room for its end; any other stays unknown */
         hid_t type = H5Aget_type(a);
-        if (H5Tget_size(type) <= sizeof version) H5Aread(a, type, version);
+        if (H5Tget_class(type) == H5T_STRING && !H5Tis_variable_str(type) &&
+            H5Tget_size(type) < sizeof version && H5Aread(a, type, version) < 0)
+            version[0] = '\0';
         H5Tclose(type);
         H5Aclose(a);
     }
@@ -496,7 +590,7 @@ int fil_checkpoint_get_h5(int64_t file, const char *name, fil_checkpoint **out, 
         return fil_error_set(err, FIL_EINVAL, "%s: /checkpoint format %d, this code reads %d",
                              name, format, CHECKPOINT_FORMAT);
     }
-    struct reader rd = {checkpoint_new(), FIL_OK};
+    struct reader rd = {checkpoint_new(), name, FIL_OK, err};
     if (!rd.ck) {
         H5Gclose(g);
         return fil_error_set(err, FIL_ENOMEM, "%s: out of memory", name);
@@ -506,7 +600,8 @@ int fil_checkpoint_get_h5(int64_t file, const char *name, fil_checkpoint **out, 
     H5Gclose(g);
     if (st < 0 || rd.rc) {
         fil_checkpoint_free(rd.ck);
-        return fil_error_set(err, FIL_EIO, "%s: /checkpoint cannot be read", name);
+        /* read_item's refusal, or HDF5's own failure to visit the group */
+        return rd.rc ? rd.rc : fil_error_set(err, FIL_EIO, "%s: /checkpoint cannot be read", name);
     }
     *out = rd.ck;
     return FIL_OK;

@@ -7,7 +7,12 @@
  * straight state: eq. dispersion.
  *
  * Conventions: functions return FIL_OK (0) or an error code and fill a
- * fil_error with a message; nothing here prints or exits. No globals. */
+ * fil_error with a message; nothing here prints or exits. The one global is
+ * the stop flag of fil_stop_on_signals. GSL's error handler, one per
+ * process, is the program's and the library never sets it: a GSL failure
+ * comes back as a status, which the library reports as its error, once the
+ * program has turned GSL's aborting default off (gsl_set_error_handler_off
+ * at the start of main, as the commands do). */
 #ifndef FIL_H
 #define FIL_H
 
@@ -374,8 +379,9 @@ int fil_run_with(const fil_scene *scene, fil_result *result, const fil_run_opts 
 /* For a command's main: SIGINT and SIGTERM from now on set the flag this
  * returns to the signal's number (for fil_run_opts.stop) instead of ending
  * the process; each handler is reset when it fires, so a second signal ends
- * the process as by default. The one global of the library: signals are the
- * process's. */
+ * the process as by default. Each call clears the flag and installs the
+ * handlers again: a run started after a stopped one goes on. The one global
+ * of the library: signals are the process's. */
 volatile sig_atomic_t *fil_stop_on_signals(void);
 
 /* Writes the run file (H5MD 1.1, docs/runfile.md) to a temporary name and

@@ -487,8 +487,10 @@ int fil_checkpoint_take(const fil_sim *sim, const fil_rest *rest, const fil_loop
  * scene's grid in contact) and the result's arrays into a zeroed r. */
 int fil_checkpoint_restore(const fil_checkpoint *ck, const fil_scene *sc, fil_sim *sim,
                            fil_rest *rest, fil_loop *loop, fil_result *r, fil_error *err);
-/* The result alone (a zeroed r), e.g. for a copy to save while the run goes on. */
-int fil_checkpoint_result(const fil_checkpoint *ck, fil_result *r, fil_error *err);
+/* The result alone (a zeroed r), e.g. for a copy to save while the run goes
+ * on; sc is the scene whose grids its counts are checked against. */
+int fil_checkpoint_result(const fil_checkpoint *ck, const fil_scene *sc, fil_result *r,
+                          fil_error *err);
 /* The checkpoint as the group /checkpoint of an open HDF5 file (an hid_t),
  * and back: negative or an error code on failure. */
 int fil_checkpoint_put_h5(int64_t file, const fil_checkpoint *ck);

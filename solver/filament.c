@@ -1,6 +1,8 @@
 /* filament: the solver's command. `filament SUBCOMMAND [options]`. */
 #include "cli.h"
 
+#include <gsl/gsl_errno.h>
+
 static const char usage[] =
     "usage: filament SUBCOMMAND [options]\n"
     "\n"
@@ -24,5 +26,8 @@ int main(int argc, char **argv)
         {"run", cli_run},
         {"movie", cli_movie},
     };
+    /* GSL's failures as statuses, which the library reports as errors, not
+     * GSL's abort: its handler is the process's, set here once (fil.h) */
+    gsl_set_error_handler_off();
     return cli_main("filament", usage, subs, sizeof subs / sizeof subs[0], argc, argv);
 }

@@ -31,6 +31,7 @@ typedef struct lin_ctx {
     double k, s, delta;
     enum fil_kernel_domain domain;
     gsl_integration_workspace *inner;
+    int status; /* the first failure of an inner quadrature, GSL_SUCCESS if none */
 } lin_ctx;
 
 /* y on the kernel's domain: sin(k s) on [0,1], continued along the end tangents */
@@ -55,6 +56,11 @@ static double kernel_integrand(double sp, void *p)
     return (seed(c, sp) - seed(c, c->s)) / (d * d) - y1 / d;
 }
 
+/* GSL_EROUND is no failure here: the absolute tolerance 1e-12 is below the
+ * rounding of integrands of size k^2, and at large k (from 11 pi at delta =
+ * 0.01, 3.2 pi at others) QAG stops at the best that doubles give: of 5760
+ * rates at k up to 24 pi, Omega up to 1e4 and delta from 1e-3 to 0.05, 1612
+ * did so and none failed otherwise. */
 static double kernel_at(lin_ctx *c, double s)
 {
     c->s = s;
@@ -71,8 +77,9 @@ static double kernel_at(lin_ctx *c, double s)
     double total = 0.0;
     for (size_t i = 0; i + 1 < np; i++) {
         double r, e;
-        gsl_integration_qag(&f, pts[i], pts[i + 1], 1e-12, 1e-10, 1000, GSL_INTEG_GAUSS31,
-                            c->inner, &r, &e);
+        int st = gsl_integration_qag(&f, pts[i], pts[i + 1], 1e-12, 1e-10, 1000,
+                                     GSL_INTEG_GAUSS31, c->inner, &r, &e);
+        if (st != GSL_SUCCESS && st != GSL_EROUND && !c->status) c->status = st;
         total += r;
     }
     return total;
@@ -94,11 +101,14 @@ static double outer_integrand(double s, void *p)
     return y * val;
 }
 
+/* GSL's failures come back as the status each integration returns, not
+ * through its error handler: that is one per process (GSL: to be set from
+ * the main thread only), so it is the program's to turn off once (fil.h),
+ * not the library's to swap at each call under another thread or run. */
 int fil_growth_linear(double omega, double force, double k, double delta,
                       enum fil_kernel_domain domain, double *sigma, fil_error *err)
 {
     if (!(k > 0.0)) return fil_error_set(err, FIL_EINVAL, "k: %g is not > 0", k);
-    gsl_error_handler_t *old = gsl_set_error_handler_off();
     outer_ctx o = {.lin = {.k = k, .delta = delta, .domain = domain}, .omega = omega, .force = force};
     o.lin.inner = gsl_integration_workspace_alloc(1000);
     gsl_integration_workspace *outer = gsl_integration_workspace_alloc(1000);
@@ -109,20 +119,25 @@ int fil_growth_linear(double omega, double force, double k, double delta,
         gsl_function f = {outer_integrand, &o};
         double num, e;
         /* oscillatory: split the outer integral into half-wavelengths */
-        int pieces = (int)ceil(k / M_PI) + 1;
+        int pieces = (int)ceil(k / M_PI) + 1, st = GSL_SUCCESS;
         num = 0.0;
-        for (int i = 0; i < pieces; i++) {
+        for (int i = 0; i < pieces && !st; i++) {
             double r;
-            gsl_integration_qag(&f, (double)i / pieces, (double)(i + 1) / pieces, 1e-12, 1e-10,
-                                1000, GSL_INTEG_GAUSS31, outer, &r, &e);
+            st = gsl_integration_qag(&f, (double)i / pieces, (double)(i + 1) / pieces, 1e-12,
+                                     1e-10, 1000, GSL_INTEG_GAUSS31, outer, &r, &e);
+            if (st == GSL_EROUND) st = GSL_SUCCESS; /* see kernel_at */
             num += r;
         }
+        if (!st) st = o.lin.status;
         double norm = 0.5 - sin(2.0 * k) / (4.0 * k); /* int_0^1 sin^2 */
-        *sigma = -k * k * k * k + num / norm;
+        if (st)
+            rc = fil_error_set(err, FIL_ENUMERIC, "growth: the linear rate at k = %g: %s", k,
+                               gsl_strerror(st));
+        else
+            *sigma = -k * k * k * k + num / norm;
     }
     gsl_integration_workspace_free(o.lin.inner);
     gsl_integration_workspace_free(outer);
-    gsl_set_error_handler(old);
     return rc;
 }
 

@@ -100,8 +100,19 @@ int fil_kernel_init(fil_kernel *k, size_t M, double delta, enum fil_kernel_domai
     k->delta = delta;
     k->domain = domain;
     size_t n = M + 1;
+    /* every failure below leaves through fil_kernel_free, which frees what
+     * was allocated and sets each pointer to NULL, so that the caller's own
+     * cleanup (fil_sim_free) can call it again */
+    k->W = k->c = k->C = k->L = k->work = NULL;
+    k->tree = NULL;
+    k->sum = FIL_KERNEL_SUM_AUTO;
+    k->np = (n + VW - 1) / VW * VW;
+    const char *what = "";
+    if (k->np > SIZE_MAX / (WS_ARRAYS * sizeof(double))) goto out_of_memory;
     k->W = malloc(4 * n * sizeof(double));
-    if (!k->W) return fil_error_set(err, FIL_ENOMEM, "kernel: out of memory at M = %zu", M);
+    k->work = k->W ? aligned_alloc(sizeof(vd), WS_ARRAYS * k->np * sizeof(double)) : NULL;
+    if (!k->work) goto out_of_memory;
+    memset(k->work, 0, WS_ARRAYS * k->np * sizeof(double));
     k->c = k->W + n;
     k->C = k->c + n;
     k->L = k->C + n;
@@ -118,26 +129,13 @@ int fil_kernel_init(fil_kernel *k, size_t M, double delta, enum fil_kernel_domai
         k->L[i] = primed_log_integral(s, delta);
     }
     gsl_integration_glfixed_table *t = gsl_integration_glfixed_table_alloc(FIL_KERNEL_NQ);
-    if (!t) {
-        free(k->W);
-        return fil_error_set(err, FIL_ENOMEM, "kernel: out of memory for the Gauss rule");
-    }
+    what = " for the Gauss rule";
+    if (!t) goto out_of_memory;
     for (size_t q = 0; q < FIL_KERNEL_NQ; q++)
         gsl_integration_glfixed_point(-delta, 0.0, q, &k->q_s[q], &k->q_w[q], t);
     gsl_integration_glfixed_table_free(t);
-    k->np = (n + VW - 1) / VW * VW;
-    k->work = aligned_alloc(sizeof(vd), WS_ARRAYS * k->np * sizeof(double));
-    if (!k->work) {
-        free(k->W);
-        return fil_error_set(err, FIL_ENOMEM, "kernel: out of memory at M = %zu", M);
-    }
-    memset(k->work, 0, WS_ARRAYS * k->np * sizeof(double));
-    k->sum = FIL_KERNEL_SUM_AUTO;
-    k->tree = NULL;
-    if (n >= FIL_TREE_MIN_POINTS && !(k->tree = fil_tree_new(n, VW))) {
-        fil_kernel_free(k);
-        return fil_error_set(err, FIL_ENOMEM, "kernel: out of memory for the tree at M = %zu", M);
-    }
+    what = " for the tree";
+    if (n >= FIL_TREE_MIN_POINTS && !(k->tree = fil_tree_new(n, VW))) goto out_of_memory;
     /* the subtraction -x_s(s_i)/(s'-s_i) over the whole domain: the grid's W and,
      * for the tangent extensions, their Gauss sums (independent of the shape) */
     double *weight = ws(k, WS_WEIGHT), *sub = ws(k, WS_SUB);
@@ -151,6 +149,9 @@ int fil_kernel_init(fil_kernel *k, size_t M, double delta, enum fil_kernel_domai
     }
     k->E_arc = arc_part(k);
     return FIL_OK;
+out_of_memory:
+    fil_kernel_free(k);
+    return fil_error_set(err, FIL_ENOMEM, "kernel: out of memory%s at M = %zu", what, M);
 }
 
 void fil_kernel_free(fil_kernel *k)

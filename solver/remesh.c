@@ -10,6 +10,10 @@
 #include <gsl/gsl_spline.h>
 #include <stdlib.h>
 
+/* GSL's failures come back as the statuses below, not through its error
+ * handler: that is one per process, the program's to turn off once (fil.h).
+ * A swap here at each call changed it for every thread of the process, and
+ * hid failures from a handler the program had set, for each remesh. */
 int fil_resample(const double *u, size_t M, double *out, size_t M_new, fil_error *err)
 {
     if (M < 2 || M_new < 2) return fil_error_set(err, FIL_EINVAL, "resample: M %zu or %zu below 2", M, M_new);
@@ -23,13 +27,11 @@ int fil_resample(const double *u, size_t M, double *out, size_t M_new, fil_error
     }
     for (size_t i = 0; i <= M; i++) s[i] = (double)i / (double)M;
     s[M] = 1.0;
-    gsl_error_handler_t *old = gsl_set_error_handler_off();
     int st = gsl_spline_init(sp, s, u, M + 1);
     for (size_t j = 0; j <= M_new && st == GSL_SUCCESS; j++) {
         double sj = j == M_new ? 1.0 : (double)j / (double)M_new;
         st = gsl_spline_eval_e(sp, sj, acc, &out[j]);
     }
-    gsl_set_error_handler(old);
     if (st != GSL_SUCCESS)
         rc = fil_error_set(err, FIL_ENUMERIC, "resample: %s", gsl_strerror(st));
 done:

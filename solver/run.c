@@ -134,15 +134,16 @@ static int finish(fil_result *r, fil_sim *sim, const fil_rest *rest, const fil_l
  * point and a snapshot (and may move the snapshots to a finer grid) that
  * the run itself must not have. Evaluating the copy's last energy writes
  * only sim's workspace, which the next step computes afresh. */
-static int save_checkpoint(const fil_run_opts *o, fil_sim *sim, const fil_rest *rest,
-                           const fil_loop *lp, const fil_result *r, fil_error *err)
+static int save_checkpoint(const fil_run_opts *o, const fil_scene *sc, fil_sim *sim,
+                           const fil_rest *rest, const fil_loop *lp, const fil_result *r,
+                           fil_error *err)
 {
     fil_result view;
     memset(&view, 0, sizeof view);
     fil_checkpoint *ck;
     if (fil_checkpoint_take(sim, rest, lp, r, &ck))
         return fil_error_set(err, FIL_ENOMEM, "run: out of memory for a checkpoint");
-    int rc = fil_checkpoint_result(ck, &view, err);
+    int rc = fil_checkpoint_result(ck, sc, &view, err);
     if (rc) {
         fil_checkpoint_free(ck);
         return rc;
@@ -165,6 +166,8 @@ static void on_signal(int sig) { stop_signal = sig; }
 
 volatile sig_atomic_t *fil_stop_on_signals(void)
 {
+    /* a request stops the run it came in, not every later run of the process */
+    stop_signal = 0;
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
@@ -366,7 +369,7 @@ static int checkpoint(run *u, fil_error *err)
     }
     if (!o->save || o->checkpoint_every <= 0 || base_now_s() < u->next_save) return FIL_OK;
     u->lp.wall_s = base_now_s() - u->t0;
-    int rc = save_checkpoint(o, &u->sim, &u->rest, &u->lp, r, err);
+    int rc = save_checkpoint(o, u->sc, &u->sim, &u->rest, &u->lp, r, err);
     u->next_save = base_now_s() + o->checkpoint_every;
     return rc;
 }

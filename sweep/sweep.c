@@ -6,6 +6,7 @@
 
 #include <errno.h>
 #include <getopt.h>
+#include <gsl/gsl_errno.h>
 #include <math.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -350,6 +351,9 @@ int main(int argc, char **argv)
     cli_name("sweep");
     if (swp_mpi_init(&argc, &argv, &c.rank, &c.size, &err)) return cli_fail(NULL, 1, "%s", err.msg);
     stop_signal = fil_stop_on_signals();
+    /* GSL's failures as statuses, which the runs report as errors, not
+     * GSL's abort: its handler is the process's, set here once (fil.h) */
+    gsl_set_error_handler_off();
     int code = parse_options(argc, argv, &c);
     if (code == -1) code = sweep(&c);
     swp_mpi_finalize();

@@ -1,6 +1,7 @@
 /* One Check runner for every suite: `run_tests [suite ...]` runs the named
  * suites (all when none is named) and ends with Check's summary line. */
 #include <check.h>
+#include <gsl/gsl_errno.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -52,6 +53,9 @@ int main(int argc, char **argv)
         fprintf(stderr, "run_tests: no suite matches the names given\n");
         return 2;
     }
+    /* as the commands do (fil.h): a GSL failure is a status the tests see,
+     * not an abort */
+    gsl_set_error_handler_off();
     srunner_run_all(runner, CK_NORMAL);
     int failed = srunner_ntests_failed(runner);
     srunner_free(runner);

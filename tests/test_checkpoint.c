@@ -6,11 +6,17 @@
  * stability probe under way), at standard interrupted on the grid refined
  * in contact, under error control, under the implicit integrator (with the
  * contact search skipped, and in contact with a kept Jacobian), and from
- * the periodic checkpoint of a run killed with SIGKILL. */
+ * the periodic checkpoint of a run killed with SIGKILL. In process, without
+ * the clock: a run stopped at a chosen trace point, written, read and
+ * resumed; the same file with a count, an index or a type that does not
+ * hold, refused by name; and a run after a stopped one. */
 #include "fil_positions.h"
 #include "testutil.h"
 
 #include <check.h>
+#include <hdf5.h>
+#include <limits.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -377,12 +383,241 @@ START_TEST(resume_refuses_what_it_cannot_continue)
 }
 END_TEST
 
+
+/* ---- in process: interrupted at a chosen trace point, not by the clock ---- */
+
+/* Fig. 5a's seed at draft with the rest stop, to t = 2e-5 (about 3000
+ * steps, 0.3 s): the rest detector's state and the result's arrays are in
+ * every checkpoint. */
+static const char small_scene[] =
+    "{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05},"
+    " \"resolution\": \"draft\", \"t_end\": 2e-5, \"output\": {\"every\": 5e-6},"
+    " \"equilibrium\": {}}";
+
+static void parse_scene(const char *text, fil_scene *sc)
+{
+    json_t *root = tu_json(text);
+    fil_error err = {0};
+    ck_assert_msg(fil_scene_from_json(root, sc, &err) == FIL_OK, "%s", err.msg);
+    json_decref(root);
+}
+
+/* A stop request at the trace point `at`, as a signal handler would set it. */
+struct stop_at {
+    long traces, at;
+    volatile sig_atomic_t stop;
+};
+
+static void count_traces(const fil_progress *p, void *ctx)
+{
+    (void)p;
+    struct stop_at *s = ctx;
+    if (++s->traces == s->at) s->stop = 1;
+}
+
+/* The scene run until the stop at trace point `at` into the run file `path`. */
+static void run_interrupted(const char *text, long at, const char *path)
+{
+    fil_scene sc;
+    parse_scene(text, &sc);
+    struct stop_at s = {0, at, 0};
+    fil_run_opts o = {.progress = count_traces, .ctx = &s, .stop = &s.stop};
+    fil_result r;
+    fil_error err = {0};
+    ck_assert_msg(fil_run_with(&sc, &r, &o, &err) == FIL_OK, "%s", err.msg);
+    ck_assert_int_eq(r.status, FIL_RUN_INTERRUPTED);
+    ck_assert_ptr_nonnull(r.checkpoint);
+    ck_assert_msg(fil_write_run(path, &sc, text, &r, 1, &err) == FIL_OK, "%s", err.msg);
+    fil_result_free(&r);
+}
+
+#define SAME_ARRAY(a, b, field, n)                                                               \
+    ck_assert_msg((n) == 0 || memcmp((a)->field, (b)->field, (n) * sizeof *(a)->field) == 0,      \
+                  #field " differs from the uninterrupted run")
+
+static void assert_same_result(const fil_result *a, const fil_result *b)
+{
+    ck_assert_int_eq(a->status, b->status);
+    ck_assert_int_eq(a->steps, b->steps);
+    ck_assert(memcmp(&a->t, &b->t, sizeof a->t) == 0);
+    ck_assert(memcmp(&a->energy, &b->energy, sizeof a->energy) == 0);
+    ck_assert_uint_eq(a->M, b->M);
+    ck_assert_uint_eq(a->n_snap, b->n_snap);
+    ck_assert_uint_eq(a->n_trace, b->n_trace);
+    ck_assert_uint_eq(a->n_events, b->n_events);
+    ck_assert_uint_eq(a->n_probe_log, b->n_probe_log);
+    const size_t ns = a->n_snap, nst = a->M + 1, nt = a->n_trace;
+    SAME_ARRAY(a, b, snap_step, ns);
+    SAME_ARRAY(a, b, snap_t, ns);
+    SAME_ARRAY(a, b, snap_xy, 2 * ns * nst);
+    SAME_ARRAY(a, b, snap_tension, ns * nst);
+    SAME_ARRAY(a, b, trace_step, nt);
+    SAME_ARRAY(a, b, trace_t, nt);
+    SAME_ARRAY(a, b, trace_energy, nt);
+    SAME_ARRAY(a, b, trace_stretch, nt);
+    SAME_ARRAY(a, b, trace_dt, nt);
+    SAME_ARRAY(a, b, event_t, a->n_events);
+    SAME_ARRAY(a, b, event_M, a->n_events);
+    SAME_ARRAY(a, b, probe_t, a->n_probe_log);
+    SAME_ARRAY(a, b, probe_outcome, a->n_probe_log);
+}
+
+/* Interrupted at the 300th trace point, written, read back and resumed in
+ * this process: the result is the uninterrupted run's to the bit. */
+START_TEST(checkpoint_written_read_and_resumed_in_process_is_bit_identical)
+{
+    char *dir = tu_tmpdir(), path[4200];
+    snprintf(path, sizeof path, "%s/run.h5", dir);
+    fil_scene sc;
+    parse_scene(small_scene, &sc);
+    fil_result ref, got;
+    fil_error err = {0};
+    ck_assert_msg(fil_run(&sc, &ref, NULL, NULL, &err) == FIL_OK, "%s", err.msg);
+    run_interrupted(small_scene, 300, path);
+    char *text, version[64];
+    fil_checkpoint *ck;
+    ck_assert_msg(fil_read_checkpoint(path, NULL, 0, &text, version, &ck, &err) == FIL_OK, "%s",
+                  err.msg);
+    ck_assert_str_eq(text, small_scene);
+    fil_run_opts o = {.resume = ck};
+    ck_assert_msg(fil_run_with(&sc, &got, &o, &err) == FIL_OK, "%s", err.msg);
+    ck_assert_int_gt(got.steps, 0);
+    assert_same_result(&ref, &got);
+    fil_result_free(&ref);
+    fil_result_free(&got);
+    fil_checkpoint_free(ck);
+    free(text);
+    free(dir);
+}
+END_TEST
+
+/* Sets element `at` of /checkpoint/NAME in the run file `path` to v. */
+static void set_checkpoint_value(const char *path, const char *name, size_t at, long v)
+{
+    char full[200];
+    snprintf(full, sizeof full, "/checkpoint/%s", name);
+    hid_t f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+    ck_assert_int_ge(f, 0);
+    hid_t ds = H5Dopen2(f, full, H5P_DEFAULT);
+    ck_assert_msg(ds >= 0, "%s: no %s", path, full);
+    hid_t space = H5Dget_space(ds), one = H5Screate(H5S_SCALAR);
+    hsize_t coord = at;
+    ck_assert_int_ge(H5Sselect_elements(space, H5S_SELECT_SET, 1, &coord), 0);
+    ck_assert_int_ge(H5Dwrite(ds, H5T_NATIVE_LONG, one, space, H5P_DEFAULT, &v), 0);
+    H5Sclose(one);
+    H5Sclose(space);
+    H5Dclose(ds);
+    H5Fclose(f);
+}
+
+/* Counts and indices a checkpoint must not be trusted with: each names an
+ * array's length or a station, and sizes or indexes what a resume
+ * allocates (rest.c copies rest/M + 1 values into a scratch of the finest
+ * grid's; run.c reads the last trace point; result/M with an even n_snap
+ * made 2 n_snap (M + 1) wrap to 0). */
+static const struct corruption {
+    const char *item;
+    size_t at;
+    long value;
+    const char *named; /* what the refusal says */
+} corruptions[] = {
+    {"rest/M", 0, 100000, "rest/M: 100000"},
+    {"result/n_trace", 0, 0, "result/n_trace: 0"},
+    {"result/n_snap", 0, 1L << 60, "result/n_snap: 1152921504606846976"},
+    {"result/M", 0, LONG_MAX, "result/M: 9223372036854775807"},
+    {"sim/partner", 7, 100000, "sim/partner: station 7's partner 100000"},
+};
+
+START_TEST(resume_refuses_a_checkpoint_whose_counts_do_not_hold)
+{
+    const struct corruption *c = &corruptions[_i];
+    char *dir = tu_tmpdir(), path[4200], cmd[16384], *out, *err;
+    snprintf(path, sizeof path, "%s/run.h5", dir);
+    run_interrupted(small_scene, 300, path);
+    set_checkpoint_value(path, c->item, c->at, c->value);
+    snprintf(cmd, sizeof cmd, "%s run --resume %s -o %s/resumed.h5 -q", tu_bin("filament"), path,
+             dir);
+    int rc = tu_run(cmd, &out, &err);
+    ck_assert_msg(rc == 2 && strstr(err, c->named), "%s = %ld: exit %d: %s", c->item, c->value,
+                  rc, err);
+    free(out);
+    free(err);
+    free(dir);
+}
+END_TEST
+
+/* A piece of another type, here the trace's times as a string: refused as
+ * bad input, by its name, before its size is allocated. */
+START_TEST(resume_refuses_a_piece_of_another_type)
+{
+    char *dir = tu_tmpdir(), path[4200], cmd[16384], *out, *err;
+    snprintf(path, sizeof path, "%s/run.h5", dir);
+    run_interrupted(small_scene, 300, path);
+    hid_t f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+    ck_assert_int_ge(f, 0);
+    ck_assert_int_ge(H5Ldelete(f, "/checkpoint/result/trace_t", H5P_DEFAULT), 0);
+    hid_t str = H5Tcopy(H5T_C_S1), space = H5Screate(H5S_SCALAR);
+    H5Tset_size(str, 8);
+    hid_t ds = H5Dcreate2(f, "/checkpoint/result/trace_t", str, space, H5P_DEFAULT, H5P_DEFAULT,
+                          H5P_DEFAULT);
+    ck_assert_int_ge(ds, 0);
+    ck_assert_int_ge(H5Dwrite(ds, str, H5S_ALL, H5S_ALL, H5P_DEFAULT, "seconds"), 0);
+    H5Dclose(ds);
+    H5Sclose(space);
+    H5Tclose(str);
+    H5Fclose(f);
+    snprintf(cmd, sizeof cmd, "%s run --resume %s -o %s/resumed.h5 -q", tu_bin("filament"), path,
+             dir);
+    int rc = tu_run(cmd, &out, &err);
+    ck_assert_msg(rc == 2 && strstr(err, "/checkpoint/result/trace_t: not numbers"), "exit %d: %s",
+                  rc, err);
+    free(out);
+    free(err);
+    free(dir);
+}
+END_TEST
+
+/* fil_stop_on_signals arms the flag afresh: a run started after a stopped
+ * one in the same process (a sweep's records, one after another) goes on. */
+START_TEST(a_run_after_a_stopped_one_goes_on)
+{
+    fil_scene sc;
+    parse_scene(small_scene, &sc);
+    fil_run_opts o = {.stop = fil_stop_on_signals()};
+    ck_assert_int_eq(raise(SIGINT), 0);
+    ck_assert_int_eq(*o.stop, SIGINT);
+    fil_result r;
+    fil_error err = {0};
+    ck_assert_msg(fil_run_with(&sc, &r, &o, &err) == FIL_OK, "%s", err.msg);
+    ck_assert_int_eq(r.status, FIL_RUN_INTERRUPTED);
+    fil_result_free(&r);
+    o.stop = fil_stop_on_signals();
+    ck_assert_msg(fil_run_with(&sc, &r, &o, &err) == FIL_OK, "%s", err.msg);
+    /* to t_end, still changing (the rest stop is on) */
+    ck_assert_msg(r.status == FIL_RUN_EVOLVING, "%s: %s", fil_status_name(r.status), r.reason);
+    fil_result_free(&r);
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+}
+END_TEST
+
 Suite *checkpoint_suite(void)
 {
     Suite *s = suite_create("checkpoint");
     TCase *tc = tcase_create("checkpoint");
     tcase_set_timeout(tc, 600);
     tcase_add_test(tc, resume_refuses_what_it_cannot_continue);
+    suite_add_tcase(s, tc);
+    TCase *in_process = tcase_create("in_process");
+    tcase_set_timeout(in_process, 600);
+    tcase_add_test(in_process, checkpoint_written_read_and_resumed_in_process_is_bit_identical);
+    tcase_add_loop_test(in_process, resume_refuses_a_checkpoint_whose_counts_do_not_hold, 0,
+                        sizeof corruptions / sizeof corruptions[0]);
+    tcase_add_test(in_process, resume_refuses_a_piece_of_another_type);
+    tcase_add_test(in_process, a_run_after_a_stopped_one_goes_on);
+    suite_add_tcase(s, in_process);
+    tc = tcase_create("signals");
+    tcase_set_timeout(tc, 600);
     tcase_add_test(tc, sigint_at_draft_twice_then_resume_is_bit_identical);
     tcase_add_test(tc, sigint_at_standard_refined_in_contact_then_resume_is_bit_identical);
     tcase_add_test(tc, sigterm_under_error_control_then_resume_is_bit_identical);

@@ -242,7 +242,6 @@ END_TEST
  * only at large k). Checked here by a nested quadrature of the definition. */
 START_TEST(test_g_identity_quadrature)
 {
-    gsl_set_error_handler_off(); /* a failing quadrature fails the test, not abort() */
     const double ks[] = {0.5, 2.0, M_PI, 10.0, 7.4 * M_PI};
     for (size_t i = 0; i < sizeof ks / sizeof ks[0]; i++) {
         double k = ks[i], g = fil_linear_g(k);

@@ -10,9 +10,14 @@
 #include <check.h>
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_integration.h>
+#include <malloc.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 /* ---- finite differences ---- */
 
@@ -290,6 +295,43 @@ START_TEST(degenerate_energy_is_the_plain_loops)
 }
 END_TEST
 
+/* An allocation that fails after another succeeded: in a child whose
+ * address space is capped between the grid's arrays (32 (M + 1) bytes) and
+ * the workspace (80 (M + 1)), with every block that large from mmap so that
+ * the cap alone decides. The caller's cleanup, fil_kernel_free as
+ * fil_sim_free calls it, then frees nothing twice: a second free of the
+ * unmapped arrays ends the child by a signal. */
+START_TEST(kernel_out_of_memory_frees_once)
+{
+#if defined(__SANITIZE_ADDRESS__)
+    return; /* AddressSanitizer needs the address space it reserved */
+#endif
+    const size_t M = 10000;
+    pid_t pid = fork();
+    ck_assert_int_ge(pid, 0);
+    if (pid == 0) {
+        if (!mallopt(M_MMAP_THRESHOLD, 64 << 10)) _exit(10);
+        long pages = 0;
+        FILE *statm = fopen("/proc/self/statm", "r");
+        if (!statm || fscanf(statm, "%ld", &pages) != 1) _exit(11);
+        fclose(statm);
+        rlim_t cap = (rlim_t)pages * (rlim_t)sysconf(_SC_PAGESIZE) + 48 * (M + 1);
+        struct rlimit lim = {cap, cap};
+        if (setrlimit(RLIMIT_AS, &lim)) _exit(12);
+        fil_kernel k = {0};
+        fil_error err = {0};
+        int rc = fil_kernel_init(&k, M, 0.01, FIL_KERNEL_TANGENT, &err);
+        fil_kernel_free(&k);
+        _exit(rc == FIL_ENOMEM && strstr(err.msg, "out of memory") ? 0 : 20 + rc);
+    }
+    int status;
+    ck_assert_int_eq(waitpid(pid, &status, 0), pid);
+    ck_assert_msg(WIFEXITED(status) && WEXITSTATUS(status) == 0, "child: %s %d",
+                  WIFSIGNALED(status) ? "signal" : "exit",
+                  WIFSIGNALED(status) ? WTERMSIG(status) : WEXITSTATUS(status));
+}
+END_TEST
+
 /* ---- helpers ---- */
 
 static void scene_for(fil_scene *sc, double omega, double force, size_t M, double dt)
@@ -400,7 +442,6 @@ START_TEST(straight_tension_solves_the_tension_equation)
 {
     const double cases[][3] = {{0, 0, 0.01},     {2500, 0, 0.01},  {1000, 300, 0.01},
                                {3500, 500, 0.002}, {200, 50, 0.05}, {1e5, 0, 1e-3}};
-    gsl_set_error_handler_off();
     gsl_integration_workspace *w = gsl_integration_workspace_alloc(2000);
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
         const double omega = cases[c][0], F = cases[c][1], delta = cases[c][2];
@@ -713,6 +754,30 @@ static double max_protocol_rate(double omega, double force)
     return best;
 }
 
+/* GSL's error handler is the program's (fil.h): the library leaves it as
+ * the program set it, so a handler of the test's own sees the roundoff that
+ * the exact rate's quadrature meets at k = 11 pi, which the rate survives
+ * (growth.c, kernel_at). */
+static int gsl_reports;
+
+static void count_gsl_reports(const char *reason, const char *file, int line, int gsl_errno)
+{
+    (void)reason, (void)file, (void)line;
+    gsl_reports += gsl_errno == GSL_EROUND;
+}
+
+START_TEST(gsl_error_handler_is_the_programs)
+{
+    gsl_error_handler_t *off = gsl_set_error_handler(count_gsl_reports);
+    double sigma;
+    fil_error err;
+    int rc = fil_growth_linear(1, 0, 11 * M_PI, 0.01, FIL_KERNEL_TANGENT, &sigma, &err);
+    ck_assert(gsl_set_error_handler(off) == count_gsl_reports);
+    ck_assert_msg(rc == FIL_OK, "%s", err.msg);
+    ck_assert_int_gt(gsl_reports, 0);
+}
+END_TEST
+
 START_TEST(critical_omega_of_fig3b)
 {
     /* The numbers behind Fig. 3b. The exact linear rate is affine in Omega,
@@ -823,11 +888,15 @@ Suite *solver_suite(void)
     tcase_add_test(kernel, fast_energy_matches_plain_double_loop);
     tcase_add_test(kernel, straight_filament_energy_is_analytic);
     tcase_add_test(kernel, degenerate_energy_is_the_plain_loops);
+    tcase_add_test(kernel, kernel_out_of_memory_frees_once);
     suite_add_tcase(s, kernel);
     TCase *step = tcase_create("step");
     tcase_add_test(step, pi_controller_keeps_its_bounds);
     tcase_add_test(step, steps_land_on_t_end_and_on_the_kick);
     suite_add_tcase(s, step);
+    TCase *gsl = tcase_create("gsl");
+    tcase_add_test(gsl, gsl_error_handler_is_the_programs);
+    suite_add_tcase(s, gsl);
     TCase *phys = tcase_create("physics");
     tcase_set_timeout(phys, 600);
     tcase_add_test(phys, beam_modes_decay_at_free_free_rates);
