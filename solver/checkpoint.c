@@ -31,8 +31,9 @@
 /* the format of /checkpoint; a reader refuses another (2: the implicit
  * step's kept Jacobian, the contact partners and the Newton counters, which
  * a checkpoint of format 1 lacks; 3: the partners on the other side of
- * "contact_partners": "both_sides") */
-#define CHECKPOINT_FORMAT 3
+ * "contact_partners": "both_sides"; 4: the energy law's counts and the
+ * barrier's Newton memory h_newton) */
+#define CHECKPOINT_FORMAT 4
 
 enum ck_type { CK_DOUBLE, CK_LONG, CK_INT };
 
