@@ -9,7 +9,9 @@
  *
  * Conventions: functions return CAT_OK (0) or an error code and fill a
  * cat_error (when not NULL) with one line naming the field and the value;
- * nothing here prints or exits. No globals. */
+ * nothing here prints or exits. No globals. GSL's error handler is the
+ * program's (solver/fil.h): a GSL failure comes back as a status once the
+ * program has turned GSL's aborting default off, as the commands do. */
 #ifndef CAT_H
 #define CAT_H
 

@@ -2,6 +2,8 @@
  * `catalogue VERB [options]`. */
 #include "cat_cli.h"
 
+#include <gsl/gsl_errno.h>
+
 static const char usage[] =
     "usage: catalogue VERB [options]\n"
     "\n"
@@ -24,6 +26,7 @@ static const char usage[] =
 
 int main(int argc, char **argv)
 {
+    gsl_set_error_handler_off(); /* GSL's failures come back as statuses (cat.h) */
     static const cli_sub verbs[] = {
         {"classify", cli_classify}, {"query", cli_query},   {"stats", cli_stats},
         {"show", cli_show},         {"export", cli_export}, {"archetype", cli_archetype},

@@ -7,7 +7,6 @@
  *   3. the decision between the classes. */
 #include "cat.h"
 
-#include <gsl/gsl_errno.h>
 #include <gsl/gsl_fft_real.h>
 #include <math.h>
 #include <stdlib.h>
@@ -475,8 +474,6 @@ static int wave(const curve *c, cat_shape *out, cat_error *err)
     if (!(chord > c->h) || nmax < 1) return CAT_OK;
     ex /= chord;
     ey /= chord;
-    /* GSL's failures come back as codes, not through its aborting handler */
-    gsl_error_handler_t *old = gsl_set_error_handler_off();
     double *f = malloc(len * sizeof *f);
     gsl_fft_real_wavetable *table = gsl_fft_real_wavetable_alloc(len);
     gsl_fft_real_workspace *work = gsl_fft_real_workspace_alloc(len);
@@ -510,7 +507,6 @@ done:
     gsl_fft_real_workspace_free(work);
     gsl_fft_real_wavetable_free(table);
     free(f);
-    gsl_set_error_handler(old);
     return rc;
 }
 
