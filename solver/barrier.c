@@ -23,11 +23,12 @@ void fil_barrier_init(fil_barrier *b, double epsilon, double omega, double width
 {
     b->core = 2.0 * epsilon;
     b->width = width * epsilon;
-    /* the force density at half the width, kappa w |b'(w/2)|/w = 1.19 kappa w,
-     * is FIL_BARRIER_LOAD of pi max(Omega, 1/epsilon): two parallel strands
-     * attract by pi Omega per length at any distance (the kernel's
-     * int d/(d^2 + u^2) du), and without capillarity the ends' push sets
-     * the scale (docs/model.md) */
+    /* the energy per length kappa w^2 phi(g/w) has the scale
+     * FIL_BARRIER_LOAD pi max(Omega, 1/epsilon) at every width, and the
+     * force density at half the width, 1.19 kappa w, is that over w/1.19:
+     * two parallel strands attract by pi Omega per length at any distance
+     * (the kernel's int d/(d^2 + u^2) du), and without capillarity the
+     * ends' push sets the scale (docs/model.md) */
     b->kappa = FIL_BARRIER_LOAD * M_PI * fmax(omega, 1.0 / epsilon) / (b->width * b->width);
     b->exclude = (long)ceil(FIL_CONTACT_RANGE * epsilon / h - 1e-9);
     /* a piece reaches past the nearest station by the barrier's lateral

@@ -124,8 +124,9 @@ void fil_tree_set_used(fil_tree *t, int used);
 
 /* ---- near contact with an energy (barrier.c; docs/model.md, "A contact
  * force with an energy") ---- */
-/* kappa sets the barrier's force density at half its width to this many
- * times pi max(Omega, 1/epsilon) (barrier.c says why that scale) */
+/* kappa w^2, the barrier's energy per length (b = w^2 phi(g/w)), is this
+ * many times pi max(Omega, 1/epsilon) whatever the width (barrier.c says
+ * why that scale) */
 #define FIL_BARRIER_LOAD 1.0
 /* the fraction of the first time of contact a Newton update may go */
 #define FIL_BARRIER_CCD_KEEP 0.9
