@@ -6,6 +6,9 @@
 #   make bench    benchmarks (long; figures go in docs/)
 #   make figures  PNG figures into figures/
 #   make cascade  the long filament's cascade, rerun into docs/data/ (50 min)
+#   make contact-convergence  near contact's models in their limits, into
+#                 docs/data/contact-convergence.dat (docs/validation.md
+#                 section 10; hours of one core)
 #
 # Layout: each folder's sources form one library (base -> libbase, solver ->
 # libfil, analysis -> libcat, sweep -> libsweep); the command of a folder is
@@ -58,7 +61,7 @@ LIBS_ALL := $(LIBCAT) $(LIBFIL) $(LIBBASE)
 PROGRAMS := $(BIN)/filament $(if $(ANALYSIS_CLI),$(BIN)/catalogue) $(if $(SWEEP_CLI),$(BIN)/sweep)
 TEST_RUNNER := $(BUILD)/tests/run_tests
 
-.PHONY: all deps test asan sweep bench figures tradeoff cascade clean
+.PHONY: all deps test asan sweep bench figures tradeoff cascade contact-convergence clean
 all: $(PROGRAMS)
 
 deps: $(DEPS_OK)
@@ -148,6 +151,9 @@ tradeoff: $(PROGRAMS)
 
 cascade: $(PROGRAMS)
 	tools/cascade
+
+contact-convergence: $(PROGRAMS)
+	tools/contact-convergence
 
 clean:
 	rm -rf $(BUILD) build-asan $(BIN)
