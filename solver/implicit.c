@@ -15,7 +15,7 @@
  *       contact_rule; with "contact_partners": "both_sides" the same
  *       towards the nearest station on the other side, added; with
  *       "contact_force": "barrier" Delta = 0, and P holds the barrier's
- *       pair forces as well, barrier_towards);
+ *       force -grad E as well, barrier_force and barrier.c);
  *   rows of stations 0, 1, M-1, M: eqs. bcs0-bcs1 (as in imex.c);
  *   rows 3i+2: eq. filten in S with x_s.Delta_s of the rule's removal (sim.c), its
  *       tension terms by the product rule (tension_rows), and
