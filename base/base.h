@@ -136,6 +136,35 @@ int base_h5_put_dataset(int64_t loc, const char *name, int64_t file_type, int64_
  * 0 or -1. */
 int base_h5_put_string(int64_t loc, const char *object, const char *name, const char *value);
 
+/* What every reader checks of what it reads (base/h5.c), so that no count
+ * in a file sizes an allocation or indexes an array by itself. Each returns
+ * 0, or -1 with the reason in `why`, which names the value ("of rank 2, not
+ * 3", "declares 1000000 values of 8 bytes and stores 816"), for a message
+ * that the caller begins with the file and the object. */
+#define BASE_H5_WHY_MAX 128
+enum base_h5_kind { BASE_H5_NUMBERS, BASE_H5_STRINGS, BASE_H5_RECORDS };
+
+/* 1 when the object at `path` of loc exists, every group on the way
+ * included (H5Lexists fails on a missing one), else 0. */
+int base_h5_exists(int64_t loc, const char *path);
+/* Dataset `name` of loc, opened when it holds `kind` (numbers: integers or
+ * floats; strings of a fixed length; records: a compound) on `rank` axes,
+ * their lengths into dims, and the file stores every value it declares:
+ * a length inflated past what was written, or a dataset cut short, is
+ * refused before anything is read or allocated for it. The dataset's id,
+ * or -1 with why ("missing" when there is none). */
+int64_t base_h5_open_dataset(int64_t loc, const char *name, enum base_h5_kind kind, int rank,
+                             unsigned long long *dims, char why[BASE_H5_WHY_MAX]);
+/* The attribute `name` of the object `object` of loc ("." for loc itself)
+ * read as one value of the number type mem_type into *out, or as one string
+ * (fixed or variable length) into *text, malloc'ed: 0, 1 when there is no
+ * such attribute (*out untouched, *text NULL), -1 when it is not one value
+ * of that kind or cannot be read, with why. */
+int base_h5_get_number(int64_t loc, const char *object, const char *name, int64_t mem_type,
+                       void *out, char why[BASE_H5_WHY_MAX]);
+int base_h5_get_string(int64_t loc, const char *object, const char *name, char **text,
+                       char why[BASE_H5_WHY_MAX]);
+
 /* ----------------------------------------------------- the command line */
 
 /* For the commands only (filament, catalogue, sweep): every function that
