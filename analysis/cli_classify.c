@@ -40,23 +40,20 @@ static const char classify_usage[] =
     "newton_failures; \"\", null and 0 from a run file written before they were\n"
     "recorded.\n";
 
-/* A scalar attribute of the run file's /parameters into `value`, left as it
- * is when the attribute is absent or unreadable: a run file written before
- * it existed keeps the caller's default. */
-static void get_parameter(hid_t params, const char *name, hid_t type, void *value, size_t size)
+/* A number of the run file's /parameters into `value`, left as it is when
+ * the attribute is absent or not one number: a run file written before it
+ * existed keeps the caller's default. */
+static void get_parameter(hid_t file, const char *name, hid_t type, void *value)
 {
-    unsigned char got[16]; /* the largest value asked for, contact_force's */
-    if (size > sizeof got || H5Aexists(params, name) <= 0) return;
-    hid_t a = H5Aopen(params, name, H5P_DEFAULT);
-    if (a >= 0 && H5Aread(a, type, got) >= 0) memcpy(value, got, size);
-    if (a >= 0) H5Aclose(a);
+    char why[BASE_H5_WHY_MAX];
+    base_h5_get_number(file, "/parameters", name, type, value, why);
 }
 
 /* The run file's contact model and energy law (docs/runfile.md), as the
  * sweep's row has them (sweep/record.c); NULL for a CSV. */
 static json_t *run_json(const char *path)
 {
-    char model[16] = "";
+    char why[BASE_H5_WHY_MAX], *model = NULL;
     double width = NAN, rise_max = NAN;
     int64_t rises = 0, checked = 0, failures = 0;
     base_h5_printer printer;
@@ -65,27 +62,23 @@ static json_t *run_json(const char *path)
         base_h5_restore(&printer);
         return NULL;
     }
-    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT), text = H5Tcopy(H5T_C_S1);
-    H5Tset_size(text, sizeof model);
-    hid_t g = file >= 0 && H5Lexists(file, "parameters", H5P_DEFAULT) > 0
-                  ? H5Gopen2(file, "parameters", H5P_DEFAULT) : -1;
-    if (g >= 0) {
-        get_parameter(g, "contact_force", text, model, sizeof model);
-        get_parameter(g, "contact_width", H5T_NATIVE_DOUBLE, &width, sizeof width);
-        get_parameter(g, "energy_rises", H5T_NATIVE_INT64, &rises, sizeof rises);
-        get_parameter(g, "energy_checked", H5T_NATIVE_INT64, &checked, sizeof checked);
-        get_parameter(g, "energy_rise_max", H5T_NATIVE_DOUBLE, &rise_max, sizeof rise_max);
-        get_parameter(g, "newton_failures", H5T_NATIVE_INT64, &failures, sizeof failures);
-        H5Gclose(g);
+    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (file >= 0) {
+        base_h5_get_string(file, "/parameters", "contact_force", &model, why);
+        get_parameter(file, "contact_width", H5T_NATIVE_DOUBLE, &width);
+        get_parameter(file, "energy_rises", H5T_NATIVE_INT64, &rises);
+        get_parameter(file, "energy_checked", H5T_NATIVE_INT64, &checked);
+        get_parameter(file, "energy_rise_max", H5T_NATIVE_DOUBLE, &rise_max);
+        get_parameter(file, "newton_failures", H5T_NATIVE_INT64, &failures);
+        H5Fclose(file);
     }
-    model[sizeof model - 1] = '\0';
-    H5Tclose(text);
-    if (file >= 0) H5Fclose(file);
     base_h5_restore(&printer);
-    return json_pack("{s:s s:o s:I s:I s:o s:I}", "contact_force", model, "contact_width",
-                     cli_real(width), "energy_rises", (json_int_t)rises, "energy_checked",
-                     (json_int_t)checked, "energy_rise_max", cli_real(rise_max),
-                     "newton_failures", (json_int_t)failures);
+    json_t *o = json_pack("{s:s s:o s:I s:I s:o s:I}", "contact_force", model ? model : "",
+                          "contact_width", cli_real(width), "energy_rises", (json_int_t)rises,
+                          "energy_checked", (json_int_t)checked, "energy_rise_max",
+                          cli_real(rise_max), "newton_failures", (json_int_t)failures);
+    free(model);
+    return o;
 }
 
 static json_t *shape_json(const cat_shape *s, int with_curvature, double time)

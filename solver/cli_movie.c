@@ -4,13 +4,12 @@
  * tools/install-deps). */
 #define _GNU_SOURCE
 #include "cli.h"
-#include "fil.h"
+#include "fil_positions.h"
 
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <getopt.h>
-#include <hdf5.h>
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
@@ -59,175 +58,10 @@ static const char usage[] =
 #define BOTTOM 0.17
 #define TOP 0.90
 
-/* What a movie needs of a run file. */
-struct run {
-    size_t n, m;     /* snapshots, stations */
-    double *xy;      /* (n, m, 2) */
-    double *t;       /* (n) */
-    double *energy;  /* (n): the trace interpolated at the snapshot times */
-    double epsilon;
-};
-
-static void run_free(struct run *r)
-{
-    free(r->xy);
-    free(r->t);
-    free(r->energy);
-}
-
-/* Whether the object at absolute path `name` exists: H5Lexists looks at the
- * last component only, and fails when one before it is missing. */
-static int exists(hid_t file, const char *name)
-{
-    char buf[256];
-    for (const char *p = strchr(name + 1, '/');; p = strchr(p + 1, '/')) {
-        snprintf(buf, sizeof buf, "%.*s", p ? (int)(p - name) : (int)strlen(name), name);
-        if (H5Lexists(file, buf, H5P_DEFAULT) <= 0) return 0;
-        if (!p) return 1;
-    }
-}
-
-/* Reads dataset `name` as doubles; it must have `rank` dimensions, put in
- * dims. Returns 0, or 2 after a message naming the field. */
-static int read_doubles(hid_t file, const char *path, const char *name, int rank, hsize_t *dims,
-                        double **out)
-{
-    *out = NULL;
-    hid_t ds = exists(file, name) ? H5Dopen2(file, name, H5P_DEFAULT) : -1;
-    if (ds < 0)
-        return cli_fail("movie", 2, "%s: %s: missing (not a run file of filament run?)", path,
-                        name);
-    hid_t space = H5Dget_space(ds);
-    int rc = 0;
-    if (space < 0 || H5Sget_simple_extent_ndims(space) != rank) {
-        rc = cli_fail("movie", 2, "%s: %s: not of rank %d", path, name, rank);
-    } else {
-        H5Sget_simple_extent_dims(space, dims, NULL);
-        hsize_t count = 1;
-        for (int d = 0; d < rank; d++) count *= dims[d];
-        *out = malloc((count ? count : 1) * sizeof(double));
-        if (!*out) rc = cli_fail("movie", 1, "%s: out of memory", name);
-        else if (H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, *out) < 0)
-            rc = cli_fail("movie", 2, "%s: %s: cannot be read as numbers", path, name);
-    }
-    if (space >= 0) H5Sclose(space);
-    H5Dclose(ds);
-    if (rc) {
-        free(*out);
-        *out = NULL;
-    }
-    return rc;
-}
-
-static int read_epsilon(hid_t file, const char *path, double *eps)
-{
-    if (!exists(file, "/parameters") ||
-        H5Aexists_by_name(file, "/parameters", "epsilon", H5P_DEFAULT) <= 0)
-        return cli_fail("movie", 2, "%s: /parameters attribute epsilon: missing", path);
-    hid_t a = H5Aopen_by_name(file, "/parameters", "epsilon", H5P_DEFAULT, H5P_DEFAULT);
-    hid_t space = a >= 0 ? H5Aget_space(a) : -1;
-    int rc = 0;
-    if (a < 0 || space < 0 || H5Sget_simple_extent_npoints(space) != 1 ||
-        H5Aread(a, H5T_NATIVE_DOUBLE, eps) < 0)
-        rc = cli_fail("movie", 2, "%s: /parameters attribute epsilon: not one number", path);
-    else if (!(*eps > 0) || !isfinite(*eps))
-        rc = cli_fail("movie", 2, "%s: /parameters attribute epsilon: %g is not > 0", path, *eps);
-    if (space >= 0) H5Sclose(space);
-    if (a >= 0) H5Aclose(a);
-    return rc;
-}
-
-/* The energy trace at time t: linear between trace points, the end values
- * outside them. */
-static double energy_at(const double *et, const double *ev, size_t n, double t)
-{
-    if (t <= et[0]) return ev[0];
-    if (t >= et[n - 1]) return ev[n - 1];
-    size_t lo = 0, hi = n - 1;
-    while (hi - lo > 1) {
-        size_t mid = (lo + hi) / 2;
-        if (et[mid] <= t) lo = mid;
-        else hi = mid;
-    }
-    double w = et[hi] > et[lo] ? (t - et[lo]) / (et[hi] - et[lo]) : 0;
-    return ev[lo] + w * (ev[hi] - ev[lo]);
-}
-
-static int check_run(const char *path, struct run *r, const double *et, const double *ev,
-                     size_t ne)
-{
-    static const char *const pos = "/particles/filament/position/value";
-    for (size_t k = 0; k < r->n; k++) {
-        if (!isfinite(r->t[k]) || (k && r->t[k] < r->t[k - 1]))
-            return cli_fail("movie", 2, "%s: /particles/filament/position/time[%zu]: %g is not "
-                            "a finite time after the one before", path, k, r->t[k]);
-        for (size_t i = 0; i < 2 * r->m; i++)
-            if (!isfinite(r->xy[2 * r->m * k + i]))
-                return cli_fail("movie", 2, "%s: %s: snapshot %zu is not finite", path, pos, k);
-    }
-    for (size_t j = 1; j < ne; j++)
-        if (!(et[j] >= et[j - 1]))
-            return cli_fail("movie", 2, "%s: /observables/energy/time[%zu]: %g is not a time "
-                            "after the one before", path, j, et[j]);
-    if (!(r->energy = malloc(r->n * sizeof(double))))
-        return cli_fail("movie", 1, "out of memory");
-    for (size_t k = 0; k < r->n; k++) r->energy[k] = energy_at(et, ev, ne, r->t[k]);
-    return 0;
-}
-
-static int read_run_file(const char *path, struct run *r)
-{
-    memset(r, 0, sizeof *r);
-    if (access(path, R_OK)) return cli_fail("movie", 2, "%s: %s", path, strerror(errno));
-    if (H5Fis_hdf5(path) <= 0)
-        return cli_fail("movie", 2, "%s: not an HDF5 file (a run file of filament run)", path);
-    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
-    if (file < 0) return cli_fail("movie", 2, "%s: cannot open as HDF5", path);
-    hsize_t pd[3], td[1], ed[1], vd[1];
-    double *et = NULL, *ev = NULL;
-    int rc = read_doubles(file, path, "/particles/filament/position/value", 3, pd, &r->xy);
-    if (!rc && (pd[0] < 1 || pd[1] < 2 || pd[2] != 2))
-        rc = cli_fail("movie", 2, "%s: /particles/filament/position/value: shape (%llu, %llu, "
-                      "%llu), expected (snapshots >= 1, stations >= 2, 2)", path,
-                      (unsigned long long)pd[0], (unsigned long long)pd[1],
-                      (unsigned long long)pd[2]);
-    if (!rc) rc = read_doubles(file, path, "/particles/filament/position/time", 1, td, &r->t);
-    if (!rc && td[0] != pd[0])
-        rc = cli_fail("movie", 2, "%s: /particles/filament/position/time: %llu times for %llu "
-                      "snapshots", path, (unsigned long long)td[0], (unsigned long long)pd[0]);
-    if (!rc) rc = read_doubles(file, path, "/observables/energy/time", 1, ed, &et);
-    if (!rc) rc = read_doubles(file, path, "/observables/energy/value", 1, vd, &ev);
-    if (!rc && (vd[0] != ed[0] || ed[0] < 1))
-        rc = cli_fail("movie", 2, "%s: /observables/energy: %llu values for %llu times", path,
-                      (unsigned long long)vd[0], (unsigned long long)ed[0]);
-    if (!rc) rc = read_epsilon(file, path, &r->epsilon);
-    H5Fclose(file);
-    if (!rc) {
-        r->n = pd[0];
-        r->m = pd[1];
-        rc = check_run(path, r, et, ev, ed[0]);
-    }
-    free(et);
-    free(ev);
-    if (rc) run_free(r);
-    return rc;
-}
-
-/* The messages say what is wrong with the file: HDF5's printer is quiet
- * while it is read, and the caller's is back afterwards. */
-static int read_run(const char *path, struct run *r)
-{
-    base_h5_printer printer;
-    base_h5_quiet(&printer);
-    int rc = read_run_file(path, r);
-    base_h5_restore(&printer);
-    return rc;
-}
-
 /* Marks in `mark` the stations of snapshot k in contact: more than 4 epsilon
  * apart in arc length (s = i/(m-1)) and closer than 3 epsilon in the plane,
  * the rule of the solver's grid refinement (docs/scene.md). Returns how many. */
-static size_t contacts(const struct run *r, size_t k, unsigned char *mark)
+static size_t contacts(const fil_frames *r, size_t k, unsigned char *mark)
 {
     const double *p = r->xy + 2 * r->m * k, d2 = 9 * r->epsilon * r->epsilon;
     const double M = (double)(r->m - 1);
@@ -257,7 +91,7 @@ static void gp_string(FILE *f, const char *s)
 
 /* The ranges: the bounding box of every snapshot with a margin, widened
  * along one axis so that both have the same scale on the plot area. */
-static void ranges(const struct run *r, double *x0, double *x1, double *y0, double *y1)
+static void ranges(const fil_frames *r, double *x0, double *x1, double *y0, double *y1)
 {
     double xlo = INFINITY, xhi = -INFINITY, ylo = INFINITY, yhi = -INFINITY;
     for (size_t i = 0; i < r->n * r->m; i++) {
@@ -278,7 +112,7 @@ static void ranges(const struct run *r, double *x0, double *x1, double *y0, doub
 }
 
 /* The gnuplot script that draws frame00000.png ... in the folder it runs in. */
-static int write_script(const char *script, const struct run *r, const char *title,
+static int write_script(const char *script, const fil_frames *r, const char *title,
                         const char *terminal, size_t *contact_frames)
 {
     FILE *f = fopen(script, "w");
@@ -399,7 +233,7 @@ struct movie {
 };
 
 /* Frames, then the movie at m->tmp; returns the exit code. */
-static int render(struct movie *m, const struct run *r, size_t *contact_frames)
+static int render(struct movie *m, const fil_frames *r, size_t *contact_frames)
 {
     char script[FIL_PATH_MAX + 32], log[FIL_PATH_MAX + 32], why[512];
     snprintf(script, sizeof script, "%s/frames.gp", m->dir);
@@ -496,11 +330,13 @@ int cli_movie(int argc, char **argv)
         const char *slash = strrchr(path, '/');
         m.title = slash ? slash + 1 : path;
     }
-    struct run r;
-    int rc = read_run(path, &r);
-    if (rc) return rc;
+    if (access(path, R_OK)) return cli_fail("movie", 2, "%s: %s", path, strerror(errno));
+    fil_frames r;
+    fil_error err = {0};
+    int rc = fil_read_frames(path, &r, &err);
+    if (rc) return cli_fail("movie", base_exit_code(rc), "%s", err.msg);
     if ((rc = prepare(&m))) {
-        run_free(&r);
+        fil_frames_free(&r);
         return rc;
     }
     snprintf(m.tmp, sizeof m.tmp, "%s.tmp.%ld", m.out, (long)getpid());
@@ -518,7 +354,7 @@ int cli_movie(int argc, char **argv)
     sigaction(SIGINT, &old_int, NULL);
     sigaction(SIGTERM, &old_term, NULL);
     if (stop_signal) {
-        run_free(&r);
+        fil_frames_free(&r);
         raise(stop_signal);
         return 1;
     }
@@ -527,6 +363,6 @@ int cli_movie(int argc, char **argv)
                                       (json_int_t)r.n, "fps", m.fps, "duration_s",
                                       (double)r.n / m.fps, "epsilon", r.epsilon,
                                       "contact_frames", (json_int_t)contact_frames));
-    run_free(&r);
+    fil_frames_free(&r);
     return rc;
 }

@@ -195,7 +195,7 @@ START_TEST(contact_marks_and_bad_input)
         {{2, M1, 2, xy, t, NULL, ev, &eps, 3}, "/observables/energy/time: missing"},
         {{2, M1, 2, xy, t, et, NULL, &eps, 3}, "/observables/energy/value: missing"},
         {{2, M1, 2, xy, t, et, ev, NULL, 3}, "/parameters attribute epsilon: missing"},
-        {{2, M1, 2, xy, t, et, ev, &zero, 3}, "/parameters attribute epsilon: 0 is not > 0"},
+        {{2, M1, 2, xy, t, et, ev, &zero, 3}, "/parameters attribute epsilon: 0 is out of range (0, 0.25]"},
     };
     char path[1024], mp4[1024], args[4096], *out, *err;
     snprintf(path, sizeof path, "%s/fake.h5", dir);

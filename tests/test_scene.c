@@ -352,7 +352,7 @@ START_TEST(positions_from_run_files)
     /* an HDF5 file without positions */
     H5Fclose(H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
     ck_assert_int_eq(fil_read_positions(path, -1, &p, &err), FIL_EINVAL);
-    ck_assert_ptr_nonnull(strstr(err.msg, "no dataset /particles/filament/position/value"));
+    ck_assert_ptr_nonnull(strstr(err.msg, "/particles/filament/position/value: missing"));
     /* nor by the checkpoint's reader, which switched the printer off for good */
     char *scene_text, version[64];
     fil_checkpoint *ck;
