@@ -522,45 +522,41 @@ struct reader {
     fil_error *err;
 };
 
-/* Why a dataset of n values of class cls cannot be a piece of a
- * checkpoint, or NULL: told before its size is allocated. */
-static const char *not_a_piece(const char *name, H5T_class_t cls, hssize_t n, enum ck_type t)
-{
-    if (strlen(name) >= sizeof ((struct ck_item *)NULL)->name) return "a name no piece has";
-    if (cls != H5T_FLOAT && cls != H5T_INTEGER) return "not numbers";
-    if (n <= 0) return "empty";
-    if ((unsigned long long)n > SIZE_MAX / type_size(t)) return "more values than memory holds";
-    return NULL;
-}
-
 static herr_t read_item(hid_t g, const char *name, const H5O_info_t *info, void *data)
 {
     struct reader *rd = data;
     if (info->type != H5O_TYPE_DATASET) return 0;
-    hid_t ds = H5Dopen2(g, name, H5P_DEFAULT);
-    hid_t type = ds < 0 ? -1 : H5Dget_type(ds), space = ds < 0 ? -1 : H5Dget_space(ds);
-    H5T_class_t cls = type < 0 ? H5T_NO_CLASS : H5Tget_class(type);
-    size_t size = type < 0 ? 0 : H5Tget_size(type);
-    hssize_t n = space < 0 ? -1 : H5Sget_simple_extent_npoints(space);
-    if (type >= 0) H5Tclose(type);
-    if (space >= 0) H5Sclose(space);
-    enum ck_type t = cls == H5T_FLOAT ? CK_DOUBLE : size == sizeof(long) ? CK_LONG : CK_INT;
-    const char *why = ds < 0 ? "cannot be opened" : not_a_piece(name, cls, n, t);
-    if (why) {
-        if (ds >= 0) H5Dclose(ds);
+    /* numbers on one axis that the file stores in full, told before their
+     * size is allocated */
+    char why[BASE_H5_WHY_MAX];
+    hsize_t n = 0;
+    hid_t ds = strlen(name) < sizeof ((struct ck_item *)NULL)->name
+                   ? base_h5_open_dataset(g, name, BASE_H5_NUMBERS, 1, &n, why)
+                   : (snprintf(why, sizeof why, "a name no piece has"), -1);
+    if (ds >= 0 && n == 0) {
+        snprintf(why, sizeof why, "empty");
+        H5Dclose(ds);
+        ds = -1;
+    }
+    if (ds < 0) {
         rd->rc = fil_error_set(rd->err, FIL_EINVAL, "%s: /checkpoint/%s: %s", rd->file, name, why);
         return -1;
     }
+    hid_t type = H5Dget_type(ds);
+    enum ck_type t = H5Tget_class(type) == H5T_FLOAT ? CK_DOUBLE
+                     : H5Tget_size(type) == sizeof(long) ? CK_LONG : CK_INT;
+    H5Tclose(type);
     void *buf = malloc((size_t)n * type_size(t));
     int rc = !buf ? FIL_ENOMEM
              : H5Dread(ds, h5_type(t), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) < 0
-                 ? FIL_EIO
+                 ? FIL_EINVAL
                  : append(rd->ck, name, t, buf, (size_t)n);
     free(buf);
     H5Dclose(ds);
     if (!rc) return 0;
     rd->rc = fil_error_set(rd->err, rc, "%s: /checkpoint/%s: %s", rd->file, name,
-                           rc == FIL_EIO ? "cannot be read" : "out of memory");
+                           rc == FIL_EINVAL ? "cannot be read (corrupt: checksum mismatch)"
+                                            : "out of memory");
     return -1;
 }
 
@@ -570,63 +566,42 @@ int fil_checkpoint_get_h5(int64_t file, const char *name, fil_checkpoint **out, 
     hid_t g = H5Gopen2(file, "checkpoint", H5P_DEFAULT);
     if (g < 0) return fil_error_set(err, FIL_EINVAL, "%s: no /checkpoint", name);
     int format = 0;
-    char version[64] = "";
-    hid_t a = H5Aopen(g, "format", H5P_DEFAULT);
-    if (a >= 0) {
-        H5Aread(a, H5T_NATIVE_INT, &format);
-        H5Aclose(a);
-    }
-    a = H5Aopen(g, "code_version", H5P_DEFAULT);
-    if (a >= 0) {
-        /* a fixed string with room for its end; any other stays unknown */
-        hid_t type = H5Aget_type(a);
-        if (H5Tget_class(type) == H5T_STRING && !H5Tis_variable_str(type) &&
-            H5Tget_size(type) < sizeof version && H5Aread(a, type, version) < 0)
-            version[0] = '\0';
-        H5Tclose(type);
-        H5Aclose(a);
-    }
+    char why[BASE_H5_WHY_MAX], *version = NULL;
+    base_h5_get_number(g, ".", "format", H5T_NATIVE_INT, &format, why);
+    /* a version that is not one string stays unknown: it only warns */
+    base_h5_get_string(g, ".", "code_version", &version, why);
     if (format != CHECKPOINT_FORMAT) {
+        free(version);
         H5Gclose(g);
         return fil_error_set(err, FIL_EINVAL, "%s: /checkpoint format %d, this code reads %d",
                              name, format, CHECKPOINT_FORMAT);
     }
     struct reader rd = {checkpoint_new(), name, FIL_OK, err};
+    if (rd.ck) snprintf(rd.ck->version, sizeof rd.ck->version, "%s", version ? version : "");
+    free(version);
     if (!rd.ck) {
         H5Gclose(g);
         return fil_error_set(err, FIL_ENOMEM, "%s: out of memory", name);
     }
-    snprintf(rd.ck->version, sizeof rd.ck->version, "%s", version);
     herr_t st = H5Ovisit(g, H5_INDEX_NAME, H5_ITER_NATIVE, read_item, &rd);
     H5Gclose(g);
     if (st < 0 || rd.rc) {
         fil_checkpoint_free(rd.ck);
         /* read_item's refusal, or HDF5's own failure to visit the group */
-        return rd.rc ? rd.rc : fil_error_set(err, FIL_EIO, "%s: /checkpoint cannot be read", name);
+        return rd.rc ? rd.rc
+                     : fil_error_set(err, FIL_EINVAL, "%s: /checkpoint cannot be read (corrupt)",
+                                     name);
     }
     *out = rd.ck;
     return FIL_OK;
 }
 
-/* A string attribute of /parameters, malloc'ed; NULL when absent. */
+/* A string attribute of /parameters, malloc'ed; NULL when absent or not
+ * one string. */
 static char *parameter(hid_t file, const char *name)
 {
-    hid_t g = H5Gopen2(file, "parameters", H5P_DEFAULT);
-    hid_t a = g < 0 ? -1 : H5Aopen(g, name, H5P_DEFAULT);
-    hid_t type = a < 0 ? -1 : H5Aget_type(a);
-    char *text = NULL;
-    if (type >= 0 && H5Tget_class(type) == H5T_STRING && !H5Tis_variable_str(type)) {
-        size_t n = H5Tget_size(type);
-        text = malloc(n + 1);
-        if (text && H5Aread(a, type, text) < 0) {
-            free(text);
-            text = NULL;
-        }
-        if (text) text[n] = '\0';
-    }
-    if (type >= 0) H5Tclose(type);
-    if (a >= 0) H5Aclose(a);
-    if (g >= 0) H5Gclose(g);
+    char why[BASE_H5_WHY_MAX], *text;
+    base_h5_get_string(file, "/parameters", name, &text, why);
     return text;
 }
 

@@ -168,7 +168,7 @@ static int load_resume(const char *path, fil_scene *scene, char **text, fil_chec
     fil_error err = {0};
     char version[64];
     int rc = fil_read_checkpoint(path, NULL, 0, text, version, ck, &err);
-    if (rc) return cli_fail("run", rc == FIL_EINVAL ? 2 : 1, "--resume: %s", err.msg);
+    if (rc) return cli_fail("run", base_exit_code(rc), "--resume: %s", err.msg);
     json_error_t jerr;
     json_t *root = json_loads(*text, 0, &jerr);
     rc = !root || fil_scene_from_json(root, scene, &err);

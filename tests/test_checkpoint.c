@@ -569,7 +569,7 @@ START_TEST(resume_refuses_a_piece_of_another_type)
     snprintf(cmd, sizeof cmd, "%s run --resume %s -o %s/resumed.h5 -q", tu_bin("filament"), path,
              dir);
     int rc = tu_run(cmd, &out, &err);
-    ck_assert_msg(rc == 2 && strstr(err, "/checkpoint/result/trace_t: not numbers"), "exit %d: %s",
+    ck_assert_msg(rc == 2 && strstr(err, "/checkpoint/result/trace_t: strings, not numbers"), "exit %d: %s",
                   rc, err);
     free(out);
     free(err);
