@@ -231,8 +231,15 @@ const char *cat_row_string(const cat_row *row, const cat_column *col);
  * by bytes. */
 int cat_row_compare(const cat_row *a, const cat_row *b, const cat_column *const *cols,
                     size_t ncols);
-/* Checks run_id, status and class_name (CAT_EINVAL naming the field). */
+/* Checks run_id, status, class_name and the counts (CAT_EINVAL naming the
+ * field and its value): none negative, and the final shape's loops, folds,
+ * contacts and generations below CAT_COUNT_MAX. */
 int cat_row_check(const cat_row *row, cat_error *err);
+/* Above any count of bands, loops or folds of a filament: the finest grid
+ * a scene may use has 20001 stations (docs/scene.md). `catalogue stats`
+ * counts each loop number from the least to the most, so a row's counts
+ * size what it allocates. */
+#define CAT_COUNT_MAX 100000
 
 /* --------------------------------------------- the catalogue (store.c) */
 

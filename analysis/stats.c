@@ -57,12 +57,11 @@ int cat_ensemble_stats(const cat_row *const *rows, size_t n, double confidence,
     out->nloops = hi - lo + 1;
     if (out->nloops > 0 && !(out->loops = calloc((size_t)out->nloops, sizeof *out->loops)))
         return cat_error_set(err, CAT_ENOMEM, "out of memory");
-    for (int v = 0; v < out->nloops && !rc; v++) {
-        size_t k = 0;
-        for (size_t i = 0; i < n; i++)
-            k += cat_class_from_name(rows[i]->class_name) >= 0 && rows[i]->loops == lo + v;
-        rc = cat_wilson(k, out->shaped, confidence, &out->loops[v], err);
-    }
+    /* the counts first, in one pass over the rows */
+    for (size_t i = 0; i < n && out->nloops > 0; i++)
+        if (cat_class_from_name(rows[i]->class_name) >= 0) out->loops[rows[i]->loops - lo].k++;
+    for (int v = 0; v < out->nloops && !rc; v++)
+        rc = cat_wilson(out->loops[v].k, out->shaped, confidence, &out->loops[v], err);
     for (size_t c = 0; c < sizeof inputs / sizeof inputs[0] && !rc; c++) {
         const cat_column *col = cat_column_find(inputs[c]);
         for (size_t i = 1; i < n; i++)

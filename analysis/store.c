@@ -5,6 +5,7 @@
 #include "cat.h"
 
 #include <errno.h>
+#include <stdarg.h>
 #include <hdf5.h>
 #include <math.h>
 #include <stdio.h>
@@ -132,35 +133,18 @@ static int put_int_attr(hid_t loc, const char *name, int value)
     return st < 0 ? -1 : 0;
 }
 
-/* A string attribute (fixed or variable length) as a malloc'ed C string, or
- * NULL when absent or not a string. */
-static char *get_string_attr(hid_t loc, const char *name)
+/* The root's string attribute `name` into *text (malloc'ed; "" when
+ * absent, or NULL for run_info, which only a part has). */
+static int get_root_string(cat_catalogue *c, const char *name, int optional, char **text,
+                           cat_error *err)
 {
-    if (H5Aexists(loc, name) <= 0) return NULL;
-    hid_t a = H5Aopen(loc, name, H5P_DEFAULT), t = H5Aget_type(a);
-    char *out = NULL;
-    if (H5Tget_class(t) == H5T_STRING) {
-        if (H5Tis_variable_str(t) > 0) {
-            char *v = NULL;
-            hid_t mt = H5Tcopy(H5T_C_S1);
-            H5Tset_size(mt, H5T_VARIABLE);
-            if (H5Aread(a, mt, &v) >= 0 && v) out = strdup(v);
-            H5free_memory(v);
-            H5Tclose(mt);
-        } else {
-            size_t n = H5Tget_size(t);
-            hid_t mt = string_type(n + 1, H5T_STR_NULLTERM);
-            out = calloc(n + 2, 1);
-            if (out && H5Aread(a, mt, out) < 0) {
-                free(out);
-                out = NULL;
-            }
-            H5Tclose(mt);
-        }
-    }
-    H5Tclose(t);
-    H5Aclose(a);
-    return out;
+    char why[BASE_H5_WHY_MAX];
+    int got = base_h5_get_string(c->file, ".", name, text, why);
+    if (got < 0)
+        return cat_error_set(err, CAT_EFORMAT, "%s: attribute %s: %s", c->path, name, why);
+    if (got > 0 && !optional && !(*text = strdup("")))
+        return cat_error_set(err, CAT_ENOMEM, "out of memory");
+    return CAT_OK;
 }
 
 /* -------------------------------------------------------------- arrays */
@@ -176,30 +160,33 @@ static int put_array(hid_t loc, const char *name, hid_t ftype, hid_t mtype, int 
     return rc;
 }
 
-/* Reads a dataset of the given rank into a malloc'ed buffer of `type`
- * elements (elem bytes each); dims out. Absent: *data NULL, dims zero. */
-static int get_array(hid_t loc, const char *name, hid_t type, size_t elem, int rank,
-                     hsize_t *dims, void **data)
+/* Reads dataset `name` of a run's group, of `kind` on `rank` axes that the
+ * file stores in full, into a zeroed buffer of `type` elements (elem bytes
+ * each: a record's fields the file lacks stay 0); dims out. Absent: *data
+ * NULL, dims zero. 0, or -1 with why. */
+static int get_array(hid_t loc, const char *name, enum base_h5_kind kind, hid_t type, size_t elem,
+                     int rank, hsize_t *dims, void **data, char *why)
 {
     *data = NULL;
     for (int i = 0; i < rank; i++) dims[i] = 0;
-    if (H5Lexists(loc, name, H5P_DEFAULT) <= 0) return 0;
-    hid_t d = H5Dopen2(loc, name, H5P_DEFAULT), sp = d < 0 ? -1 : H5Dget_space(d);
-    int rc = sp < 0 || H5Sget_simple_extent_ndims(sp) != rank ? -1 : 0;
+    if (!base_h5_exists(loc, name)) return 0;
+    hid_t d = base_h5_open_dataset(loc, name, kind, rank, dims, why);
+    if (d < 0) return -1;
     size_t count = 1;
-    if (!rc) {
-        H5Sget_simple_extent_dims(sp, dims, NULL);
-        for (int i = 0; i < rank; i++) count *= (size_t)dims[i];
-        *data = malloc(count * elem + 1);
-        if (!*data || (count && H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, *data) < 0))
-            rc = -1;
+    for (int i = 0; i < rank; i++) count *= (size_t)dims[i];
+    int rc = 0;
+    if (!(*data = calloc(count + 1, elem))) {
+        snprintf(why, BASE_H5_WHY_MAX, "out of memory");
+        rc = -1;
+    } else if (count && H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, *data) < 0) {
+        snprintf(why, BASE_H5_WHY_MAX, "cannot be read (corrupt: checksum mismatch)");
+        rc = -1;
     }
     if (rc) {
         free(*data);
         *data = NULL;
     }
-    if (sp >= 0) H5Sclose(sp);
-    if (d >= 0) H5Dclose(d);
+    H5Dclose(d);
     return rc;
 }
 
@@ -391,6 +378,11 @@ static int load_ids(cat_catalogue *c, cat_error *err)
         qsort(c->ids, n, sizeof *c->ids, cmp_key);
         c->nrows = n;
     }
+    /* the runs are keyed by run_id: two rows of one would be one run */
+    for (size_t i = 1; !rc && i < n; i++)
+        if (c->ids[i] == c->ids[i - 1])
+            rc = cat_error_set(err, CAT_EFORMAT, "%s: /runs: run_id %016llx is in two rows",
+                               c->path, (unsigned long long)c->ids[i]);
     free(rows);
     return rc;
 }
@@ -413,31 +405,30 @@ static int open_catalogue(const char *path, int writable, cat_catalogue **out, c
                              path);
     }
     int rc = CAT_OK, version = -1;
-    if (H5Aexists(c->file, "schema_version") <= 0) {
-        rc = cat_error_set(err, CAT_EFORMAT, "%s: not a shape catalogue (no schema_version)", path);
-    } else {
-        hid_t a = H5Aopen(c->file, "schema_version", H5P_DEFAULT);
-        if (a < 0 || H5Aread(a, H5T_NATIVE_INT, &version) < 0) version = -1;
-        if (a >= 0) H5Aclose(a);
-        if (version != CAT_SCHEMA_VERSION)
-            rc = cat_error_set(err, CAT_EFORMAT,
-                               "%s: schema_version %d, this reader understands %d", path, version,
-                               CAT_SCHEMA_VERSION);
-    }
-    if (!rc && (H5Lexists(c->file, "runs", H5P_DEFAULT) <= 0 ||
-                H5Lexists(c->file, "run", H5P_DEFAULT) <= 0 ||
-                (c->runs = H5Dopen2(c->file, "runs", H5P_DEFAULT)) < 0 ||
+    char why[BASE_H5_WHY_MAX];
+    hsize_t nrows;
+    int got = base_h5_get_number(c->file, ".", "schema_version", H5T_NATIVE_INT, &version, why);
+    if (got)
+        rc = cat_error_set(err, CAT_EFORMAT, "%s: not a shape catalogue (schema_version: %s)",
+                           path, got > 0 ? "missing" : why);
+    else if (version != CAT_SCHEMA_VERSION)
+        rc = cat_error_set(err, CAT_EFORMAT, "%s: schema_version %d, this reader understands %d",
+                           path, version, CAT_SCHEMA_VERSION);
+    if (!rc && (c->runs = base_h5_open_dataset(c->file, "runs", BASE_H5_RECORDS, 1, &nrows,
+                                               why)) < 0)
+        rc = cat_error_set(err, CAT_EFORMAT, "%s: /runs: %s", path, why);
+    if (!rc && (!base_h5_exists(c->file, "run") ||
                 (c->group = H5Gopen2(c->file, "run", H5P_DEFAULT)) < 0))
-        rc = cat_error_set(err, CAT_EFORMAT, "%s: catalogue without /runs or /run", path);
+        rc = cat_error_set(err, CAT_EFORMAT, "%s: catalogue without the group /run", path);
     if (!rc) rc = check_table_type(c, err);
     if (!rc) {
         c->row_mem = row_type(0);
         c->row_file = row_type(1);
-        c->code_version = get_string_attr(c->file, "code_version");
-        c->config = get_string_attr(c->file, "config");
-        if (!c->code_version) c->code_version = strdup("");
-        if (!c->config) c->config = strdup("");
-        c->run_info = get_string_attr(c->file, "run_info");
+        rc = get_root_string(c, "code_version", 0, &c->code_version, err);
+    }
+    if (!rc) rc = get_root_string(c, "config", 0, &c->config, err);
+    if (!rc) rc = get_root_string(c, "run_info", 1, &c->run_info, err);
+    if (!rc) {
         rc = load_ids(c, err);
     }
     if (rc) {
@@ -509,6 +500,12 @@ static int read_table(cat_catalogue *cat, cat_row **rows, size_t *n, cat_error *
                              "%s: /runs is corrupt (checksum mismatch or unreadable data)",
                              cat->path);
     }
+    /* what the writer checked of every row holds for every row read */
+    for (size_t i = 0; i < (size_t)dims; i++)
+        if (cat_row_check(&r[i], err)) {
+            free(r);
+            return base_error_prefix(err, CAT_EFORMAT, "%s: /runs row %zu", cat->path, i);
+        }
     *rows = r;
     *n = (size_t)dims;
     return CAT_OK;
@@ -652,6 +649,90 @@ static int append(cat_catalogue *cat, const cat_run *run, cat_error *err)
     return CAT_OK;
 }
 
+/* A run group's arrays, in the order read_arrays reads them. */
+enum { A_SHAPE, A_CURVATURE, A_BANDS, A_ENERGY_TIME, A_ENERGY, A_SNAP_TIME, A_SNAP_XY, A_N };
+static const char *const array_names[A_N] = {"shape", "curvature", "bands", "energy/time",
+                                              "energy/value", "snapshots/time",
+                                              "snapshots/position"};
+
+/* The reason into why, and the array k it names. */
+static int name_array(int k, char *why, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static int name_array(int k, char *why, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(why, BASE_H5_WHY_MAX, fmt, ap);
+    va_end(ap);
+    return k;
+}
+
+/* The array of a run (dims d) that does not agree with the others, its
+ * reason in why; -1 when they agree: the final shape (n, 2), n curvatures
+ * or none, as many energies as their times, and (nsnap, n, 2) positions for
+ * the nsnap snapshot times. */
+static int disagree(hsize_t d[A_N][3], char *why)
+{
+    const hsize_t n = d[A_SHAPE][0], ns = d[A_SNAP_TIME][0], *p = d[A_SNAP_XY];
+    if (n && d[A_SHAPE][1] != 2)
+        return name_array(A_SHAPE, why, "shape (%llu, %llu), not (n, 2)", n, d[A_SHAPE][1]);
+    if (d[A_CURVATURE][0] && d[A_CURVATURE][0] != n)
+        return name_array(A_CURVATURE, why, "%llu values for %llu stations", d[A_CURVATURE][0],
+                          n);
+    if (d[A_ENERGY][0] != d[A_ENERGY_TIME][0])
+        return name_array(A_ENERGY, why, "%llu values for %llu times", d[A_ENERGY][0],
+                          d[A_ENERGY_TIME][0]);
+    if (p[0] != ns || (ns && (p[1] != n || p[2] != 2)))
+        return name_array(A_SNAP_XY, why,
+                          "shape (%llu, %llu, %llu), not (%llu snapshots, %llu, 2)", p[0], p[1],
+                          p[2], ns, n);
+    return -1;
+}
+
+/* The arrays of the run's group g into out, checked (disagree); 0, or -1
+ * with the array in *bad and why. */
+static int read_arrays(hid_t g, cat_run *out, const char **bad, char *why)
+{
+    double *xy = NULL;
+    void **data[A_N] = {(void **)&xy, (void **)&out->curvature, (void **)&out->bands,
+                        (void **)&out->energy_time, (void **)&out->energy,
+                        (void **)&out->snap_time, (void **)&out->snap_xy};
+    hsize_t d[A_N][3] = {{0}};
+    hid_t bm = band_type(0);
+    int rc = 0;
+    for (int k = 0; !rc && k < A_N; k++) {
+        const int bands = k == A_BANDS, rank = k == A_SHAPE ? 2 : k == A_SNAP_XY ? 3 : 1;
+        rc = get_array(g, array_names[k], bands ? BASE_H5_RECORDS : BASE_H5_NUMBERS,
+                       bands ? bm : H5T_NATIVE_DOUBLE, bands ? sizeof(cat_band) : sizeof(double),
+                       rank, d[k], data[k], why);
+        if (rc) *bad = array_names[k];
+    }
+    H5Tclose(bm);
+    int odd = rc ? -1 : disagree(d, why);
+    if (odd >= 0) {
+        *bad = array_names[odd];
+        rc = -1;
+    }
+    out->n = (size_t)d[A_SHAPE][0];
+    out->nbands = (size_t)d[A_BANDS][0];
+    out->nenergy = (size_t)d[A_ENERGY_TIME][0];
+    out->nsnap = (size_t)d[A_SNAP_TIME][0];
+    if (!rc && out->n) {
+        out->x = malloc(out->n * sizeof *out->x);
+        out->y = malloc(out->n * sizeof *out->y);
+        if (!out->x || !out->y) {
+            snprintf(why, BASE_H5_WHY_MAX, "out of memory");
+            rc = -1;
+        }
+        for (size_t k = 0; !rc && k < out->n; k++) {
+            out->x[k] = xy[2 * k];
+            out->y[k] = xy[2 * k + 1];
+        }
+    }
+    free(xy);
+    return rc;
+}
+
 static int read_run(cat_catalogue *cat, const char *run_id, cat_run *out, cat_error *err)
 {
     memset(out, 0, sizeof *out);
@@ -672,44 +753,13 @@ static int read_run(cat_catalogue *cat, const char *run_id, cat_run *out, cat_er
     if (g < 0)
         return cat_error_set(err, CAT_EFORMAT, "%s: run %s has a row but no group /run/%s",
                              cat->path, run_id, run_id);
-    hsize_t d2[2], d1[1], d3[3], db[1], de[1], ds[1];
-    double *xy = NULL;
-    hid_t bm = band_type(0);
-    rc = get_array(g, "shape", H5T_NATIVE_DOUBLE, sizeof(double), 2, d2, (void **)&xy) ||
-         get_array(g, "curvature", H5T_NATIVE_DOUBLE, sizeof(double), 1, d1,
-                   (void **)&out->curvature) ||
-         get_array(g, "bands", bm, sizeof(cat_band), 1, db, (void **)&out->bands);
-    if (!rc)
-        rc = get_array(g, "energy/time", H5T_NATIVE_DOUBLE, sizeof(double), 1, de,
-                       (void **)&out->energy_time) ||
-             get_array(g, "energy/value", H5T_NATIVE_DOUBLE, sizeof(double), 1, de,
-                       (void **)&out->energy) ||
-             get_array(g, "snapshots/position", H5T_NATIVE_DOUBLE, sizeof(double), 3, d3,
-                       (void **)&out->snap_xy) ||
-             get_array(g, "snapshots/time", H5T_NATIVE_DOUBLE, sizeof(double), 1, ds,
-                       (void **)&out->snap_time);
-    H5Tclose(bm);
+    const char *bad = "";
+    char why[BASE_H5_WHY_MAX];
+    rc = read_arrays(g, out, &bad, why);
     H5Gclose(g);
-    out->n = (size_t)d2[0];
-    out->nbands = (size_t)db[0];
-    out->nenergy = (size_t)de[0];
-    out->nsnap = (size_t)ds[0];
-    if (!rc && out->n) {
-        out->x = malloc(out->n * sizeof *out->x);
-        out->y = malloc(out->n * sizeof *out->y);
-        if (out->x && out->y)
-            for (size_t k = 0; k < out->n; k++) {
-                out->x[k] = xy[2 * k];
-                out->y[k] = xy[2 * k + 1];
-            }
-        else
-            rc = -1;
-    }
-    free(xy);
     if (rc) {
         cat_run_free(out);
-        return cat_error_set(err, CAT_EFORMAT, "%s: the arrays of run %s are corrupt or missing",
-                             cat->path, run_id);
+        return cat_error_set(err, CAT_EFORMAT, "%s: /run/%s/%s: %s", cat->path, run_id, bad, why);
     }
     /* derived from the bands, not stored (older catalogues have bands too) */
     cat_fold_generations(out->bands, out->nbands);

@@ -4,6 +4,7 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -145,6 +146,33 @@ int cat_row_selected(const cat_row *row, enum cat_selection sel)
     return s >= 0 && s != CAT_STATUS_DIVERGED && s != CAT_STATUS_FAILED;
 }
 
+/* No count is negative, and those of a final shape stay below
+ * CAT_COUNT_MAX. */
+static int check_counts(const cat_row *row, cat_error *err)
+{
+    const struct {
+        const char *name;
+        int64_t value, most;
+    } counts[] = {
+        {"loops", row->loops, CAT_COUNT_MAX - 1},
+        {"folds", row->folds, CAT_COUNT_MAX - 1},
+        {"contacts", row->contacts, CAT_COUNT_MAX - 1},
+        {"generations", row->generations, CAT_COUNT_MAX - 1},
+        {"M", row->M, INT32_MAX},
+        {"probes", row->probes, INT32_MAX},
+        {"escapes", row->escapes, INT32_MAX},
+        {"steps", row->steps, INT64_MAX},
+        {"energy_rises", row->energy_rises, INT64_MAX},
+        {"energy_checked", row->energy_checked, INT64_MAX},
+        {"newton_failures", row->newton_failures, INT64_MAX},
+    };
+    for (size_t i = 0; i < sizeof counts / sizeof counts[0]; i++)
+        if (counts[i].value < 0 || counts[i].value > counts[i].most)
+            return cat_error_set(err, CAT_EINVAL, "%s: %lld is not in [0, %lld]", counts[i].name,
+                                 (long long)counts[i].value, (long long)counts[i].most);
+    return CAT_OK;
+}
+
 int cat_row_check(const cat_row *row, cat_error *err)
 {
     size_t n = strnlen(row->run_id, sizeof row->run_id);
@@ -170,5 +198,5 @@ int cat_row_check(const cat_row *row, cat_error *err)
     if (row->class_name[0] && cat_class_from_name(row->class_name) < 0)
         return cat_error_set(err, CAT_EINVAL, "class: '%s' is not a shape class",
                              row->class_name);
-    return CAT_OK;
+    return check_counts(row, err);
 }
