@@ -203,23 +203,42 @@ struct image_header {
 
 #define IMAGE_MAGIC 0x31646365723a7773u /* "sw:recd1" */
 
+/* A piece of the image: rows of `a` by `b` values of `unit` bytes at p. */
 struct span {
     void *p;
-    size_t bytes;
+    uint64_t a, b;
+    size_t unit;
 };
 
-static size_t spans(const cat_run *r, struct span s[8])
+static size_t spans(const cat_run *r, int has_curvature, struct span s[8])
 {
+    const size_t d = sizeof(double);
     size_t k = 0;
-    s[k++] = (struct span){r->x, r->n * sizeof(double)};
-    s[k++] = (struct span){r->y, r->n * sizeof(double)};
-    s[k++] = (struct span){r->curvature, r->curvature ? r->n * sizeof(double) : 0};
-    s[k++] = (struct span){r->bands, r->nbands * sizeof(cat_band)};
-    s[k++] = (struct span){r->energy_time, r->nenergy * sizeof(double)};
-    s[k++] = (struct span){r->energy, r->nenergy * sizeof(double)};
-    s[k++] = (struct span){r->snap_time, r->nsnap * sizeof(double)};
-    s[k++] = (struct span){r->snap_xy, 2 * r->nsnap * r->n * sizeof(double)};
+    s[k++] = (struct span){r->x, r->n, 1, d};
+    s[k++] = (struct span){r->y, r->n, 1, d};
+    s[k++] = (struct span){r->curvature, has_curvature ? r->n : 0, 1, d};
+    s[k++] = (struct span){r->bands, r->nbands, 1, sizeof(cat_band)};
+    s[k++] = (struct span){r->energy_time, r->nenergy, 1, d};
+    s[k++] = (struct span){r->energy, r->nenergy, 1, d};
+    s[k++] = (struct span){r->snap_time, r->nsnap, 1, d};
+    s[k++] = (struct span){r->snap_xy, r->nsnap, r->n, 2 * d};
     return k;
+}
+
+/* The image's length: the header, the spans and the reason; -1 when the
+ * counts overflow what a length holds. */
+static int image_length(const struct span *s, size_t ns, uint64_t reason_len, size_t *total)
+{
+    uint64_t t = sizeof(struct image_header) + reason_len;
+    for (size_t k = 0; k < ns; k++) {
+        if (s[k].b && s[k].a > UINT64_MAX / s[k].b) return -1;
+        uint64_t n = s[k].a * s[k].b;
+        if (n > (UINT64_MAX - t) / s[k].unit) return -1;
+        t += n * s[k].unit;
+    }
+    if (t > SIZE_MAX) return -1;
+    *total = (size_t)t;
+    return 0;
 }
 
 int swp_record_pack(const swp_record *rec, char **buf, size_t *len, swp_error *err)
@@ -236,22 +255,38 @@ int swp_record_pack(const swp_record *rec, char **buf, size_t *len, swp_error *e
     h.nsnap = r->nsnap;
     h.reason_len = strlen(rec->reason);
     struct span s[8];
-    size_t ns = spans(r, s), total = sizeof h + h.reason_len;
-    for (size_t k = 0; k < ns; k++) total += s[k].bytes;
-    char *b = malloc(total);
+    size_t ns = spans(r, (int)h.has_curvature, s), total = 0;
+    char *b = image_length(s, ns, h.reason_len, &total) ? NULL : malloc(total);
     if (!b) return swp_error_set(err, SWP_ENOMEM, "run %s: out of memory packing its record",
                                  r->row.run_id);
     size_t at = 0;
     memcpy(b, &h, sizeof h);
     at += sizeof h;
     for (size_t k = 0; k < ns; k++) {
-        if (s[k].bytes) memcpy(b + at, s[k].p, s[k].bytes);
-        at += s[k].bytes;
+        size_t bytes = (size_t)(s[k].a * s[k].b) * s[k].unit;
+        if (bytes) memcpy(b + at, s[k].p, bytes);
+        at += bytes;
     }
     memcpy(b + at, rec->reason, h.reason_len);
     *buf = b;
     *len = total;
     return SWP_OK;
+}
+
+/* The arrays the header's counts need, after the counts were checked
+ * against the image's length. */
+static int allocate(cat_run *r, int has_curvature)
+{
+    r->x = malloc(r->n * sizeof(double) + 1);
+    r->y = malloc(r->n * sizeof(double) + 1);
+    r->curvature = has_curvature ? malloc(r->n * sizeof(double) + 1) : NULL;
+    r->bands = malloc(r->nbands * sizeof(cat_band) + 1);
+    r->energy_time = malloc(r->nenergy * sizeof(double) + 1);
+    r->energy = malloc(r->nenergy * sizeof(double) + 1);
+    r->snap_time = malloc(r->nsnap * sizeof(double) + 1);
+    r->snap_xy = malloc(2 * r->nsnap * r->n * sizeof(double) + 1);
+    return !r->x || !r->y || (has_curvature && !r->curvature) || !r->bands || !r->energy_time ||
+           !r->energy || !r->snap_time || !r->snap_xy;
 }
 
 int swp_record_unpack(const char *buf, size_t len, swp_record *rec, swp_error *err)
@@ -260,41 +295,35 @@ int swp_record_unpack(const char *buf, size_t len, swp_record *rec, swp_error *e
     struct image_header h;
     if (len < sizeof h) return swp_error_set(err, SWP_EFAIL, "record image: %zu bytes, too short", len);
     memcpy(&h, buf, sizeof h);
-    const uint64_t big = (uint64_t)1 << 40;
-    if (h.magic != IMAGE_MAGIC || h.n > big || h.nbands > big || h.nenergy > big ||
-        h.nsnap > big || h.reason_len >= sizeof rec->reason)
+    if (h.magic != IMAGE_MAGIC || h.has_curvature > 1 || h.reason_len >= sizeof rec->reason)
         return swp_error_set(err, SWP_EFAIL, "record image: bad header");
+    cat_error cerr = {0};
+    if (cat_row_check(&h.row, &cerr))
+        return swp_error_set(err, SWP_EFAIL, "record image: %s", cerr.msg);
     cat_run *r = &rec->run;
     r->row = h.row;
     r->n = h.n;
     r->nbands = h.nbands;
     r->nenergy = h.nenergy;
     r->nsnap = h.nsnap;
-    r->x = malloc(r->n * sizeof(double) + 1);
-    r->y = malloc(r->n * sizeof(double) + 1);
-    r->curvature = h.has_curvature ? malloc(r->n * sizeof(double) + 1) : NULL;
-    r->bands = malloc(r->nbands * sizeof(cat_band) + 1);
-    r->energy_time = malloc(r->nenergy * sizeof(double) + 1);
-    r->energy = malloc(r->nenergy * sizeof(double) + 1);
-    r->snap_time = malloc(r->nsnap * sizeof(double) + 1);
-    r->snap_xy = malloc(2 * r->nsnap * r->n * sizeof(double) + 1);
-    if (!r->x || !r->y || (h.has_curvature && !r->curvature) || !r->bands || !r->energy_time ||
-        !r->energy || !r->snap_time || !r->snap_xy) {
+    struct span s[8];
+    size_t ns = spans(r, (int)h.has_curvature, s), total = 0;
+    /* the counts must add up to the image's length before they size anything */
+    if (image_length(s, ns, h.reason_len, &total) || total != len) {
+        memset(rec, 0, sizeof *rec);
+        return swp_error_set(err, SWP_EFAIL, "record image: %zu bytes, not what its header's "
+                             "counts take", len);
+    }
+    if (allocate(r, (int)h.has_curvature)) {
         swp_record_free(rec);
         return swp_error_set(err, SWP_ENOMEM, "record image: out of memory");
     }
-    struct span s[8];
-    size_t ns = spans(r, s), total = sizeof h + h.reason_len;
-    for (size_t k = 0; k < ns; k++) total += s[k].bytes;
-    if (total != len) {
-        swp_record_free(rec);
-        return swp_error_set(err, SWP_EFAIL, "record image: %zu bytes, the header says %zu", len,
-                             total);
-    }
+    ns = spans(r, (int)h.has_curvature, s);
     size_t at = sizeof h;
     for (size_t k = 0; k < ns; k++) {
-        if (s[k].bytes) memcpy(s[k].p, buf + at, s[k].bytes);
-        at += s[k].bytes;
+        size_t bytes = (size_t)(s[k].a * s[k].b) * s[k].unit;
+        if (bytes) memcpy(s[k].p, buf + at, bytes);
+        at += bytes;
     }
     memcpy(rec->reason, buf + at, h.reason_len);
     rec->reason[h.reason_len] = '\0';

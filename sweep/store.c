@@ -219,6 +219,26 @@ int swp_store_get_checkpoint(const swp_store *st, size_t i, void **image, size_t
     return SWP_OK;
 }
 
+/* Part i, open, and its run's record: a part that is not a catalogue with
+ * that run is refused with its reason, as bad input (exit 2) unless it
+ * could not be read for another cause. */
+static int read_part(const swp_store *st, size_t i, cat_catalogue **part, cat_run *run,
+                     swp_error *err)
+{
+    char path[PATH_LEN];
+    part_path(st, i, "", path);
+    cat_error cerr = {0};
+    memset(run, 0, sizeof *run);
+    *part = NULL;
+    int rc = cat_open(path, 0, part, &cerr);
+    if (!rc) rc = cat_read_run(*part, st->cfg->runs[i].id, run, &cerr);
+    if (!rc) return SWP_OK;
+    cat_close(*part, NULL);
+    *part = NULL;
+    return swp_error_set(err, rc, "run %zu: its part: %s (remove %s to run it again)", i,
+                         cerr.msg, path);
+}
+
 /* Run index by run id, for adopting a catalogue's records. */
 struct by_id {
     const char *id;
@@ -240,7 +260,7 @@ static int adopt(swp_store *st, cat_catalogue *cat, swp_error *err)
     size_t nrows = 0;
     cat_error cerr = {0};
     if (cat_read_table(cat, &rows, &nrows, &cerr))
-        return swp_error_set(err, SWP_EIO, "%s: %s", cfg->output, cerr.msg);
+        return swp_error_set(err, cerr.code, "%s: %s", cfg->output, cerr.msg);
     struct by_id *ids = malloc((cfg->n + 1) * sizeof *ids);
     int rc = ids ? SWP_OK : swp_error_set(err, SWP_ENOMEM, "out of memory");
     for (size_t i = 0; ids && i < cfg->n; i++) ids[i] = (struct by_id){cfg->runs[i].id, i};
@@ -252,7 +272,7 @@ static int adopt(swp_store *st, cat_catalogue *cat, swp_error *err)
         swp_record rec;
         memset(&rec, 0, sizeof rec);
         if (cat_read_run(cat, rows[k].run_id, &rec.run, &cerr)) {
-            rc = swp_error_set(err, SWP_EIO, "%s: %s", cfg->output, cerr.msg);
+            rc = swp_error_set(err, cerr.code, "%s: %s", cfg->output, cerr.msg);
             break;
         }
         rc = swp_store_put(st, hit->i, &rec, err);
@@ -397,11 +417,19 @@ int swp_store_open(const swp_config *cfg, int force, swp_store **out, swp_error 
         snprintf(st->started_by, sizeof st->started_by, "%s", fil_version());
     }
     if (!rc) rc = remove_partial(st, err);
+    /* a part that cannot be read is refused now, before any run, not at
+     * the first rebuild of the catalogue */
     for (size_t i = 0; !rc && i < cfg->n; i++) {
         char path[PATH_LEN];
         part_path(st, i, "", path);
         st->have[i] = access(path, F_OK) == 0;
         st->count += st->have[i];
+        cat_catalogue *part;
+        cat_run run;
+        if (st->have[i] && !(rc = read_part(st, i, &part, &run, err))) {
+            cat_run_free(&run);
+            cat_close(part, NULL);
+        }
     }
     if (!rc && old) rc = adopt(st, old, err);
     cat_close(old, NULL);
@@ -428,15 +456,12 @@ static int copy_part(const swp_store *st, size_t i, cat_catalogue *cat, swp_summ
                      void (*note)(size_t, const char *, const char *, void *), void *ctx,
                      swp_error *err)
 {
-    char path[PATH_LEN];
-    part_path(st, i, "", path);
-    cat_catalogue *part = NULL;
-    cat_error cerr = {0};
+    cat_catalogue *part;
     cat_run run;
-    memset(&run, 0, sizeof run);
-    int rc = cat_open(path, 0, &part, &cerr);
-    if (!rc) rc = cat_read_run(part, st->cfg->runs[i].id, &run, &cerr);
-    if (!rc) rc = cat_append(cat, &run, &cerr);
+    int rc = read_part(st, i, &part, &run, err);
+    if (rc) return rc;
+    cat_error cerr = {0};
+    rc = cat_append(cat, &run, &cerr);
     if (!rc) {
         /* cat_append took the row, so its status is one of the catalogue's */
         int s = cat_status_from_name(run.row.status), c = cat_class_from_name(run.row.class_name);
