@@ -108,7 +108,7 @@ $(BUILD)/tests/suites.h: $(TEST_SRC)
 	@sed -n 's/^Suite \*\([a-z0-9_]*_suite\)(void).*/SUITE(\1)/p' $(TEST_SRC) > $@.tmp
 	@cmp -s $@.tmp $@ && rm $@.tmp || mv $@.tmp $@
 
-$(TEST_RUNNER): $(call obj,$(TEST_SRC) tests/run_tests.c tests/testutil.c) $(if $(SWEEP_LIB),$(LIBSWEEP)) $(LIBS_ALL)
+$(TEST_RUNNER): $(call obj,$(TEST_SRC) tests/run_tests.c tests/testutil.c tests/h5edit.c) $(if $(SWEEP_LIB),$(LIBSWEEP)) $(LIBS_ALL)
 	$(CC) $(CFLAGS) -o $@ $^ $(PKG_LIBS) $(CHECK_LIBS)
 
 # Each bench/bench_NAME.c is one benchmark program; tools/bench runs them all.

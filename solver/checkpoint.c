@@ -567,15 +567,17 @@ int fil_checkpoint_get_h5(int64_t file, const char *name, fil_checkpoint **out, 
     if (g < 0) return fil_error_set(err, FIL_EINVAL, "%s: no /checkpoint", name);
     int format = 0;
     char why[BASE_H5_WHY_MAX], *version = NULL;
-    base_h5_get_number(g, ".", "format", H5T_NATIVE_INT, &format, why);
-    /* a version that is not one string stays unknown: it only warns */
-    base_h5_get_string(g, ".", "code_version", &version, why);
-    if (format != CHECKPOINT_FORMAT) {
-        free(version);
+    int got = base_h5_get_number(g, ".", "format", H5T_NATIVE_INT, &format, why);
+    if (got || format != CHECKPOINT_FORMAT) {
         H5Gclose(g);
+        if (got)
+            return fil_error_set(err, FIL_EINVAL, "%s: /checkpoint attribute format: %s", name,
+                                 got > 0 ? "missing" : why);
         return fil_error_set(err, FIL_EINVAL, "%s: /checkpoint format %d, this code reads %d",
                              name, format, CHECKPOINT_FORMAT);
     }
+    /* a version that is not one string stays unknown: it only warns */
+    base_h5_get_string(g, ".", "code_version", &version, why);
     struct reader rd = {checkpoint_new(), name, FIL_OK, err};
     if (rd.ck) snprintf(rd.ck->version, sizeof rd.ck->version, "%s", version ? version : "");
     free(version);
@@ -617,7 +619,10 @@ static int read_checkpoint(const char *path, const void *image, size_t len, char
     }
     hid_t file = H5Fopen(path ? path : "run-image.h5", H5F_ACC_RDONLY, fapl);
     H5Pclose(fapl);
-    if (file < 0) return fil_error_set(err, FIL_EINVAL, "%s: not an HDF5 file", name);
+    if (file < 0)
+        return fil_error_set(err, FIL_EINVAL,
+                             "%s: cannot open as HDF5 (not a run file, or truncated or corrupt)",
+                             name);
     char *status = parameter(file, "status");
     char *scene = parameter(file, "scene");
     int rc = FIL_OK;
