@@ -172,6 +172,7 @@ typedef struct cat_row {
     char contact_force[16]; /* the scene's near-contact model, "rule" or "barrier"; "" in
                                catalogues written before it was recorded */
     double contact_width; /* the barrier's width in epsilon; NaN for the rule */
+    double contact_drag;  /* the lubrication's coefficient (docs/model.md); NaN for the rule */
     /* the energy law (docs/model.md, "The energy law"): the trace intervals
      * whose traced energy rose by more than 1e-5 |E|, of those checked, and
      * the largest rise */

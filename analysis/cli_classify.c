@@ -36,7 +36,7 @@ static const char classify_usage[] =
     "time, H5MD input only). From a run file also \"run\": the run's\n"
     "near-contact model and energy law, named as the catalogue's columns\n"
     "(docs/catalogue.md): contact_force (\"rule\" or \"barrier\"), contact_width\n"
-    "(null for the rule), energy_rises, energy_checked, energy_rise_max,\n"
+    "and contact_drag (null for the rule), energy_rises, energy_checked, energy_rise_max,\n"
     "newton_failures; \"\", null and 0 from a run file written before they were\n"
     "recorded.\n";
 
@@ -54,7 +54,7 @@ static void get_parameter(hid_t file, const char *name, hid_t type, void *value)
 static json_t *run_json(const char *path)
 {
     char why[BASE_H5_WHY_MAX], *model = NULL;
-    double width = NAN, rise_max = NAN;
+    double width = NAN, drag = NAN, rise_max = NAN;
     int64_t rises = 0, checked = 0, failures = 0;
     base_h5_printer printer;
     base_h5_quiet(&printer);
@@ -66,6 +66,7 @@ static json_t *run_json(const char *path)
     if (file >= 0) {
         base_h5_get_string(file, "/parameters", "contact_force", &model, why);
         get_parameter(file, "contact_width", H5T_NATIVE_DOUBLE, &width);
+        get_parameter(file, "contact_drag", H5T_NATIVE_DOUBLE, &drag);
         get_parameter(file, "energy_rises", H5T_NATIVE_INT64, &rises);
         get_parameter(file, "energy_checked", H5T_NATIVE_INT64, &checked);
         get_parameter(file, "energy_rise_max", H5T_NATIVE_DOUBLE, &rise_max);
@@ -73,8 +74,9 @@ static json_t *run_json(const char *path)
         H5Fclose(file);
     }
     base_h5_restore(&printer);
-    json_t *o = json_pack("{s:s s:o s:I s:I s:o s:I}", "contact_force", model ? model : "",
-                          "contact_width", cli_real(width), "energy_rises", (json_int_t)rises,
+    json_t *o = json_pack("{s:s s:o s:o s:I s:I s:o s:I}", "contact_force", model ? model : "",
+                          "contact_width", cli_real(width), "contact_drag", cli_real(drag),
+                          "energy_rises", (json_int_t)rises,
                           "energy_checked", (json_int_t)checked, "energy_rise_max",
                           cli_real(rise_max), "newton_failures", (json_int_t)failures);
     free(model);

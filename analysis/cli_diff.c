@@ -18,8 +18,8 @@ static const char usage[] =
     "catalogue are refused, exit 2). Prints the pairs whose class or loop count\n"
     "differ (loop counts only when both runs have a class) as JSON Lines, one\n"
     "object per pair: the inputs, class_differs, loops_differ, and \"a\" and \"b\"\n"
-    "with each run's run_id, contact_force, contact_width, status, class, loops\n"
-    "and energy_final; in the order of A's rows. Then one summary object\n"
+    "with each run's run_id, contact_force, contact_width, contact_drag, status,\n"
+    "class, loops and energy_final; in the order of A's rows. Then one summary object\n"
     "{\"pairs\", \"differ\", \"class_differs\", \"loops_differ\", \"lower_energy_a\",\n"
     "\"lower_energy_b\", \"only_in_a\", \"only_in_b\"}: lower_energy_a counts the\n"
     "differing pairs whose energy_final is the lower in A (a NaN or a tie counts\n"
@@ -33,7 +33,7 @@ static const char usage[] =
 
 /* What each side of a pair shows. */
 static const char *const side_columns[] = {"run_id", "contact_force", "contact_width",
-                                           "status", "class",         "loops",
+                                           "contact_drag", "status", "class", "loops",
                                            "energy_final"};
 #define NSIDE (sizeof side_columns / sizeof side_columns[0])
 

@@ -54,6 +54,9 @@ static const cat_column columns[] = {
           "near-contact model of the scene: rule or barrier (docs/model.md)"),
     ADDED(contact_width, CAT_COL_DOUBLE, "epsilon",
           "the barrier's width (it acts below (2 + contact_width) epsilon); NaN for the rule"),
+    ADDED(contact_drag, CAT_COL_DOUBLE, "",
+          "the lubrication's coefficient between the barrier's tubes, in the strand's own drag "
+          "(0: none); NaN for the rule"),
     ADDED(energy_rises, CAT_COL_INT64, "",
           "trace intervals in which the traced energy rose by more than 1e-5 |E| (the energy law, "
           "docs/model.md)"),

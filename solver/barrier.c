@@ -19,8 +19,11 @@
 
 #include <math.h>
 
-void fil_barrier_init(fil_barrier *b, double epsilon, double omega, double width, double h)
+void fil_barrier_init(fil_barrier *b, double epsilon, double omega, double width, double drag,
+                      double h)
 {
+    b->drag = drag;
+    b->drag_range = epsilon;
     b->core = 2.0 * epsilon;
     b->width = width * epsilon;
     /* the energy per length kappa w^2 phi(g/w) has the scale
@@ -32,7 +35,8 @@ void fil_barrier_init(fil_barrier *b, double epsilon, double omega, double width
     b->kappa = FIL_BARRIER_LOAD * M_PI * fmax(omega, 1.0 / epsilon) / (b->width * b->width);
     b->exclude = (long)ceil(FIL_CONTACT_RANGE * epsilon / h - 1e-9);
     /* a piece reaches past the nearest station by the barrier's lateral
-     * range on a straight strand at the core, and two stations more */
+     * range on a straight strand at the core, and two stations more (the
+     * lubrication's nearest point lies within it: next to the partner) */
     const double reach = b->core + b->width;
     b->half = (long)ceil(sqrt(reach * reach - b->core * b->core) / h) + 2;
     b->h = h;
@@ -171,6 +175,56 @@ double fil_barrier_energy(const fil_barrier *b, const double *X, const double *Y
         for (int q = 0; q < n; q++) E += fil_barrier_station(b, X, Y, i, lo[q], hi[q], weight, gx, gy);
     }
     return E;
+}
+
+/* The lubrication's resistance per length at gap g (docs/model.md,
+ * "Lubrication"): c (epsilon/g)^(3/2), the squeeze film's between two
+ * cylinders of radius epsilon in units of the strand's own drag, turned off
+ * as (1 - g/epsilon)^2 so that it and its slope vanish at g = epsilon. */
+static double drag_resistance(const fil_barrier *b, double gap)
+{
+    if (gap >= b->drag_range) return 0.0;
+    double u = gap / b->drag_range, off = 1.0 - u;
+    return b->drag / (u * sqrt(u)) * off * off;
+}
+
+void fil_barrier_drag(const fil_barrier *b, const double *X, const double *Y, const double *VX,
+                      const double *VY, size_t M, double h, const int *partner, const int *other,
+                      double *gx, double *gy)
+{
+    const double reach = b->core + b->drag_range + 0.75 * h, reach2 = reach * reach;
+    for (size_t i = 0; i <= M; i++) {
+        long lo[2], hi[2];
+        int n = fil_barrier_pieces(b, M, i, partner[i], partner[i] >= 0 ? other[i] : -1, lo, hi);
+        /* each pair is seen from both strands: half each, so that two
+         * parallel strands meet the resistance c (epsilon/g)^(3/2) once */
+        const double weight = 0.5 * ((i == 0 || i == M) ? 0.5 * h : h);
+        for (int q = 0; q < n; q++) {
+            double best = INFINITY, bt = 0.0, bnx = 0.0, bny = 0.0;
+            long bs = -1;
+            for (long s = lo[q]; s < hi[q]; s++) {
+                if (segment_beyond(X[i], Y[i], X, Y, s, reach2)) continue;
+                double t, nx, ny;
+                double d = segment_distance(X[i], Y[i], X[s], Y[s], X[s + 1], Y[s + 1], &t, &nx, &ny);
+                if (d < best) {
+                    best = d, bt = t, bnx = nx, bny = ny;
+                    bs = s;
+                }
+            }
+            double zeta = bs < 0 ? 0.0 : drag_resistance(b, best - b->core);
+            if (zeta == 0.0) continue;
+            /* the relative normal velocity of i and its nearest point */
+            double ux = VX[i] - (1.0 - bt) * VX[bs] - bt * VX[bs + 1];
+            double uy = VY[i] - (1.0 - bt) * VY[bs] - bt * VY[bs + 1];
+            double f = weight * zeta * (ux * bnx + uy * bny); /* minus the force on i along n */
+            gx[i] += f * bnx;
+            gy[i] += f * bny;
+            gx[bs] -= (1.0 - bt) * f * bnx;
+            gy[bs] -= (1.0 - bt) * f * bny;
+            gx[bs + 1] -= bt * f * bnx;
+            gy[bs + 1] -= bt * f * bny;
+        }
+    }
 }
 
 /* Conservative advancement (additive CCD, Li et al. 2021): along x + a dx the

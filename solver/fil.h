@@ -180,6 +180,11 @@ typedef struct fil_scene {
                                    centrelines are closer than (2 + contact_width) epsilon, and
                                    is infinite at 2 epsilon (docs/model.md). Default
                                    FIL_BARRIER_WIDTH; the barrier only */
+    double contact_drag;        /* the lubrication between the barrier's tubes: a pair at gap g
+                                   below epsilon resists its relative velocity along the line
+                                   between them by c (epsilon/g)^(3/2) (1 - g/epsilon)^2 per
+                                   length, in the strand's own drag (docs/model.md,
+                                   "Lubrication"). 0 (default): none; the barrier only */
     double contact_step;        /* near contact a step is at most contact_step / rate, rate the
                                    regularised force's rate of change with the gap (appendix A:
                                    "the timestep size is decreased"). Default: the preset's

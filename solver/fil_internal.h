@@ -137,8 +137,11 @@ typedef struct fil_barrier {
     long exclude; /* stations this close along the arc are not paired: FIL_CONTACT_RANGE epsilon */
     long half;    /* stations of a piece each side of the partner */
     double h;     /* the grid's spacing */
+    double drag;  /* the lubrication's coefficient c (contact_drag); 0: none */
+    double drag_range; /* it acts for gaps below this: epsilon */
 } fil_barrier;
-void fil_barrier_init(fil_barrier *b, double epsilon, double omega, double width, double h);
+void fil_barrier_init(fil_barrier *b, double epsilon, double omega, double width, double drag,
+                      double h);
 /* The pieces of the other strand station i of 0..M sees: the stations half
  * each side of its partner j and of its partner on the other side o (-1:
  * none), clipped to the grid and to exclude along the arc; one piece where
@@ -154,6 +157,14 @@ double fil_barrier_station(const fil_barrier *b, const double *X, const double *
  * gy unless they are NULL; INFINITY when a pair is inside the core. */
 double fil_barrier_energy(const fil_barrier *b, const double *X, const double *Y, size_t M,
                           double h, const int *partner, const int *other, double *gx, double *gy);
+/* The lubrication's force (contact_drag; docs/model.md, "Lubrication"):
+ * each station against the nearest point of each piece it sees, resisting
+ * their relative velocity along the line between them, for velocities
+ * (VX, VY) per station: minus that force (per station, as the barrier's
+ * gradient) added to gx, gy. */
+void fil_barrier_drag(const fil_barrier *b, const double *X, const double *Y, const double *VX,
+                      const double *VY, size_t M, double h, const int *partner, const int *other,
+                      double *gx, double *gy);
 /* The largest a in [0, 1] for which x + a dx keeps every pair the pieces
  * hold out of the core, as FIL_BARRIER_CCD_KEEP of the first time of
  * contact (1 when there is none); Xw, Yw are M+1 scratch each. */

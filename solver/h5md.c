@@ -90,6 +90,7 @@ static herr_t write_parameters(hid_t file, const fil_scene *sc, const char *scen
     st |= put_double(g, "max_stretch", r->max_stretch);
     st |= put_string(g, "contact_force", sc->contact_barrier ? "barrier" : "rule");
     st |= put_double(g, "contact_width", sc->contact_barrier ? sc->contact_width : NAN);
+    st |= put_double(g, "contact_drag", sc->contact_barrier ? sc->contact_drag : NAN);
     st |= put_attr(g, "energy_rises", H5T_NATIVE_LONG, 1, &r->energy_rises);
     st |= put_attr(g, "energy_checked", H5T_NATIVE_LONG, 1, &r->energy_checked);
     st |= put_double(g, "energy_rise_max", r->energy_rise_max);

@@ -546,7 +546,8 @@ static void rule_towards(fil_sim *sim, size_t i, int j, const double *Gx, const 
     w->Uy[i] -= couples * removal * ny;
 }
 
-/* The barrier's force -grad E (barrier.c, "contact_force": "barrier"): on
+/* The barrier's force -grad E (barrier.c, "contact_force": "barrier") and
+ * the lubrication's at the step's velocities (contact_drag): on
  * stations 2..M-2 a force density in P, which the tension rows see as they
  * see the ends' push; on the stations the end conditions place (0, 1 and
  * M-1, M) a point force on that end, beside the end force. Returns 0, or -1
@@ -561,6 +562,14 @@ static int barrier_force(fil_sim *sim)
     double E = fil_barrier_energy(&sim->barrier, w->X, w->Y, M, h, sim->partner,
                                   sim->partner_other, w->gx, w->gy);
     if (!isfinite(E)) return -1;
+    if (sim->barrier.drag > 0.0) { /* the step's velocities, a0 x - b, in the bound's scratch */
+        for (size_t k = 0; k <= M; k++) {
+            w->Xw[k] = w->a0 * w->X[k] - w->b[k];
+            w->Yw[k] = w->a0 * w->Y[k] - w->b[n + k];
+        }
+        fil_barrier_drag(&sim->barrier, w->X, w->Y, w->Xw, w->Yw, M, h, sim->partner,
+                         sim->partner_other, w->gx, w->gy);
+    }
     for (size_t k = 0; k <= M; k++) {
         if (w->gx[k] == 0.0 && w->gy[k] == 0.0) continue;
         if (k < 2 || k + 2 > M) {

@@ -37,6 +37,7 @@ void fil_scene_defaults(fil_scene *sc)
     sc->initial.fold = 0.5;
     sc->contact = 1;
     sc->contact_width = FIL_BARRIER_WIDTH;
+    sc->contact_drag = 0.0;
     sc->refine_bends = 0;
     sc->equilibrium_probe = FIL_REST_PROBE;
     sc->equilibrium_window = FIL_REST_WINDOW;
@@ -466,7 +467,7 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
                                        "t_end",  "output", "seed",       "limits",  "contact",
                                        "equilibrium", "tension", "refine", "refine_bends",
                                        "contact_step", "contact_partners", "contact_force", "contact_width",
-                                       "comment", NULL};
+                                       "contact_drag", "comment", NULL};
     TRY(base_json_keys(root, "", keys, err));
     TRY(get_number(root, "", "omega", 1, 0.0, 1e6, 0, &sc->omega, err));
     json_t *f = json_object_get(root, "force");
@@ -511,6 +512,7 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     static const char *const contact_forces[] = {"rule", "barrier"};
     TRY(get_word(root, "contact_force", contact_forces, &sc->contact_barrier, err));
     TRY(get_number(root, "", "contact_width", 0, 0.0, 2.0, 1, &sc->contact_width, err));
+    TRY(get_number(root, "", "contact_drag", 0, 0.0, 1e3, 0, &sc->contact_drag, err));
     TRY(get_object(root, "equilibrium", &eq, err));
     if (eq) {
         /* tol is a length since the rest stop became relative: the absolute
@@ -547,6 +549,9 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     if (json_object_get(root, "contact_width") && !sc->contact_barrier)
         return fil_error_set(err, FIL_EINVAL, "contact_width: %g is the barrier's width, and "
                              "contact_force is \"rule\"", sc->contact_width);
+    if (json_object_get(root, "contact_drag") && !sc->contact_barrier)
+        return fil_error_set(err, FIL_EINVAL, "contact_drag: %g is a drag between the barrier's "
+                             "tubes, and contact_force is \"rule\"", sc->contact_drag);
     if (sc->contact_both_sides && !sc->contact)
         return fil_error_set(err, FIL_EINVAL, "contact_partners: \"both_sides\" with contact "
                              "false");

@@ -39,7 +39,8 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
      * always searches both sides */
     sim->contact_both_sides = scene->contact_both_sides || scene->contact_barrier;
     sim->contact_barrier = scene->contact_barrier;
-    fil_barrier_init(&sim->barrier, scene->epsilon, scene->omega, scene->contact_width, sim->h);
+    fil_barrier_init(&sim->barrier, scene->epsilon, scene->omega, scene->contact_width,
+                     scene->contact_drag, sim->h);
     sim->tension_implicit = scene->tension_implicit;
     const size_t n = M + 1;
     /* the workspace of one array of n per station each, in one block; tri is

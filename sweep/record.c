@@ -41,6 +41,7 @@ static void fill_params(const swp_run *run, const fil_scene *sc, cat_row *row)
     snprintf(row->contact_force, sizeof row->contact_force, "%s",
              sc->contact_barrier ? "barrier" : "rule");
     row->contact_width = sc->contact_barrier ? sc->contact_width : NAN;
+    row->contact_drag = sc->contact_barrier ? sc->contact_drag : NAN;
 }
 
 /* What a run has not reached until its result says otherwise. */
@@ -63,6 +64,7 @@ void swp_record_failed(const swp_run *run, const char *why, swp_record *rec)
     snprintf(rec->run.row.run_id, sizeof rec->run.row.run_id, "%s", run->id);
     unreached(&rec->run.row);
     rec->run.row.contact_width = NAN; /* no scene, no contact model */
+    rec->run.row.contact_drag = NAN;
     set_failed(rec, why);
 }
 

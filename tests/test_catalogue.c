@@ -62,6 +62,7 @@ static void fake_run(int i, fake *f)
     /* the odd runs under the barrier */
     snprintf(r->contact_force, sizeof r->contact_force, "%s", i % 2 ? "barrier" : "rule");
     r->contact_width = i % 2 ? 0.5 : NAN;
+    r->contact_drag = i % 2 ? 0.25 * i : NAN;
     r->energy_rises = i;
     r->energy_checked = 1000 + i;
     r->energy_rise_max = 1e-6 * i;
@@ -199,6 +200,8 @@ START_TEST(test_round_trip)
         ck_assert_str_eq(b->contact_force, a->contact_force);
         ck_assert(isnan(a->contact_width) ? isnan(b->contact_width)
                                           : a->contact_width == b->contact_width);
+        ck_assert(isnan(a->contact_drag) ? isnan(b->contact_drag)
+                                         : a->contact_drag == b->contact_drag);
         ck_assert(b->energy_rises == a->energy_rises && b->energy_checked == a->energy_checked);
         ck_assert(b->energy_rise_max == a->energy_rise_max);
         ck_assert(b->newton_failures == a->newton_failures);
@@ -438,6 +441,7 @@ static char *make_other_catalogue(const char *dir, int duplicate)
         snprintf(r->run_id, sizeof r->run_id, "%016llx", 0xbbb0000000000000ull + (unsigned)i);
         snprintf(r->contact_force, sizeof r->contact_force, "barrier");
         r->contact_width = 0.5;
+        r->contact_drag = 2.0;
         if (i == 1) {
             snprintf(r->class_name, sizeof r->class_name, "loop");
             r->energy_final -= 1;
@@ -546,8 +550,9 @@ START_TEST(test_cli_diff)
     side = json_object_get(j, "b");
     ck_assert_str_eq(json_string_value(json_object_get(side, "class")), "loop");
     ck_assert(json_real_value(json_object_get(side, "contact_width")) == 0.5);
+    ck_assert(json_real_value(json_object_get(side, "contact_drag")) == 2.0);
     ck_assert(json_real_value(json_object_get(side, "energy_final")) == -201);
-    ck_assert_int_eq(json_object_size(side), 7);
+    ck_assert_int_eq(json_object_size(side), 8);
     json_decref(j);
     strtok(NULL, "\n");
     strtok(NULL, "\n");
@@ -950,7 +955,7 @@ static void write_old_catalogue(const char *path)
         rows[i].t_rest = 1.0;
         rows[i].probes = rows[i].escapes = 7;
         snprintf(rows[i].contact_force, sizeof rows[i].contact_force, "barrier");
-        rows[i].contact_width = rows[i].energy_rise_max = 1.0;
+        rows[i].contact_width = rows[i].contact_drag = rows[i].energy_rise_max = 1.0;
         rows[i].energy_rises = rows[i].energy_checked = rows[i].newton_failures = 7;
     }
     snprintf(rows[0].status, sizeof rows[0].status, "equilibrium");
@@ -988,7 +993,8 @@ START_TEST(test_old_catalogue)
         ck_assert_int_eq(rows[i].probes, 0);
         ck_assert_int_eq(rows[i].escapes, 0);
         ck_assert_str_eq(rows[i].contact_force, "");
-        ck_assert(isnan(rows[i].contact_width) && isnan(rows[i].energy_rise_max));
+        ck_assert(isnan(rows[i].contact_width) && isnan(rows[i].contact_drag) &&
+                  isnan(rows[i].energy_rise_max));
         ck_assert(rows[i].energy_rises == 0 && rows[i].energy_checked == 0);
         ck_assert(rows[i].newton_failures == 0);
     }

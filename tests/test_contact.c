@@ -633,6 +633,22 @@ static void barrier_hairpin(size_t M, double eps, double gap, double noise, unsi
     fil_contact_free(ws);
 }
 
+/* The net force and torque of per-station forces minus (gx, gy), and the
+ * largest station's force */
+static void net_of(size_t M, const double *X, const double *Y, const double *gx,
+                   const double *gy, double *force, double *torque, double *scale)
+{
+    double fx = 0, fy = 0;
+    *torque = *scale = 0.0;
+    for (size_t k = 0; k <= M; k++) {
+        fx -= gx[k];
+        fy -= gy[k];
+        *torque -= X[k] * gy[k] - Y[k] * gx[k];
+        *scale = fmax(*scale, hypot(gx[k], gy[k]));
+    }
+    *force = hypot(fx, fy);
+}
+
 /* The barrier's forces -grad E on a noisy hairpin sum to zero in force and
  * torque to rounding (every term depends on distances alone), and each
  * component is minus the central difference of the energy computed apart. */
@@ -643,23 +659,17 @@ START_TEST(test_barrier_conserves_and_is_a_gradient)
     double X[M + 1], Y[M + 1], gx[M + 1], gy[M + 1];
     int partner[M + 1], other[M + 1];
     fil_barrier b;
-    fil_barrier_init(&b, eps, 2500.0, 0.5, h);
+    fil_barrier_init(&b, eps, 2500.0, 0.5, 0.0, h);
     for (unsigned seed = 1; seed <= 5; seed++) {
         barrier_hairpin(M, eps, 0.2, 0.1, seed, X, Y, partner, other);
         memset(gx, 0, sizeof gx);
         memset(gy, 0, sizeof gy);
         double E = fil_barrier_energy(&b, X, Y, M, h, partner, other, gx, gy);
         ck_assert_msg(isfinite(E) && E > 0.0, "seed %u: energy %g", seed, E);
-        double fx = 0, fy = 0, torque = 0, scale = 0;
-        for (size_t k = 0; k <= M; k++) {
-            fx -= gx[k];
-            fy -= gy[k];
-            torque -= X[k] * gy[k] - Y[k] * gx[k];
-            scale = fmax(scale, hypot(gx[k], gy[k]));
-        }
+        double net, torque, scale;
+        net_of(M, X, Y, gx, gy, &net, &torque, &scale);
         ck_assert(scale > 0.0);
-        ck_assert_msg(hypot(fx, fy) < 1e-12 * scale * M, "seed %u: net force %g of %g", seed,
-                      hypot(fx, fy), scale);
+        ck_assert_msg(net < 1e-12 * scale * M, "seed %u: net force %g of %g", seed, net, scale);
         ck_assert_msg(fabs(torque) < 1e-12 * scale * M, "seed %u: torque %g", seed, torque);
         const double step = 1e-6 * eps;
         for (size_t k = 0; k <= M; k += 7)
@@ -689,7 +699,7 @@ START_TEST(test_barrier_slides_without_ripple)
     double X[M + 1], Y[M + 1];
     int partner[M + 1], other[M + 1];
     fil_barrier b;
-    fil_barrier_init(&b, eps, 2500.0, 0.5, h);
+    fil_barrier_init(&b, eps, 2500.0, 0.5, 0.0, h);
     for (size_t k = 0; k <= M; k++) { /* station 10 above the strand 100..400 */
         X[k] = k * h;
         Y[k] = 0.0;
@@ -721,7 +731,7 @@ START_TEST(test_barrier_step_bound)
     double X[M + 1], Y[M + 1], dX[M + 1], dY[M + 1], Xw[M + 1], Yw[M + 1];
     int partner[M + 1], other[M + 1];
     fil_barrier b;
-    fil_barrier_init(&b, eps, 2500.0, 0.5, h);
+    fil_barrier_init(&b, eps, 2500.0, 0.5, 0.0, h);
     barrier_hairpin(M, eps, 0.2, 0.1, 7, X, Y, partner, other);
     for (size_t k = 0; k <= M; k++) { /* apart: each leg away from the axis */
         dX[k] = 0.0;
@@ -749,6 +759,95 @@ START_TEST(test_barrier_step_bound)
         }
     }
     ck_assert_msg(capped > 0, "no random update was capped");
+}
+END_TEST
+
+/* The lubrication (fil_barrier_drag) on the noisy hairpin at random
+ * velocities: its forces sum to zero in force and torque (each pair's two
+ * forces are opposite, along the line between them), it does negative work
+ * (the power sum f.v is minus a sum of squares), and a rigid motion of the
+ * whole hairpin (translation and rotation) meets no resistance. */
+START_TEST(test_lubrication_conserves_and_dissipates)
+{
+    enum { M = 400 };
+    const double eps = 0.01, h = 1.0 / M;
+    double X[M + 1], Y[M + 1], VX[M + 1], VY[M + 1], gx[M + 1], gy[M + 1];
+    int partner[M + 1], other[M + 1];
+    fil_barrier b;
+    fil_barrier_init(&b, eps, 2500.0, 0.5, 2.0, h);
+    for (unsigned seed = 1; seed <= 5; seed++) {
+        barrier_hairpin(M, eps, 0.3, 0.1, seed, X, Y, partner, other);
+        for (size_t k = 0; k <= M; k++) {
+            VX[k] = 2.0 * rand() / (double)RAND_MAX - 1.0;
+            VY[k] = 2.0 * rand() / (double)RAND_MAX - 1.0;
+        }
+        memset(gx, 0, sizeof gx);
+        memset(gy, 0, sizeof gy);
+        fil_barrier_drag(&b, X, Y, VX, VY, M, h, partner, other, gx, gy);
+        double net, torque, scale, power = 0.0;
+        net_of(M, X, Y, gx, gy, &net, &torque, &scale);
+        for (size_t k = 0; k <= M; k++) power -= gx[k] * VX[k] + gy[k] * VY[k];
+        ck_assert_msg(scale > 0.0, "seed %u: no pair within the lubrication's range", seed);
+        ck_assert_msg(net < 1e-12 * scale * M, "seed %u: net force %g of %g", seed, net, scale);
+        ck_assert_msg(fabs(torque) < 1e-12 * scale * M, "seed %u: torque %g", seed, torque);
+        ck_assert_msg(power < 0.0, "seed %u: the drag's power %g", seed, power);
+        const double ux = 0.3, uy = -0.7, spin = 5.0; /* a rigid motion about (0.1, 0.2) */
+        for (size_t k = 0; k <= M; k++) {
+            VX[k] = ux - spin * (Y[k] - 0.2);
+            VY[k] = uy + spin * (X[k] - 0.1);
+        }
+        double rigid = 0.0;
+        memset(gx, 0, sizeof gx);
+        memset(gy, 0, sizeof gy);
+        fil_barrier_drag(&b, X, Y, VX, VY, M, h, partner, other, gx, gy);
+        for (size_t k = 0; k <= M; k++) rigid = fmax(rigid, hypot(gx[k], gy[k]));
+        ck_assert_msg(rigid < 1e-12 * scale, "seed %u: a rigid motion met %g (the random %g)",
+                      seed, rigid, scale);
+    }
+}
+END_TEST
+
+/* Two straight parallel strands at gap g closing at relative speed u: each
+ * meets c (epsilon/g)^(3/2) (1 - g/epsilon)^2 u per length against the
+ * motion (docs/model.md, "Lubrication"), and nothing beyond g = epsilon. */
+START_TEST(test_lubrication_parallel_strands)
+{
+    enum { M = 400 };
+    const double eps = 0.01, h = 1.0 / M, c = 3.0, u = 0.8;
+    double X[M + 1], Y[M + 1], VX[M + 1], VY[M + 1], gx[M + 1], gy[M + 1];
+    int partner[M + 1], other[M + 1];
+    fil_barrier b;
+    fil_barrier_init(&b, eps, 2500.0, 0.5, c, h);
+    const double gaps[] = {0.05, 0.2, 0.5, 0.9, 1.1};
+    for (size_t q = 0; q < sizeof gaps / sizeof *gaps; q++) {
+        /* stations 0..200 along y = 0 and 201..400 back along y = d, moving
+         * together at u; pairs only across, the search's partner the
+         * station opposite */
+        const double d = (2.0 + gaps[q]) * eps;
+        for (size_t k = 0; k <= M; k++) {
+            int top = k > M / 2;
+            X[k] = top ? (double)(M - k) * h : (double)k * h;
+            Y[k] = top ? d : 0.0;
+            VX[k] = 0.0;
+            VY[k] = top ? -0.5 * u : 0.5 * u;
+            partner[k] = 2 * k == M ? -1 : (int)(M - k); /* the station opposite */
+            other[k] = -1;
+        }
+        memset(gx, 0, sizeof gx);
+        memset(gy, 0, sizeof gy);
+        fil_barrier_drag(&b, X, Y, VX, VY, M, h, partner, other, gx, gy);
+        const double g = gaps[q];
+        const double expect = g < 1.0 ? c * pow(1.0 / g, 1.5) * (1.0 - g) * (1.0 - g) * u : 0.0;
+        /* the bottom strand's stations 50..150, away from the ends and the
+         * fold: the force per length there, -g/h */
+        for (size_t k = 50; k <= 150; k++) {
+            double per_length = gy[k] / h; /* minus the force: it pushes the strand back */
+            ck_assert_msg(fabs(per_length - expect) <= 1e-12 * (expect + 1.0) &&
+                              fabs(gx[k]) < 1e-12 * (expect + 1.0),
+                          "gap %g epsilon, station %zu: %.15g against %.15g", g, k, per_length,
+                          expect);
+        }
+    }
 }
 END_TEST
 
@@ -781,6 +880,8 @@ Suite *contact_suite(void)
     tcase_add_test(barrier, test_barrier_conserves_and_is_a_gradient);
     tcase_add_test(barrier, test_barrier_slides_without_ripple);
     tcase_add_test(barrier, test_barrier_step_bound);
+    tcase_add_test(barrier, test_lubrication_conserves_and_dissipates);
+    tcase_add_test(barrier, test_lubrication_parallel_strands);
     suite_add_tcase(s, barrier);
     return s;
 }

@@ -558,7 +558,8 @@ START_TEST(records_know_their_contact_model)
     static const char text[] =
         "{\"base\": {\"omega\": 2500, \"resolution\": \"draft\", \"t_end\": 2e-5,"
         "          \"initial\": {\"shape\": \"sine\", \"mode\": 2, \"amplitude\": 0.05}},"
-        " \"runs\": [{}, {\"contact_force\": \"barrier\", \"contact_width\": 0.7}],"
+        " \"runs\": [{}, {\"contact_force\": \"barrier\", \"contact_width\": 0.7,"
+        "            \"contact_drag\": 3}],"
         " \"output\": \"m.h5\"}";
     swp_config cfg;
     swp_error serr = {0};
@@ -579,6 +580,7 @@ START_TEST(records_know_their_contact_model)
         const cat_row *row = &rec.run.row;
         ck_assert_str_eq(row->contact_force, i ? "barrier" : "rule");
         ck_assert(i ? row->contact_width == 0.7 : isnan(row->contact_width));
+        ck_assert(i ? row->contact_drag == 3.0 : isnan(row->contact_drag));
         ck_assert(row->energy_checked == res.energy_checked && row->energy_checked > 0);
         ck_assert(row->energy_rises == res.energy_rises);
         ck_assert(row->energy_rise_max == res.energy_rise_max);
