@@ -68,6 +68,8 @@ START_TEST(bad_scenes_name_the_field)
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_width\": 0.3}", "contact_width: 0.3 is the barrier's width, and contact_force is \"rule\""},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_force\": \"barrier\", \"contact_width\": 0}", "contact_width: 0 is out of range (0, 2]"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_force\": \"barrier\", \"contact_width\": \"wide\"}", "contact_width: \"wide\" is not a number"},
+        {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_drag\": 2}", "contact_drag: 2 is a drag between the barrier's tubes, and contact_force is \"rule\""},
+        {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_force\": \"barrier\", \"contact_drag\": -1}", "contact_drag: -1 is out of range [0, 1000]"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"equilibrium\": {\"window\": 0}}", "equilibrium.window: 0 is out of range (0, 0.01]"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"equilibrium\": {\"window\": 0.1}}", "equilibrium.window: 0.1 is out of range (0, 0.01]"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"equilibrium\": {\"window\": 5e-4}}", "equilibrium.window: 0.0005 is shorter than the trace interval 0.001"},
