@@ -294,6 +294,40 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
  * ratio, over the rows, of a change outside the row's pattern to the
  * largest inside it, with its row and column (NAN: out of memory). */
 double fil_implicit_pattern_leak(fil_sim *sim, double dt, double tol, size_t *row, size_t *col);
+/* The dynamics itself, for its spectrum (spectrum.c): the step's residual
+ * with a0 = 0 and no history, so that its motion rows are -x_t (the
+ * station's force, bending, tension, contact and Omega K) and its other rows
+ * the constraints (eqs. bcs0-bcs1, eq. filten), with Omega K evaluated at z
+ * rather than extrapolated, and no kick. fil_implicit_rest_setup fixes, at
+ * the state about which the dynamics is linearised, what the step holds
+ * fixed: the end force at sim->t, the ends' second partners, the penalty of
+ * each tension row and the rule's lagged tension (the state's S). The
+ * lubrication, a force on velocities, is zero there. Overwrites sim's
+ * derivatives, Ss, bx and by. */
+void fil_implicit_rest_setup(fil_sim *sim);
+void fil_implicit_rest_residual(fil_sim *sim, const double *z, double *R);
+/* ---- the spectrum of a rest (spectrum.c; docs/spectrum.md) ---- */
+#define FIL_SPECTRUM_VECTORS 8
+typedef struct fil_spectrum {
+    size_t M;          /* the grid it was computed on */
+    size_t n;          /* eigenvalues, the rigid modes set aside, by decreasing real part */
+    double *re, *im;
+    size_t n_vectors;  /* the first modes whose positions are kept (up to FIL_SPECTRUM_VECTORS) */
+    double *vx, *vy;   /* mode k's at vx + k (M + 1): the real part, unit RMS displacement */
+    int n_rigid;
+    double rigid[3];   /* the rigid modes' computed eigenvalues, exact zeros: the error */
+    double margin;     /* a real part within +-margin is not decided */
+    double growth;     /* re[0], the leading rate */
+    int unstable;      /* eigenvalues whose real part is above the margin */
+    double seconds;    /* wall time */
+} fil_spectrum;
+/* The spectrum of the linearised dynamics about sim's state (its positions
+ * and S), with the implicit step's equations whatever sim's integrator; sim
+ * is left as it was, its implicit workspace's scratch apart. FIL_ENOMEM,
+ * FIL_ENUMERIC (LAPACK failed). */
+int fil_spectrum_compute(fil_sim *sim, fil_spectrum *sp, fil_error *err);
+void fil_spectrum_free(fil_spectrum *sp);
+
 /* After fil_sim_commit's force evaluation: S from Newton, T, and N reduced
  * to the explicit force. */
 void fil_implicit_commit(fil_sim *sim);

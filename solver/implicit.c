@@ -990,6 +990,15 @@ static double barrier_bound(fil_sim *sim, const double *X, const double *Y, cons
                                   sim->partner_other, w->Xw, w->Yw);
 }
 
+/* Each tension row's penalty, from the derivatives fil_sim_derivatives last
+ * computed (BETA_BEND). */
+static void row_penalties(fil_sim *sim)
+{
+    struct fil_implicit *w = sim->imp;
+    for (size_t i = 0; i <= sim->M; i++)
+        w->beta_row[i] = fmax(sim->beta, BETA_BEND * fabs(bending_source(sim, i)));
+}
+
 /* The step's BDF2 coefficients (variable step, ratio w = dt/dt_prev), the
  * explicit force extrapolated to t_{n+1}, the history part of the
  * right-hand side, and the predictor (x and S extrapolated) in w->z. */
@@ -1042,8 +1051,7 @@ static void step_setup(fil_sim *sim, double dt, double tol)
         }
     }
     unpack(sim, w->z);
-    for (size_t i = 0; i < n; i++)
-        w->beta_row[i] = fmax(sim->beta, BETA_BEND * fabs(bending_source(sim, i)));
+    row_penalties(sim);
 }
 
 /* A Jacobian formed at the iterate w->z. A factorisation that fails (a
@@ -1141,6 +1149,42 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
         prev = upd;
     }
     return newton_failed(w);
+}
+
+void fil_implicit_rest_setup(fil_sim *sim)
+{
+    struct fil_implicit *w = sim->imp;
+    const size_t n = sim->M + 1;
+    w->a0 = 0.0; /* no time derivative: the motion rows are the forces alone */
+    memset(w->b, 0, 2 * n * sizeof(double));
+    w->F = fil_force_at(&sim->force, sim->t);
+    w->second[0] = second_partner(sim, 0);
+    w->second[1] = second_partner(sim, sim->M);
+    memcpy(w->Sp, sim->S, n * sizeof(double));
+    fil_fd_apply(&sim->fd, 1, w->Sp, w->Sps);
+    fil_sim_derivatives(sim, sim->x, sim->y);
+    row_penalties(sim);
+}
+
+void fil_implicit_rest_residual(fil_sim *sim, const double *z, double *R)
+{
+    struct fil_implicit *w = sim->imp;
+    const size_t n = sim->M + 1;
+    unpack(sim, z);
+    if (sim->omega != 0.0) {
+        fil_kernel_apply(&sim->kernel, w->X, w->Y, sim->xs, sim->ys, sim->xss, sim->yss, w->Ex,
+                         w->Ey);
+        for (size_t i = 0; i < n; i++) {
+            w->Ex[i] *= sim->omega;
+            w->Ey[i] *= sim->omega;
+        }
+    } else {
+        memset(w->Ex, 0, n * sizeof(double));
+        memset(w->Ey, 0, n * sizeof(double));
+    }
+    fil_fd_apply(&sim->fd, 1, w->Ex, w->Exs);
+    fil_fd_apply(&sim->fd, 1, w->Ey, w->Eys);
+    residual(sim, z, R);
 }
 
 void fil_implicit_commit(fil_sim *sim)
