@@ -316,6 +316,7 @@ typedef struct fil_spectrum {
     double *vx, *vy;   /* mode k's at vx + k (M + 1): the real part, unit RMS displacement */
     int n_rigid;
     double rigid[3];   /* the rigid modes' computed eigenvalues, exact zeros: the error */
+    double speed;      /* the state's largest station speed |x_t|: 0 at an exact rest */
     double margin;     /* a real part within +-margin is not decided */
     double growth;     /* re[0], the leading rate */
     int unstable;      /* eigenvalues whose real part is above the margin */

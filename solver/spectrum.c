@@ -270,8 +270,9 @@ static int select_modes(const fil_sim *sim, const work *wk, fil_spectrum *sp)
 }
 
 /* The pencil (A, B) at sim's state into wk, and its eigenvalues and right
- * eigenvectors; sim's arrays put back. A LAPACK info, or -1000 for memory. */
-static int solve_pencil(fil_sim *sim, work *wk)
+ * eigenvectors, with the state's largest station speed |x_t|; sim's arrays
+ * put back. LAPACK's info. */
+static int solve_pencil(fil_sim *sim, work *wk, double *speed)
 {
     const size_t M = sim->M, n = M + 1, N = wk->N;
     keep_arrays(sim, wk->saved, 0);
@@ -281,6 +282,10 @@ static int solve_pencil(fil_sim *sim, work *wk)
         wk->z[3 * i + 1] = sim->y[i];
         wk->z[3 * i + 2] = sim->S[i];
     }
+    fil_implicit_rest_residual(sim, wk->z, wk->Rp);
+    *speed = 0.0;
+    for (size_t i = 2; i + 2 <= M; i++)
+        *speed = fmax(*speed, hypot(wk->Rp[3 * i], wk->Rp[3 * i + 1]));
     form_matrix(sim, wk->z, wk->A, wk->zp, wk->Rp, wk->Rm);
     keep_arrays(sim, wk->saved, 1);
     memset(wk->B, 0, N * N * sizeof(double));
@@ -303,7 +308,8 @@ int fil_spectrum_compute(fil_sim *sim, fil_spectrum *sp, fil_error *err)
         if (own) fil_implicit_free(sim);
         return fil_error_set(err, FIL_ENOMEM, "spectrum: out of memory at M = %zu", sim->M);
     }
-    int info = solve_pencil(sim, &wk);
+    double speed;
+    int info = solve_pencil(sim, &wk, &speed);
     if (own) fil_implicit_free(sim);
     if (info)
         rc = fil_error_set(err, FIL_ENUMERIC, "spectrum: LAPACK's dggev failed (info %d) at "
@@ -312,6 +318,7 @@ int fil_spectrum_compute(fil_sim *sim, fil_spectrum *sp, fil_error *err)
         rc = fil_error_set(err, FIL_ENOMEM, "spectrum: out of memory at M = %zu", sim->M);
     free(wk.A);
     if (rc) fil_spectrum_free(sp);
+    sp->speed = speed;
     sp->seconds = base_now_s() - t0;
     return rc;
 }

@@ -75,6 +75,9 @@ static void straight_spectrum(double omega, double F, int M, fil_spectrum *sp)
     free(x);
     ck_assert_msg(fil_spectrum_compute(&sim, sp, &err) == FIL_OK, "%s", err.msg);
     fil_sim_free(&sim);
+    /* a rest by symmetry: the stations' speeds are rounding's, against terms
+     * of 1/h^4 in the rows */
+    ck_assert_double_lt(sp->speed, 1e-12 * pow(M, 4));
     ck_assert_int_eq(sp->n_rigid, F == 0.0 ? 3 : 2);
     for (int r = 0; r < sp->n_rigid; r++) ck_assert_double_lt(sp->rigid[r], sp->margin);
 }
