@@ -9,6 +9,8 @@
 #   make contact-convergence  near contact's models in their limits, into
 #                 docs/data/contact-convergence.dat (docs/validation.md
 #                 section 10; hours of one core)
+#   make fuzz     each file reader's fuzz target for FUZZ_SECONDS (default 60)
+#                 under AddressSanitizer and UBSan (docs/fuzzing.md)
 #
 # Layout: each folder's sources form one library (base -> libbase, solver ->
 # libfil, analysis -> libcat, sweep -> libsweep); the command of a folder is
@@ -61,7 +63,8 @@ LIBS_ALL := $(LIBCAT) $(LIBFIL) $(LIBBASE)
 PROGRAMS := $(BIN)/filament $(if $(ANALYSIS_CLI),$(BIN)/catalogue) $(if $(SWEEP_CLI),$(BIN)/sweep)
 TEST_RUNNER := $(BUILD)/tests/run_tests
 
-.PHONY: all deps test asan sweep bench figures tradeoff cascade contact-convergence clean
+.PHONY: all deps test asan fuzz fuzz-targets sweep bench figures tradeoff cascade \
+        contact-convergence clean
 all: $(PROGRAMS)
 
 deps: $(DEPS_OK)
@@ -78,6 +81,10 @@ $(BUILD)/%.o: %.c | $(DEPS_OK)
 $(BUILD)/sweep/%.o: sweep/%.c | $(DEPS_OK)
 	@mkdir -p $(@D)
 	$(MPICC) $(CFLAGS) $(PKG_CFLAGS) -DFIL_VERSION='"$(VERSION)"' -MMD -MP -c $< -o $@
+
+$(BUILD)/tests/fuzz/%.o: tests/fuzz/%.c | $(DEPS_OK)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(PKG_CFLAGS) -Itests -MMD -MP -c $< -o $@
 
 $(BUILD)/tests/%.o: tests/%.c $(BUILD)/tests/suites.h | $(DEPS_OK)
 	@mkdir -p $(@D)
@@ -136,6 +143,39 @@ asan:
 	    OPT="-O1 -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined" \
 	    test SUITES="$(ASAN_SUITES)"
 
+# Each reader's libFuzzer target, tests/fuzz/fuzz_NAME.c, with its seeds
+# in tests/fuzz/NAME/corpus: clang instruments every object (the sweep's
+# through mpicc's OMPI_CC) in build-fuzz/, and tools/fuzz runs the targets
+# one after another. The HDF5 targets get the structure-aware mutator.
+FUZZ_SECONDS ?= 60
+FUZZ_BUILD   := build-fuzz
+FUZZ_JSON    := scene grid
+FUZZ_HDF5    := runfile checkpoint catalogue part
+FUZZ_LINK     = $(call obj,tests/fuzz/fuzz.c $(filter-out analysis/catalogue.c,$(ANALYSIS_CLI))) \
+                $(LIBSWEEP) $(LIBS_ALL)
+ifeq ($(FUZZ),1)
+CC  := clang
+OPT := -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined \
+       -fno-sanitize-recover=undefined
+# The pair sums' vector code is GCC's (__builtin_shuffle, its pragmas): it
+# reads no file, and is built by gcc without instrumentation.
+$(call obj,solver/kernel.c solver/tree.c): CC := gcc
+$(call obj,solver/kernel.c solver/tree.c): OPT := -O2 -march=native
+endif
+fuzz:
+	@tools/install-deps fuzz
+	OMPI_CC=clang $(MAKE) BUILD=$(FUZZ_BUILD) BIN=$(FUZZ_BUILD)/bin FUZZ=1 fuzz-targets
+	tools/fuzz $(FUZZ_BUILD)/fuzz $(FUZZ_SECONDS) $(FUZZ_JSON) $(FUZZ_HDF5)
+
+fuzz-targets: $(addprefix $(BUILD)/fuzz/,$(FUZZ_JSON) $(FUZZ_HDF5))
+$(addprefix $(BUILD)/fuzz/,$(FUZZ_JSON)): $(BUILD)/fuzz/%: $(BUILD)/tests/fuzz/fuzz_%.o $(FUZZ_LINK)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -fsanitize=fuzzer -o $@ $^ $(PKG_LIBS)
+$(addprefix $(BUILD)/fuzz/,$(FUZZ_HDF5)): $(BUILD)/fuzz/%: $(BUILD)/tests/fuzz/fuzz_%.o \
+        $(call obj,tests/fuzz/h5mutate.c tests/h5edit.c) $(FUZZ_LINK)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -fsanitize=fuzzer -o $@ $^ $(PKG_LIBS)
+
 sweep: $(PROGRAMS)
 	@mkdir -p runs
 	$(MPI_ENV) mpirun -np $(NPROC) $(BIN)/sweep configs/grid.json
@@ -156,6 +196,6 @@ contact-convergence: $(PROGRAMS)
 	tools/contact-convergence
 
 clean:
-	rm -rf $(BUILD) build-asan $(BIN)
+	rm -rf $(BUILD) build-asan $(FUZZ_BUILD) $(BIN)
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

@@ -9,6 +9,8 @@
  * declare. */
 #define CHUNK_AXIS 1024
 #define CHUNK_BYTES (1u << 20)
+/* The most a dataset read for editing may hold. */
+#define READ_MAX (16u << 20)
 
 int h5edit_read(hid_t loc, const char *name, h5edit_data *d)
 {
@@ -24,7 +26,8 @@ int h5edit_read(hid_t loc, const char *name, h5edit_data *d)
         H5Sget_simple_extent_dims(space, d->dims, NULL);
         d->count = (size_t)H5Sget_simple_extent_npoints(space);
         d->size = H5Tget_size(d->type);
-        d->values = calloc(d->count + 1, d->size);
+        /* a dataset declared longer than any file here holds is edited no further */
+        d->values = d->count <= READ_MAX / d->size ? calloc(d->count + 1, d->size) : NULL;
         rc = d->values && (!d->count || H5Dread(ds, d->type, H5S_ALL, H5S_ALL, H5P_DEFAULT,
                                                d->values) >= 0) ? 0 : -1;
     }

@@ -217,6 +217,10 @@ static const struct bad_file {
      "/run/RUN/bands: floats, not records"},
     {"cat.h5", REPLACE, "runs", NULL, 1, 2, {"%s/catalogue query %s"},
      "/runs: floats, not records"},
+    /* found by the catalogue's fuzz target on 8aa3591: read into one int,
+     * an attribute of many values overflowed the stack */
+    {"cat.h5", ATTRIBUTE, "schema_version", "/", 0, 100, {"%s/catalogue query %s"},
+     "(schema_version: 100 floats, not one number)"},
     /* a sweep's part, as the sweep reads it when it starts again */
     {"cat.h5.parts/RUN.h5", TRUNCATE, NULL, NULL, 0, 0, {"cd %s && %s grid.json -q"},
      "run 0: its part: "},
