@@ -122,6 +122,12 @@ void fil_tree_far(fil_tree *t, const double *x, const double *y, double *sx, dou
 int fil_tree_last_used(const fil_tree *t);
 void fil_tree_set_used(fil_tree *t, int used);
 
+/* The shares of a point force at station position `at` (in stations)
+ * spread over `width` stations each side with the weight (1 - x^2)^2,
+ * normalised over the stations 0..M that exist (implicit.c, an end's
+ * contact): share[0..n-1] for stations *lo.., n returned (at most M + 1). */
+int fil_spread_shares(double at, double width, size_t M, long *lo, double *share);
+
 /* ---- near contact with an energy (barrier.c; docs/model.md, "A contact
  * force with an energy") ---- */
 /* kappa w^2, the barrier's energy per length (b = w^2 phi(g/w)), is this
@@ -288,6 +294,9 @@ void fil_implicit_free(fil_sim *sim);
  * tolerance); *converged = 0 when Newton did not converge (the caller
  * shortens the step). Errors: FIL_ENOMEM, FIL_ENUMERIC. */
 int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_error *err);
+/* The colours the Jacobian's columns are grouped in (a residual each per
+ * unknown of a station), after fil_implicit_pattern_leak or a step. */
+int fil_implicit_colours(const fil_sim *sim);
 /* The Jacobian's pattern against the residual's dependences, for the tests
  * (issue 33): at the predictor of a step of size dt, each unknown is
  * perturbed alone and every row's change measured; returns the largest

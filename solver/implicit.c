@@ -159,11 +159,14 @@ struct fil_implicit {
                                     with the barrier, its force density */
     double *gx, *gy;             /* the barrier's energy gradient, per station */
     double *Xw, *Yw, *dX, *dY;   /* the barrier's step bound: scratch, and the update */
+    double *share;               /* an end's reaction: each station's share (fil_spread_shares) */
     double tip_f[2][2];          /* the contact force on each end (a point force, eqs. bcs1) */
     /* Jacobian in compressed columns */
     int *Ap, *Ai, nnz, cap;
     double *Ax;
     int *color, ncolor;          /* colour of each station's columns */
+    int *by_colour, *colour_start; /* the stations of colour c: by_colour[colour_start[c]..
+                                      colour_start[c + 1]); colour_start has 2(n + 1) */
     int *pattern_partner;        /* the partner the pattern holds for each station, -1 for none;
                                     then, with the barrier, each one's partner on the other
                                     side (2n) */
@@ -192,15 +195,17 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     if (!w) return fil_error_set(err, FIL_ENOMEM, "implicit: out of memory");
     w->n = n;
     w->nz = nz;
-    w->z = xcalloc(5 * nz + 24 * n, sizeof(double));
+    w->z = xcalloc(5 * nz + 25 * n, sizeof(double));
     w->color = xcalloc(n, sizeof(int));
+    w->by_colour = xcalloc(n, sizeof(int));
+    w->colour_start = xcalloc(2 * (n + 1), sizeof(int));
     w->pattern_partner = xcalloc(2 * n, sizeof(int));
     w->mark = xcalloc(n, sizeof(int));
     w->list = xcalloc(n, sizeof(int));
     w->rev_start = xcalloc(n + 1, sizeof(int));
     w->rev = xcalloc((2 * PARTNER_WINDOW + 1) * 2 * n, sizeof(int));
     w->Ap = xcalloc(nz + 1, sizeof(int));
-    if (!w->z || !w->color || !w->pattern_partner || !w->mark || !w->list || !w->Ap ||
+    if (!w->z || !w->color || !w->by_colour || !w->colour_start || !w->pattern_partner || !w->mark || !w->list || !w->Ap ||
         !w->rev_start || !w->rev) {
         sim->imp = w;
         fil_implicit_free(sim);
@@ -234,6 +239,7 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->Yw = p += n;
     w->dX = p += n;
     w->dY = p += n;
+    w->share = p += n;
     for (size_t i = 0; i < 2 * n; i++) w->pattern_partner[i] = -1;
     w->second[0] = w->second[1] = w->pattern_second[0] = w->pattern_second[1] = -1;
     klu_defaults(&w->common);
@@ -249,6 +255,8 @@ void fil_implicit_free(fil_sim *sim)
     if (w->sym) klu_free_symbolic(&w->sym, &w->common);
     free(w->z);
     free(w->color);
+    free(w->by_colour);
+    free(w->colour_start);
     free(w->pattern_partner);
     free(w->mark);
     free(w->list);
@@ -411,6 +419,23 @@ static double spread_weight(double x)
     return v > 0.0 ? v * v : 0.0;
 }
 
+int fil_spread_shares(double at, double width, size_t M, long *lo, double *share)
+{
+    long a = (long)ceil(at - width), b = (long)floor(at + width);
+    if (a < 0) a = 0;
+    if (b > (long)M) b = (long)M;
+    /* normalised over the stations that exist: near an end the shares the
+     * grid has no station for go to the ones it has, so that the strand
+     * takes the whole reaction (a third of it was lost where the weights
+     * ran past station M) */
+    double sum = 0.0;
+    for (long k = a; k <= b; k++) sum += spread_weight(((double)k - at) / width);
+    int n = 0;
+    for (long k = a; k <= b; k++) share[n++] = spread_weight(((double)k - at) / width) / sum;
+    *lo = a;
+    return n;
+}
+
 /* the half-width of the strand's share, in stations: a radius */
 static double tip_spread(const fil_sim *sim) { return fmax(1.5, sim->epsilon / sim->h); }
 
@@ -466,13 +491,10 @@ static void tip_contact(fil_sim *sim, const double *X, const double *Y)
             w->tip_f[e][1] -= f * ny;
             /* the opposite force, spread over a radius each side of the point
              * (s* = c + u stations) with the weight (1 - x^2)^2 */
-            const double at = (double)c + u, width = tip_spread(sim);
-            double sum = 0.0;
-            long lo = (long)ceil(at - width), hi = (long)floor(at + width);
-            for (long k = lo; k <= hi; k++) sum += spread_weight(((double)k - at) / width);
-            for (long k = lo < 0 ? 0 : lo; k <= hi && k <= (long)M; k++) {
-                double share = spread_weight(((double)k - at) / width) / sum;
-                double fx = share * f * nx, fy = share * f * ny;
+            long lo;
+            int count = fil_spread_shares((double)c + u, tip_spread(sim), M, &lo, w->share);
+            for (long k = lo; k < lo + count; k++) {
+                double fx = w->share[k - lo] * f * nx, fy = w->share[k - lo] * f * ny;
                 if (k < 2 || k + 2 > (long)M) {
                     int end = k < 2 ? 0 : 1;
                     w->tip_f[end][0] += fx;
@@ -817,24 +839,53 @@ static void reverse_lists(struct fil_implicit *w)
 /* Colours: greedy, a station takes the first colour none of whose stations
  * touches a row it touches (a bit set per row station, up to 64 colours,
  * then one colour each). FIL_ENOMEM or FIL_OK. */
+/* Every row's colours in use gets one 64-bit word more. */
+static int widen(unsigned long long **used, unsigned long long **busy, size_t n, size_t words)
+{
+    unsigned long long *wider = calloc(n * (words + 1), sizeof *wider);
+    unsigned long long *b = realloc(*busy, (words + 1) * sizeof *b);
+    if (b) *busy = b;
+    if (!wider || !b) {
+        free(wider);
+        return 0;
+    }
+    for (size_t r = 0; r < n; r++) memcpy(wider + r * (words + 1), *used + r * words, words * sizeof *wider);
+    free(*used);
+    *used = wider;
+    return 1;
+}
+
 static int colour_columns(fil_sim *sim)
 {
     struct fil_implicit *w = sim->imp;
     const size_t n = w->n;
-    unsigned long long *used = calloc(n, sizeof *used);
-    if (!used) return FIL_ENOMEM;
+    /* each row's colours in use, in words of 64 bits, a word more when a
+     * column finds all of them busy (three strands in contact: a colour
+     * of its own past 64, as before, made the differences O(n^2)) */
+    size_t words = 1;
+    unsigned long long *used = calloc(n, sizeof *used), *busy = calloc(1, sizeof *busy);
+    int ok = used && busy;
     w->ncolor = 0;
-    for (size_t k = 0; k < n; k++) {
-        unsigned long long busy = 0;
-        FOR_TOUCHED(sim, k, busy |= used[touched]);
-        int c = 0;
-        while (c < 64 && (busy >> c & 1ull)) c++;
-        if (c == 64) c = 64 + (int)k; /* beyond the set: a colour of its own */
-        w->color[k] = c;
-        if (c < 64) FOR_TOUCHED(sim, k, used[touched] |= 1ull << c);
-        if (c + 1 > w->ncolor) w->ncolor = c + 1;
+    for (size_t k = 0; ok && k < n; k++) {
+        memset(busy, 0, words * sizeof *busy);
+        FOR_TOUCHED(sim, k, for (size_t q = 0; q < words; q++) busy[q] |= used[touched * words + q]);
+        size_t c = 0;
+        while (c < 64 * words && (busy[c / 64] >> (c % 64) & 1ull)) c++;
+        if (c == 64 * words && !(ok = widen(&used, &busy, n, words++))) break;
+        w->color[k] = (int)c;
+        FOR_TOUCHED(sim, k, used[touched * words + c / 64] |= 1ull << (c % 64));
+        if ((int)c + 1 > w->ncolor) w->ncolor = (int)c + 1;
     }
     free(used);
+    free(busy);
+    if (!ok) return FIL_ENOMEM;
+    /* the stations of each colour in order, for the differences */
+    int *start = w->colour_start, *next = w->colour_start + n + 1;
+    memset(start, 0, ((size_t)w->ncolor + 1) * sizeof(int));
+    for (size_t k = 0; k < n; k++) start[w->color[k] + 1]++;
+    for (int c = 0; c < w->ncolor; c++) start[c + 1] += start[c];
+    memcpy(next, start, (size_t)w->ncolor * sizeof(int));
+    for (size_t k = 0; k < n; k++) w->by_colour[next[w->color[k]]++] = (int)k;
     return FIL_OK;
 }
 
@@ -943,26 +994,25 @@ static int jacobian(fil_sim *sim)
      * near -1, sim.c) amplified into a Newton contraction of only 0.5.
      * X_STEP h^2 keeps that error at 1e-5, well above rounding. */
     const double root_eps = 1.4901161193847656e-08, x_step = X_STEP * sim->h * sim->h;
+    memcpy(w->zp, w->z, w->nz * sizeof(double));
     for (int col = 0; col < w->ncolor; col++) {
-        int any = 0;
-        for (size_t k = 0; k < n; k++) any |= w->color[k] == col;
-        if (!any) continue;
+        const int *first = w->by_colour + w->colour_start[col];
+        const int *last = w->by_colour + w->colour_start[col + 1];
         for (int c = 0; c < 3; c++) {
-            memcpy(w->zp, w->z, w->nz * sizeof(double));
-            for (size_t k = 0; k < n; k++) {
-                if (w->color[k] != col) continue;
+            for (const int *q = first; q < last; q++) {
+                const size_t k = (size_t)*q;
                 double *v = &w->zp[3 * k + c];
                 double e = c == 2 ? root_eps * fmax(fabs(*v), S_scale) : x_step;
                 *v += e;
                 w->dz[3 * k + c] = *v - w->z[3 * k + c]; /* the step actually taken */
             }
             residual(sim, w->zp, w->R);
-            for (size_t k = 0; k < n; k++) {
-                if (w->color[k] != col) continue;
-                size_t j = 3 * k + c;
+            for (const int *q = first; q < last; q++) {
+                const size_t j = 3 * (size_t)*q + c;
                 double e = w->dz[j];
                 for (int p = w->Ap[j]; p < w->Ap[j + 1]; p++)
                     w->Ax[p] = (w->R[w->Ai[p]] - w->R0[w->Ai[p]]) / e;
+                w->zp[j] = w->z[j];
             }
         }
     }
@@ -1265,6 +1315,8 @@ int fil_implicit_refactor(fil_sim *sim, fil_error *err)
     return w->num ? FIL_OK : fil_error_set(err, FIL_ENUMERIC, "implicit: the restored Jacobian "
                                            "failed to factorise");
 }
+
+int fil_implicit_colours(const fil_sim *sim) { return sim->imp->ncolor; }
 
 double fil_implicit_pattern_leak(fil_sim *sim, double dt, double tol, size_t *row, size_t *col)
 {

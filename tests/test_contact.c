@@ -851,6 +851,37 @@ START_TEST(test_lubrication_parallel_strands)
 }
 END_TEST
 
+/* An end's push on the other strand (implicit.c) is spread over stations
+ * by fil_spread_shares: the shares sum to one wherever the point lies, so
+ * the strand takes the whole reaction, also where the spread runs past
+ * station 0 or M (it dropped up to a third there); in the interior they
+ * are the weights (1 - x^2)^2 themselves, symmetric about the point. */
+START_TEST(test_spread_shares_take_the_whole_reaction)
+{
+    enum { M = 100 };
+    double share[M + 1];
+    long lo;
+    const double width = 2.5, points[] = {0.0, 0.2, 1.7, 50.0, 50.3, 98.4, 99.6, 100.0};
+    for (size_t q = 0; q < sizeof points / sizeof *points; q++) {
+        const double at = points[q];
+        int n = fil_spread_shares(at, width, M, &lo, share);
+        ck_assert(n > 0 && lo >= 0 && lo + n - 1 <= M);
+        double sum = 0.0;
+        for (int k = 0; k < n; k++) {
+            double x = ((double)(lo + k) - at) / width, v = 1.0 - x * x;
+            ck_assert_msg(share[k] > 0.0 && fabs(x) < 1.0, "at %g: station %ld", at, lo + k);
+            /* each share in proportion to its weight */
+            ck_assert(fabs(share[k] / share[0] - v * v / pow(1.0 - pow((lo - at) / width, 2), 2)) <
+                      1e-12 * share[k] / share[0]);
+            sum += share[k];
+        }
+        ck_assert_msg(fabs(sum - 1.0) < 1e-14, "at %g: the shares sum to %.17g", at, sum);
+    }
+    ck_assert_int_eq(fil_spread_shares(50.0, width, M, &lo, share), 5);
+    ck_assert(lo == 48 && share[0] == share[4] && share[1] == share[3]);
+}
+END_TEST
+
 Suite *contact_suite(void)
 {
     Suite *s = suite_create("contact");
@@ -871,6 +902,7 @@ Suite *contact_suite(void)
     tcase_add_test(rules, test_one_point);
     tcase_add_test(rules, test_huge_box);
     tcase_add_test(rules, test_workspace_reuse);
+    tcase_add_test(rules, test_spread_shares_take_the_whole_reaction);
     suite_add_tcase(s, rules);
     TCase *other = tcase_create("the other side");
     tcase_add_test(other, test_other_brute);

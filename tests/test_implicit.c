@@ -430,6 +430,56 @@ START_TEST(the_pattern_holds_every_dependence)
 }
 END_TEST
 
+/* An accordion of LEGS straight legs 2.3 epsilon apart under the barrier
+ * (which pairs both sides): every inner leg lies between two others, and a
+ * column's rows reach two legs each way through their partners. The
+ * Jacobian's columns fall into a few dozen colours (a residual per colour
+ * and unknown; 46 here, the most of any state measured: past 64 each
+ * station took a colour of its own before, O(n^2) differences, and now
+ * the rows' colour sets grow a word), and the pattern holds every
+ * dependence. */
+START_TEST(many_strands_take_few_colours)
+{
+    enum { M = 800, LEGS = 6 };
+    const double eps = 0.01, gap = 2.3 * eps, R = 0.5 * gap, h = 1.0 / M;
+    const double leg = (1.0 - (LEGS - 1) * M_PI * R) / LEGS;
+    double x[M + 1], y[M + 1];
+    for (size_t i = 0; i <= M; i++) { /* leg, fold, leg back, ... */
+        double s = i * h;
+        int q = (int)floor(s / (leg + M_PI * R));
+        double u = s - q * (leg + M_PI * R), dir = q % 2 ? -1.0 : 1.0, x0 = q % 2 ? leg : 0.0;
+        if (q >= LEGS) q = LEGS - 1, u = leg;
+        if (u <= leg) {
+            x[i] = x0 + dir * u, y[i] = q * gap;
+        } else { /* the fold to the next leg, about its centre */
+            double a = (u - leg) / R;
+            x[i] = x0 + dir * (leg + R * sin(a)), y[i] = q * gap + R - R * cos(a);
+        }
+    }
+    json_error_t jerr;
+    json_t *json = json_loads("{\"omega\": 2500, \"initial\": {\"shape\": \"straight\"},"
+                              " \"contact_force\": \"barrier\", \"refine\": 0, \"t_end\": 1e-3,"
+                              " \"resolution\": {\"tol\": 1e-5, \"M\": 800, \"integrator\": \"implicit\"}}",
+                              0, &jerr);
+    fil_scene sc;
+    fil_error err = {0};
+    ck_assert_msg(json && fil_scene_from_json(json, &sc, &err) == FIL_OK, "%s", err.msg);
+    json_decref(json);
+    fil_sim sim;
+    ck_assert_msg(fil_sim_init(&sim, &sc, x, y, M, &err) == FIL_OK, "%s", err.msg);
+    int both = 0;
+    for (size_t i = 0; i <= M; i++) both += sim.partner[i] >= 0 && sim.partner_other[i] >= 0;
+    ck_assert_msg(both > M / 2, "only %d stations between two strands", both);
+    size_t row = 0, col = 0;
+    double leak = fil_implicit_pattern_leak(&sim, 1e-7, 1e-5, &row, &col);
+    ck_assert_msg(leak < 1e-6, "row %zu depends on unknown %zu outside the pattern (%g)", row, col,
+                  leak);
+    int colours = fil_implicit_colours(&sim);
+    ck_assert_msg(colours >= 5 && colours < 100, "%d colours", colours);
+    fil_sim_free(&sim);
+}
+END_TEST
+
 Suite *implicit_suite(void)
 {
     Suite *s = suite_create("implicit");
@@ -444,6 +494,7 @@ Suite *implicit_suite(void)
     tcase_add_test(tc, a_sharp_bend_keeps_its_length);
     tcase_add_test(tc, a_barrier_holds_the_folded_accordion);
     tcase_add_test(tc, the_barrier_obeys_the_energy_law);
+    tcase_add_test(tc, many_strands_take_few_colours);
     tcase_add_test(tc, the_pattern_holds_every_dependence);
     suite_add_tcase(s, tc);
     return s;
