@@ -297,8 +297,11 @@ static int find_bands(const curve *c, const cat_shape_opts *o, cat_shape *out, c
     size_t reach = (size_t)ceil(0.5 * o->contact / c->h);
     for (size_t a = 0; a < nr; a++)
         for (size_t b = a + 1; b < nr && r[b].i <= r[a].i + reach; b++)
-            if (r[b].i > r[a].i && r[b].j0 <= r[a].j1 + reach && r[b].j1 + reach >= r[a].j0)
-                r[find_root(r, b)].parent = find_root(r, a);
+            if (r[b].i > r[a].i && r[b].j0 <= r[a].j1 + reach && r[b].j1 + reach >= r[a].j0) {
+                /* the smaller root stays: a set's root is its first run */
+                size_t ra = find_root(r, a), rb = find_root(r, b);
+                r[ra > rb ? ra : rb].parent = ra < rb ? ra : rb;
+            }
     cat_band *bands = calloc(nr ? nr : 1, sizeof *bands);
     size_t *slot = malloc((nr ? nr : 1) * sizeof *slot), nb = 0;
     double *weight = calloc(nr ? nr : 1, sizeof *weight);

@@ -531,6 +531,79 @@ START_TEST(test_crossing_is_other)
 }
 END_TEST
 
+/* A path that doubles back over itself and then runs on (found by the run
+ * file's fuzz target, as a CSV of positions): its contact runs join bands
+ * out of order, and the union of two bands hung the earlier root under the
+ * later, so that a run met its band's root before the band had a slot and
+ * was added to whatever band the uninitialised slot named. Its bands must
+ * be those of the reversed path, mirrored. */
+START_TEST(test_bands_of_runs_joined_out_of_order)
+{
+    static const double xy[][2] = {
+        {0, 0},
+        {0.02564102564102564, 0},
+        {0.05128205128205128, 0},
+        {0.076923076923076927, 0},
+        {0.10256410256415260, 0},
+        {0.12820512820512819, 0},
+        {0.15384615384615385, 0},
+        {0.17948717948717949, 0},
+        {0.20512820512820512, 0},
+        {0.22956069548629437, 0.0063028384804892038},
+        {0.24543369740010346, 0.02588095791889879},
+        {0.24800840313656972, 0.051211025842916452},
+        {0.24800840313656972, 0.076852051483942113},
+        {0.23663817924160163, 0.098042365819842492},
+        {0.21533802415064732, 0.1119809612086775},
+        {0.20169310758656722, 0.13345963024362326},
+        {0.19817738814100791, 0.15866194538199019},
+        {0.20542322359403051, 0.18305487140863086},
+        {0.256410256415260, 0},
+        {0.12820512820512819, 0},
+        {0.15384615384615385, 0},
+        {0.17948717948717949, 0},
+        {0.20512820512820512, 0},
+        {0.22956069548629437, 0.0063028384804892038},
+        {0.24543369740010346, 0.02588095791889879},
+        {0.24800840313656972, 0.051211025842916452},
+        {0.24800840313656972, 0.076852051483942113},
+        {0.23663817924160163, 0.098042365819842492},
+        {0.21533802415064732, 0.1119809612086775},
+        {0.433, 7.5784263327804052e-18},
+        {0.33652962678595999, 1.3271877741114546e-17},
+        {0.36217065242698565, 1.8965329149448686e-17},
+        {0.38781167806801131, 2.4658780557782827e-17},
+        {0.41345270370903697, 3.0352231966116967e-17},
+        {0.43909372935006263, 3.6045683374451108e-17},
+        {0.46473475499108818, 4.1739134782785224e-17},
+        {0.49037578063211384, 4.7432586191119364e-17},
+        {0.51601680627313951, 5.3126037599453505e-17},
+    };
+    const size_t n = sizeof xy / sizeof xy[0];
+    double x[64], y[64], rx[64], ry[64];
+    for (size_t i = 0; i < n; i++) {
+        x[i] = rx[n - 1 - i] = xy[i][0];
+        y[i] = ry[n - 1 - i] = xy[i][1];
+    }
+    cat_shape f = classify_ok(x, y, n), r = classify_ok(rx, ry, n);
+    ck_assert_uint_eq(f.nbands, r.nbands);
+    const double L = f.length;
+    for (size_t k = 0; k < f.nbands; k++) {
+        const cat_band *a = &f.bands[k];
+        int found = 0;
+        for (size_t j = 0; j < r.nbands && !found; j++) {
+            const cat_band *b = &r.bands[j];
+            found = fabs(a->a0 - (L - b->b1)) < 1e-9 && fabs(a->a1 - (L - b->b0)) < 1e-9 &&
+                    fabs(a->b0 - (L - b->a1)) < 1e-9 && fabs(a->b1 - (L - b->a0)) < 1e-9;
+        }
+        ck_assert_msg(found, "band %zu [%g, %g] [%g, %g] is no mirrored band of the reversed path",
+                      k, a->a0, a->a1, a->b0, a->b1);
+    }
+    cat_shape_free(&f);
+    cat_shape_free(&r);
+}
+END_TEST
+
 START_TEST(test_bad_input)
 {
     double x[4] = {0, 1, 2, 3}, y[4] = {0, 0, NAN, 0};
@@ -687,6 +760,7 @@ Suite *shapes_suite(void)
     tcase_add_test(c, test_stacked_folds);
     tcase_add_test(c, test_folds_of_folds);
     tcase_add_test(c, test_crossing_is_other);
+    tcase_add_test(c, test_bands_of_runs_joined_out_of_order);
     suite_add_tcase(s, c);
     TCase *k = tcase_create("command");
     tcase_add_test(k, test_cli_classify_csv);
