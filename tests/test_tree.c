@@ -72,11 +72,14 @@ static double disagreement(const problem *p)
     return diff / size;
 }
 
-/* The issue's tolerance, 1e-10 of max |K|, on every shape in both domains,
- * at M above the crossover (M + 1 odd, 2001, and not a multiple of the
- * vector width, 3001 and 4002: the tail blocks). A tree that drops or
- * misplaces a far-field term, or expansions of too low an order (P = 16:
- * 1.5e-9 on the sine at M = 2000, measured), fail here. */
+/* 1e-12 of max |K| on every shape in both domains, at M above the
+ * crossover (M + 1 odd, 2001, and not a multiple of the vector width, 3001
+ * and 4002: the tail blocks). Measured at most 6.9e-14 (the sine at M =
+ * 4001; 2e-15 to 6e-15 on the others), so the bound leaves a factor 14 for
+ * another compiler's rounding; the tree's design target (solver/tree.c),
+ * 1e-10, passed trees 1000 times worse. A tree that drops or misplaces a
+ * far-field term, or expansions of too low an order (P = 16: 1.5e-9 on the
+ * sine at M = 2000, measured), fail here. */
 START_TEST(tree_matches_direct_sum)
 {
     static const size_t Ms[] = {2000, 3000, 4001};
@@ -100,7 +103,7 @@ START_TEST(tree_matches_direct_sum)
                 ck_assert_msg(far > 0 && near < 0.3 * n * n, "%s, M = %zu: near %g, M2L %g",
                               shape_names[sh], Ms[m], near, far);
                 double e = disagreement(&p);
-                ck_assert_msg(e <= 1e-10, "%s, M = %zu, %s domain: %.2e of max |K|",
+                ck_assert_msg(e <= 1e-12, "%s, M = %zu, %s domain: %.2e of max |K|",
                               shape_names[sh], Ms[m], d ? "unit" : "tangent", e);
                 problem_free(&p);
             }
@@ -123,7 +126,7 @@ START_TEST(automatic_choice)
         ck_assert_msg(fil_kernel_used_tree(&p.k) == cases[c].tree, "%s at M = %zu",
                       shape_names[cases[c].shape], cases[c].M);
         apply(&p, FIL_KERNEL_SUM_DIRECT, p.Rx, p.Ry);
-        ck_assert(disagreement(&p) <= 1e-10);
+        ck_assert(disagreement(&p) <= 1e-12);
         problem_free(&p);
     }
     problem p;
@@ -152,6 +155,21 @@ START_TEST(broken_state_as_direct_sum)
     }
     ck_assert_uint_eq(nan_tree, p.M + 1);
     ck_assert_uint_eq(nan_direct, p.M + 1);
+    problem_free(&p);
+    /* two stations on one point: R = 0 in their pair */
+    problem_make(&p, ACCORDION, 3000, FIL_KERNEL_TANGENT);
+    p.x[1500] = p.x[1800];
+    p.y[1500] = p.y[1800];
+    apply(&p, FIL_KERNEL_SUM_TREE, p.Kx, p.Ky);
+    apply(&p, FIL_KERNEL_SUM_DIRECT, p.Rx, p.Ry);
+    size_t bad = 0;
+    for (size_t i = 0; i <= p.M; i++) {
+        int tree_bad = !isfinite(p.Kx[i]) || !isfinite(p.Ky[i]);
+        int direct_bad = !isfinite(p.Rx[i]) || !isfinite(p.Ry[i]);
+        ck_assert_msg(tree_bad == direct_bad, "station %zu: tree %g, direct %g", i, p.Kx[i], p.Rx[i]);
+        bad += direct_bad;
+    }
+    ck_assert_msg(bad > 0, "two stations on one point gave finite sums everywhere");
     problem_free(&p);
 }
 END_TEST
