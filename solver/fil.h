@@ -161,7 +161,7 @@ typedef struct fil_scene {
     double refine;              /* grid in contact: when two non-neighbouring stations come
                                    within 3 epsilon the grid is refined to h <= epsilon/refine,
                                    and coarsened back once they part (docs/scene.md); 0: M
-                                   throughout. Default: the preset's (4; draft 0) */
+                                   throughout. Default: the preset's (4 for all three) */
     int refine_bends;           /* 1: in contact the grid doubles again while a bend is
                                    tighter than the filament's radius (|x_ss| > 1/epsilon,
                                    docs/scene.md); 0 (default): the grid in contact at most */
@@ -187,9 +187,9 @@ typedef struct fil_scene {
                                    "Lubrication"). 0 (default): none; the barrier only */
     double contact_step;        /* near contact a step is at most contact_step / rate, rate the
                                    regularised force's rate of change with the gap (appendix A:
-                                   "the timestep size is decreased"). Default: the preset's
-                                   (standard 0.5; draft, paper 0.25), 0.25 for a
-                                   resolution set by M and dt or by tol */
+                                   "the timestep size is decreased"). Default 0.25 (every
+                                   preset, and a resolution set by M and dt or by tol); the
+                                   IMEX step only */
     double dt;                  /* time step; with tol, the largest step */
     double tol;                 /* local error per step (resolution.tol; docs/scene.md); 0: the
                                    fixed step dt */
@@ -201,7 +201,8 @@ typedef struct fil_scene {
     int contact;                /* near-contact regularisation on (default 1) */
     int tension_implicit;       /* (S x_s)_s implicit with S extrapolated (1), or explicit as
                                    in the paper (0); default: the preset's */
-    enum fil_integrator integrator; /* default: the preset's (imex) */
+    enum fil_integrator integrator; /* default: the preset's (draft, standard: implicit;
+                                       paper: imex); imex for {"M", "dt"} and {"tol"} */
     double equilibrium_tol;     /* the rest stop (docs/scene.md, "Rest and stability"): a
                                    candidate rest is a state whose projected further change of
                                    shape (RMS, in lengths) is below tol; 0: no stop (default);

@@ -10,8 +10,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* A run is declared diverged when the stretch |1 - |x_s|| passes this: the
- * penalty keeps it near 1e-4 in healthy runs, so 0.2 means the scheme lost it. */
+/* A run is declared diverged when the stretch |1 - |x_s|| passes this: on
+ * the default grid (standard) the largest stretch of a run is 2.4e-3 in
+ * the median and 4.8e-2 at most (the rule, 2026-12-25; the barrier 3.1e-3
+ * and 7.4e-3), the long filaments' nested folds reach a few percent
+ * (docs/model.md, "Implicit steps"), so 0.2 means the scheme lost it. */
 #define DIVERGED_STRETCH 0.2
 
 /* The driver's state: what the scene fixes for the whole run, the state

@@ -79,7 +79,9 @@ void fil_scene_defaults(fil_scene *sc)
 #define IMPLICIT_BETA_SCALE 40.0
 #define TOL_M 200
 /* The finest grid a scene may ask for, also in contact (resolution.M,
- * refine): the pair search of the contact force is quadratic in M. */
+ * refine): twice the largest grid measured (M = 8000, the kernel's tree,
+ * docs/performance.md); the implicit step's Jacobian and the kernel's
+ * tables grow with M beyond what any scene here has needed. */
 #define M_MAX 20000
 /* Stations per contact radius in contact. Fig. 5a's folded accordion is
  * converged from h = epsilon/4 on (M = 400 and 600 agree to 1e-4 in energy);
