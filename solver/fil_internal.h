@@ -325,14 +325,21 @@ typedef struct fil_spectrum {
     double *vx, *vy;   /* mode k's at vx + k (M + 1): the real part, unit RMS displacement */
     int n_rigid;
     double rigid[3];   /* the rigid modes' computed eigenvalues, exact zeros: the error */
-    double speed;      /* the state's largest station speed |x_t|: 0 at an exact rest */
+    double speed_state; /* the given state's largest station speed |x_t|: 0 at an exact rest */
+    double speed;      /* the same at the rest converged from it, where the spectrum is
+                          taken, in the frame that moves with it */
+    double drift[3];   /* that rest's rigid velocity V_x, V_y and spin Omega about its
+                          centroid: a rest can move and turn as a whole (docs/spectrum.md) */
+    double rest_distance; /* RMS distance of that rest from the state */
+    int rest_iterations; /* its Newton updates */
     double margin;     /* a real part within +-margin is not decided */
     double growth;     /* re[0], the leading rate */
     int unstable;      /* eigenvalues whose real part is above the margin */
     double seconds;    /* wall time */
 } fil_spectrum;
-/* The spectrum of the linearised dynamics about sim's state (its positions
- * and S), with the implicit step's equations whatever sim's integrator; sim
+/* The spectrum of the linearised dynamics about the rest nearest sim's
+ * state (its positions and S: Newton on the residual, the rigid motions
+ * pinned), with the implicit step's equations whatever sim's integrator; sim
  * is left as it was, its implicit workspace's scratch apart. FIL_ENOMEM,
  * FIL_ENUMERIC (LAPACK failed). */
 int fil_spectrum_compute(fil_sim *sim, fil_spectrum *sp, fil_error *err);

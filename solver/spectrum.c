@@ -13,7 +13,11 @@
  * and at F = 0 the rotation: symmetries of the equations) are exact zeros,
  * found by their eigenvectors and set aside. Their computed values measure
  * the error of the rest, and set the margin within which the sign of an
- * eigenvalue is not decided. */
+ * eigenvalue is not decided. The state given is first converged to the
+ * rest nearest it by Newton on the residual, the rigid motions pinned
+ * (converge_rest): a state that looks at rest in its RMS shape can still
+ * move and turn as a whole (Fig. 5c's racquet swims in a circle), and is
+ * then linearised in the frame that moves with it. */
 #include "fil_internal.h"
 
 #include <lapacke.h>
@@ -22,11 +26,16 @@
 #include <string.h>
 
 /* Central differences: the residual is at most quadratic in the positions
- * apart from the kernel's 1/d and the contact terms, so the step is limited
- * by rounding, not by curvature: X_STEP h in the positions (the rows' terms
- * are of size |x|/h^4, so a step of h/1e3 leaves 1e-16 M^4/1e-3 M ~ 1e-4 of
- * the largest entries at M = 400), S_STEP of the tension's scale. */
-#define X_STEP 1e-3
+ * apart from the kernel's 1/d and the contact terms, so rounding, not
+ * curvature, sets the step away from contact: X_STEP h in the positions
+ * (the rows' terms are of size |x|/h^4, so a step of 1e-5 h leaves
+ * 1e-16/1e-5 M^4 ~ 3e-1 of entries of size M^4 ~ 3e10 at M = 400),
+ * S_STEP of the tension's scale. In contact the barrier's pieces switch
+ * from a segment's interior to its vertex (barrier.c), where the force has
+ * no second derivative: on Fig. 5c's racquet with the barrier (M = 400) a
+ * step of 1e-3 h left the rigid modes at 494 and 3805 and the margin at
+ * 3.8e4, 1e-5 h at 2.3 and 4.4 (docs/spectrum.md). */
+#define X_STEP 1e-5
 #define S_STEP 1e-6
 /* An eigenvalue beyond this times the largest finite scale of the rows is
  * one of the algebraic rows' infinite ones. */
@@ -35,6 +44,15 @@
  * (a rate whose e-folding time is beyond any run: t_end is at most 1e-2). */
 #define MARGIN_FACTOR 10.0
 #define MARGIN_FLOOR 1.0
+/* The rest's Newton solve (converge_rest): at most REST_ITERATIONS
+ * updates, each halved at most REST_HALVINGS times until the speed falls;
+ * it stops once an update falls short of contracting the speed by
+ * REST_CONTRACTION (rounding reached) or moves the stations by less than
+ * REST_STEP_TOL h (RMS). */
+#define REST_ITERATIONS 8
+#define REST_HALVINGS 4
+#define REST_CONTRACTION 0.5
+#define REST_STEP_TOL 1e-12
 
 /* The columns of A = -dR/dz at z (3n unknowns, interleaved x, y, S), by
  * central differences of the residual. */
@@ -58,22 +76,29 @@ static void form_matrix(fil_sim *sim, const double *z0, double *A, double *zp, d
     }
 }
 
-/* The share of a mode's positions (vx, vy; complex modes give two parts)
- * that the rigid motions hold: translations alone (rotation 0) or with the
- * rotation about the centroid (xc, yc). */
-static double rigid_share(const fil_sim *sim, const double *v, const double *w, int rotation)
+/* The centroid of stations lo..hi-1 of z (interleaved x, y, S). */
+static void centroid(const double *z, size_t lo, size_t hi, double *xc, double *yc)
 {
-    const size_t n = sim->M + 1;
-    double xc = 0, yc = 0;
-    for (size_t i = 0; i < n; i++) {
-        xc += sim->x[i];
-        yc += sim->y[i];
+    double sx = 0, sy = 0;
+    for (size_t i = lo; i < hi; i++) {
+        sx += z[3 * i];
+        sy += z[3 * i + 1];
     }
-    xc /= (double)n;
-    yc /= (double)n;
+    *xc = sx / (double)(hi - lo);
+    *yc = sy / (double)(hi - lo);
+}
+
+/* The share of a mode's positions (vx, vy; complex modes give two parts)
+ * that the rigid motions about the rest z (interleaved x, y, S) hold:
+ * translations alone (rotation 0) or with the rotation about the centroid. */
+static double rigid_share(const double *z, size_t n, const double *v, const double *w,
+                          int rotation)
+{
+    double xc, yc;
+    centroid(z, 0, n, &xc, &yc);
     double r2 = 0;
     for (size_t i = 0; i < n; i++)
-        r2 += (sim->x[i] - xc) * (sim->x[i] - xc) + (sim->y[i] - yc) * (sim->y[i] - yc);
+        r2 += (z[3 * i] - xc) * (z[3 * i] - xc) + (z[3 * i + 1] - yc) * (z[3 * i + 1] - yc);
     double held = 0, all = 0;
     for (int part = 0; part < (w ? 2 : 1); part++) {
         const double *u = part ? w : v;
@@ -82,7 +107,7 @@ static double rigid_share(const fil_sim *sim, const double *v, const double *w, 
             double ux = u[3 * i], uy = u[3 * i + 1];
             tx += ux;
             ty += uy;
-            rot += -(sim->y[i] - yc) * ux + (sim->x[i] - xc) * uy;
+            rot += -(z[3 * i + 1] - yc) * ux + (z[3 * i] - xc) * uy;
             all += ux * ux + uy * uy;
         }
         /* the three are orthogonal about the centroid */
@@ -97,12 +122,14 @@ typedef struct work {
     size_t N;
 } work;
 
-/* The arrays of sim that the residual overwrites, saved and put back: the
- * spectrum leaves the run's state as it found it. */
+/* The arrays of sim that the residual and the rest's Newton iterates
+ * overwrite, saved and put back: the spectrum leaves the run's state as it
+ * found it. */
 static double **overwritten(fil_sim *sim, size_t k)
 {
     double **a[] = {&sim->xs,    &sim->ys,    &sim->xss, &sim->yss, &sim->xsss, &sim->ysss,
-                    &sim->xssss, &sim->yssss, &sim->Ss,  &sim->bx,  &sim->by};
+                    &sim->xssss, &sim->yssss, &sim->Ss,  &sim->bx,  &sim->by,   &sim->x,
+                    &sim->y,     &sim->S};
     return k < sizeof a / sizeof a[0] ? a[k] : NULL;
 }
 
@@ -120,7 +147,7 @@ static int work_new(work *wk, size_t n)
 {
     const size_t N = 3 * n;
     wk->N = N;
-    wk->A = malloc((3 * N * N + 7 * N + 11 * n) * sizeof(double));
+    wk->A = malloc((3 * N * N + 7 * N + 14 * n) * sizeof(double));
     if (!wk->A) return FIL_ENOMEM;
     wk->B = wk->A + N * N;
     wk->V = wk->B + N * N;
@@ -193,13 +220,16 @@ static void set_rigid_aside(const fil_sim *sim, const work *wk, const size_t *id
             if (rigid[a]) continue;
             const double *re, *im;
             mode_parts(wk, idx[a], &re, &im);
-            double share = rigid_share(sim, re, im, n_sym == 3);
+            double share = rigid_share(wk->z, sim->M + 1, re, im, n_sym == 3);
             if (share > best_share) best_share = share, best = a;
         }
         if (best == m) return;
         rigid[best] = 1;
+        /* exact: 0, and for the translations of a rest that turns at the
+         * spin Omega, +-i Omega in the frame that turns with it */
         double im_part, re_part = eigenvalue(wk, idx[best], &im_part);
-        sp->rigid[sp->n_rigid++] = hypot(re_part, im_part);
+        sp->rigid[sp->n_rigid++] = fmin(hypot(re_part, im_part),
+                                        hypot(re_part, fabs(im_part) - fabs(sp->drift[2])));
     }
 }
 
@@ -220,7 +250,7 @@ static void mode_positions(const work *wk, size_t j, size_t n, double *vx, doubl
 /* The finite eigenvalues less the rigid modes into sp, by decreasing real
  * part, with the leading modes' positions, the margin and the count above
  * it. FIL_ENOMEM. */
-static int select_modes(const fil_sim *sim, const work *wk, fil_spectrum *sp)
+static int select_modes(const fil_sim *sim, const work *wk, int n_sym, fil_spectrum *sp)
 {
     const size_t n = sim->M + 1, want = 2 * (sim->M - 3);
     size_t *idx = malloc(wk->N * sizeof *idx);
@@ -235,7 +265,6 @@ static int select_modes(const fil_sim *sim, const work *wk, fil_spectrum *sp)
     sp->im = sp->re + want;
     sp->vy = sp->vx + FIL_SPECTRUM_VECTORS * n;
     size_t m = finite_modes(wk, want, idx);
-    int n_sym = fil_force_at(&sim->force, sim->t) == 0.0 ? 3 : 2;
     set_rigid_aside(sim, wk, idx, m, n_sym, rigid, sp);
     size_t k = 0;
     for (size_t a = 0; a < m; a++) {
@@ -269,25 +298,182 @@ static int select_modes(const fil_sim *sim, const work *wk, fil_spectrum *sp)
     return FIL_OK;
 }
 
-/* The pencil (A, B) at sim's state into wk, and its eigenvalues and right
- * eigenvectors, with the state's largest station speed |x_t|; sim's arrays
- * put back. LAPACK's info. */
-static int solve_pencil(fil_sim *sim, work *wk, double *speed)
+/* The rigid velocity (V_x, V_y and, with n_sym = 3, the spin Omega about
+ * the centroid) that fits the motion rows' velocities x_t = -R best (least
+ * squares) into drift, and the largest station speed left beside it. */
+static double comoving_speed(const fil_sim *sim, const double *z, const double *R, int n_sym,
+                             double drift[3])
+{
+    const size_t M = sim->M;
+    const double m = (double)(M - 3);
+    double xc, yc;
+    centroid(z, 2, M - 1, &xc, &yc);
+    double vx = 0, vy = 0, torque = 0, r2 = 0;
+    for (size_t i = 2; i + 2 <= M; i++) {
+        double rx = z[3 * i] - xc, ry = z[3 * i + 1] - yc;
+        vx -= R[3 * i];
+        vy -= R[3 * i + 1];
+        torque -= rx * R[3 * i + 1] - ry * R[3 * i];
+        r2 += rx * rx + ry * ry;
+    }
+    /* about the centroid of the moving stations the three are orthogonal */
+    drift[0] = vx / m;
+    drift[1] = vy / m;
+    drift[2] = n_sym == 3 && r2 > 0 ? torque / r2 : 0.0;
+    double speed = 0.0;
+    for (size_t i = 2; i + 2 <= M; i++) {
+        double rx = z[3 * i] - xc, ry = z[3 * i + 1] - yc;
+        speed = fmax(speed, hypot(-R[3 * i] - drift[0] + drift[2] * ry,
+                                  -R[3 * i + 1] - drift[1] - drift[2] * rx));
+    }
+    return speed;
+}
+
+/* The state z (interleaved x, y, S) made sim's, and what the residual
+ * holds fixed set up there; the residual at z into R, and the largest
+ * station speed in the frame that moves with it (comoving_speed). */
+static double state_at(fil_sim *sim, const double *z, int n_sym, double *R, double drift[3])
+{
+    const size_t n = sim->M + 1;
+    for (size_t i = 0; i < n; i++) {
+        sim->x[i] = z[3 * i];
+        sim->y[i] = z[3 * i + 1];
+        sim->S[i] = z[3 * i + 2];
+    }
+    fil_implicit_rest_setup(sim);
+    fil_implicit_rest_residual(sim, z, R);
+    return comoving_speed(sim, z, R, n_sym, drift);
+}
+
+/* The rigid motions' generators at the positions of z into the n_sym
+ * columns of G (N rows each): the translations in x and y and, with
+ * n_sym = 3, the rotation about the centroid, each of length `scale`. */
+static void rigid_generators(const double *z, size_t n, int n_sym, double scale, double *G)
+{
+    const size_t N = 3 * n;
+    double xc, yc;
+    centroid(z, 0, n, &xc, &yc);
+    memset(G, 0, (size_t)n_sym * N * sizeof(double));
+    for (size_t i = 0; i < n; i++) {
+        G[3 * i] = G[N + 3 * i + 1] = 1.0;
+        if (n_sym == 3) {
+            G[2 * N + 3 * i] = -(z[3 * i + 1] - yc);
+            G[2 * N + 3 * i + 1] = z[3 * i] - xc;
+        }
+    }
+    for (int r = 0; r < n_sym; r++) {
+        double norm = 0;
+        for (size_t j = 0; j < N; j++) norm += G[r * N + j] * G[r * N + j];
+        for (size_t j = 0; j < N; j++) G[r * N + j] *= norm > 0 ? scale / sqrt(norm) : 0.0;
+    }
+}
+
+/* The Newton update dz of the rest from the matrix A = -dR/dz formed at z
+ * and the residual R there: dR/dz is singular along the rigid motions
+ * (symmetries, which leave R unchanged), so the update is pinned to be
+ * orthogonal to them by bordering,
+ *     [-A  G] [dz]   [-R]
+ *     [G^T 0] [mu] = [ 0],
+ * and mu takes up what of R lies outside the range of dR/dz. K: scratch
+ * of (N + n_sym)^2. LAPACK's info. */
+static int rest_update(const work *wk, const double *R, int n_sym, double *K, double *G,
+                       double *dz)
+{
+    const size_t N = wk->N, L = N + (size_t)n_sym, n = N / 3;
+    double scale = 0.0;
+    for (size_t j = 0; j < N * N; j++) scale = fmax(scale, fabs(wk->A[j]));
+    rigid_generators(wk->z, n, n_sym, scale, G);
+    memset(K, 0, L * L * sizeof(double));
+    for (size_t c = 0; c < N; c++)
+        for (size_t r = 0; r < N; r++) K[r + c * L] = -wk->A[r + c * N];
+    for (int g = 0; g < n_sym; g++)
+        for (size_t j = 0; j < N; j++) {
+            K[j + (N + (size_t)g) * L] = G[(size_t)g * N + j];
+            K[N + (size_t)g + j * L] = G[(size_t)g * N + j];
+        }
+    for (size_t j = 0; j < N; j++) dz[j] = -R[j];
+    for (int g = 0; g < n_sym; g++) dz[N + (size_t)g] = 0.0;
+    lapack_int *piv = malloc(L * sizeof *piv);
+    if (!piv) return -1;
+    int info = LAPACKE_dgesv(LAPACK_COL_MAJOR, (lapack_int)L, 1, K, (lapack_int)L, piv, dz,
+                             (lapack_int)L);
+    free(piv);
+    return info;
+}
+
+/* The rest itself: Newton on R(z) = 0 from sim's state, the rigid motions
+ * pinned (rest_update), each update halved until the largest station speed
+ * falls, until it falls no more or the update is at rounding. A state that
+ * merely looks at rest (its RMS shape settled) can still have stations that
+ * move fast in contact, and the rotation's eigenvalue is then the speed
+ * over the filament's size, not zero (docs/spectrum.md). Leaves wk->z at
+ * the rest, set up, with its matrix not yet formed; sp->speed_state,
+ * sp->speed, sp->rest_distance and sp->rest_iterations. LAPACK's info, -1
+ * out of memory. */
+static int converge_rest(fil_sim *sim, work *wk, int n_sym, fil_spectrum *sp)
+{
+    const size_t N = wk->N, L = N + (size_t)n_sym, n = N / 3;
+    double *K = malloc((L * L + 4 * N + 2 * L) * sizeof(double));
+    if (!K) return -1;
+    double *G = K + L * L, *dz = G + 3 * N, *z0 = dz + L, *R = z0 + L;
+    memcpy(z0, wk->z, N * sizeof(double));
+    double drift[3], speed = state_at(sim, wk->z, n_sym, R, drift);
+    sp->speed_state = speed;
+    int info = 0;
+    for (int it = 0; it < REST_ITERATIONS && speed > 0.0; it++) {
+        form_matrix(sim, wk->z, wk->A, wk->zp, wk->Rp, wk->Rm);
+        state_at(sim, wk->z, n_sym, R, drift);
+        if ((info = rest_update(wk, R, n_sym, K, G, dz))) break;
+        double lam = 1.0, trial = INFINITY, step = 0.0;
+        for (int half = 0; half <= REST_HALVINGS; half++, lam *= 0.5) {
+            for (size_t j = 0; j < N; j++) wk->zp[j] = wk->z[j] + lam * dz[j];
+            if ((trial = state_at(sim, wk->zp, n_sym, R, drift)) < speed) break;
+        }
+        if (!(trial < speed)) break;
+        for (size_t j = 0; j < N; j++) {
+            wk->z[j] = wk->zp[j];
+            if (j % 3 != 2) step += lam * lam * dz[j] * dz[j];
+        }
+        sp->rest_iterations++;
+        int stalled = trial > REST_CONTRACTION * speed;
+        speed = trial;
+        if (stalled || sqrt(step / (double)n) < REST_STEP_TOL * sim->h) break;
+    }
+    sp->speed = state_at(sim, wk->z, n_sym, R, sp->drift);
+    double d = 0.0;
+    for (size_t i = 0; i < n; i++)
+        d += (wk->z[3 * i] - z0[3 * i]) * (wk->z[3 * i] - z0[3 * i]) +
+             (wk->z[3 * i + 1] - z0[3 * i + 1]) * (wk->z[3 * i + 1] - z0[3 * i + 1]);
+    sp->rest_distance = sqrt(d / (double)n);
+    free(K);
+    return info;
+}
+
+/* The pencil (A, B) at the rest nearest sim's state into wk, and its
+ * eigenvalues and right eigenvectors; sim's arrays put back. LAPACK's
+ * info, -1 out of memory. */
+static int solve_pencil(fil_sim *sim, work *wk, int n_sym, fil_spectrum *sp)
 {
     const size_t M = sim->M, n = M + 1, N = wk->N;
     keep_arrays(sim, wk->saved, 0);
-    fil_implicit_rest_setup(sim);
     for (size_t i = 0; i < n; i++) {
         wk->z[3 * i] = sim->x[i];
         wk->z[3 * i + 1] = sim->y[i];
         wk->z[3 * i + 2] = sim->S[i];
     }
-    fil_implicit_rest_residual(sim, wk->z, wk->Rp);
-    *speed = 0.0;
-    for (size_t i = 2; i + 2 <= M; i++)
-        *speed = fmax(*speed, hypot(wk->Rp[3 * i], wk->Rp[3 * i + 1]));
-    form_matrix(sim, wk->z, wk->A, wk->zp, wk->Rp, wk->Rm);
+    int info = converge_rest(sim, wk, n_sym, sp);
+    if (!info) form_matrix(sim, wk->z, wk->A, wk->zp, wk->Rp, wk->Rm);
     keep_arrays(sim, wk->saved, 1);
+    if (info) return info;
+    /* a rest that turns as a whole at the spin Omega (a relative
+     * equilibrium) is linearised in the frame that turns with it: the
+     * perturbation's velocity less Omega z x dx (the frame's translation and
+     * the centroid's share are rigid motions, set aside) */
+    const double spin = sp->drift[2];
+    for (size_t i = 2; i + 2 <= M; i++) {
+        wk->A[3 * i + (3 * i + 1) * N] += spin;
+        wk->A[3 * i + 1 + 3 * i * N] -= spin;
+    }
     memset(wk->B, 0, N * N * sizeof(double));
     for (size_t i = 2; i + 2 <= M; i++)
         for (size_t c = 0; c < 2; c++) wk->B[(3 * i + c) * (N + 1)] = 1.0;
@@ -308,17 +494,18 @@ int fil_spectrum_compute(fil_sim *sim, fil_spectrum *sp, fil_error *err)
         if (own) fil_implicit_free(sim);
         return fil_error_set(err, FIL_ENOMEM, "spectrum: out of memory at M = %zu", sim->M);
     }
-    double speed;
-    int info = solve_pencil(sim, &wk, &speed);
+    const int n_sym = fil_force_at(&sim->force, sim->t) == 0.0 ? 3 : 2;
+    int info = solve_pencil(sim, &wk, n_sym, sp);
     if (own) fil_implicit_free(sim);
-    if (info)
-        rc = fil_error_set(err, FIL_ENUMERIC, "spectrum: LAPACK's dggev failed (info %d) at "
-                           "M = %zu, t = %g", info, sim->M, sim->t);
-    else if (select_modes(sim, &wk, sp))
+    if (info < 0)
+        rc = fil_error_set(err, FIL_ENOMEM, "spectrum: out of memory at M = %zu", sim->M);
+    else if (info)
+        rc = fil_error_set(err, FIL_ENUMERIC, "spectrum: LAPACK failed (info %d) at M = %zu, "
+                           "t = %g", info, sim->M, sim->t);
+    else if (select_modes(sim, &wk, n_sym, sp))
         rc = fil_error_set(err, FIL_ENOMEM, "spectrum: out of memory at M = %zu", sim->M);
     free(wk.A);
     if (rc) fil_spectrum_free(sp);
-    sp->speed = speed;
     sp->seconds = base_now_s() - t0;
     return rc;
 }

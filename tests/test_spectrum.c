@@ -191,6 +191,56 @@ END_TEST
 START_TEST(test_pulled_above) { check_capillary(3200.0, 600.0, 200, 10, 16); }
 END_TEST
 
+/* The rest converged from a state off it: the straight filament below
+ * the threshold (every mode decays, so the straight line is the only rest
+ * nearby), bent by a cos(2 pi s) of amplitude a and shifted and turned as
+ * a whole. The bend has no rigid part about the centroid, so Newton, its
+ * rigid motions pinned, must take it out and nothing else: it moves the
+ * stations by the bend's RMS, to a station speed at rounding's, with no
+ * drift (the straight rest does not swim), and the spectrum there is the
+ * straight filament's to the differences' rounding (1e-4 of the rates at
+ * the step of 1e-5 h). */
+START_TEST(test_rest_converged)
+{
+    const int M = 100;
+    const size_t n = (size_t)M + 1;
+    const double a = 1e-4, turn = 0.3;
+    fil_spectrum sp[2];
+    for (int bent = 0; bent < 2; bent++) {
+        fil_scene sc;
+        fil_scene_defaults(&sc);
+        sc.omega = BELOW_THRESHOLD;
+        sc.initial.shape = FIL_SHAPE_STRAIGHT;
+        sc.M = M;
+        double *x = malloc(2 * n * sizeof(double)), *y = x + n;
+        ck_assert_ptr_nonnull(x);
+        fil_error err = {0};
+        ck_assert_int_eq(fil_initial_shape(&sc.initial, 0, (size_t)M, x, y, &err), FIL_OK);
+        for (size_t i = 0; i < n; i++) {
+            double s = (double)i / M, u = x[i], v = y[i] + (bent ? a * cos(2 * M_PI * s) : 0.0);
+            x[i] = 0.2 + cos(turn) * u - sin(turn) * v;
+            y[i] = -0.1 + sin(turn) * u + cos(turn) * v;
+        }
+        fil_sim sim;
+        ck_assert_int_eq(fil_sim_init(&sim, &sc, x, y, (size_t)M, &err), FIL_OK);
+        free(x);
+        ck_assert_msg(fil_spectrum_compute(&sim, &sp[bent], &err) == FIL_OK, "%s", err.msg);
+        fil_sim_free(&sim);
+    }
+    ck_assert_double_gt(sp[1].speed_state, 1e6 * sp[1].speed);
+    ck_assert_double_lt(sp[1].speed, 1e-12 * pow(M, 4));
+    /* the bend's RMS over the stations, both ends included */
+    double rms = 0.0;
+    for (size_t i = 0; i < n; i++) rms += pow(a * cos(2 * M_PI * (double)i / M), 2) / (double)n;
+    ck_assert_double_eq_tol(sp[1].rest_distance, sqrt(rms), 1e-3 * a);
+    for (int c = 0; c < 3; c++) ck_assert_double_lt(fabs(sp[1].drift[c]), 1e-6);
+    for (int j = 0; j < 4; j++)
+        ck_assert_double_eq_tol(sp[1].re[j], sp[0].re[j], 1e-4 * fabs(sp[0].re[j]));
+    fil_spectrum_free(&sp[0]);
+    fil_spectrum_free(&sp[1]);
+}
+END_TEST
+
 Suite *spectrum_suite(void)
 {
     Suite *s = suite_create("spectrum");
@@ -201,6 +251,7 @@ Suite *spectrum_suite(void)
     tcase_add_test(tc, test_free_below);
     tcase_add_test(tc, test_free_above);
     tcase_add_test(tc, test_pulled_above);
+    tcase_add_test(tc, test_rest_converged);
     suite_add_tcase(s, tc);
     return s;
 }
