@@ -460,6 +460,62 @@ static int get_word(const json_t *obj, const char *key, const char *const words[
                          words[0], words[1]);
 }
 
+/* The equilibrium object: the rest stop and its probe. */
+static int parse_equilibrium(const json_t *eq, fil_scene *sc, fil_error *err)
+{
+    /* tol is a length since the rest stop became relative: the absolute
+     * shape rates of older scenes (10) are out of its range, and said so */
+    static const char *const ekeys[] = {"tol", "probe", "window", NULL};
+    TRY(base_json_keys(eq, "equilibrium", ekeys, err));
+    sc->equilibrium_tol = FIL_REST_TOL;
+    TRY(get_number(eq, "equilibrium", "tol", 0, 0.0, 0.1, 1, &sc->equilibrium_tol, err));
+    TRY(get_number(eq, "equilibrium", "probe", 0, 0.0, 0.01, 0, &sc->equilibrium_probe, err));
+    TRY(get_number(eq, "equilibrium", "window", 0, 0.0, 1e-2, 1, &sc->equilibrium_window, err));
+    /* the rest test runs at trace points: a shorter window would be the
+     * trace interval without saying so */
+    if (json_object_get(eq, "window") && sc->equilibrium_window < fil_scene_trace_interval(sc))
+        return fil_error_set(err, FIL_EINVAL,
+                             "equilibrium.window: %g is shorter than the trace interval %g "
+                             "(output.every/10, at most t_end/1000), at which the rest test "
+                             "runs; set output.every to 10 windows or less",
+                             sc->equilibrium_window, fil_scene_trace_interval(sc));
+    return FIL_OK;
+}
+
+/* The near-contact model's keys (docs/scene.md). */
+static int parse_contact(const json_t *root, fil_scene *sc, fil_error *err)
+{
+    TRY(get_bool(root, "contact", &sc->contact, err));
+    static const char *const partners[] = {"nearest", "both_sides"};
+    TRY(get_word(root, "contact_partners", partners, &sc->contact_both_sides, err));
+    static const char *const contact_forces[] = {"rule", "barrier"};
+    TRY(get_word(root, "contact_force", contact_forces, &sc->contact_barrier, err));
+    TRY(get_number(root, "", "contact_width", 0, 0.0, 2.0, 1, &sc->contact_width, err));
+    TRY(get_number(root, "", "contact_drag", 0, 0.0, 1e3, 0, &sc->contact_drag, err));
+    return FIL_OK;
+}
+
+/* What the contact model asks of the rest of the scene, once it is read. */
+static int check_contact(const json_t *root, const fil_scene *sc, fil_error *err)
+{
+    if (sc->contact_both_sides && sc->integrator != FIL_INTEGRATOR_IMPLICIT)
+        return fil_error_set(err, FIL_EINVAL, "contact_partners: \"both_sides\" needs the "
+                             "implicit integrator (resolution %s is the IMEX step's)", sc->preset);
+    if (sc->contact_barrier && sc->integrator != FIL_INTEGRATOR_IMPLICIT)
+        return fil_error_set(err, FIL_EINVAL, "contact_force: \"barrier\" needs the implicit "
+                             "integrator (resolution %s is the IMEX step's)", sc->preset);
+    if (json_object_get(root, "contact_width") && !sc->contact_barrier)
+        return fil_error_set(err, FIL_EINVAL, "contact_width: %g is the barrier's width, and "
+                             "contact_force is \"rule\"", sc->contact_width);
+    if (json_object_get(root, "contact_drag") && !sc->contact_barrier)
+        return fil_error_set(err, FIL_EINVAL, "contact_drag: %g is a drag between the barrier's "
+                             "tubes, and contact_force is \"rule\"", sc->contact_drag);
+    if (sc->contact_both_sides && !sc->contact)
+        return fil_error_set(err, FIL_EINVAL, "contact_partners: \"both_sides\" with contact "
+                             "false");
+    return FIL_OK;
+}
+
 int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
 {
     fil_scene_defaults(sc);
@@ -507,33 +563,10 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     }
     TRY(get_int(root, "", "seed", 0, 0, 0x7fffffffL, &sc->seed, err));
     if ((lim = json_object_get(root, "limits"))) TRY(fil_scene_limits(lim, sc, err));
-    TRY(get_bool(root, "contact", &sc->contact, err));
     TRY(get_bool(root, "refine_bends", &sc->refine_bends, err));
-    static const char *const partners[] = {"nearest", "both_sides"};
-    TRY(get_word(root, "contact_partners", partners, &sc->contact_both_sides, err));
-    static const char *const contact_forces[] = {"rule", "barrier"};
-    TRY(get_word(root, "contact_force", contact_forces, &sc->contact_barrier, err));
-    TRY(get_number(root, "", "contact_width", 0, 0.0, 2.0, 1, &sc->contact_width, err));
-    TRY(get_number(root, "", "contact_drag", 0, 0.0, 1e3, 0, &sc->contact_drag, err));
+    TRY(parse_contact(root, sc, err));
     TRY(get_object(root, "equilibrium", &eq, err));
-    if (eq) {
-        /* tol is a length since the rest stop became relative: the absolute
-         * shape rates of older scenes (10) are out of its range, and said so */
-        static const char *const ekeys[] = {"tol", "probe", "window", NULL};
-        TRY(base_json_keys(eq, "equilibrium", ekeys, err));
-        sc->equilibrium_tol = FIL_REST_TOL;
-        TRY(get_number(eq, "equilibrium", "tol", 0, 0.0, 0.1, 1, &sc->equilibrium_tol, err));
-        TRY(get_number(eq, "equilibrium", "probe", 0, 0.0, 0.01, 0, &sc->equilibrium_probe, err));
-        TRY(get_number(eq, "equilibrium", "window", 0, 0.0, 1e-2, 1, &sc->equilibrium_window, err));
-        /* the rest test runs at trace points: a shorter window would be
-         * the trace interval without saying so */
-        if (json_object_get(eq, "window") && sc->equilibrium_window < fil_scene_trace_interval(sc))
-            return fil_error_set(err, FIL_EINVAL,
-                                 "equilibrium.window: %g is shorter than the trace interval %g "
-                                 "(output.every/10, at most t_end/1000), at which the rest test "
-                                 "runs; set output.every to 10 windows or less",
-                                 sc->equilibrium_window, fil_scene_trace_interval(sc));
-    }
+    if (eq) TRY(parse_equilibrium(eq, sc, err));
     if (sc->epsilon < 0.0) sc->epsilon = sc->delta;
     /* the implicit step's penalty, once omega and epsilon are known, for
      * its presets and {"tol", "integrator": "implicit"} alike, unless the
@@ -542,21 +575,7 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     if (sc->integrator == FIL_INTEGRATOR_IMPLICIT && !beta_given)
         sc->beta = fmax(IMPLICIT_BETA, IMPLICIT_BETA_SCALE * sc->omega / (sc->epsilon * sc->epsilon));
     TRY(check_resolution(sc, err));
-    if (sc->contact_both_sides && sc->integrator != FIL_INTEGRATOR_IMPLICIT)
-        return fil_error_set(err, FIL_EINVAL, "contact_partners: \"both_sides\" needs the "
-                             "implicit integrator (resolution %s is the IMEX step's)", sc->preset);
-    if (sc->contact_barrier && sc->integrator != FIL_INTEGRATOR_IMPLICIT)
-        return fil_error_set(err, FIL_EINVAL, "contact_force: \"barrier\" needs the implicit "
-                             "integrator (resolution %s is the IMEX step's)", sc->preset);
-    if (json_object_get(root, "contact_width") && !sc->contact_barrier)
-        return fil_error_set(err, FIL_EINVAL, "contact_width: %g is the barrier's width, and "
-                             "contact_force is \"rule\"", sc->contact_width);
-    if (json_object_get(root, "contact_drag") && !sc->contact_barrier)
-        return fil_error_set(err, FIL_EINVAL, "contact_drag: %g is a drag between the barrier's "
-                             "tubes, and contact_force is \"rule\"", sc->contact_drag);
-    if (sc->contact_both_sides && !sc->contact)
-        return fil_error_set(err, FIL_EINVAL, "contact_partners: \"both_sides\" with contact "
-                             "false");
+    TRY(check_contact(root, sc, err));
     if (fil_scene_contact_M(sc) > M_MAX)
         return fil_error_set(err, FIL_EINVAL,
                              "refine: %g stations per epsilon = %g needs M = %d in contact, above "
