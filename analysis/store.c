@@ -669,14 +669,14 @@ static int name_array(int k, char *why, const char *fmt, ...)
 
 /* The array of a run (dims d) that does not agree with the others, its
  * reason in why; -1 when they agree: the final shape (n, 2), n curvatures
- * or none, as many energies as their times, and (nsnap, n, 2) positions for
- * the nsnap snapshot times. */
-static int disagree(hsize_t d[A_N][3], char *why)
+ * or none (`curvature`: there is a dataset), as many energies as their
+ * times, and (nsnap, n, 2) positions for the nsnap snapshot times. */
+static int disagree(hsize_t d[A_N][3], int curvature, char *why)
 {
     const hsize_t n = d[A_SHAPE][0], ns = d[A_SNAP_TIME][0], *p = d[A_SNAP_XY];
     if (n && d[A_SHAPE][1] != 2)
         return name_array(A_SHAPE, why, "shape (%llu, %llu), not (n, 2)", n, d[A_SHAPE][1]);
-    if (d[A_CURVATURE][0] && d[A_CURVATURE][0] != n)
+    if (curvature && d[A_CURVATURE][0] != n)
         return name_array(A_CURVATURE, why, "%llu values for %llu stations", d[A_CURVATURE][0],
                           n);
     if (d[A_ENERGY][0] != d[A_ENERGY_TIME][0])
@@ -708,7 +708,7 @@ static int read_arrays(hid_t g, cat_run *out, const char **bad, char *why)
         if (rc) *bad = array_names[k];
     }
     H5Tclose(bm);
-    int odd = rc ? -1 : disagree(d, why);
+    int odd = rc ? -1 : disagree(d, out->curvature != NULL, why);
     if (odd >= 0) {
         *bad = array_names[odd];
         rc = -1;

@@ -228,6 +228,10 @@ static const struct bad_file {
      {"cd %s && %s grid.json -q"}, "/run/RUN/snapshots/time: declares 1000000 values"},
     {"cat.h5.parts/RUN.h5", REPLACE, "/run/RUN/energy/value", NULL, 2, 3,
      {"cd %s && %s grid.json -q"}, "/run/RUN/energy/value: of rank 2, not 1"},
+    /* found by the part's fuzz target: an empty curvature passed for one
+     * of n values, and the sweep's copy into the catalogue read past it */
+    {"cat.h5.parts/RUN.h5", INFLATE, "/run/RUN/curvature", NULL, 0, 0,
+     {"cd %s && %s grid.json -q"}, "/run/RUN/curvature: 0 values for 101 stations"},
 };
 
 /* `text` with every "RUN" replaced by the part's run_id. */
