@@ -480,6 +480,39 @@ START_TEST(many_strands_take_few_colours)
 }
 END_TEST
 
+/* What keeps the energy law from exact is the paper's cut-off (docs/model.md,
+ * "The energy law"): K + c x_s is the primed integral only to O(delta log
+ * delta), and the end regions' share of it is no gradient of eq. Energy. Fig.
+ * 5a at draft under the barrier of width 0.125 (epsilon = 0.01 fixed): its
+ * largest rise falls by about 4 as delta halves (0.070 at 0.01, 0.017 at
+ * 0.005, 0.004 at 0.0025, measured), and at delta = 0.005 none passes
+ * FIL_ENERGY_RISE_TOL |E|; neither the step nor the grid moves it. */
+START_TEST(the_energy_laws_residue_is_the_cutoffs)
+{
+    double rise[2];
+    for (int q = 0; q < 2; q++) {
+        char text[512];
+        snprintf(text, sizeof text,
+                 "{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05},"
+                 " \"resolution\": \"draft\", \"contact_force\": \"barrier\", \"contact_width\": 0.125,"
+                 " \"delta\": %g, \"epsilon\": 0.01, \"t_end\": 5e-3, \"equilibrium\": {},"
+                 " \"output\": {\"every\": 5e-5}}",
+                 q ? 0.005 : 0.01);
+        fil_result r;
+        tu_run_scene(text, &r);
+        ck_assert_msg(r.status == FIL_RUN_STABLE, "delta %d: %s (%s)", q, fil_status_name(r.status),
+                      r.reason);
+        ck_assert(r.energy_checked > 40);
+        rise[q] = r.energy_rise_max;
+        if (q) ck_assert_msg(r.energy_rises == 0, "delta 0.005: %ld rises of %ld, at most %g",
+                             r.energy_rises, r.energy_checked, r.energy_rise_max);
+        fil_result_free(&r);
+    }
+    ck_assert_msg(rise[1] < 0.5 * rise[0], "the largest rise %g at delta 0.005 against %g at 0.01",
+                  rise[1], rise[0]);
+}
+END_TEST
+
 Suite *implicit_suite(void)
 {
     Suite *s = suite_create("implicit");
@@ -494,6 +527,7 @@ Suite *implicit_suite(void)
     tcase_add_test(tc, a_sharp_bend_keeps_its_length);
     tcase_add_test(tc, a_barrier_holds_the_folded_accordion);
     tcase_add_test(tc, the_barrier_obeys_the_energy_law);
+    tcase_add_test(tc, the_energy_laws_residue_is_the_cutoffs);
     tcase_add_test(tc, many_strands_take_few_colours);
     tcase_add_test(tc, the_pattern_holds_every_dependence);
     suite_add_tcase(s, tc);
