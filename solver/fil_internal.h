@@ -319,7 +319,8 @@ void fil_implicit_rest_residual(fil_sim *sim, const double *z, double *R);
 #define FIL_SPECTRUM_VECTORS 8
 typedef struct fil_spectrum {
     size_t M;          /* the grid it was computed on */
-    size_t n;          /* eigenvalues, the rigid modes set aside, by decreasing real part */
+    size_t n;          /* eigenvalues found (those nearest 0, spectrum.c), the rigid modes
+                          set aside, by decreasing real part */
     double *re, *im;
     size_t n_vectors;  /* the first modes whose positions are kept (up to FIL_SPECTRUM_VECTORS) */
     double *vx, *vy;   /* mode k's at vx + k (M + 1): the real part, unit RMS displacement */

@@ -7,9 +7,12 @@
  *
  * a generalised eigenproblem A v = lambda B v whose constraint rows are
  * algebraic. A is formed densely, column by column, by central differences
- * of the residual (the kernel couples every station to every other), and
- * the pencil is solved by LAPACK's QZ (dggev). Of its 3(M+1) eigenvalues the
- * 2(M-3) of the motion rows are finite; the rigid motions (two translations,
+ * of the residual (the kernel couples every station to every other). Of
+ * the pencil's 3(M+1) eigenvalues the 2(M-3) of the motion rows are
+ * finite: the constraints are eliminated (a Schur complement onto the
+ * motion rows), and the finite eigenvalues nearest 0 (the rigid modes,
+ * every growing one and the slowest decays) are found by shift-invert
+ * Arnoldi (arnoldi). The rigid motions (two translations,
  * and at F = 0 the rotation: symmetries of the equations) are exact zeros,
  * found by their eigenvectors and set aside. Their computed values measure
  * the error of the rest, and set the margin within which the sign of an
@@ -26,20 +29,18 @@
 #include <string.h>
 
 /* Central differences: the residual is at most quadratic in the positions
- * apart from the kernel's 1/d and the contact terms, so rounding, not
- * curvature, sets the step away from contact: X_STEP h in the positions
- * (the rows' terms are of size |x|/h^4, so a step of 1e-5 h leaves
- * 1e-16/1e-5 M^4 ~ 3e-1 of entries of size M^4 ~ 3e10 at M = 400),
- * S_STEP of the tension's scale. In contact the barrier's pieces switch
- * from a segment's interior to its vertex (barrier.c), where the force has
- * no second derivative: on Fig. 5c's racquet with the barrier (M = 400) a
- * step of 1e-3 h left the rigid modes at 494 and 3805 and the margin at
- * 3.8e4, 1e-5 h at 2.3 and 4.4 (docs/spectrum.md). */
-#define X_STEP 1e-5
+ * apart from the kernel's 1/d and the contact terms, so rounding sets the
+ * step away from contact: X_STEP h in the positions, S_STEP of the
+ * tension's scale. In contact the barrier's pieces switch from a segment's
+ * interior to its vertex (barrier.c), where the force has no second
+ * derivative, and a long step straddles the switch. Measured by the rigid
+ * modes' error (docs/spectrum.md): Fig. 5c's racquet with the barrier
+ * (M = 400) left them at 494, 3805 at 1e-3 h, 2.3, 4.4 at 1e-5 h and 1.8,
+ * 0.17 at 1e-4 h; the straight filament (Omega = 3500) at 1e-5 h grows
+ * them with M^4 (5.9 at M = 400, 55 at 800: rounding), at 1e-4 h 0.96 and
+ * 2.2. */
+#define X_STEP 1e-4
 #define S_STEP 1e-6
-/* An eigenvalue beyond this times the largest finite scale of the rows is
- * one of the algebraic rows' infinite ones. */
-#define INFINITE_ABOVE 1e6
 /* The rigid modes' error times this is the margin; at least MARGIN_FLOOR
  * (a rate whose e-folding time is beyond any run: t_end is at most 1e-2). */
 #define MARGIN_FACTOR 10.0
@@ -49,10 +50,20 @@
  * it stops once an update falls short of contracting the speed by
  * REST_CONTRACTION (rounding reached) or moves the stations by less than
  * REST_STEP_TOL h (RMS). */
+/* Arnoldi (arnoldi): the Krylov space's dimension, the shift (below the
+ * rigid modes' 0, so that the operator is regular), and the relative
+ * residual below which a Ritz pair counts as converged. */
+#define ARNOLDI_STEPS 100
+#define SHIFT (-1.0)
+#define RITZ_TOL 1e-10
 #define REST_ITERATIONS 8
 #define REST_HALVINGS 4
 #define REST_CONTRACTION 0.5
 #define REST_STEP_TOL 1e-12
+/* ... and does not start below a station speed of REST_SPEED_FLOOR M^4:
+ * the rows' bending terms are |x|/h^4, and rounding leaves 1e-16 of them
+ * (the straight filament's speed is 1e-5 at M = 200, 1e-5 M^4 / 1.6e9) */
+#define REST_SPEED_FLOOR 1e-13
 
 /* The columns of A = -dR/dz at z (3n unknowns, interleaved x, y, S), by
  * central differences of the residual. */
@@ -162,10 +173,8 @@ static int work_new(work *wk, size_t n)
     return FIL_OK;
 }
 
-/* The pencil's finite eigenvalues: the 2(M-3) of the motion rows, the
- * smallest in modulus (the constraint rows' are infinite: beta = 0 or
- * rounding's alpha/beta beyond INFINITE_ABOVE of them). Their indices into
- * idx, by modulus. */
+/* The eigenvalues found (beta = 1; the others 0), at most `want`, the
+ * smallest in modulus first: their indices into idx. */
 static size_t finite_modes(const work *wk, size_t want, size_t *idx)
 {
     size_t m = 0;
@@ -406,11 +415,13 @@ static int rest_update(const work *wk, const double *R, int n_sym, double *K, do
  * falls, until it falls no more or the update is at rounding. A state that
  * merely looks at rest (its RMS shape settled) can still have stations that
  * move fast in contact, and the rotation's eigenvalue is then the speed
- * over the filament's size, not zero (docs/spectrum.md). Leaves wk->z at
- * the rest, set up, with its matrix not yet formed; sp->speed_state,
+ * over the filament's size, not zero (docs/spectrum.md). A state whose
+ * speed is below rounding's (REST_SPEED_FLOOR M^4) is taken as it is.
+ * Leaves wk->z at the rest, set up, with its matrix in wk->A if *formed
+ * (no update after the last one formed); sp->speed_state,
  * sp->speed, sp->rest_distance and sp->rest_iterations. LAPACK's info, -1
  * out of memory. */
-static int converge_rest(fil_sim *sim, work *wk, int n_sym, fil_spectrum *sp)
+static int converge_rest(fil_sim *sim, work *wk, int n_sym, fil_spectrum *sp, int *formed)
 {
     const size_t N = wk->N, L = N + (size_t)n_sym, n = N / 3;
     double *K = malloc((L * L + 4 * N + 2 * L) * sizeof(double));
@@ -420,8 +431,11 @@ static int converge_rest(fil_sim *sim, work *wk, int n_sym, fil_spectrum *sp)
     double drift[3], speed = state_at(sim, wk->z, n_sym, R, drift);
     sp->speed_state = speed;
     int info = 0;
-    for (int it = 0; it < REST_ITERATIONS && speed > 0.0; it++) {
+    const double floor = REST_SPEED_FLOOR * pow((double)sim->M, 4);
+    *formed = 0;
+    for (int it = 0; it < REST_ITERATIONS && speed > floor; it++) {
         form_matrix(sim, wk->z, wk->A, wk->zp, wk->Rp, wk->Rm);
+        *formed = 1;
         state_at(sim, wk->z, n_sym, R, drift);
         if ((info = rest_update(wk, R, n_sym, K, G, dz))) break;
         double lam = 1.0, trial = INFINITY, step = 0.0;
@@ -430,6 +444,7 @@ static int converge_rest(fil_sim *sim, work *wk, int n_sym, fil_spectrum *sp)
             if ((trial = state_at(sim, wk->zp, n_sym, R, drift)) < speed) break;
         }
         if (!(trial < speed)) break;
+        *formed = 0;
         for (size_t j = 0; j < N; j++) {
             wk->z[j] = wk->zp[j];
             if (j % 3 != 2) step += lam * lam * dz[j] * dz[j];
@@ -449,8 +464,193 @@ static int converge_rest(fil_sim *sim, work *wk, int n_sym, fil_spectrum *sp)
     return info;
 }
 
+/* Whether unknown r of z (interleaved x, y, S) is a motion row's, where
+ * B is 1: the positions of stations 2..M-2. */
+static int is_motion(size_t M, size_t r)
+{
+    const size_t i = r / 3;
+    return r % 3 != 2 && i >= 2 && i + 2 <= M;
+}
+
+/* The pencil with its algebraic rows eliminated. With the unknowns split
+ * into the motion rows' m and the constraints' c (end stations, S),
+ * A = [Amm Amc; Acm Acc], the constraints give v_c = -Acc^{-1} Acm v_m, and
+ * the finite eigenvalues are those of the Schur complement
+ *     C = Amm - Amc Acc^{-1} Acm   (2(M-3) square),
+ * a standard eigenproblem without the infinite ones (the tension is an
+ * index-2 multiplier: its Jordan blocks at infinity left spurious Ritz
+ * values of 1e7 to 1e9 in a shift-invert of the pencil itself). Into wk->B:
+ * X = Acc^{-1} Acm (q x p) and C (p x p), p + q = N; midx, cidx the two
+ * index sets. LAPACK's info, -1 out of memory. */
+static int eliminate_constraints(work *wk, size_t M, size_t *midx, size_t *cidx, size_t *p_out)
+{
+    const size_t N = wk->N;
+    size_t p = 0, q = 0;
+    for (size_t r = 0; r < N; r++) {
+        if (is_motion(M, r)) midx[p++] = r;
+        else cidx[q++] = r;
+    }
+    *p_out = p;
+    double *X = wk->B, *C = X + q * p, *Acc = malloc(q * q * sizeof(double));
+    lapack_int *piv = malloc(q * sizeof *piv);
+    if (!Acc || !piv) {
+        free(Acc), free(piv);
+        return -1;
+    }
+    const double *A = wk->A;
+    for (size_t b = 0; b < q; b++)
+        for (size_t a = 0; a < q; a++) Acc[a + b * q] = A[cidx[a] + cidx[b] * N];
+    for (size_t b = 0; b < p; b++)
+        for (size_t a = 0; a < q; a++) X[a + b * q] = A[cidx[a] + midx[b] * N];
+    int info = LAPACKE_dgesv(LAPACK_COL_MAJOR, (lapack_int)q, (lapack_int)p, Acc, (lapack_int)q,
+                             piv, X, (lapack_int)q);
+    /* Amc gathered contiguous, then C = Amm - Amc X */
+    double *Amc = info ? NULL : realloc(Acc, p * q * sizeof(double));
+    if (!info && !Amc) info = -1;
+    if (Amc) Acc = Amc;
+    for (size_t k = 0; !info && k < q; k++)
+        for (size_t a = 0; a < p; a++) Amc[a + k * p] = A[midx[a] + cidx[k] * N];
+    for (size_t b = 0; !info && b < p; b++) {
+        double *restrict col = C + b * p;
+        for (size_t a = 0; a < p; a++) col[a] = A[midx[a] + midx[b] * N];
+        for (size_t k = 0; k < q; k++) {
+            const double x = X[k + b * q], *restrict amc = Amc + k * p;
+            if (x != 0.0)
+                for (size_t a = 0; a < p; a++) col[a] -= amc[a] * x;
+        }
+    }
+    free(Acc);
+    free(piv);
+    return info;
+}
+
+/* w against the first k columns of Q (p rows), twice (classical
+ * Gram-Schmidt, reorthogonalised), the coefficients added into h; returns
+ * the norm left. */
+static double orthogonalise(const double *Q, size_t p, size_t k, double *w, double *h)
+{
+    for (int pass = 0; pass < 2; pass++)
+        for (size_t i = 0; i < k; i++) {
+            double c = 0.0;
+            for (size_t r = 0; r < p; r++) c += Q[i * p + r] * w[r];
+            for (size_t r = 0; r < p; r++) w[r] -= c * Q[i * p + r];
+            h[i] += c;
+        }
+    double norm = 0.0;
+    for (size_t r = 0; r < p; r++) norm += w[r] * w[r];
+    return sqrt(norm);
+}
+
+/* Ritz vector y of the basis Q (p x k) as a whole mode of z into v: the
+ * motion unknowns Q y, and the constraints' -X Q y. */
+static void whole_mode(const work *wk, const size_t *midx, const size_t *cidx, size_t p,
+                       const double *Q, size_t k, const double *y, double sign, double *v)
+{
+    const size_t q = wk->N - p;
+    const double *X = wk->B;
+    double *vm = wk->Rm;
+    for (size_t r = 0; r < p; r++) {
+        double acc = 0.0;
+        for (size_t c = 0; c < k; c++) acc += Q[c * p + r] * y[c];
+        vm[r] = sign * acc;
+        v[midx[r]] = vm[r];
+    }
+    for (size_t a = 0; a < q; a++) {
+        double acc = 0.0;
+        for (size_t b = 0; b < p; b++) acc += X[a + b * q] * vm[b];
+        v[cidx[a]] = -acc;
+    }
+}
+
+/* The converged Ritz pairs of the Krylov basis Q (p x k) and its
+ * Hessenberg matrix H ((k + 1) x k) into wk as the eigenvalues
+ * lambda = SHIFT + 1/theta and their whole modes, in LAPACK's layout of a
+ * complex pair (mode_parts); the rest get beta = 0. LAPACK's info. */
+static int ritz_pairs(work *wk, const size_t *midx, const size_t *cidx, size_t p,
+                      const double *Q, const double *H, size_t k)
+{
+    const size_t N = wk->N;
+    double *T = malloc((k * k * 2 + 2 * k) * sizeof(double));
+    if (!T) return -1;
+    double *Y = T + k * k, *tr = Y + k * k, *ti = tr + k;
+    for (size_t c = 0; c < k; c++)
+        for (size_t r = 0; r < k; r++) T[r + c * k] = H[r + c * (k + 1)];
+    int info = LAPACKE_dgeev(LAPACK_COL_MAJOR, 'N', 'V', (lapack_int)k, T, (lapack_int)k, tr, ti,
+                             NULL, 1, Y, (lapack_int)k);
+    memset(wk->be, 0, N * sizeof(double));
+    const double beyond = fabs(H[k + (k - 1) * (k + 1)]);
+    for (size_t j = 0; !info && j < k; j++) {
+        const size_t pair = ti[j] != 0.0 ? 2 : 1;
+        double t2 = tr[j] * tr[j] + ti[j] * ti[j], yk = 0.0, ynorm = 0.0;
+        /* the Ritz pair's residual |h_{k+1,k}| |y_k| against |theta| |y| */
+        for (size_t q = 0; q < pair; q++) {
+            yk += Y[k - 1 + (j + q) * k] * Y[k - 1 + (j + q) * k];
+            for (size_t r = 0; r < k; r++) ynorm += Y[r + (j + q) * k] * Y[r + (j + q) * k];
+        }
+        if (t2 > 0.0 && beyond * sqrt(yk) < RITZ_TOL * sqrt(t2 * ynorm))
+            /* 1/theta conjugates: theta's vector is lambda's, and the pair
+             * is stored with the positive imaginary part first */
+            for (size_t q = 0; q < pair; q++) {
+                whole_mode(wk, midx, cidx, p, Q, k, Y + (j + q) * k, q ? -1.0 : 1.0,
+                           wk->V + (j + q) * N);
+                wk->ar[j + q] = SHIFT + tr[j] / t2;
+                wk->ai[j + q] = (q ? -1.0 : 1.0) * ti[j] / t2;
+                wk->be[j + q] = 1.0;
+            }
+        j += pair - 1;
+    }
+    free(T);
+    return info;
+}
+
+/* The finite eigenvalues of the pencil (A, B) nearest SHIFT and their
+ * modes: the constraints eliminated (eliminate_constraints), then Arnoldi's
+ * method on the shift-invert operator (C - SHIFT)^{-1}, whose largest
+ * eigenvalues 1/(lambda - SHIFT) are the slowest modes: the rigid ones,
+ * every mode the kernel makes grow (their rates are far below the
+ * bending's) and the slowest decays. Two dense LUs (of the constraints'
+ * block and of C) and ARNOLDI_STEPS solves, against dggev's QZ of the
+ * whole pencil. LAPACK's info, -1 out of memory. */
+static int arnoldi(work *wk, size_t M)
+{
+    const size_t N = wk->N;
+    size_t *idx = malloc(N * sizeof *idx), p;
+    if (!idx) return -1;
+    int info = eliminate_constraints(wk, M, idx, idx + 2 * (M - 3), &p);
+    const size_t k = p - 1 < ARNOLDI_STEPS ? p - 1 : ARNOLDI_STEPS;
+    double *Q = malloc(((k + 1) * p + (k + 1) * k) * sizeof(double));
+    lapack_int *piv = malloc(p * sizeof *piv);
+    if (!Q || !piv || info) {
+        free(Q), free(piv), free(idx);
+        return info ? info : -1;
+    }
+    double *H = Q + (k + 1) * p, *C = wk->B + (N - p) * p;
+    memset(H, 0, (k + 1) * k * sizeof(double));
+    for (size_t a = 0; a < p; a++) C[a * (p + 1)] -= SHIFT;
+    info = LAPACKE_dgetrf(LAPACK_COL_MAJOR, (lapack_int)p, (lapack_int)p, C, (lapack_int)p, piv);
+    /* a start from a fixed sequence: the spectrum is reproducible */
+    for (size_t r = 0; r < p; r++) Q[r] = sin(1.0 + 0.7 * (double)r);
+    double norm = orthogonalise(Q, p, 0, Q, NULL);
+    for (size_t r = 0; r < p; r++) Q[r] /= norm;
+    for (size_t j = 1; !info && j <= k; j++) {
+        double *w = Q + j * p;
+        memcpy(w, Q + (j - 1) * p, p * sizeof(double));
+        info = LAPACKE_dgetrs(LAPACK_COL_MAJOR, 'N', (lapack_int)p, 1, C, (lapack_int)p, piv, w,
+                              (lapack_int)p);
+        norm = orthogonalise(Q, p, j, w, H + (j - 1) * (k + 1));
+        H[j + (j - 1) * (k + 1)] = norm;
+        if (!(norm > 0.0)) break;
+        for (size_t r = 0; r < p; r++) w[r] /= norm;
+    }
+    if (!info) info = ritz_pairs(wk, idx, idx + p, p, Q, H, k);
+    free(Q);
+    free(piv);
+    free(idx);
+    return info;
+}
+
 /* The pencil (A, B) at the rest nearest sim's state into wk, and its
- * eigenvalues and right eigenvectors; sim's arrays put back. LAPACK's
+ * eigenvalues nearest 0 and their modes; sim's arrays put back. LAPACK's
  * info, -1 out of memory. */
 static int solve_pencil(fil_sim *sim, work *wk, int n_sym, fil_spectrum *sp)
 {
@@ -461,8 +661,8 @@ static int solve_pencil(fil_sim *sim, work *wk, int n_sym, fil_spectrum *sp)
         wk->z[3 * i + 1] = sim->y[i];
         wk->z[3 * i + 2] = sim->S[i];
     }
-    int info = converge_rest(sim, wk, n_sym, sp);
-    if (!info) form_matrix(sim, wk->z, wk->A, wk->zp, wk->Rp, wk->Rm);
+    int formed, info = converge_rest(sim, wk, n_sym, sp, &formed);
+    if (!info && !formed) form_matrix(sim, wk->z, wk->A, wk->zp, wk->Rp, wk->Rm);
     keep_arrays(sim, wk->saved, 1);
     if (info) return info;
     /* a rest that turns as a whole at the spin Omega (a relative
@@ -474,11 +674,7 @@ static int solve_pencil(fil_sim *sim, work *wk, int n_sym, fil_spectrum *sp)
         wk->A[3 * i + (3 * i + 1) * N] += spin;
         wk->A[3 * i + 1 + 3 * i * N] -= spin;
     }
-    memset(wk->B, 0, N * N * sizeof(double));
-    for (size_t i = 2; i + 2 <= M; i++)
-        for (size_t c = 0; c < 2; c++) wk->B[(3 * i + c) * (N + 1)] = 1.0;
-    return LAPACKE_dggev(LAPACK_COL_MAJOR, 'N', 'V', (lapack_int)N, wk->A, (lapack_int)N, wk->B,
-                         (lapack_int)N, wk->ar, wk->ai, wk->be, NULL, 1, wk->V, (lapack_int)N);
+    return arnoldi(wk, M);
 }
 
 int fil_spectrum_compute(fil_sim *sim, fil_spectrum *sp, fil_error *err)
