@@ -220,9 +220,11 @@ typedef struct fil_scene {
 /* A rise of the traced energy between two trace points counts against the
  * energy law above this fraction of |E| (docs/model.md, "The energy law") */
 #define FIL_ENERGY_RISE_TOL 1e-5
-/* The barrier's default width, in epsilon (docs/model.md, "A contact force
- * with an energy": the widths it was converged in) */
-#define FIL_BARRIER_WIDTH 0.5
+/* The barrier's default width, in epsilon: near its hard-core limit at the
+ * grid in contact (docs/model.md, "Why the rule stays the default";
+ * docs/validation.md section 10: six of eight scenes with the limit's loops
+ * at 0.125, two at 0.5, at about the same cost) */
+#define FIL_BARRIER_WIDTH 0.125
 #define FIL_REST_PROBE 1e-3
 /* ... and the window, set on the folding of Omega <= 3e4, where every
  * certificate of the default and stress grids was measured; the Omega = 1e5
