@@ -179,6 +179,11 @@ typedef struct cat_row {
     int64_t energy_rises, energy_checked;
     double energy_rise_max;
     int64_t newton_failures; /* implicit steps refused because Newton did not converge */
+    /* equilibrium.spectrum (docs/spectrum.md): the last candidate rest's
+     * leading growth rate and eigenvalues above the margin (NaN, -1: none
+     * taken), and the candidates found saddles */
+    double growth;
+    int32_t unstable, saddles;
 } cat_row;
 
 /* Where a run ended: the solver's statuses (fil_status_name), then the

@@ -27,7 +27,7 @@ static const cat_column columns[] = {
     NUM(M, CAT_COL_INT, "", "grid intervals (M + 1 stations)"),
     STR(status, "",
         "ok, stable (a certified stable shape), rest, evolving, diverged, time_limit, "
-        "step_limit, interrupted or failed; equilibrium: an uncertified rest, from catalogues before the "
+        "step_limit, interrupted, saddle (t_end reached leaving a saddle) or failed; equilibrium: an uncertified rest, from catalogues before the "
         "certified stop"),
     {"class", CAT_COL_STRING, offsetof(cat_row, class_name), sizeof(((cat_row *)0)->class_name),
      "", "shape class of the final shape (docs/shapes.md), empty without one", 0},
@@ -66,6 +66,15 @@ static const cat_column columns[] = {
           "largest rise of the traced energy in one checked interval"),
     ADDED(newton_failures, CAT_COL_INT64, "",
           "implicit steps refused because Newton did not converge"),
+    ADDED(growth, CAT_COL_DOUBLE, "B/(zeta L^4)",
+          "with equilibrium.spectrum, the leading growth rate at the last candidate rest "
+          "(docs/spectrum.md); NaN without a spectrum"),
+    ADDED(unstable, CAT_COL_INT, "",
+          "with equilibrium.spectrum, the eigenvalues above the margin at the last candidate "
+          "rest; -1 without a spectrum"),
+    ADDED(saddles, CAT_COL_INT, "",
+          "with equilibrium.spectrum, the candidate rests found saddles, each kicked along its "
+          "unstable mode"),
 };
 
 const cat_column *cat_columns(size_t *count)
@@ -168,6 +177,7 @@ static int check_counts(const cat_row *row, cat_error *err)
         {"energy_rises", row->energy_rises, INT64_MAX},
         {"energy_checked", row->energy_checked, INT64_MAX},
         {"newton_failures", row->newton_failures, INT64_MAX},
+        {"saddles", row->saddles, INT32_MAX},
     };
     for (size_t i = 0; i < sizeof counts / sizeof counts[0]; i++)
         if (counts[i].value < 0 || counts[i].value > counts[i].most)

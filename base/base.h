@@ -84,7 +84,8 @@ int base_name_find(const char *const *names, int n, const char *name);
     X(DIVERGED, "diverged")      \
     X(TIME_LIMIT, "time_limit")  \
     X(STEP_LIMIT, "step_limit")  \
-    X(INTERRUPTED, "interrupted")
+    X(INTERRUPTED, "interrupted") \
+    X(SADDLE, "saddle")
 
 /* ------------------------------------------------------------------- JSON */
 

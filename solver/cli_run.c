@@ -31,7 +31,8 @@ static const char usage[] =
     "                     energy_initial, energy_bending, energy_capillary,\n"
     "                     max_stretch, wall_s, reason, output, t_rest, probes,\n"
     "                     escapes, energy_rises, energy_checked, energy_rise_max\n"
-    "                     (the energy law, docs/model.md)\n"
+    "                     (the energy law, docs/model.md); with equilibrium.\n"
+    "                     spectrum growth, unstable, saddles (docs/spectrum.md)\n"
     "  --progress-every S when stderr is not a terminal, a progress line every S\n"
     "                     seconds of wall time (default 10; 0: at every trace\n"
     "                     point, about 1000 a run)\n"
@@ -269,6 +270,11 @@ static int print_summary(const fil_result *res, const char *out)
     json_object_set_new(o, "energy_rises", json_integer((json_int_t)res->energy_rises));
     json_object_set_new(o, "energy_checked", json_integer((json_int_t)res->energy_checked));
     json_object_set_new(o, "energy_rise_max", json_real(res->energy_rise_max));
+    if (res->unstable >= 0) { /* equilibrium.spectrum took one */
+        json_object_set_new(o, "growth", json_real(res->growth));
+        json_object_set_new(o, "unstable", json_integer((json_int_t)res->unstable));
+        json_object_set_new(o, "saddles", json_integer((json_int_t)res->n_saddles));
+    }
     if (res->newton_iterations > 0) {
         json_object_set_new(o, "newton_iterations", json_integer(res->newton_iterations));
         json_object_set_new(o, "jacobians", json_integer(res->jacobians));

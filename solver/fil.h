@@ -212,6 +212,8 @@ typedef struct fil_scene {
     double equilibrium_window;  /* the rest test's time unit: shapes are compared every
                                    window, the probe kicks for a fifth of it and follows for
                                    at least one in contact. Default FIL_REST_WINDOW */
+    int equilibrium_spectrum;   /* the spectrum at each candidate rest (docs/spectrum.md): a
+                                   saddle is kicked along its unstable mode; default 0 */
 } fil_scene;
 
 /* The defaults of an equilibrium object: the rest tolerance and the probe's
@@ -285,7 +287,9 @@ enum fil_status {
  * DIVERGED: NaN/Inf or exploding stretch (see reason); TIME_LIMIT:
  * limits.wall_s reached; STEP_LIMIT: limits.steps reached; INTERRUPTED:
  * stopped on request (fil_run_opts.stop) with a checkpoint to continue from,
- * also the status of every periodic checkpoint. */
+ * also the status of every periodic checkpoint; SADDLE: reached t_end while
+ * leaving a candidate rest that the spectrum found a saddle (equilibrium.
+ * spectrum), not a final shape. */
 const char *fil_status_name(int status);
 
 /* A run's complete state between two steps (checkpoint.c): everything the
@@ -317,6 +321,11 @@ typedef struct fil_result {
     double energy_rise_max, energy_rise_sum;
     double t_rest;           /* stable, rest: time of the rest that ended the run; else NaN */
     long n_probes, n_escapes; /* stability probes made, and those the state escaped from */
+    /* equilibrium.spectrum: the last candidate rest's leading growth rate and
+     * eigenvalues above the margin (NaN, -1: no spectrum taken), and the
+     * candidates found saddles */
+    double growth;
+    long unstable, n_saddles;
     /* the probes, one entry each: kick time, time followed, kick, final
      * distance from the rest, outcome (0 stable, 1 escaped, 2 open at the end) */
     size_t n_probe_log;

@@ -440,6 +440,8 @@ enum fil_rest_verdict {
     FIL_REST_PROBING, /* a candidate rest: kicked, now followed */
     FIL_REST_STABLE,  /* the probe came back: a certified rest */
     FIL_REST_ESCAPED, /* the probe left: the run goes on from the kicked state */
+    FIL_REST_SADDLE,  /* the spectrum found a saddle: the state was kicked along its
+                         unstable mode and restarted, the run goes on */
 };
 
 typedef struct fil_rest {
@@ -455,6 +457,11 @@ typedef struct fil_rest {
     double t_rest;                /* time of the last candidate rest */
     long n_probes, n_escapes;
     fil_probe last;               /* the probe that ended last */
+    int spectrum;                 /* equilibrium.spectrum */
+    double growth;                /* the last spectrum's leading rate (NaN: none) */
+    long unstable, n_saddles;     /* its eigenvalues above the margin (-1: none), saddles */
+    int at_saddle;                /* the last candidate was a saddle, kicked, not yet left
+                                     for another candidate */
 } fil_rest;
 
 int fil_rest_init(fil_rest *r, const fil_scene *sc, size_t M_max, fil_error *err);

@@ -102,6 +102,11 @@ static herr_t write_parameters(hid_t file, const fil_scene *sc, const char *scen
     st |= put_double(g, "t_rest", r->t_rest);
     st |= put_attr(g, "probes", H5T_NATIVE_LONG, 1, &r->n_probes);
     st |= put_attr(g, "escapes", H5T_NATIVE_LONG, 1, &r->n_escapes);
+    if (sc->equilibrium_spectrum) { /* docs/spectrum.md */
+        st |= put_double(g, "growth", r->growth);
+        st |= put_attr(g, "unstable", H5T_NATIVE_LONG, 1, &r->unstable);
+        st |= put_attr(g, "saddles", H5T_NATIVE_LONG, 1, &r->n_saddles);
+    }
     H5Gclose(g);
     return st;
 }

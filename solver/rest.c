@@ -106,6 +106,9 @@ int fil_rest_init(fil_rest *r, const fil_scene *sc, size_t M_max, fil_error *err
     r->omega = sc->omega;
     r->seed = sc->seed;
     r->window = sc->equilibrium_window;
+    r->spectrum = sc->equilibrium_spectrum;
+    r->growth = NAN;
+    r->unstable = -1;
     /* zeroed: a checkpoint stores the shapes before the first probe sets them */
     r->buf = calloc(6 * (M_max + 1), sizeof(double));
     if (!r->buf) return fil_error_set(err, FIL_ENOMEM, "rest: out of memory");
@@ -209,6 +212,65 @@ int fil_rest_close(fil_rest *r, const fil_sim *sim)
     return 1;
 }
 
+/* The spectrum at a candidate rest (docs/spectrum.md): its leading rate and
+ * unstable count into r, and at a saddle the state kicked along the
+ * leading unstable mode by `kick` (RMS; the mode's sign as computed) and
+ * restarted there, *saddle = 1. A kick of the positions is safe here where
+ * the random probe's was not: the mode is the linearised dynamics' own,
+ * consistent with the constraints and the contacts to first order. */
+static int spectrum_at(fil_rest *r, fil_sim *sim, const fil_scene *sc, int *saddle,
+                       fil_error *err)
+{
+    fil_spectrum sp;
+    *saddle = 0;
+    int rc = fil_spectrum_compute(sim, &sp, err);
+    if (rc) return rc;
+    r->growth = sp.growth;
+    r->unstable = sp.unstable;
+    const size_t n = sim->M + 1;
+    double *x = sp.unstable > 0 ? malloc(2 * n * sizeof(double)) : NULL;
+    if (sp.unstable > 0 && !x) rc = fil_error_set(err, FIL_ENOMEM, "rest: out of memory");
+    if (x) {
+        for (size_t i = 0; i < n; i++) {
+            x[i] = sim->x[i] + r->kick * sp.vx[i];
+            x[n + i] = sim->y[i] + r->kick * sp.vy[i];
+        }
+        rc = fil_sim_restart(sim, sc, x, x + n, sim->M, err);
+        free(x);
+        if (!rc) {
+            r->n_saddles++;
+            r->at_saddle = *saddle = 1;
+            fil_rest_restart(r, sim);
+        }
+    }
+    fil_spectrum_free(&sp);
+    return rc;
+}
+
+/* The candidate kicked and followed (the stability probe). */
+static int start_probe(fil_rest *r, fil_sim *sim, const fil_scene *sc, int in_contact,
+                       int *verdict, fil_error *err)
+{
+    const size_t n = sim->M + 1;
+    memcpy(rest_x(r), sim->x, n * sizeof(double));
+    memcpy(rest_y(r), sim->y, n * sizeof(double));
+    if (start_kick(r, sim)) return fil_error_set(err, FIL_ENOMEM, "rest: out of memory");
+    double rate = probe_rate(r, fil_force_at(&sc->force, sim->t), in_contact);
+    r->probe_len0 = rate > 0 ? PROBE_EFOLDS / rate : 0.0;
+    const double probe_min = PROBE_MIN_WINDOWS * r->window;
+    if (r->probe_len0 < probe_min) r->probe_len0 = probe_min;
+    if (r->probe_len0 > PROBE_MAX) r->probe_len0 = PROBE_MAX;
+    r->probe_len = r->probe_len0;
+    r->d_check = INFINITY;
+    r->extended = 0;
+    r->t_kick = sim->t;
+    r->probing = PROBE_KICKING;
+    r->n_probes++;
+    r->M = sim->M;
+    *verdict = FIL_REST_PROBING;
+    return FIL_OK;
+}
+
 int fil_rest_check(fil_rest *r, fil_sim *sim, const fil_scene *sc, int in_contact,
                    int *verdict, fil_error *err)
 {
@@ -261,26 +323,18 @@ int fil_rest_check(fil_rest *r, fil_sim *sim, const fil_scene *sc, int in_contac
     int still = D < REST_NOISE * r->tol || (lambda > 0.0 && v / lambda < r->tol);
     if (!still) return FIL_OK;
     r->t_rest = sim->t;
+    r->at_saddle = 0;
+    if (r->spectrum) {
+        int saddle, rc = spectrum_at(r, sim, sc, &saddle, err);
+        if (rc) return rc;
+        if (saddle) {
+            *verdict = FIL_REST_SADDLE;
+            return FIL_OK;
+        }
+    }
     if (r->kick == 0.0) {
         *verdict = FIL_REST_FOUND;
         return FIL_OK;
     }
-    /* kick the candidate and follow it */
-    memcpy(rest_x(r), sim->x, n * sizeof(double));
-    memcpy(rest_y(r), sim->y, n * sizeof(double));
-    if (start_kick(r, sim)) return fil_error_set(err, FIL_ENOMEM, "rest: out of memory");
-    double rate = probe_rate(r, fil_force_at(&sc->force, sim->t), in_contact);
-    r->probe_len0 = rate > 0 ? PROBE_EFOLDS / rate : 0.0;
-    const double probe_min = PROBE_MIN_WINDOWS * r->window;
-    if (r->probe_len0 < probe_min) r->probe_len0 = probe_min;
-    if (r->probe_len0 > PROBE_MAX) r->probe_len0 = PROBE_MAX;
-    r->probe_len = r->probe_len0;
-    r->d_check = INFINITY;
-    r->extended = 0;
-    r->t_kick = sim->t;
-    r->probing = PROBE_KICKING;
-    r->n_probes++;
-    r->M = sim->M;
-    *verdict = FIL_REST_PROBING;
-    return FIL_OK;
+    return start_probe(r, sim, sc, in_contact, verdict, err);
 }

@@ -97,7 +97,7 @@ static int rest_at_trace(run *u, fil_error *err)
     int verdict;
     int rc = fil_rest_check(&u->rest, sim, u->sc, fil_sim_in_contact(sim), &verdict, err);
     if (rc) return rc == FIL_ENOMEM ? nomem(err) : rc;
-    if (verdict == FIL_REST_PROBING) {
+    if (verdict == FIL_REST_PROBING || verdict == FIL_REST_SADDLE) {
         if (fil_result_add_event(u->r, sim->t, sim->dt_prev, (long)sim->M)) return nomem(err);
         return FIL_OK;
     }
@@ -117,6 +117,10 @@ static int finish(fil_result *r, fil_sim *sim, const fil_rest *rest, const fil_l
 {
     r->n_probes = rest->n_probes;
     r->n_escapes = rest->n_escapes;
+    /* here, not at the start: a resumed run's result comes from its checkpoint */
+    r->growth = rest->spectrum ? rest->growth : NAN;
+    r->unstable = rest->spectrum ? rest->unstable : -1;
+    r->n_saddles = rest->spectrum ? rest->n_saddles : 0;
     if (r->status != FIL_RUN_DIVERGED && r->trace_step[r->n_trace - 1] != sim->step &&
         fil_result_add_trace(r, sim, lp->stretch, lp->h))
         return FIL_ENOMEM;
@@ -427,11 +431,16 @@ static int end(run *u, fil_error *err)
 {
     fil_result *r = u->r;
     if (u->stop_at_rest && r->status == FIL_RUN_OK) {
-        r->status = FIL_RUN_EVOLVING;
+        r->status = u->rest.at_saddle ? FIL_RUN_SADDLE : FIL_RUN_EVOLVING;
         int open = fil_rest_close(&u->rest, &u->sim);
         if (open && fil_result_add_probe(r, &u->rest.last)) return nomem(err);
-        snprintf(r->reason, sizeof r->reason, "t_end reached %s",
-                 open ? "during a stability probe" : "still changing");
+        if (u->rest.at_saddle)
+            snprintf(r->reason, sizeof r->reason, "t_end reached leaving a saddle at t = %.6g "
+                     "(growth %.4g, %ld unstable)", u->rest.t_rest, u->rest.growth,
+                     u->rest.unstable);
+        else
+            snprintf(r->reason, sizeof r->reason, "t_end reached %s",
+                     open ? "during a stability probe" : "still changing");
     }
     if (finish(r, &u->sim, &u->rest, &u->lp, base_now_s() - u->t0)) return nomem(err);
     return FIL_OK;

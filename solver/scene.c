@@ -465,12 +465,13 @@ static int parse_equilibrium(const json_t *eq, fil_scene *sc, fil_error *err)
 {
     /* tol is a length since the rest stop became relative: the absolute
      * shape rates of older scenes (10) are out of its range, and said so */
-    static const char *const ekeys[] = {"tol", "probe", "window", NULL};
+    static const char *const ekeys[] = {"tol", "probe", "window", "spectrum", NULL};
     TRY(base_json_keys(eq, "equilibrium", ekeys, err));
     sc->equilibrium_tol = FIL_REST_TOL;
     TRY(get_number(eq, "equilibrium", "tol", 0, 0.0, 0.1, 1, &sc->equilibrium_tol, err));
     TRY(get_number(eq, "equilibrium", "probe", 0, 0.0, 0.01, 0, &sc->equilibrium_probe, err));
     TRY(get_number(eq, "equilibrium", "window", 0, 0.0, 1e-2, 1, &sc->equilibrium_window, err));
+    TRY(get_bool(eq, "spectrum", &sc->equilibrium_spectrum, err));
     /* the rest test runs at trace points: a shorter window would be the
      * trace interval without saying so */
     if (json_object_get(eq, "window") && sc->equilibrium_window < fil_scene_trace_interval(sc))

@@ -49,6 +49,8 @@ static void unreached(cat_row *row)
 {
     row->energy_initial = row->energy_final = row->energy_bending = row->energy_capillary = NAN;
     row->t_final = row->max_stretch = row->t_rest = row->energy_rise_max = NAN;
+    row->growth = NAN;
+    row->unstable = -1;
 }
 
 static void set_failed(swp_record *rec, const char *why)
@@ -91,6 +93,9 @@ static int fill_result(swp_record *rec, const fil_scene *sc, const fil_result *r
     row->energy_checked = res->energy_checked;
     row->energy_rise_max = res->energy_rise_max;
     row->newton_failures = res->newton_failures;
+    row->growth = res->growth;
+    row->unstable = (int32_t)res->unstable;
+    row->saddles = (int32_t)res->n_saddles;
 
     const size_t n = res->M + 1;
     r->nenergy = res->n_trace;

@@ -14,7 +14,9 @@
 #include "fil_internal.h"
 
 #include <check.h>
+#include <jansson.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 
 /* the free filament's threshold is its arc mode's, Omega ~ 110
@@ -241,6 +243,67 @@ START_TEST(test_rest_converged)
 }
 END_TEST
 
+/* The hairpin of the default grid at Omega = 2000, F = 100 with the rule,
+ * at standard: it zips into a racquet by t = 1.6e-4, a slow saddle that the
+ * run leaves only after 4e-3 (docs/spectrum.md). Independent truth: the
+ * run itself without a stop, whose distance from the racquet (its shape at
+ * 5e-4) grows exponentially before it folds, at its rate between 2e-3 and
+ * 4e-3; against it the spectrum's leading rate at the run's first candidate
+ * rest, within 20% (the issue's bar). With equilibrium.spectrum the run
+ * kicks the saddle along its unstable mode and, at a t_end before the next
+ * rest, ends `saddle`. */
+static void hairpin_run(const char *extra, double t_end, fil_result *r)
+{
+    char text[512];
+    snprintf(text, sizeof text,
+             "{\"omega\": 2000, \"force\": 100, \"initial\": {\"shape\": \"hairpin\"}, "
+             "\"resolution\": \"standard\", \"t_end\": %g, \"output\": {\"every\": 5e-4}%s}",
+             t_end, extra);
+    json_error_t jerr;
+    json_t *j = json_loads(text, 0, &jerr);
+    ck_assert_ptr_nonnull(j);
+    fil_scene sc;
+    fil_error err = {0};
+    ck_assert_msg(fil_scene_from_json(j, &sc, &err) == FIL_OK, "%s", err.msg);
+    json_decref(j);
+    ck_assert_msg(fil_run(&sc, r, NULL, NULL, &err) == FIL_OK, "%s", err.msg);
+}
+
+/* The distance of snapshot k from snapshot 1 (t = 5e-4). */
+static double from_racquet(const fil_result *r, size_t k)
+{
+    const size_t n = r->M + 1;
+    double *u = malloc(4 * n * sizeof(double));
+    ck_assert_ptr_nonnull(u);
+    for (size_t i = 0; i < n; i++) {
+        u[i] = r->snap_xy[2 * (n + i)];
+        u[n + i] = r->snap_xy[2 * (n + i) + 1];
+        u[2 * n + i] = r->snap_xy[2 * (k * n + i)];
+        u[3 * n + i] = r->snap_xy[2 * (k * n + i) + 1];
+    }
+    double d = fil_shape_distance(u, u + n, u + 2 * n, u + 3 * n, n);
+    free(u);
+    return d;
+}
+
+START_TEST(test_slow_saddle)
+{
+    fil_result run, stop;
+    hairpin_run("", 4e-3, &run);
+    ck_assert_uint_eq(run.n_snap, 9);
+    double rate = log(from_racquet(&run, 8) / from_racquet(&run, 4)) /
+                  (run.snap_t[8] - run.snap_t[4]);
+    fil_result_free(&run);
+    hairpin_run(", \"equilibrium\": {\"spectrum\": true}", 4e-4, &stop);
+    ck_assert_msg(stop.status == FIL_RUN_SADDLE && stop.n_saddles == 1 && stop.unstable >= 1,
+                  "%s (%s), %ld saddles", fil_status_name(stop.status), stop.reason,
+                  stop.n_saddles);
+    ck_assert_msg(fabs(stop.growth - rate) < 0.2 * rate, "growth %g, the run's %g", stop.growth,
+                  rate);
+    fil_result_free(&stop);
+}
+END_TEST
+
 Suite *spectrum_suite(void)
 {
     Suite *s = suite_create("spectrum");
@@ -253,5 +316,9 @@ Suite *spectrum_suite(void)
     tcase_add_test(tc, test_pulled_above);
     tcase_add_test(tc, test_rest_converged);
     suite_add_tcase(s, tc);
+    TCase *rests = tcase_create("rests");
+    tcase_set_timeout(rests, 120);
+    tcase_add_test(rests, test_slow_saddle);
+    suite_add_tcase(s, rests);
     return s;
 }
