@@ -431,12 +431,16 @@ static int check_resolution(const fil_scene *sc, fil_error *err)
     return FIL_OK;
 }
 
-/* A boolean field into *flag (1 or 0), unchanged when the field is absent. */
-static int get_bool(const json_t *obj, const char *key, int *flag, fil_error *err)
+/* A boolean field of obj (at path, "" the root) into *flag (1 or 0),
+ * unchanged when the field is absent. */
+static int get_bool(const json_t *obj, const char *path, const char *key, int *flag,
+                    fil_error *err)
 {
     json_t *v = json_object_get(obj, key);
     if (!v) return FIL_OK;
-    if (!json_is_boolean(v)) return fil_error_set(err, FIL_EINVAL, "%s: not true or false", key);
+    if (!json_is_boolean(v))
+        return fil_error_set(err, FIL_EINVAL, "%s%s%s: not true or false", path, *path ? "." : "",
+                             key);
     *flag = json_is_true(v);
     return FIL_OK;
 }
@@ -471,7 +475,7 @@ static int parse_equilibrium(const json_t *eq, fil_scene *sc, fil_error *err)
     TRY(get_number(eq, "equilibrium", "tol", 0, 0.0, 0.1, 1, &sc->equilibrium_tol, err));
     TRY(get_number(eq, "equilibrium", "probe", 0, 0.0, 0.01, 0, &sc->equilibrium_probe, err));
     TRY(get_number(eq, "equilibrium", "window", 0, 0.0, 1e-2, 1, &sc->equilibrium_window, err));
-    TRY(get_bool(eq, "spectrum", &sc->equilibrium_spectrum, err));
+    TRY(get_bool(eq, "equilibrium", "spectrum", &sc->equilibrium_spectrum, err));
     /* the rest test runs at trace points: a shorter window would be the
      * trace interval without saying so */
     if (json_object_get(eq, "window") && sc->equilibrium_window < fil_scene_trace_interval(sc))
@@ -486,7 +490,7 @@ static int parse_equilibrium(const json_t *eq, fil_scene *sc, fil_error *err)
 /* The near-contact model's keys (docs/scene.md). */
 static int parse_contact(const json_t *root, fil_scene *sc, fil_error *err)
 {
-    TRY(get_bool(root, "contact", &sc->contact, err));
+    TRY(get_bool(root, "", "contact", &sc->contact, err));
     static const char *const partners[] = {"nearest", "both_sides"};
     TRY(get_word(root, "contact_partners", partners, &sc->contact_both_sides, err));
     static const char *const contact_forces[] = {"rule", "barrier"};
@@ -564,7 +568,7 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
     }
     TRY(get_int(root, "", "seed", 0, 0, 0x7fffffffL, &sc->seed, err));
     if ((lim = json_object_get(root, "limits"))) TRY(fil_scene_limits(lim, sc, err));
-    TRY(get_bool(root, "refine_bends", &sc->refine_bends, err));
+    TRY(get_bool(root, "", "refine_bends", &sc->refine_bends, err));
     TRY(parse_contact(root, sc, err));
     TRY(get_object(root, "equilibrium", &eq, err));
     if (eq) TRY(parse_equilibrium(eq, sc, err));

@@ -37,6 +37,7 @@ START_TEST(bad_scenes_name_the_field)
         {"{\"omega\": -1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1}", "omega: -1"},
         {"{\"initial\": {\"shape\": \"straight\"}, \"t_end\": 1}", "omega: missing"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"refine_bends\": 1}", "refine_bends: not true or false"},
+        {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"equilibrium\": {\"spectrum\": 1}}", "equilibrium.spectrum: not true or false"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"sine\", \"amplitude\": 0.1}, \"t_end\": 1}", "initial.mode: missing"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"sine\", \"mode\": 0, \"amplitude\": 0.1}, \"t_end\": 1}", "initial.mode: 0"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"blob\"}, \"t_end\": 1}", "initial.shape: \"blob\""},
