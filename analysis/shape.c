@@ -18,8 +18,11 @@
  * a strand crossing a contact disk leaves ~20 stations in it. */
 #define SAMPLES_PER_CONTACT 12
 /* More stations than this after resampling means a contact distance absurdly
- * small for the filament's length (the pair search is quadratic). */
-#define MAX_SAMPLES 100000
+ * small for the filament's length: the pair search is quadratic, 1 s here
+ * at this bound (a filament 50 times as long as the default contact
+ * distance's unit), and took 23 s at 10^5 (catalogue classify of a CSV of
+ * 200 stations along 240 lengths, found by the run file's fuzz target). */
+#define MAX_SAMPLES 20000
 
 #define CAT_X(id, name) name,
 static const char *const class_names[CAT_NCLASSES] = {CAT_CLASSES(CAT_X)};

@@ -604,6 +604,25 @@ START_TEST(test_bands_of_runs_joined_out_of_order)
 }
 END_TEST
 
+/* A shape whose length is hundreds of contact distances is refused at
+ * once: resampled at its fixed spacing it took 23 s of pair search. */
+START_TEST(test_too_long_for_its_contact_is_refused)
+{
+    double x[200], y[200];
+    for (size_t i = 0; i < 200; i++) {
+        x[i] = 240.0 * (double)i / 199.0;
+        y[i] = 0;
+    }
+    cat_shape s;
+    cat_error err = {0};
+    double t0 = base_now_s();
+    ck_assert_int_eq(cat_classify(x, y, 200, NULL, &s, &err), CAT_EINVAL);
+    ck_assert_msg(strstr(err.msg, "contact: 0.03 is too small for a filament of length 240"), "%s",
+                  err.msg);
+    ck_assert_double_lt(base_now_s() - t0, 1.0);
+}
+END_TEST
+
 START_TEST(test_bad_input)
 {
     double x[4] = {0, 1, 2, 3}, y[4] = {0, 0, NAN, 0};
@@ -761,6 +780,7 @@ Suite *shapes_suite(void)
     tcase_add_test(c, test_folds_of_folds);
     tcase_add_test(c, test_crossing_is_other);
     tcase_add_test(c, test_bands_of_runs_joined_out_of_order);
+    tcase_add_test(c, test_too_long_for_its_contact_is_refused);
     suite_add_tcase(s, c);
     TCase *k = tcase_create("command");
     tcase_add_test(k, test_cli_classify_csv);
