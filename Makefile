@@ -24,7 +24,13 @@ NPROC   := $(shell nproc 2>/dev/null || echo 1)
 PKGS    := gsl lapacke jansson hdf5
 CC      := gcc
 MPICC   := mpicc
-OPT     ?= -O2 -march=native
+# The portable default: x86-64-v3 (AVX2 and FMA, every x86-64 since 2013-2015)
+# runs on any cluster node of that age and gives the same records on all of
+# them; the kernel's AVX-512 build is added and chosen at run time
+# (KERNEL_WIDE; solver/kernel_pick.c, docs/performance.md, "Portable
+# builds"). OPT="-O2 -march=native" builds for this machine alone.
+OPT     ?= -O2 -march=x86-64-v3
+KERNEL_WIDE ?= -march=x86-64-v4
 CFLAGS  ?= $(OPT) -g
 CFLAGS  += -std=c11 -D_XOPEN_SOURCE=700 -Wall -Wextra -Werror -Wshadow \
            -Ibase -Isolver -Ianalysis -Isweep
@@ -92,7 +98,13 @@ $(BUILD)/tests/%.o: tests/%.c $(BUILD)/tests/suites.h | $(DEPS_OK)
 
 $(LIBBASE): $(call obj,$(BASE_LIB))
 	@rm -f $@; ar rcs $@ $^
-$(LIBFIL): $(call obj,$(SOLVER_LIB))
+# kernel.c and tree.c once more for AVX-512, their names ending in _wide
+# (solver/kernel_build.h)
+KERNEL_WIDE_OBJ := $(BUILD)/solver/kernel_wide.o $(BUILD)/solver/tree_wide.o
+$(BUILD)/solver/%_wide.o: solver/%.c | $(DEPS_OK)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(KERNEL_WIDE) -DFIL_KERNEL_WIDE $(PKG_CFLAGS) -MMD -MP -c $< -o $@
+$(LIBFIL): $(call obj,$(SOLVER_LIB)) $(KERNEL_WIDE_OBJ)
 	@rm -f $@; ar rcs $@ $^
 $(LIBCAT): $(call obj,$(ANALYSIS_LIB))
 	@rm -f $@; ar rcs $@ $^
@@ -119,6 +131,8 @@ $(TEST_RUNNER): $(call obj,$(TEST_SRC) tests/run_tests.c tests/testutil.c tests/
 	$(CC) $(CFLAGS) -o $@ $^ $(PKG_LIBS) $(CHECK_LIBS)
 
 # Each bench/bench_NAME.c is one benchmark program; tools/bench runs them all.
+# Their own loops (bench_kernel's peak of the core) are this machine's.
+$(BUILD)/bench/%.o: OPT := -O2 -march=native
 $(BUILD)/bench/%: $(BUILD)/bench/%.o $(LIBS_ALL)
 	$(CC) $(CFLAGS) -o $@ $^ $(PKG_LIBS)
 
@@ -159,8 +173,8 @@ OPT := -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefine
        -fno-sanitize-recover=undefined
 # The pair sums' vector code is GCC's (__builtin_shuffle, its pragmas): it
 # reads no file, and is built by gcc without instrumentation.
-$(call obj,solver/kernel.c solver/tree.c): CC := gcc
-$(call obj,solver/kernel.c solver/tree.c): OPT := -O2 -march=native
+$(call obj,solver/kernel.c solver/tree.c) $(KERNEL_WIDE_OBJ): CC := gcc
+$(call obj,solver/kernel.c solver/tree.c) $(KERNEL_WIDE_OBJ): OPT := -O2 -march=x86-64-v3
 endif
 fuzz:
 	@tools/install-deps fuzz

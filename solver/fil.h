@@ -234,6 +234,13 @@ typedef struct fil_scene {
  * stability") */
 #define FIL_REST_WINDOW 5e-5
 
+/* Whether new runs take the capillary kernel's AVX-512 build: where the CPU
+ * has x86-64-v4 and the environment's FIL_KERNEL is not "portable". The two
+ * builds agree within 1e-12 of max |K|, not to the last bit: records are
+ * bit-identical across machines that run the same build (docs/performance.md,
+ * "Portable builds"). */
+int fil_kernel_wide(void);
+
 /* Fills the defaults of every optional field. */
 void fil_scene_defaults(fil_scene *scene);
 

@@ -64,6 +64,7 @@ typedef struct fil_kernel {
     /* the fast summation (tree.c), NULL below FIL_TREE_MIN_POINTS stations */
     enum fil_kernel_sum sum;
     fil_tree *tree;
+    int wide; /* kernel_pick.c: this kernel is the AVX-512 build's (kernel_build.h) */
 } fil_kernel;
 
 int fil_kernel_init(fil_kernel *k, size_t M, double delta, enum fil_kernel_domain domain,

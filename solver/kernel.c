@@ -19,6 +19,7 @@
  * 3.6 kernel calls), and R^2/(s' - s)^2 per pair from a table by offset
  * (0.37; the arc-length part is now E_arc, once at init).
  * Measurements: docs/performance.md. */
+#include "kernel_build.h" /* before fil_internal.h: the build's names */
 #include "fil_internal.h"
 
 #include <gsl/gsl_integration.h>

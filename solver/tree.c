@@ -27,6 +27,7 @@
  * against the direct sum (docs/performance.md) for 1e-10 of max |K| with a
  * margin, and fil_tree_plan estimates both sums' cost so that the kernel
  * takes the tree only where it is the cheaper. */
+#include "kernel_build.h" /* before fil_internal.h: the build's names */
 #include "fil_internal.h"
 
 #include <math.h>

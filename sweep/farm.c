@@ -56,6 +56,15 @@ int swp_mpi_init(int *argc, char ***argv, int *rank, int *size, swp_error *err)
     MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_RETURN);
     MPI_Comm_rank(MPI_COMM_WORLD, rank);
     MPI_Comm_size(MPI_COMM_WORLD, size);
+    /* Any number of ranks gives the same records, also on nodes of mixed
+     * kinds: the kernel's AVX-512 build differs from the base build in the
+     * last bits (solver/kernel_pick.c), so it runs only if every rank has
+     * it, and otherwise every rank runs the base build. */
+    int wide = fil_kernel_wide(), all = 0;
+    if (MPI_Allreduce(&wide, &all, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD) != MPI_SUCCESS)
+        return swp_error_set(err, SWP_EFAIL, "MPI_Allreduce of the kernel's build failed");
+    if (!all && setenv("FIL_KERNEL", "portable", 1))
+        return swp_error_set(err, SWP_EFAIL, "setenv FIL_KERNEL failed");
     return SWP_OK;
 }
 

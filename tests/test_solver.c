@@ -145,19 +145,26 @@ static double kernel_disagreement(const fil_initial *init, size_t M,
 
 START_TEST(vector_kernel_matches_plain_loop)
 {
-    /* the vector path is whichever the build targets (-march=native in make
-     * test, the portable one under make asan); grids whose M + 1 is odd and
-     * not a multiple of any vector width exercise the tails */
+    /* both builds of the kernel (solver/kernel_build.h): the one this CPU
+     * picks (the AVX-512 build where it has x86-64-v4), then the base build
+     * FIL_KERNEL=portable asks for; grids whose M + 1 is odd and not a
+     * multiple of any vector width exercise the tails */
     static const size_t Ms[] = {200, 257, 1000};
     static const enum fil_kernel_domain domains[] = {FIL_KERNEL_TANGENT, FIL_KERNEL_UNIT};
-    /* from 1: K of the straight filament is rounding alone */
-    for (size_t sh = 1; sh < N_TEST_SHAPES; sh++)
-        for (size_t m = 0; m < sizeof Ms / sizeof Ms[0]; m++)
-            for (size_t d = 0; d < 2; d++) {
-                double e = kernel_disagreement(&test_shapes[sh].init, Ms[m], domains[d]);
-                ck_assert_msg(e <= 1e-12, "%s, M = %zu, %s domain: %.2e of max |K|",
-                              test_shapes[sh].name, Ms[m], d ? "unit" : "tangent", e);
-            }
+    for (int portable = 0; portable < 2; portable++) {
+        if (portable) setenv("FIL_KERNEL", "portable", 1);
+        ck_assert(!portable || !fil_kernel_wide());
+        /* from 1: K of the straight filament is rounding alone */
+        for (size_t sh = 1; sh < N_TEST_SHAPES; sh++)
+            for (size_t m = 0; m < sizeof Ms / sizeof Ms[0]; m++)
+                for (size_t d = 0; d < 2; d++) {
+                    double e = kernel_disagreement(&test_shapes[sh].init, Ms[m], domains[d]);
+                    ck_assert_msg(e <= 1e-12, "%s, M = %zu, %s domain, %s build: %.2e of max |K|",
+                                  test_shapes[sh].name, Ms[m], d ? "unit" : "tangent",
+                                  portable ? "base" : "chosen", e);
+                }
+    }
+    unsetenv("FIL_KERNEL");
 }
 END_TEST
 
