@@ -135,12 +135,11 @@ static int fill_result(swp_record *rec, const fil_scene *sc, const fil_result *r
     return SWP_OK;
 }
 
-/* The checkpoint in `opts`, which must be of this very scene. */
-static int load_checkpoint(const swp_run *run, const swp_run_opts *opts, fil_checkpoint **ck,
-                           fil_error *err)
+int swp_checkpoint_load(const swp_run *run, const char *path, const void *image, size_t len,
+                        fil_checkpoint **ck, fil_error *err)
 {
     char *text = NULL, version[64];
-    int rc = fil_read_checkpoint(NULL, opts->resume, opts->resume_len, &text, version, ck, err);
+    int rc = fil_read_checkpoint(path, image, len, &text, version, ck, err);
     if (!rc && strcmp(text, run->text)) {
         fil_checkpoint_free(*ck);
         *ck = NULL;
@@ -168,7 +167,8 @@ int swp_record_make(const swp_run *run, const swp_run_opts *opts, swp_record *re
     unreached(&rec->run.row);
     fil_run_opts ro = {.progress = opts->progress, .ctx = opts->ctx, .stop = opts->stop};
     fil_checkpoint *ck = NULL;
-    if (opts->resume && load_checkpoint(run, opts, &ck, &ferr)) {
+    if (opts->resume &&
+        swp_checkpoint_load(run, NULL, opts->resume, opts->resume_len, &ck, &ferr)) {
         set_failed(rec, ferr.msg);
         return SWP_OK;
     }

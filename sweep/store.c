@@ -239,6 +239,33 @@ static int read_part(const swp_store *st, size_t i, cat_catalogue **part, cat_ru
                          cerr.msg, path);
 }
 
+/* Run i's part, or else its checkpoint, read now: one that cannot be read
+ * is refused before any run, not at the first rebuild of the catalogue nor
+ * by the run that would record it failed and remove it. */
+static int check_run_files(const swp_store *st, size_t i, swp_error *err)
+{
+    char path[PATH_LEN];
+    if (st->have[i]) {
+        cat_catalogue *part;
+        cat_run run;
+        int rc = read_part(st, i, &part, &run, err);
+        if (!rc) {
+            cat_run_free(&run);
+            cat_close(part, NULL);
+        }
+        return rc;
+    }
+    checkpoint_path(st, i, "", path);
+    if (access(path, F_OK)) return SWP_OK;
+    fil_checkpoint *ck = NULL;
+    fil_error ferr = {0};
+    int rc = swp_checkpoint_load(&st->cfg->runs[i], path, NULL, 0, &ck, &ferr);
+    fil_checkpoint_free(ck);
+    if (!rc) return SWP_OK;
+    return swp_error_set(err, rc, "run %zu: %s (remove %s to start the run again)", i, ferr.msg,
+                         path);
+}
+
 /* Run index by run id, for adopting a catalogue's records. */
 struct by_id {
     const char *id;
@@ -417,19 +444,12 @@ int swp_store_open(const swp_config *cfg, int force, swp_store **out, swp_error 
         snprintf(st->started_by, sizeof st->started_by, "%s", fil_version());
     }
     if (!rc) rc = remove_partial(st, err);
-    /* a part that cannot be read is refused now, before any run, not at
-     * the first rebuild of the catalogue */
     for (size_t i = 0; !rc && i < cfg->n; i++) {
         char path[PATH_LEN];
         part_path(st, i, "", path);
         st->have[i] = access(path, F_OK) == 0;
         st->count += st->have[i];
-        cat_catalogue *part;
-        cat_run run;
-        if (st->have[i] && !(rc = read_part(st, i, &part, &run, err))) {
-            cat_run_free(&run);
-            cat_close(part, NULL);
-        }
+        rc = check_run_files(st, i, err);
     }
     if (!rc && old) rc = adopt(st, old, err);
     cat_close(old, NULL);

@@ -102,6 +102,11 @@ typedef struct swp_run_opts {
  * memory. */
 int swp_record_make(const swp_run *run, const swp_run_opts *opts, swp_record *rec, void **image,
                     size_t *image_len, swp_error *err);
+/* Run `run`'s checkpoint, from the interrupted run file at `path` or its
+ * bytes `image` (path NULL), which must be of this very scene: FIL_EINVAL
+ * with the reason otherwise (fil_read_checkpoint). */
+int swp_checkpoint_load(const swp_run *run, const char *path, const void *image, size_t len,
+                        fil_checkpoint **ck, fil_error *err);
 /* The record of a run that could not run: status "failed", `why` as reason,
  * its parameters unknown and every quantity NaN or 0. */
 void swp_record_failed(const swp_run *run, const char *why, swp_record *rec);

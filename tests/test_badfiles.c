@@ -56,10 +56,11 @@ static void remove_dir(char *where)
     free(where);
 }
 
-/* The run interrupted after its first step, as a signal would leave it. */
-static void write_interrupted(const char *path)
+/* The run of the scene `text` interrupted after its first step, as a
+ * signal would leave it. */
+static void write_interrupted(const char *path, const char *text)
 {
-    json_t *root = tu_json(scene_text);
+    json_t *root = tu_json(text);
     fil_scene sc;
     fil_error err = {0};
     ck_assert_msg(fil_scene_from_json(root, &sc, &err) == FIL_OK, "%s", err.msg);
@@ -69,7 +70,7 @@ static void write_interrupted(const char *path)
     fil_result r;
     ck_assert_msg(fil_run_with(&sc, &r, &o, &err) == FIL_OK, "%s", err.msg);
     ck_assert_int_eq(r.status, FIL_RUN_INTERRUPTED);
-    ck_assert_msg(fil_write_run(path, &sc, scene_text, &r, 1, &err) == FIL_OK, "%s", err.msg);
+    ck_assert_msg(fil_write_run(path, &sc, text, &r, 1, &err) == FIL_OK, "%s", err.msg);
     fil_result_free(&r);
 }
 
@@ -87,11 +88,19 @@ static void set_up(void)
     snprintf(cmd, sizeof cmd, "cd %s && %s grid.json -q", dir, tu_bin("sweep"));
     make(cmd);
     snprintf(cmd, sizeof cmd, "%s/checkpoint.h5", dir);
-    write_interrupted(cmd);
+    write_interrupted(cmd, scene_text);
     swp_config cfg;
     swp_error err = {0};
     ck_assert_msg(swp_config_parse(grid_text, "grid.json", &cfg, &err) == SWP_OK, "%s", err.msg);
     snprintf(part_id, sizeof part_id, "%s", cfg.runs[0].id);
+    /* resume/: the sweep stopped with its first run checkpointed, before
+     * any catalogue was built */
+    char copy[5 * sizeof dir + 128];
+    snprintf(copy, sizeof copy, "mkdir %s/resume && cp -r %s/grid.json %s/cat.h5.parts %s/resume "
+             "&& rm %s/resume/cat.h5.parts/%s.h5", dir, dir, dir, dir, dir, part_id);
+    ck_assert_int_eq(system(copy), 0);
+    snprintf(cmd, sizeof cmd, "%s/resume/cat.h5.parts/%s.run.h5", dir, part_id);
+    write_interrupted(cmd, cfg.runs[0].text);
     swp_config_free(&cfg);
 }
 
@@ -228,6 +237,14 @@ static const struct bad_file {
      {"cd %s && %s grid.json -q"}, "/run/RUN/snapshots/time: declares 1000000 values"},
     {"cat.h5.parts/RUN.h5", REPLACE, "/run/RUN/energy/value", NULL, 2, 3,
      {"cd %s && %s grid.json -q"}, "/run/RUN/energy/value: of rank 2, not 1"},
+    /* a run's checkpoint, as the sweep reads it when it starts again */
+    {"resume/cat.h5.parts/RUN.run.h5", TRUNCATE, NULL, NULL, 0, 0,
+     {"cd %s/resume && %s grid.json -q"},
+     "run 0: cat.h5.parts/RUN.run.h5: cannot open as HDF5"},
+    {"resume/cat.h5.parts/RUN.run.h5", INFLATE, "/checkpoint/sim/x", NULL, 0, 1000000,
+     {"cd %s/resume && %s grid.json -q"}, "/checkpoint/sim/x: declares 1000000 values"},
+    {"resume/cat.h5.parts/RUN.run.h5", ATTRIBUTE, "scene", "/parameters", 0, 3,
+     {"cd %s/resume && %s grid.json -q"}, "not a run file (no /parameters status, scene)"},
     /* found by the part's fuzz target: an empty curvature passed for one
      * of n values, and the sweep's copy into the catalogue read past it */
     {"cat.h5.parts/RUN.h5", INFLATE, "/run/RUN/curvature", NULL, 0, 0,
@@ -325,6 +342,35 @@ START_TEST(classify_leaves_out_a_parameter_of_many_values)
 }
 END_TEST
 
+/* A record image between the sweep's ranks whose counts multiply past
+ * 2^64 (n = 2^20 stations, 2^40 snapshots: the snapshots' bytes wrap to 0)
+ * is refused as a bad image before its counts size anything; on 8aa3591 it
+ * was out of memory, 8 TB asked for its snapshot times. The header's
+ * counts follow its magic and row (sweep/record.c). */
+START_TEST(a_record_image_whose_counts_overflow_is_refused)
+{
+    swp_run run = {.id = "0123456789abcdef"};
+    swp_record rec;
+    swp_record_failed(&run, "made up", &rec);
+    char *buf;
+    size_t len;
+    swp_error err = {0};
+    ck_assert_int_eq(swp_record_pack(&rec, &buf, &len, &err), SWP_OK);
+    const uint64_t n = 1u << 20, nsnap = 1ull << 40;
+    const size_t counts = sizeof(uint64_t) + sizeof(cat_row), big = len + 2 * n * sizeof(double);
+    char *image = calloc(big, 1);
+    memcpy(image, buf, len);
+    memcpy(image + counts, &n, sizeof n);
+    memcpy(image + counts + 4 * sizeof(uint64_t), &nsnap, sizeof nsnap);
+    swp_record back;
+    ck_assert_int_eq(swp_record_unpack(image, big, &back, &err), SWP_EFAIL);
+    ck_assert_msg(strstr(err.msg, "not what its header's counts take"), "%s", err.msg);
+    free(image);
+    free(buf);
+    swp_record_free(&rec);
+}
+END_TEST
+
 /* The JSON files: a scene and a sweep config cut in half, with a count
  * past its limit, with a field of another type. */
 static const struct bad_json {
@@ -384,6 +430,7 @@ Suite *badfiles_suite(void)
     tcase_add_loop_test(tc, a_bad_file_is_refused_by_name_and_nothing_is_written, 0,
                         sizeof bad_files / sizeof bad_files[0]);
     tcase_add_test(tc, classify_leaves_out_a_parameter_of_many_values);
+    tcase_add_test(tc, a_record_image_whose_counts_overflow_is_refused);
     tcase_add_loop_test(tc, a_bad_json_file_is_refused_by_name, 0,
                         sizeof bad_jsons / sizeof bad_jsons[0]);
     suite_add_tcase(s, tc);
