@@ -26,6 +26,17 @@
 #include <math.h>
 #include <stdlib.h>
 
+/* r^p, by repeated squaring when p is a whole number (the paper's 12): pow
+ * took a tenth of a run in contact */
+double fil_contact_power(double r, double p)
+{
+    if (p != floor(p) || p > 64) return pow(r, p);
+    double acc = 1.0;
+    for (unsigned k = (unsigned)p; k; k >>= 1, r *= r)
+        if (k & 1u) acc *= r;
+    return acc;
+}
+
 /* Stations per leaf: large enough that a leaf scan is a short vector loop,
  * small enough that a leaf near the answer is cheap to scan. In
  * bench/bench_contact.c 8 was as fast as any of 4, 16 and 32, and 10-25%

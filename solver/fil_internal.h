@@ -279,12 +279,13 @@ void fil_sim_commit(fil_sim *sim, double dt);
 double fil_sim_local_error(const fil_sim *sim, const double *x2, const double *y2, double dt2,
                            double dt);
 
-/* Shared by the IMEX and implicit steps: the scale of the end rows, which
- * brings them to the size of the interior rows (imex.c), and (I - t t^T) F e
- * for the tangent (tx, ty), normalised here, and a direction e. */
+/* Shared by the IMEX and implicit steps (ends.c): the scale of the end
+ * rows, which brings them to the size of the interior rows, and
+ * (I - t t^T) F e for the tangent (tx, ty), normalised here, and a
+ * direction e. */
 double fil_end_row_scale(const fil_sim *sim, int m, double a0);
 void fil_end_normal(double tx, double ty, const double e[2], double F, double out[2]);
-/* r^p, by squaring when p is a whole number (sim.c) */
+/* r^p, by squaring when p is a whole number (contact.c) */
 double fil_contact_power(double r, double p);
 
 /* ---- the implicit step (implicit.c; docs/model.md, "Implicit steps") ---- */

@@ -21,15 +21,6 @@ enum { KL = FIL_IMEX_KL, KU = FIL_IMEX_KU, LDAB = FIL_IMEX_LDAB };
 
 static void put(double *ab, size_t i, size_t j, double v) { ab[(KL + KU + i - j) + j * LDAB] = v; }
 
-/* The end rows are scaled to the size of the interior rows: LU with partial
- * pivoting is backward stable relative to the whole matrix, so rows left at
- * O(1) beside O(h^-4) ones would be solved with a relative error of
- * eps h^-4 (1e-5 at M = 600), enough to tear the ends off. */
-double fil_end_row_scale(const fil_sim *sim, int m, double a0)
-{
-    return (a0 + 6.0 / pow(sim->h, 4)) * pow(sim->h, m);
-}
-
 /* A boundary row: the stencil of derivative m at node `at`, scaled. */
 static void boundary_row(fil_sim *sim, size_t row, int m, size_t at, double a0)
 {
@@ -74,16 +65,6 @@ static int factorise(fil_sim *sim, double a0, const double *S, fil_error *err)
                              (int)info);
     sim->a0_factored = a0;
     return FIL_OK;
-}
-
-void fil_end_normal(double tx, double ty, const double e[2], double F, double out[2])
-{
-    double len = hypot(tx, ty);
-    tx /= len;
-    ty /= len;
-    double te = tx * e[0] + ty * e[1];
-    out[0] = F * (e[0] - te * tx);
-    out[1] = F * (e[1] - te * ty);
 }
 
 int fil_sim_solve(fil_sim *sim, double dt, fil_error *err)

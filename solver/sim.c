@@ -162,17 +162,6 @@ static int contact_possible(const fil_sim *sim, const double *x, const double *y
     return !(2.0 * sqrt(moved2) < sim->contact_margin);
 }
 
-/* r^p, by repeated squaring when p is a whole number (the paper's 12): pow
- * took a tenth of a run in contact */
-double fil_contact_power(double r, double p)
-{
-    if (p != floor(p) || p > 64) return pow(r, p);
-    double acc = 1.0;
-    for (unsigned k = (unsigned)p; k; k >>= 1, r *= r)
-        if (k & 1u) acc *= r;
-    return acc;
-}
-
 /* The end forces away from contact: F0 = -F e, F1 = F e (eq. bcs1). */
 static void end_forces_apart(fil_sim *sim)
 {
