@@ -48,6 +48,9 @@ typedef base_error fil_error;
  * form cancels (docs/linear.md).
  * NaN for k < 0 or NaN. */
 double fil_linear_g(double k);
+/* lambda_n of the free-free beam, cosh(l) cos(l) = 1, n >= 1 (4.7300, 7.8532,
+ * ...): its modes decay at lambda_n^4 (linear.c). */
+double fil_beam_lambda(int n);
 
 /* sigma(k) = -k^4 + k^2 (Omega - 2F)/2 + Omega g(k) (eq. dispersion),
  * evaluated without the cancellations of small k. NaN for a negative or

@@ -573,8 +573,6 @@ int fil_checkpoint_get_h5(int64_t file, const char *name, fil_checkpoint **out, 
 /* Stations of the initial shape on s_i = i/M, unit length, uniform arc length. */
 int fil_initial_shape(const fil_initial *init, long seed, size_t M, double *x, double *y,
                       fil_error *err);
-/* lambda_n of the free-free beam, cosh(l) cos(l) = 1, n >= 1 (4.7300, 7.8532, ...). */
-double fil_beam_lambda(int n);
 /* The free-free beam eigenfunction n, normalised to int_0^1 phi^2 ds = 1. */
 double fil_beam_mode(int n, double s);
 /* initial.shape = file reads its stations with fil_read_positions

@@ -11,18 +11,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-double fil_beam_lambda(int n)
-{
-    /* cos(l) cosh(l) = 1 as cos(l) - 1/cosh(l) = 0, the root near (n + 1/2) pi */
-    double lo = (n + 0.5) * M_PI - 0.4, hi = (n + 0.5) * M_PI + 0.4;
-    for (int it = 0; it < 200; it++) {
-        double mid = 0.5 * (lo + hi);
-        double flo = cos(lo) - 1.0 / cosh(lo), fmid = cos(mid) - 1.0 / cosh(mid);
-        if ((flo < 0) == (fmid < 0)) lo = mid; else hi = mid;
-    }
-    return 0.5 * (lo + hi);
-}
-
 static double beam_mode_at(double l, double s)
 {
     /* phi = cosh a + cos a - sig (sinh a + sin a), sig = (cosh l - cos l)/(sinh l - sin l).

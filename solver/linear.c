@@ -24,6 +24,20 @@
 #include <float.h>
 #include <math.h>
 
+/* the free-free beam's modes (sigma = -lambda^4 without capillarity or
+ * tension): the initial beam shapes and the rest test's slowest rate */
+double fil_beam_lambda(int n)
+{
+    /* cos(l) cosh(l) = 1 as cos(l) - 1/cosh(l) = 0, the root near (n + 1/2) pi */
+    double lo = (n + 0.5) * M_PI - 0.4, hi = (n + 0.5) * M_PI + 0.4;
+    for (int it = 0; it < 200; it++) {
+        double mid = 0.5 * (lo + hi);
+        double flo = cos(lo) - 1.0 / cosh(lo), fmid = cos(mid) - 1.0 / cosh(mid);
+        if ((flo < 0) == (fmid < 0)) lo = mid; else hi = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+
 /* Below these k the series are used, above them the closed form. Measured
  * against a __float128 evaluation of the series (docs/linear.md): g's closed
  * form loses ~7.6 eps / k^2 for k < 1 and is within 3 eps above k = 4, where
