@@ -171,10 +171,12 @@ ifeq ($(FUZZ),1)
 CC  := clang
 OPT := -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined \
        -fno-sanitize-recover=undefined
-# The pair sums' vector code is GCC's (__builtin_shuffle, its pragmas): it
-# reads no file, and is built by gcc without instrumentation.
-$(call obj,solver/kernel.c solver/tree.c) $(KERNEL_WIDE_OBJ): CC := gcc
-$(call obj,solver/kernel.c solver/tree.c) $(KERNEL_WIDE_OBJ): OPT := -O2 -march=x86-64-v3
+# The pair sums' vector code and its choice at run time are GCC's
+# (__builtin_shuffle, its pragmas, __builtin_cpu_supports of a level): they
+# read no file, and are built by gcc without instrumentation.
+FUZZ_GCC := $(call obj,solver/kernel.c solver/tree.c solver/kernel_pick.c) $(KERNEL_WIDE_OBJ)
+$(FUZZ_GCC): CC := gcc
+$(FUZZ_GCC): OPT := -O2 -march=x86-64-v3
 endif
 fuzz:
 	@tools/install-deps fuzz
