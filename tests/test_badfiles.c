@@ -33,8 +33,17 @@ static void make(const char *cmd)
 {
     char *err;
     int rc = tu_run(cmd, NULL, &err);
-    ck_assert_msg(rc == 0, "%s: exit %d: %s", cmd, rc, err);
+    ck_assert_msg(rc == 0, "%s: exit %d: %.600s", cmd, rc, err);
     free(err);
+}
+
+/* The sweep command: Open MPI's own allocations look like leaks to a
+ * sanitizer build (make asan), as in tests/test_stats.c. */
+static const char *sweep_command(void)
+{
+    static char cmd[4200];
+    snprintf(cmd, sizeof cmd, "ASAN_OPTIONS=detect_leaks=0 %s", tu_bin("sweep"));
+    return cmd;
 }
 
 /* A fresh folder holding a copy of `from`'s files (NULL: none). */
@@ -85,7 +94,7 @@ static void set_up(void)
     tu_write(cmd, grid_text);
     snprintf(cmd, sizeof cmd, "cd %s && %s run scene.json -o run.h5 -q", dir, tu_bin("filament"));
     make(cmd);
-    snprintf(cmd, sizeof cmd, "cd %s && %s grid.json -q", dir, tu_bin("sweep"));
+    snprintf(cmd, sizeof cmd, "cd %s && %s grid.json -q", dir, sweep_command());
     make(cmd);
     snprintf(cmd, sizeof cmd, "%s/checkpoint.h5", dir);
     write_interrupted(cmd, scene_text);
@@ -151,8 +160,9 @@ static void replace(const char *path, const char *name, int rank, hsize_t n)
 /* Attribute `name` of `object` as n doubles, or one string when n = 0. */
 static void attribute(const char *path, const char *object, const char *name, hsize_t n)
 {
+    static const char four[8] = "four";
     hid_t f = open_rw(path), type = n ? H5Tcopy(H5T_NATIVE_DOUBLE) : h5edit_string_type(8);
-    ck_assert_int_eq(h5edit_attribute(f, object, name, type, n, n ? NULL : "four"), 0);
+    ck_assert_int_eq(h5edit_attribute(f, object, name, type, n, n ? NULL : four), 0);
     H5Tclose(type);
     H5Fclose(f);
 }
@@ -304,11 +314,11 @@ START_TEST(a_bad_file_is_refused_by_name_and_nothing_is_written)
         int sweep = !strncmp(b->commands[k], "cd ", 3);
         char run[8192];
         with_id(b->commands[k], run, sizeof run);
-        if (sweep) snprintf(line, sizeof line, run, copy, tu_bin("sweep"));
+        if (sweep) snprintf(line, sizeof line, run, copy, sweep_command());
         else snprintf(line, sizeof line, run, bin, path);
         snprintf(cmd, sizeof cmd, "cd %s && %s", copy, line);
         int rc = tu_run(cmd, &out, &err);
-        ck_assert_msg(rc == 2 && strstr(err, needle), "%s: exit %d, '%s' lacks '%s'", line, rc,
+        ck_assert_msg(rc == 2 && strstr(err, needle), "%s: exit %d, '%.600s' lacks '%s'", line, rc,
                       err, needle);
         free(out);
         free(err);
@@ -331,7 +341,7 @@ START_TEST(classify_leaves_out_a_parameter_of_many_values)
     attribute(path, "/parameters", "contact_force", 100);
     snprintf(cmd, sizeof cmd, "%s classify %s", tu_bin("catalogue"), path);
     int rc = tu_run(cmd, &out, &err);
-    ck_assert_msg(rc == 0, "exit %d: %s", rc, err);
+    ck_assert_msg(rc == 0, "exit %d: %.600s", rc, err);
     json_t *o = tu_json(out), *run = json_object_get(o, "run");
     ck_assert(json_is_null(json_object_get(run, "contact_width")));
     ck_assert_str_eq(json_string_value(json_object_get(run, "contact_force")), "");
@@ -385,8 +395,9 @@ static const struct bad_json {
     {0, "\"omega\": 2500", "\"omega\": \"2500\"", 0, "omega: \"2500\" is not a number"},
     {0, "\"mode\": 1", "\"mode\": [1]", 0, "initial.mode: [1] is not an integer"},
     {1, NULL, NULL, 60, "grid.json:1:"},
-    {1, "\"initial.mode\": [1, 2]", "\"initial.mode\": {\"from\": 1, \"to\": 9, \"count\": 100000000}",
-     0, "grid.initial.mode.count: 100000000 is not an integer in [1, 1000000]"},
+    {1, "\"initial.mode\": [1, 2]",
+     "\"initial.mode\": {\"from\": 1, \"to\": 9, \"count\": 100000000}", 0,
+     "grid.initial.mode.count: 100000000 is not an integer in [1, 1000000]"},
     {1, "\"grid\": {\"initial.mode\": [1, 2]}", "\"grid\": [1, 2]", 0, "grid: not an object"},
 };
 
@@ -406,14 +417,15 @@ START_TEST(a_bad_json_file_is_refused_by_name)
     char *where = copy_of(NULL);
     snprintf(path, sizeof path, "%s/%s", where, b->grid ? "grid.json" : "scene.json");
     tu_write(path, bad);
-    if (b->grid) snprintf(cmd, sizeof cmd, "cd %s && %s grid.json -q", where, tu_bin("sweep"));
+    if (b->grid) snprintf(cmd, sizeof cmd, "cd %s && %s grid.json -q", where, sweep_command());
     else snprintf(cmd, sizeof cmd, "cd %s && %s run scene.json -o out.h5 -q", where,
                   tu_bin("filament"));
     int rc = tu_run(cmd, &out, &err);
-    ck_assert_msg(rc == 2 && strstr(err, b->needle), "exit %d, '%s' lacks '%s'", rc, err,
+    ck_assert_msg(rc == 2 && strstr(err, b->needle), "exit %d, '%.600s' lacks '%s'", rc, err,
                   b->needle);
     /* nothing written: no run file, no catalogue, no parts */
-    snprintf(cmd, sizeof cmd, "test \"$(ls %s)\" = %s", where, b->grid ? "grid.json" : "scene.json");
+    const char *kept = b->grid ? "grid.json" : "scene.json";
+    snprintf(cmd, sizeof cmd, "test \"$(ls %s)\" = %s", where, kept);
     ck_assert_msg(system(cmd) == 0, "a refused %s left files", b->grid ? "config" : "scene");
     free(out);
     free(err);

@@ -173,7 +173,8 @@ START_TEST(contact_marks_and_bad_input)
     /* frame 0 straight; frame 1 folded in two, the legs 2 epsilon apart: in
      * contact away from the bend, where the stations are more than 4 epsilon
      * apart in arc length */
-    static double xy[2 * M1 * 2], bad_xy[2 * M1 * 2];
+    /* xy3: positions of three coordinates, which the file holds whole */
+    static double xy[2 * M1 * 2], bad_xy[2 * M1 * 2], xy3[2 * M1 * 3];
     for (int i = 0; i < M1; i++) {
         xy[2 * i] = i / 100.0;
         xy[2 * i + 1] = 0;
@@ -188,7 +189,7 @@ START_TEST(contact_marks_and_bad_input)
     const struct { struct fake k; const char *needle; } cases[] = {
         {{2, M1, 2, xy, t, et, ev, &eps, 3}, NULL},
         {{2, M1, 2, NULL, t, et, ev, &eps, 3}, "/particles/filament/position/value: missing"},
-        {{2, M1, 3, xy, t, et, ev, &eps, 3}, "/particles/filament/position/value: shape (2, 101, 3)"},
+        {{2, M1, 3, xy3, t, et, ev, &eps, 3}, "/particles/filament/position/value: shape (2, 101, 3)"},
         {{2, M1, 2, xy, NULL, et, ev, &eps, 3}, "/particles/filament/position/time: missing"},
         {{2, M1, 2, xy, bad_t, et, ev, &eps, 3}, "/particles/filament/position/time[1]"},
         {{2, M1, 2, bad_xy, t, et, ev, &eps, 3}, "snapshot 1 is not finite"},
