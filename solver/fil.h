@@ -198,7 +198,12 @@ typedef struct fil_scene {
                                    fixed step dt */
     double t_end;
     double output_every;        /* snapshot interval in time; 0: first and last only */
-    long seed;                  /* random seed of the initial noise; default 0 */
+    long seed;                  /* random seed of the initial noise and of the thermal
+                                   noise; default 0 */
+    double kT;                  /* temperature, in B/L: the persistence length is 1/kT
+                                   (docs/model.md, "Thermal noise"); default 0, no noise */
+    long replica;               /* which of a scene's thermal trajectories: with seed, the
+                                   noise's key; default 0 */
     double max_wall_s;          /* 0: no limit */
     long max_steps;             /* 0: no limit */
     int contact;                /* near-contact regularisation on (default 1) */

@@ -521,6 +521,36 @@ static int check_contact(const json_t *root, const fil_scene *sc, fil_error *err
     return FIL_OK;
 }
 
+/* What a temperature asks of the rest of the scene (docs/model.md, "Thermal
+ * noise"): the implicit step, whose tension and contact project the random
+ * force as they do every force, at the fixed step resolution.dt (an error
+ * control that refuses steps after seeing their noise biases the
+ * ensemble); a contact with an energy or none, since the rule has no
+ * Boltzmann distribution to converge to; and no rest stop, as a thermal
+ * state never rests. */
+static int check_thermal(const json_t *root, const fil_scene *sc, fil_error *err)
+{
+    if (sc->kT == 0.0) {
+        if (json_object_get(root, "replica"))
+            return fil_error_set(err, FIL_EINVAL, "replica: %ld is a thermal trajectory's, and kT "
+                                 "is 0", sc->replica);
+        return FIL_OK;
+    }
+    const json_t *res = json_object_get(root, "resolution");
+    if (sc->integrator != FIL_INTEGRATOR_IMPLICIT || !json_is_object(res) ||
+        !json_object_get(res, "dt"))
+        return fil_error_set(err, FIL_EINVAL, "kT: %g needs the implicit step at a fixed step, "
+                             "resolution {\"tol\", \"M\", \"dt\", \"integrator\": \"implicit\"} "
+                             "(resolution %s)", sc->kT, sc->preset);
+    if (sc->contact && !sc->contact_barrier)
+        return fil_error_set(err, FIL_EINVAL, "kT: %g with contact_force \"rule\", which has no "
+                             "energy: set contact_force \"barrier\" or contact false", sc->kT);
+    if (sc->equilibrium_tol > 0)
+        return fil_error_set(err, FIL_EINVAL, "kT: %g with an equilibrium object: a thermal "
+                             "state never rests", sc->kT);
+    return FIL_OK;
+}
+
 int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
 {
     fil_scene_defaults(sc);
@@ -530,7 +560,7 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
                                        "t_end",  "output", "seed",       "limits",  "contact",
                                        "equilibrium", "tension", "refine", "refine_bends",
                                        "contact_step", "contact_partners", "contact_force", "contact_width",
-                                       "contact_drag", "comment", NULL};
+                                       "contact_drag", "kT", "replica", "comment", NULL};
     TRY(base_json_keys(root, "", keys, err));
     TRY(get_number(root, "", "omega", 1, 0.0, 1e6, 0, &sc->omega, err));
     json_t *f = json_object_get(root, "force");
@@ -567,6 +597,8 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
         TRY(get_number(out, "output", "every", 0, 0.0, 1e3, 0, &sc->output_every, err));
     }
     TRY(get_int(root, "", "seed", 0, 0, 0x7fffffffL, &sc->seed, err));
+    TRY(get_number(root, "", "kT", 0, 0.0, 1e6, 0, &sc->kT, err));
+    TRY(get_int(root, "", "replica", 0, 0, 0x7fffffffL, &sc->replica, err));
     if ((lim = json_object_get(root, "limits"))) TRY(fil_scene_limits(lim, sc, err));
     TRY(get_bool(root, "", "refine_bends", &sc->refine_bends, err));
     TRY(parse_contact(root, sc, err));
@@ -581,6 +613,7 @@ int fil_scene_from_json(const json_t *root, fil_scene *sc, fil_error *err)
         sc->beta = fmax(IMPLICIT_BETA, IMPLICIT_BETA_SCALE * sc->omega / (sc->epsilon * sc->epsilon));
     TRY(check_resolution(sc, err));
     TRY(check_contact(root, sc, err));
+    TRY(check_thermal(root, sc, err));
     if (fil_scene_contact_M(sc) > M_MAX)
         return fil_error_set(err, FIL_EINVAL,
                              "refine: %g stations per epsilon = %g needs M = %d in contact, above "
