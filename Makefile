@@ -160,11 +160,12 @@ asan:
 # Each reader's libFuzzer target, tests/fuzz/fuzz_NAME.c, with its seeds
 # in tests/fuzz/NAME/corpus: clang instruments every object (the sweep's
 # through mpicc's OMPI_CC) in build-fuzz/, and tools/fuzz runs the targets
-# one after another. The HDF5 targets get the structure-aware mutator.
+# one after another. The HDF5 targets get the structure-aware mutator; the
+# others (JSON, the sweep's log of records) libFuzzer's own.
 FUZZ_SECONDS ?= 60
 FUZZ_BUILD   := build-fuzz
-FUZZ_JSON    := scene grid
-FUZZ_HDF5    := runfile checkpoint catalogue part
+FUZZ_JSON    := scene grid part
+FUZZ_HDF5    := runfile checkpoint catalogue
 FUZZ_LINK     = $(call obj,tests/fuzz/fuzz.c $(filter-out analysis/catalogue.c,$(ANALYSIS_CLI))) \
                 $(LIBSWEEP) $(LIBS_ALL)
 ifeq ($(FUZZ),1)

@@ -147,7 +147,7 @@ int cat_archetype(enum cat_class c, size_t n, double **x, double **y, cat_error 
 
 /* ------------------------------------------- the table of runs (table.c) */
 
-#define CAT_SCHEMA_VERSION 1
+#define CAT_SCHEMA_VERSION 2
 
 /* One row of /runs. Strings are NUL-terminated; the file stores them as
  * fixed strings of the array size minus one. */
@@ -273,10 +273,15 @@ void cat_run_free(cat_run *run);
 
 typedef struct cat_catalogue cat_catalogue;
 
-/* Creates a catalogue at `path` (refused when it exists unless overwrite)
- * with the provenance root attributes code_version and config (either may
- * be NULL: stored as ""). */
-int cat_create(const char *path, const char *code_version, const char *config, int overwrite,
+/* cat_create's flags: replace an existing file; keep the rows only (the
+ * arrays of every run appended are dropped: an ensemble's catalogue). */
+#define CAT_OVERWRITE 1u
+#define CAT_SUMMARY_ONLY 2u
+
+/* Creates a catalogue at `path` (refused when it exists unless
+ * CAT_OVERWRITE) with the provenance root attributes code_version and
+ * config (either may be NULL: stored as ""). */
+int cat_create(const char *path, const char *code_version, const char *config, unsigned flags,
                cat_catalogue **out, cat_error *err);
 /* Opens an existing catalogue, for appending when `writable`. Anything that
  * is not a readable catalogue of CAT_SCHEMA_VERSION is CAT_EFORMAT. A
@@ -284,26 +289,28 @@ int cat_create(const char *path, const char *code_version, const char *config, i
  * NaN or 0, and is CAT_EFORMAT for writing. Only one process may have a
  * catalogue open for writing. */
 int cat_open(const char *path, int writable, cat_catalogue **out, cat_error *err);
-/* Adds one run (its run_id must be new). The run's group is written first and
- * the row last, then the file is flushed: an interrupted append leaves a
- * group without a row, which the next append of that run_id replaces. */
+/* Adds one run (its run_id must be new). Rows are buffered and written a
+ * block at a time (4096 rows, or 32 MB of arrays), the arrays first and the
+ * root's row count last: a writer killed in between leaves the rows of the
+ * blocks before, and the next cat_open for writing cuts the rest away. */
 int cat_append(cat_catalogue *cat, const cat_run *run, cat_error *err);
-/* Closes and frees (also on error). */
+/* Writes the rows buffered so far. */
+int cat_flush(cat_catalogue *cat, cat_error *err);
+/* Flushes, closes and frees (also on error). */
 int cat_close(cat_catalogue *cat, cat_error *err);
 
 size_t cat_count(const cat_catalogue *cat);
+/* 1 when the catalogue keeps rows without their arrays (CAT_SUMMARY_ONLY). */
+int cat_summary_only(const cat_catalogue *cat);
 /* Provenance: pointers valid until cat_close. config is the configuration
- * the runs belong to (a sweep's config text); run_info, NULL when absent,
- * what the writer says of the file's one run (docs/catalogue.md). */
+ * the runs belong to (a sweep's config text). */
 const char *cat_code_version(const cat_catalogue *cat);
 const char *cat_config(const cat_catalogue *cat);
-const char *cat_run_info(const cat_catalogue *cat);
-/* Sets the root attribute run_info, once, in a catalogue open for writing
- * (at most 60000 bytes). */
-int cat_set_run_info(cat_catalogue *cat, const char *text, cat_error *err);
-/* Every row, in file order (malloc'ed, *rows NULL when empty). */
+/* Every row, in file order (malloc'ed, *rows NULL when empty): cat_open
+ * read and checked them, with the index of every row's arrays. */
 int cat_read_table(cat_catalogue *cat, cat_row **rows, size_t *n, cat_error *err);
-/* One run's row and arrays (CAT_ENOTFOUND when no row has that run_id). */
+/* One run's row and arrays (CAT_ENOTFOUND when no row has that run_id;
+ * no arrays in a summary-only catalogue). */
 int cat_read_run(cat_catalogue *cat, const char *run_id, cat_run *out, cat_error *err);
 
 /* ------------------------------------------ row filters (where.c) */

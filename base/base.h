@@ -128,6 +128,10 @@ void base_h5_restore(const base_h5_printer *saved);
  * first axis (dims[0] = 0) is extendable. The dataset's id, to close. */
 int64_t base_h5_create_dataset(int64_t loc, const char *name, int64_t file_type, int rank,
                                const unsigned long long *dims, unsigned long long chunk0);
+/* The same, compressed (shuffle and deflate before the checksum): for the
+ * catalogue's columns and arrays, which readers take in chunks. */
+int64_t base_h5_create_packed(int64_t loc, const char *name, int64_t file_type, int rank,
+                              const unsigned long long *dims, unsigned long long chunk0);
 /* The same, written from `data` (of HDF5 type mem_type) and closed; 0 or -1. */
 int base_h5_put_dataset(int64_t loc, const char *name, int64_t file_type, int64_t mem_type,
                         int rank, const unsigned long long *dims, unsigned long long chunk0,

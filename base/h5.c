@@ -27,8 +27,11 @@ void base_h5_restore(const base_h5_printer *saved)
     H5Eset_auto2(H5E_DEFAULT, saved->fn, saved->data);
 }
 
-int64_t base_h5_create_dataset(int64_t loc, const char *name, int64_t file_type, int rank,
-                               const unsigned long long *dims, unsigned long long chunk0)
+/* Deflate's level for the packed datasets (docs/catalogue.md, "Size"). */
+#define DEFLATE_LEVEL 4
+
+static hid_t create_dataset(hid_t loc, const char *name, hid_t file_type, int rank,
+                            const hsize_t *dims, hsize_t chunk0, int packed)
 {
     hsize_t maxdims[BASE_H5_MAX_RANK], chunk[BASE_H5_MAX_RANK];
     if (rank < 1 || rank > BASE_H5_MAX_RANK) return -1;
@@ -43,12 +46,26 @@ int64_t base_h5_create_dataset(int64_t loc, const char *name, int64_t file_type,
     hid_t space = H5Screate_simple(rank, dims, maxdims);
     hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
     hid_t ds = -1;
+    /* the checksum last, over the bytes as stored */
     if (space >= 0 && dcpl >= 0 && H5Pset_chunk(dcpl, rank, chunk) >= 0 &&
+        (!packed || (H5Pset_shuffle(dcpl) >= 0 && H5Pset_deflate(dcpl, DEFLATE_LEVEL) >= 0)) &&
         H5Pset_fletcher32(dcpl) >= 0)
         ds = H5Dcreate2(loc, name, file_type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
     if (dcpl >= 0) H5Pclose(dcpl);
     if (space >= 0) H5Sclose(space);
     return ds;
+}
+
+int64_t base_h5_create_dataset(int64_t loc, const char *name, int64_t file_type, int rank,
+                               const unsigned long long *dims, unsigned long long chunk0)
+{
+    return create_dataset(loc, name, file_type, rank, dims, chunk0, 0);
+}
+
+int64_t base_h5_create_packed(int64_t loc, const char *name, int64_t file_type, int rank,
+                              const unsigned long long *dims, unsigned long long chunk0)
+{
+    return create_dataset(loc, name, file_type, rank, dims, chunk0, 1);
 }
 
 int base_h5_put_dataset(int64_t loc, const char *name, int64_t file_type, int64_t mem_type,

@@ -304,7 +304,8 @@ static int expand_grid(swp_config *cfg, const json_t *base, const struct axis *a
 
 static int parse_root(const json_t *root, swp_config *cfg, swp_error *err)
 {
-    static const char *const keys[] = {"base", "grid", "runs", "output", "limits", "comment", NULL};
+    static const char *const keys[] = {"base",    "grid",         "runs", "output", "limits",
+                                       "comment", "summary_only", NULL};
     if (!json_is_object(root)) return swp_error_set(err, SWP_EINVAL, "config: not a JSON object");
     int rc = base_json_keys(root, "", keys, err);
     if (rc) return rc;
@@ -324,6 +325,10 @@ static int parse_root(const json_t *root, swp_config *cfg, swp_error *err)
                              sizeof cfg->output - 17);
     snprintf(cfg->output, sizeof cfg->output, "%s", json_string_value(out));
     if (limits && (rc = check_limits(limits, err))) return rc;
+    const json_t *summary = json_object_get(root, "summary_only");
+    if (summary && !json_is_boolean(summary))
+        return swp_error_set(err, SWP_EINVAL, "summary_only: not true or false");
+    cfg->summary_only = json_is_true(summary);
 
     /* no grid and no runs: the base alone; runs without a grid: the runs alone */
     size_t nax = grid ? json_object_size(grid) : 0, count = grid || !runs ? 1 : 0;

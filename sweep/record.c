@@ -210,6 +210,22 @@ struct image_header {
 
 #define IMAGE_MAGIC 0x31646365723a7773u /* "sw:recd1" */
 
+uint64_t swp_record_layout(void)
+{
+    char text[8192];
+    size_t ncol, len = (size_t)snprintf(text, sizeof text, "%llx %zu %zu %zu",
+                                        (unsigned long long)IMAGE_MAGIC,
+                                        sizeof(struct image_header), sizeof(cat_row),
+                                        sizeof(cat_band));
+    const cat_column *col = cat_columns(&ncol);
+    for (size_t i = 0; i < ncol && len < sizeof text; i++)
+        len += (size_t)snprintf(text + len, sizeof text - len, " %s:%d:%zu:%zu", col[i].name,
+                                (int)col[i].type, col[i].offset, col[i].size);
+    char hex[17];
+    swp_hash(text, hex);
+    return strtoull(hex, NULL, 16);
+}
+
 /* A piece of the image: rows of `a` by `b` values of `unit` bytes at p. */
 struct span {
     void *p;

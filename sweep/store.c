@@ -1,12 +1,15 @@
-/* The store of finished runs: the directory <output>.parts holds one small
- * catalogue per finished run, <run_id>.h5, each written under a temporary
- * name and renamed, and sweep.json, the config the runs belong to; a run
- * stopped by a signal leaves its checkpoint, <run_id>.run.h5 (an interrupted
- * run file, docs/runfile.md), which the next start continues. The
- * catalogue <output> is only ever built from the parts, under a temporary name
- * renamed over it, in config order: killing the sweep at any moment loses at
- * most the runs in flight, and the catalogue's records do not depend on how
- * many ranks ran them or in what order. */
+/* The store of finished runs: the directory <output>.parts holds
+ * records.log, every finished run's record appended one after another,
+ * each framed by its length and a checksum, and sweep.json, the config the
+ * runs belong to; a run stopped by a signal leaves its checkpoint,
+ * <run_id>.run.h5 (an interrupted run file, docs/runfile.md), which the
+ * next start continues. Only rank 0 writes, so a sweep has one log however
+ * many ranks it has. A kill -9 can tear only the last record, which the
+ * next start finds by its length or checksum, cuts off and runs again. The
+ * catalogue <output> is only ever built from the log, under a temporary
+ * name renamed over it, in config order: killing the sweep at any moment
+ * loses at most the runs in flight, and the catalogue's records do not
+ * depend on how many ranks ran them or in what order. */
 #include "sweep.h"
 
 #include <dirent.h>
@@ -21,25 +24,40 @@
 
 #define PATH_LEN (FIL_PATH_MAX + 64)
 #define STAMP "sweep.json"
+#define LOG "records.log"
 #define CHECKPOINT ".run.h5"
+
+/* The log: a header, then frames of a record's byte image
+ * (swp_record_pack). The image is the build's own layout, which the header
+ * names (swp_record_layout): a log is read back by builds of that layout. */
+#define LOG_MAGIC "swplog01"
+#define FRAME_TAG 0x31636572706c7773u /* "swplrec1" */
+
+struct log_header {
+    char magic[8];
+    uint64_t layout;
+};
+
+struct frame {
+    uint64_t tag, len, sum; /* sum: 64-bit FNV-1a of the image */
+};
 
 struct swp_store {
     const swp_config *cfg;
     char started_by[128];       /* code version that wrote the stamp */
     int lock_fd;                /* holds the directory's lock while open */
+    int log_fd;
+    uint64_t end;               /* the log's length */
+    uint64_t dropped;           /* bytes of a torn last record cut off at the start */
     char dir[FIL_PATH_MAX - 8]; /* the config keeps output 17 shorter than FIL_PATH_MAX */
-    unsigned char *have;
+    uint64_t *at;               /* run i's frame in the log, 0 for none */
     size_t count;
 };
 
-int swp_store_has(const swp_store *st, size_t i) { return st->have[i]; }
+int swp_store_has(const swp_store *st, size_t i) { return st->at[i] != 0; }
 const char *swp_store_started_by(const swp_store *st) { return st->started_by; }
 size_t swp_store_count(const swp_store *st) { return st->count; }
-
-static void part_path(const swp_store *st, size_t i, const char *suffix, char *out)
-{
-    snprintf(out, PATH_LEN, "%s/%s.h5%s", st->dir, st->cfg->runs[i].id, suffix);
-}
+uint64_t swp_store_dropped(const swp_store *st) { return st->dropped; }
 
 static void checkpoint_path(const swp_store *st, size_t i, const char *suffix, char *out)
 {
@@ -107,6 +125,7 @@ static int ends_with(const char *s, const char *tail)
     return n > m && !strcmp(s + n - m, tail);
 }
 
+/* A part of the layout before the log: one small catalogue per run. */
 static void count_one(const swp_store *st, const char *name, size_t *acc)
 {
     (void)st;
@@ -134,7 +153,51 @@ static int remove_partial(const swp_store *st, swp_error *err)
     return each_entry(st, remove_one, &removed, err);
 }
 
-/* ------------------------------------------------------------- parts */
+/* ------------------------------------------------------------- the log */
+
+static uint64_t fnv1a(const void *data, size_t len)
+{
+    const unsigned char *p = data;
+    uint64_t h = 0xcbf29ce484222325u;
+    for (size_t k = 0; k < len; k++) h = (h ^ p[k]) * 0x100000001b3u;
+    return h;
+}
+
+static int write_all(int fd, const void *buf, size_t len)
+{
+    const char *p = buf;
+    while (len) {
+        ssize_t w = write(fd, p, len);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) return -1;
+        p += w;
+        len -= (size_t)w;
+    }
+    return 0;
+}
+
+static int read_at(int fd, void *buf, size_t len, uint64_t at)
+{
+    char *p = buf;
+    while (len) {
+        ssize_t r = pread(fd, p, len, (off_t)at);
+        if (r < 0 && errno == EINTR) continue;
+        if (r <= 0) return -1;
+        p += r;
+        len -= (size_t)r;
+        at += (uint64_t)r;
+    }
+    return 0;
+}
+
+/* A run's record without its arrays, for a summary-only sweep. */
+static cat_run summary_of(const cat_run *run)
+{
+    cat_run r;
+    memset(&r, 0, sizeof r);
+    r.row = run->row;
+    return r;
+}
 
 int swp_store_put(swp_store *st, size_t i, const swp_record *rec, swp_error *err)
 {
@@ -142,35 +205,40 @@ int swp_store_put(swp_store *st, size_t i, const swp_record *rec, swp_error *err
     if (strcmp(rec->run.row.run_id, run->id))
         return swp_error_set(err, SWP_EFAIL, "run %zu: record of run_id %s, expected %s", i,
                              rec->run.row.run_id, run->id);
-    char tmp[PATH_LEN], path[PATH_LEN];
-    part_path(st, i, ".tmp", tmp);
-    part_path(st, i, "", path);
-    /* the part's config is the sweep's, as the catalogue's; its run_info is
-     * its own scene and why it stopped: the table of runs has no column for
-     * the reason */
-    json_t *info = json_pack("{sI ss ss sO}", "index", (json_int_t)i, "label", run->label,
-                             "reason", rec->reason, "scene", run->scene);
-    char *text = info ? json_dumps(info, JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17))
-                      : NULL;
-    json_decref(info);
-    if (!text) return swp_error_set(err, SWP_ENOMEM, "run %zu: out of memory", i);
-    cat_catalogue *cat = NULL;
-    cat_error cerr = {0};
-    int rc = cat_create(tmp, fil_version(), st->cfg->raw, 1, &cat, &cerr);
-    if (!rc) rc = cat_set_run_info(cat, text, &cerr);
-    free(text);
-    if (!rc) rc = cat_append(cat, &rec->run, &cerr);
-    if (cat && cat_close(cat, rc ? NULL : &cerr) && !rc) rc = cerr.code ? cerr.code : CAT_EIO;
-    if (rc) {
-        remove(tmp);
-        return swp_error_set(err, SWP_EIO, "run %zu: cannot write its part: %s", i, cerr.msg);
+    swp_record bare;
+    if (st->cfg->summary_only) {
+        bare.run = summary_of(&rec->run);
+        memcpy(bare.reason, rec->reason, sizeof bare.reason);
+        rec = &bare;
     }
-    if (rename(tmp, path))
-        return swp_error_set(err, SWP_EIO, "%s: cannot rename to %s (%s)", tmp, path,
-                             strerror(errno));
-    if (!st->have[i]) st->count++;
-    st->have[i] = 1;
+    char *image = NULL;
+    size_t len = 0;
+    int rc = swp_record_pack(rec, &image, &len, err);
+    if (rc) return rc;
+    /* one write of frame and image: a kill leaves a prefix of it */
+    char *buf = malloc(sizeof(struct frame) + len);
+    if (!buf) {
+        free(image);
+        return swp_error_set(err, SWP_ENOMEM, "run %zu: out of memory", i);
+    }
+    struct frame fr = {FRAME_TAG, len, fnv1a(image, len)};
+    memcpy(buf, &fr, sizeof fr);
+    memcpy(buf + sizeof fr, image, len);
+    free(image);
+    rc = write_all(st->log_fd, buf, sizeof fr + len);
+    free(buf);
+    if (rc) {
+        int e = errno;
+        /* what was written of it would be a torn record in the middle */
+        if (ftruncate(st->log_fd, (off_t)st->end)) e = errno;
+        return swp_error_set(err, SWP_EIO, "%s/" LOG ": cannot append run %zu's record (%s)",
+                             st->dir, i, strerror(e));
+    }
+    if (!st->at[i]) st->count++;
+    st->at[i] = st->end;
+    st->end += sizeof fr + len;
     /* the run is done: its checkpoint, if it had one, is spent */
+    char path[PATH_LEN];
     checkpoint_path(st, i, "", path);
     remove(path);
     return SWP_OK;
@@ -219,42 +287,182 @@ int swp_store_get_checkpoint(const swp_store *st, size_t i, void **image, size_t
     return SWP_OK;
 }
 
-/* Part i, open, and its run's record: a part that is not a catalogue with
- * that run is refused with its reason, as bad input (exit 2) unless it
- * could not be read for another cause. */
-static int read_part(const swp_store *st, size_t i, cat_catalogue **part, cat_run *run,
-                     swp_error *err)
+/* The record of the frame at `at` into rec: 0, 1 when the frame runs past
+ * the log's end (torn), -1 when it is whole but not a record, the reason
+ * in why. */
+static int read_frame(const swp_store *st, uint64_t at, uint64_t size, swp_record *rec,
+                      uint64_t *next, char *why, size_t why_len)
 {
-    char path[PATH_LEN];
-    part_path(st, i, "", path);
-    cat_error cerr = {0};
-    memset(run, 0, sizeof *run);
-    *part = NULL;
-    int rc = cat_open(path, 0, part, &cerr);
-    if (!rc) rc = cat_read_run(*part, st->cfg->runs[i].id, run, &cerr);
-    if (!rc) return SWP_OK;
-    cat_close(*part, NULL);
-    *part = NULL;
-    return swp_error_set(err, rc, "run %zu: its part: %s (remove %s to run it again)", i,
-                         cerr.msg, path);
+    struct frame fr;
+    if (size - at < sizeof fr) return 1;
+    if (read_at(st->log_fd, &fr, sizeof fr, at)) {
+        snprintf(why, why_len, "cannot be read (%s)", strerror(errno));
+        return -1;
+    }
+    if (fr.tag != FRAME_TAG) {
+        snprintf(why, why_len, "no record begins there");
+        return -1;
+    }
+    if (fr.len > size - at - sizeof fr) return 1;
+    char *image = malloc(fr.len + 1);
+    if (!image) {
+        snprintf(why, why_len, "out of memory for a record of %llu bytes",
+                 (unsigned long long)fr.len);
+        return -1;
+    }
+    int rc = read_at(st->log_fd, image, fr.len, at + sizeof fr) ? -1 : 0;
+    if (rc) snprintf(why, why_len, "cannot be read (%s)", strerror(errno));
+    *next = at + sizeof fr + fr.len;
+    if (!rc && fnv1a(image, fr.len) != fr.sum) {
+        /* the last frame's checksum: a write cut short by a crash */
+        rc = *next == size ? 1 : -1;
+        snprintf(why, why_len, "checksum mismatch");
+    }
+    swp_error e = {0};
+    if (!rc && swp_record_unpack(image, fr.len, rec, &e)) {
+        snprintf(why, why_len, "%s", e.msg);
+        rc = -1;
+    }
+    free(image);
+    return rc;
 }
 
-/* Run i's part, or else its checkpoint, read now: one that cannot be read
- * is refused before any run, not at the first rebuild of the catalogue nor
- * by the run that would record it failed and remove it. */
-static int check_run_files(const swp_store *st, size_t i, swp_error *err)
+/* Run i's record, read back from the log. */
+static int read_record(const swp_store *st, size_t i, swp_record *rec, swp_error *err)
+{
+    char why[BASE_MSG_MAX];
+    uint64_t next;
+    int rc = read_frame(st, st->at[i], st->end, rec, &next, why, sizeof why);
+    if (!rc) return SWP_OK;
+    return swp_error_set(err, SWP_EIO, "%s/" LOG ": run %zu's record at byte %llu: %s", st->dir,
+                         i, (unsigned long long)st->at[i], rc > 0 ? "cut short" : why);
+}
+
+/* Run index by run id, for the log's records and for adopting a
+ * catalogue's. */
+struct by_id {
+    const char *id;
+    size_t i;
+};
+
+static int cmp_id(const void *a, const void *b)
+{
+    return strcmp(((const struct by_id *)a)->id, ((const struct by_id *)b)->id);
+}
+
+static struct by_id *index_ids(const swp_config *cfg)
+{
+    struct by_id *ids = malloc((cfg->n + 1) * sizeof *ids);
+    for (size_t i = 0; ids && i < cfg->n; i++) ids[i] = (struct by_id){cfg->runs[i].id, i};
+    if (ids) qsort(ids, cfg->n, sizeof *ids, cmp_id);
+    return ids;
+}
+
+static long long run_of(const swp_config *cfg, const struct by_id *ids, const char *id)
+{
+    struct by_id key = {id, 0};
+    const struct by_id *hit = bsearch(&key, ids, cfg->n, sizeof *ids, cmp_id);
+    return hit ? (long long)hit->i : -1;
+}
+
+static struct log_header this_header(void)
+{
+    struct log_header h;
+    memset(&h, 0, sizeof h);
+    memcpy(h.magic, LOG_MAGIC, sizeof h.magic);
+    h.layout = swp_record_layout();
+    return h;
+}
+
+static int make_log(swp_store *st, swp_error *err)
 {
     char path[PATH_LEN];
-    if (st->have[i]) {
-        cat_catalogue *part;
-        cat_run run;
-        int rc = read_part(st, i, &part, &run, err);
-        if (!rc) {
-            cat_run_free(&run);
-            cat_close(part, NULL);
-        }
-        return rc;
+    snprintf(path, sizeof path, "%s/" LOG, st->dir);
+    struct log_header h = this_header();
+    st->log_fd = open(path, O_RDWR | O_CREAT | O_TRUNC | O_APPEND, 0666);
+    if (st->log_fd < 0 || write_all(st->log_fd, &h, sizeof h))
+        return swp_error_set(err, SWP_EIO, "%s: cannot write (%s)", path, strerror(errno));
+    st->end = sizeof h;
+    return SWP_OK;
+}
+
+/* Opens the log when there is one, checks every record, and notes the
+ * runs it has; records of runs not in this config (a --force) stay,
+ * unused. A torn last record is cut off; any other damage is refused, as
+ * bad input, before anything is run or written. Without a log, one is
+ * made (make_log) once nothing is left to refuse. */
+static int open_log(swp_store *st, swp_error *err)
+{
+    char path[PATH_LEN];
+    snprintf(path, sizeof path, "%s/" LOG, st->dir);
+    st->log_fd = open(path, O_RDWR | O_APPEND);
+    if (st->log_fd < 0 && errno == ENOENT) return SWP_OK;
+    struct stat sb;
+    if (st->log_fd < 0 || fstat(st->log_fd, &sb))
+        return swp_error_set(err, SWP_EIO, "%s: cannot open (%s)", path, strerror(errno));
+    uint64_t size = (uint64_t)sb.st_size;
+    struct log_header h, want = this_header();
+    if (size < sizeof h) {
+        /* killed while its header was written: as if there were none */
+        close(st->log_fd);
+        st->log_fd = -1;
+        return SWP_OK;
     }
+    if (read_at(st->log_fd, &h, sizeof h, 0))
+        return swp_error_set(err, SWP_EIO, "%s: cannot read (%s)", path, strerror(errno));
+    if (memcmp(h.magic, LOG_MAGIC, sizeof h.magic))
+        return swp_error_set(err, SWP_EINVAL, "%s: not a sweep's records (remove it to run "
+                             "every run again)", path);
+    if (h.layout != want.layout)
+        return swp_error_set(err, SWP_EINVAL,
+                             "%s: records of a build with another record layout (%016llx, this "
+                             "build's %016llx; started by %s): finish the sweep with that build, "
+                             "or remove %s to adopt the records of the last catalogue built",
+                             path, (unsigned long long)h.layout,
+                             (unsigned long long)want.layout, st->started_by, st->dir);
+    struct by_id *ids = index_ids(st->cfg);
+    if (!ids) return swp_error_set(err, SWP_ENOMEM, "out of memory");
+    uint64_t at = sizeof h;
+    int rc = SWP_OK;
+    while (!rc && at < size) {
+        swp_record rec;
+        uint64_t next = at;
+        char why[BASE_MSG_MAX];
+        int got = read_frame(st, at, size, &rec, &next, why, sizeof why);
+        if (got > 0) break;
+        if (got < 0) {
+            rc = swp_error_set(err, SWP_EINVAL,
+                               "%s: the record at byte %llu: %s (the log is damaged: remove it "
+                               "to run every run again)", path, (unsigned long long)at, why);
+            break;
+        }
+        long long i = run_of(st->cfg, ids, rec.run.row.run_id);
+        if (i >= 0) {
+            st->count += !st->at[i];
+            st->at[i] = at;
+        }
+        swp_record_free(&rec);
+        at = next;
+    }
+    free(ids);
+    if (rc) return rc;
+    if (at < size) {
+        st->dropped = size - at;
+        if (ftruncate(st->log_fd, (off_t)at))
+            return swp_error_set(err, SWP_EIO, "%s: cannot cut its torn last record (%s)", path,
+                                 strerror(errno));
+    }
+    st->end = at;
+    return SWP_OK;
+}
+
+/* Run i's checkpoint, when it has one and no record, read now: one that
+ * cannot be read is refused before any run, not by the run that would
+ * record it failed and remove it. */
+static int check_checkpoint(const swp_store *st, size_t i, swp_error *err)
+{
+    char path[PATH_LEN];
+    if (st->at[i]) return SWP_OK;
     checkpoint_path(st, i, "", path);
     if (access(path, F_OK)) return SWP_OK;
     fil_checkpoint *ck = NULL;
@@ -264,17 +472,6 @@ static int check_run_files(const swp_store *st, size_t i, swp_error *err)
     if (!rc) return SWP_OK;
     return swp_error_set(err, rc, "run %zu: %s (remove %s to start the run again)", i, ferr.msg,
                          path);
-}
-
-/* Run index by run id, for adopting a catalogue's records. */
-struct by_id {
-    const char *id;
-    size_t i;
-};
-
-static int cmp_id(const void *a, const void *b)
-{
-    return strcmp(((const struct by_id *)a)->id, ((const struct by_id *)b)->id);
 }
 
 /* Records of `cat` that belong to runs of this config and have no part become
@@ -288,21 +485,18 @@ static int adopt(swp_store *st, cat_catalogue *cat, swp_error *err)
     cat_error cerr = {0};
     if (cat_read_table(cat, &rows, &nrows, &cerr))
         return swp_error_set(err, cerr.code, "%s: %s", cfg->output, cerr.msg);
-    struct by_id *ids = malloc((cfg->n + 1) * sizeof *ids);
+    struct by_id *ids = index_ids(cfg);
     int rc = ids ? SWP_OK : swp_error_set(err, SWP_ENOMEM, "out of memory");
-    for (size_t i = 0; ids && i < cfg->n; i++) ids[i] = (struct by_id){cfg->runs[i].id, i};
-    if (ids) qsort(ids, cfg->n, sizeof *ids, cmp_id);
     for (size_t k = 0; !rc && k < nrows; k++) {
-        struct by_id key = {rows[k].run_id, 0};
-        const struct by_id *hit = bsearch(&key, ids, cfg->n, sizeof *ids, cmp_id);
-        if (!hit || st->have[hit->i]) continue;
+        long long i = run_of(cfg, ids, rows[k].run_id);
+        if (i < 0 || st->at[i]) continue;
         swp_record rec;
         memset(&rec, 0, sizeof rec);
         if (cat_read_run(cat, rows[k].run_id, &rec.run, &cerr)) {
             rc = swp_error_set(err, cerr.code, "%s: %s", cfg->output, cerr.msg);
             break;
         }
-        rc = swp_store_put(st, hit->i, &rec, err);
+        rc = swp_store_put(st, (size_t)i, &rec, err);
         swp_record_free(&rec);
     }
     free(ids);
@@ -407,8 +601,17 @@ static int check_dir(swp_store *st, int force, int *exists, int *stamp_ok, swp_e
         return swp_error_set(err, SWP_EINVAL, "%s: exists and is not a directory", st->dir);
     char *stamped = read_stamp(st);
     size_t parts = 0;
-    int rc = stamped ? SWP_OK : count_parts(st, &parts, err);
-    int other = stamped ? strcmp(stamped, st->cfg->text) != 0 : parts > 0;
+    int rc = count_parts(st, &parts, err);
+    if (!rc && parts) {
+        free(stamped);
+        return swp_error_set(err, SWP_EINVAL,
+                             "%s: holds %zu parts of the layout before %s (one catalogue of "
+                             "schema 1 per run), which this build does not read: finish the "
+                             "sweep with the build that started it (%s), or remove the folder "
+                             "to run it again", st->dir, parts, LOG,
+                             st->started_by[0] ? st->started_by : "unknown");
+    }
+    int other = stamped ? strcmp(stamped, st->cfg->text) != 0 : 0;
     *stamp_ok = stamped && !other;
     free(stamped);
     if (!rc && other && !force)
@@ -423,12 +626,12 @@ int swp_store_open(const swp_config *cfg, int force, swp_store **out, swp_error 
 {
     *out = NULL;
     swp_store *st = calloc(1, sizeof *st);
-    if (!st || !(st->have = calloc(cfg->n + 1, 1))) {
+    if (!st || !(st->at = calloc(cfg->n + 1, sizeof *st->at))) {
         free(st);
         return swp_error_set(err, SWP_ENOMEM, "out of memory");
     }
     st->cfg = cfg;
-    st->lock_fd = -1;
+    st->lock_fd = st->log_fd = -1;
     snprintf(st->dir, sizeof st->dir, "%.1000s.parts", cfg->output);
     /* every refusal comes before the first write */
     int exists = 0, stamp_ok = 0;
@@ -444,13 +647,9 @@ int swp_store_open(const swp_config *cfg, int force, swp_store **out, swp_error 
         snprintf(st->started_by, sizeof st->started_by, "%s", fil_version());
     }
     if (!rc) rc = remove_partial(st, err);
-    for (size_t i = 0; !rc && i < cfg->n; i++) {
-        char path[PATH_LEN];
-        part_path(st, i, "", path);
-        st->have[i] = access(path, F_OK) == 0;
-        st->count += st->have[i];
-        rc = check_run_files(st, i, err);
-    }
+    if (!rc) rc = open_log(st, err);
+    for (size_t i = 0; !rc && i < cfg->n; i++) rc = check_checkpoint(st, i, err);
+    if (!rc && st->log_fd < 0) rc = make_log(st, err);
     if (!rc && old) rc = adopt(st, old, err);
     cat_close(old, NULL);
     if (rc) {
@@ -464,40 +663,39 @@ int swp_store_open(const swp_config *cfg, int force, swp_store **out, swp_error 
 void swp_store_close(swp_store *st)
 {
     if (!st) return;
+    if (st->log_fd >= 0) {
+        fdatasync(st->log_fd);
+        close(st->log_fd);
+    }
     if (st->lock_fd >= 0) close(st->lock_fd);
-    free(st->have);
+    free(st->at);
     free(st);
 }
 
 /* ----------------------------------------------------------- catalogue */
 
-/* Copies part i into `cat`, counts it, and reports a failure's reason. */
-static int copy_part(const swp_store *st, size_t i, cat_catalogue *cat, swp_summary *sum,
-                     void (*note)(size_t, const char *, const char *, void *), void *ctx,
-                     swp_error *err)
+/* Copies run i's record into `cat`, counts it, and reports a failure's
+ * reason. */
+static int copy_record(const swp_store *st, size_t i, cat_catalogue *cat, swp_summary *sum,
+                       void (*note)(size_t, const char *, const char *, void *), void *ctx,
+                       swp_error *err)
 {
-    cat_catalogue *part;
-    cat_run run;
-    int rc = read_part(st, i, &part, &run, err);
+    swp_record rec;
+    int rc = read_record(st, i, &rec, err);
     if (rc) return rc;
     cat_error cerr = {0};
-    rc = cat_append(cat, &run, &cerr);
+    rc = cat_append(cat, &rec.run, &cerr);
     if (!rc) {
         /* cat_append took the row, so its status is one of the catalogue's */
-        int s = cat_status_from_name(run.row.status), c = cat_class_from_name(run.row.class_name);
+        int s = cat_status_from_name(rec.run.row.status);
+        int c = cat_class_from_name(rec.run.row.class_name);
         sum->status[s]++;
         sum->cls[c < 0 ? CAT_NCLASSES : c]++;
         sum->finished++;
-        if (note && (s == CAT_STATUS_DIVERGED || s == CAT_STATUS_FAILED)) {
-            const char *text = cat_run_info(part);
-            json_t *info = text ? json_loads(text, 0, NULL) : NULL;
-            const char *why = json_string_value(json_object_get(info, "reason"));
-            note(i, run.row.status, why ? why : "", ctx);
-            json_decref(info);
-        }
+        if (note && (s == CAT_STATUS_DIVERGED || s == CAT_STATUS_FAILED))
+            note(i, rec.run.row.status, rec.reason, ctx);
     }
-    cat_run_free(&run);
-    cat_close(part, NULL);
+    swp_record_free(&rec);
     if (rc) return swp_error_set(err, SWP_EIO, "run %zu: %s", i, cerr.msg);
     return SWP_OK;
 }
@@ -511,16 +709,21 @@ int swp_store_build(swp_store *st, swp_summary *sum,
     if (!sum) sum = &local;
     memset(sum, 0, sizeof *sum);
     sum->total = cfg->n;
+    /* the records on disk before a catalogue says they are done */
+    if (fdatasync(st->log_fd))
+        return swp_error_set(err, SWP_EIO, "%s/" LOG ": cannot sync (%s)", st->dir,
+                             strerror(errno));
     char tmp[PATH_LEN];
     snprintf(tmp, sizeof tmp, "%s.tmp", cfg->output);
     cat_catalogue *cat = NULL;
     cat_error cerr = {0};
-    if (cat_create(tmp, fil_version(), cfg->raw, 1, &cat, &cerr))
+    unsigned flags = CAT_OVERWRITE | (cfg->summary_only ? CAT_SUMMARY_ONLY : 0);
+    if (cat_create(tmp, fil_version(), cfg->raw, flags, &cat, &cerr))
         return swp_error_set(err, cerr.code == CAT_EINVAL ? SWP_EINVAL : SWP_EIO, "%s: %s",
                              cfg->output, cerr.msg);
     int rc = SWP_OK;
     for (size_t i = 0; !rc && i < cfg->n; i++)
-        if (st->have[i]) rc = copy_part(st, i, cat, sum, note, ctx, err);
+        if (st->at[i]) rc = copy_record(st, i, cat, sum, note, ctx, err);
     if (cat_close(cat, &cerr) && !rc) rc = swp_error_set(err, SWP_EIO, "%s", cerr.msg);
     if (!rc && rename(tmp, cfg->output))
         rc = swp_error_set(err, SWP_EIO, "%s: cannot rename to %s (%s)", tmp, cfg->output,

@@ -291,6 +291,11 @@ static int prepare(const struct cli *c, char **text, swp_config *cfg, swp_store 
     if (code != -1) return code;
     if (swp_store_open(cfg, c->force, st, &err))
         return fail(c, base_exit_code(err.code), "%s", err.msg);
+    if (swp_store_dropped(*st))
+        fprintf(stderr,
+                "sweep: %s.parts/records.log: a torn last record (%llu bytes, a write the "
+                "sweep was killed in) cut off; its run runs again\n",
+                cfg->output, (unsigned long long)swp_store_dropped(*st));
     if (swp_store_count(*st) && strcmp(swp_store_started_by(*st), fil_version()))
         fprintf(stderr,
                 "sweep: warning: this sweep was started by code %s, this is %s: the "

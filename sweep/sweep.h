@@ -4,8 +4,8 @@
  *
  * Data flow: config text -> swp_config (every scene validated, each with its
  * run id) -> swp_farm_run (fil_run + cat_classify on every rank) ->
- * swp_record -> swp_store (one part file per run) -> the catalogue (cat_*),
- * rebuilt from the parts in config order. docs/sweep.md is the user's view.
+ * swp_record -> swp_store (one log of records) -> the catalogue (cat_*),
+ * rebuilt from the log in config order. docs/sweep.md is the user's view.
  *
  * Conventions: functions return SWP_OK (0) or an error code and fill a
  * swp_error with one line naming the field and its value; nothing here prints
@@ -58,6 +58,7 @@ typedef struct swp_config {
     char *raw;                  /* the config text as given (the catalogue keeps it) */
     char *text;                 /* canonical config without "output": its identity */
     char output[FIL_PATH_MAX];  /* the catalogue's path */
+    int summary_only;           /* keep the rows, not their arrays (an ensemble's) */
     size_t n;
     swp_run *runs;              /* grid runs in product order, then "runs" */
 } swp_config;
@@ -112,27 +113,34 @@ int swp_checkpoint_load(const swp_run *run, const char *path, const void *image,
 void swp_record_failed(const swp_run *run, const char *why, swp_record *rec);
 void swp_record_free(swp_record *rec);
 
-/* Flat byte image of a record (for MPI between ranks of one machine type),
- * and back. */
+/* Flat byte image of a record (for MPI between ranks of one machine type,
+ * and the store's log), and back. */
 int swp_record_pack(const swp_record *rec, char **buf, size_t *len, swp_error *err);
 int swp_record_unpack(const char *buf, size_t len, swp_record *rec, swp_error *err);
+/* The image's layout as a number: a hash of the structs and the columns
+ * it copies, which differs between builds whose images differ. */
+uint64_t swp_record_layout(void);
 
 /* --------------------------------------- the store of finished runs (store.c) */
 
 typedef struct swp_store swp_store;
 
-/* Opens (creating) the parts directory `<output>.parts` of cfg: refuses
- * (SWP_EINVAL) a directory or catalogue of a different config unless `force`,
- * adopts the records of a complete catalogue of the same config whose parts
- * are gone, and notes which runs are already finished. */
+/* Opens (creating) the parts directory `<output>.parts` of cfg and its log
+ * of records: refuses (SWP_EINVAL) a directory or catalogue of a different
+ * config unless `force`, a damaged log or one of another record layout,
+ * cuts a torn last record off (swp_store_dropped), adopts the records of a
+ * complete catalogue of the same config whose log is gone, and notes which
+ * runs are already finished. */
 int swp_store_open(const swp_config *cfg, int force, swp_store **out, swp_error *err);
-/* 1 when run i of the config has its part. */
+/* 1 when run i of the config has its record. */
 int swp_store_has(const swp_store *st, size_t i);
 size_t swp_store_count(const swp_store *st);
+/* The bytes of a torn last record that swp_store_open cut off (0: none). */
+uint64_t swp_store_dropped(const swp_store *st);
 /* The code version (fil_version) that started the sweep in this directory. */
 const char *swp_store_started_by(const swp_store *st);
-/* Writes run i's record as its part (temporary name, then rename), and
- * removes its checkpoint. */
+/* Appends run i's record to the log (without its arrays when the config is
+ * summary_only), and removes its checkpoint. */
 int swp_store_put(swp_store *st, size_t i, const swp_record *rec, swp_error *err);
 /* Run i's checkpoint, the interrupted run file <run_id>.run.h5 beside the
  * parts: written from its bytes (temporary name, then rename), and read
@@ -148,7 +156,7 @@ typedef struct swp_summary {
     size_t cls[CAT_NCLASSES + 1];    /* by class; the last: no class */
 } swp_summary;
 
-/* Rebuilds the catalogue from every part, in config order, under a temporary
+/* Rebuilds the catalogue from the log, in config order, under a temporary
  * name renamed over the output; fills `sum` when not NULL. For each run that
  * is failed or diverged, calls `note` with its index, status and reason. */
 int swp_store_build(swp_store *st, swp_summary *sum,

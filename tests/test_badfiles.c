@@ -1,6 +1,6 @@
 /* Bad files refused: for each kind of file the project writes and reads
  * back (a scene, a sweep config, a run file, a checkpoint, a catalogue, a
- * sweep's part) a truncated one, one whose counts are inflated past what it
+ * sweep's log of records) a truncated one, one whose counts are inflated past what it
  * holds, and one with a field of another type or rank, each given to the
  * commands that read it: exit 2, a message naming the field and its value,
  * and no file written over. The files are real ones, made once by the
@@ -105,8 +105,8 @@ static void set_up(void)
     /* resume/: the sweep stopped with its first run checkpointed, before
      * any catalogue was built */
     char copy[5 * sizeof dir + 128];
-    snprintf(copy, sizeof copy, "mkdir %s/resume && cp -r %s/grid.json %s/cat.h5.parts %s/resume "
-             "&& rm %s/resume/cat.h5.parts/%s.h5", dir, dir, dir, dir, dir, part_id);
+    snprintf(copy, sizeof copy, "mkdir -p %s/resume/cat.h5.parts && cp %s/grid.json %s/resume && "
+             "cp %s/cat.h5.parts/sweep.json %s/resume/cat.h5.parts", dir, dir, dir, dir, dir);
     ck_assert_int_eq(system(copy), 0);
     snprintf(cmd, sizeof cmd, "%s/resume/cat.h5.parts/%s.run.h5", dir, part_id);
     write_interrupted(cmd, cfg.runs[0].text);
@@ -167,23 +167,40 @@ static void attribute(const char *path, const char *object, const char *name, hs
     H5Fclose(f);
 }
 
-/* The int column `column` of row 0 of /runs set to v. */
-static void set_column(const char *path, const char *column, int v)
+/* Row 0 of the integer dataset `name` (a column, an index) set to v. */
+static void set_column(const char *path, const char *name, long long v)
 {
     hid_t f = open_rw(path);
     h5edit_data d;
-    ck_assert_int_eq(h5edit_read(f, "runs", &d), 0);
-    int k = H5Tget_member_index(d.type, column);
-    ck_assert_int_ge(k, 0);
-    memcpy(d.values + H5Tget_member_offset(d.type, (unsigned)k), &v, sizeof v);
-    ck_assert_int_eq(h5edit_write(f, "runs", d.type, d.rank, d.dims, d.dims[0], d.values), 0);
+    ck_assert_int_eq(h5edit_read(f, name, &d), 0);
+    ck_assert(d.size == 4 || d.size == 8);
+    int32_t v32 = (int32_t)v;
+    int64_t v64 = v;
+    memcpy(d.values, d.size == 4 ? (void *)&v32 : (void *)&v64, d.size);
+    ck_assert_int_eq(h5edit_write(f, name, d.type, d.rank, d.dims, d.dims[0], d.values), 0);
     h5edit_data_free(&d);
     H5Fclose(f);
 }
 
+/* The byte at `at` (the middle when 0) of the file inverted. */
+static void flip(const char *path, long at)
+{
+    FILE *f = fopen(path, "rb+");
+    ck_assert_ptr_nonnull(f);
+    if (!at) {
+        fseek(f, 0, SEEK_END);
+        at = ftell(f) / 2;
+    }
+    fseek(f, at, SEEK_SET);
+    int c = fgetc(f);
+    fseek(f, at, SEEK_SET);
+    fputc(c ^ 0xff, f);
+    fclose(f);
+}
+
 /* ---------------------------------------------------------------- cases */
 
-enum edit { TRUNCATE, INFLATE, REPLACE, ATTRIBUTE, SET_COLUMN };
+enum edit { TRUNCATE, INFLATE, REPLACE, ATTRIBUTE, SET_COLUMN, FLIP };
 
 /* A bad copy of the pristine file `file` of dir: the edit, the commands
  * that must refuse it (`%s` the bin folder, then the copy), and what their
@@ -226,27 +243,39 @@ static const struct bad_file {
     /* the catalogue, as catalogue query and show read it */
     {"cat.h5", TRUNCATE, NULL, NULL, 0, 0, {"%s/catalogue query %s"},
      "cannot open as HDF5 (truncated, corrupt or locked by a writer)"},
-    {"cat.h5", INFLATE, "runs", NULL, 0, 1000000, {"%s/catalogue query %s"},
-     "/runs: declares 1000000 values of"},
-    {"cat.h5", INFLATE, "/run/RUN/curvature", NULL, 0, 50, {"%s/catalogue show %s RUN"},
-     "/run/RUN/curvature: 50 values for 101 stations"},
-    {"cat.h5", SET_COLUMN, "loops", NULL, 0, 1000000000, {"%s/catalogue query %s"},
+    {"cat.h5", INFLATE, "runs/omega", NULL, 0, 1000000, {"%s/catalogue query %s"},
+     "/runs/omega: declares 1000000 values of"},
+    {"cat.h5", INFLATE, "arrays/curvature", NULL, 0, 1000000, {"%s/catalogue show %s RUN"},
+     "/arrays/curvature: declares 1000000 values of"},
+    {"cat.h5", SET_COLUMN, "runs/loops", NULL, 0, 1000000000, {"%s/catalogue query %s"},
      "/runs row 0: loops: 1000000000 is not in [0, 99999]"},
-    {"cat.h5", REPLACE, "/run/RUN/bands", NULL, 1, 3, {"%s/catalogue show %s RUN"},
-     "/run/RUN/bands: floats, not records"},
-    {"cat.h5", REPLACE, "runs", NULL, 1, 2, {"%s/catalogue query %s"},
-     "/runs: floats, not records"},
+    {"cat.h5", SET_COLUMN, "index/shape_count", NULL, 0, 1000000, {"%s/catalogue show %s RUN"},
+     "row 0: 1000000 shape rows from 0, past the 202 the arrays hold"},
+    {"cat.h5", SET_COLUMN, "index/bands_offset", NULL, 0, 7, {"%s/catalogue query %s"},
+     "row 0: bands_offset 7, not 0"},
+    {"cat.h5", REPLACE, "arrays/bands", NULL, 1, 3, {"%s/catalogue show %s RUN"},
+     "/arrays/bands: floats, not records"},
+    {"cat.h5", REPLACE, "runs/omega", NULL, -1, 2, {"%s/catalogue query %s"},
+     "/runs/omega: strings, not numbers"},
+    {"cat.h5", REPLACE, "runs/status", NULL, -1, 2, {"%s/catalogue query %s"},
+     "/runs/status: declares 2 values of 8 bytes and stores 0"},
     /* found by the catalogue's fuzz target on 8aa3591: read into one int,
      * an attribute of many values overflowed the stack */
     {"cat.h5", ATTRIBUTE, "schema_version", "/", 0, 100, {"%s/catalogue query %s"},
      "(schema_version: 100 floats, not one number)"},
-    /* a sweep's part, as the sweep reads it when it starts again */
-    {"cat.h5.parts/RUN.h5", TRUNCATE, NULL, NULL, 0, 0, {"cd %s && %s grid.json -q"},
-     "run 0: its part: "},
-    {"cat.h5.parts/RUN.h5", INFLATE, "/run/RUN/snapshots/time", NULL, 0, 1000000,
-     {"cd %s && %s grid.json -q"}, "/run/RUN/snapshots/time: declares 1000000 values"},
-    {"cat.h5.parts/RUN.h5", REPLACE, "/run/RUN/energy/value", NULL, 2, 3,
-     {"cd %s && %s grid.json -q"}, "/run/RUN/energy/value: of rank 2, not 1"},
+    {"cat.h5", ATTRIBUTE, "rows", "/", 0, 3, {"%s/catalogue query %s"},
+     "attribute rows: 3 floats, not one number"},
+    /* the sweep's log of records, as the sweep reads it when it starts
+     * again: damage before its last record is refused (a torn last record
+     * is cut off and run again: a_torn_last_record_runs_again) */
+    {"cat.h5.parts/records.log", FLIP, NULL, NULL, 0, 0, {"cd %s && %s grid.json -q"},
+     "records.log: the record at byte 16: checksum mismatch"},
+    {"cat.h5.parts/records.log", FLIP, NULL, NULL, 0, 16, {"cd %s && %s grid.json -q"},
+     "records.log: the record at byte 16: no record begins there"},
+    {"cat.h5.parts/records.log", FLIP, NULL, NULL, 0, 9, {"cd %s && %s grid.json -q"},
+     "records.log: records of a build with another record layout"},
+    {"cat.h5.parts/records.log", FLIP, NULL, NULL, 0, 1, {"cd %s && %s grid.json -q"},
+     "records.log: not a sweep's records"},
     /* a run's checkpoint, as the sweep reads it when it starts again */
     {"resume/cat.h5.parts/RUN.run.h5", TRUNCATE, NULL, NULL, 0, 0,
      {"cd %s/resume && %s grid.json -q"},
@@ -255,10 +284,6 @@ static const struct bad_file {
      {"cd %s/resume && %s grid.json -q"}, "/checkpoint/sim/x: declares 1000000 values"},
     {"resume/cat.h5.parts/RUN.run.h5", ATTRIBUTE, "scene", "/parameters", 0, 3,
      {"cd %s/resume && %s grid.json -q"}, "not a run file (no /parameters status, scene)"},
-    /* found by the part's fuzz target: an empty curvature passed for one
-     * of n values, and the sweep's copy into the catalogue read past it */
-    {"cat.h5.parts/RUN.h5", INFLATE, "/run/RUN/curvature", NULL, 0, 0,
-     {"cd %s && %s grid.json -q"}, "/run/RUN/curvature: 0 values for 101 stations"},
 };
 
 /* `text` with every "RUN" replaced by the part's run_id. */
@@ -285,7 +310,8 @@ static void edit(const struct bad_file *b, const char *path)
     case INFLATE: inflate(path, name, b->axis, b->n); break;
     case REPLACE: replace(path, name, b->axis, b->n); break;
     case ATTRIBUTE: attribute(path, b->object, name, b->n); break;
-    case SET_COLUMN: set_column(path, name, (int)b->n); break;
+    case SET_COLUMN: set_column(path, name, (long long)b->n); break;
+    case FLIP: flip(path, (long)b->n); break;
     }
 }
 
@@ -296,6 +322,32 @@ static void assert_unchanged(const char *where, const char *before_dir)
     snprintf(cmd, sizeof cmd, "diff -r -x lock %s %s >/dev/null", before_dir, where);
     ck_assert_msg(system(cmd) == 0, "a refusal changed a file of %s", where);
 }
+
+/* A kill -9 in the middle of a record's write leaves a prefix of it: the
+ * next start cuts it off, says so, and runs its run again (the catalogue
+ * removed: it would give the record back). */
+START_TEST(a_torn_last_record_runs_again)
+{
+    char *copy = copy_of(dir), cmd[16384], *out, *err;
+    snprintf(cmd, sizeof cmd, "%s/cat.h5.parts/records.log", copy);
+    struct stat sb;
+    ck_assert_int_eq(stat(cmd, &sb), 0);
+    ck_assert_int_eq(truncate(cmd, sb.st_size - 100), 0);
+    snprintf(cmd, sizeof cmd, "%s/cat.h5", copy);
+    ck_assert_int_eq(remove(cmd), 0);
+    snprintf(cmd, sizeof cmd, "cd %s && %s grid.json", copy, sweep_command());
+    int rc = tu_run(cmd, &out, &err);
+    ck_assert_msg(rc == 0 && strstr(err, "a torn last record (") &&
+                      strstr(out, "\"resumed\":1") && strstr(out, "\"ran\":1"),
+                  "exit %d: %s%s", rc, out, err);
+    free(out), free(err);
+    snprintf(cmd, sizeof cmd, "%s query %s/cat.h5 | wc -l", tu_bin("catalogue"), copy);
+    ck_assert_int_eq(tu_run(cmd, &out, NULL), 0);
+    ck_assert_int_eq(atoi(out), 2);
+    free(out);
+    remove_dir(copy);
+}
+END_TEST
 
 START_TEST(a_bad_file_is_refused_by_name_and_nothing_is_written)
 {
@@ -441,6 +493,7 @@ Suite *badfiles_suite(void)
     tcase_set_timeout(tc, 120);
     tcase_add_loop_test(tc, a_bad_file_is_refused_by_name_and_nothing_is_written, 0,
                         sizeof bad_files / sizeof bad_files[0]);
+    tcase_add_test(tc, a_torn_last_record_runs_again);
     tcase_add_test(tc, classify_leaves_out_a_parameter_of_many_values);
     tcase_add_test(tc, a_record_image_whose_counts_overflow_is_refused);
     tcase_add_loop_test(tc, a_bad_json_file_is_refused_by_name, 0,

@@ -138,27 +138,31 @@ static int catalogue(const char *args, char **out, char **err)
 
 /* ------------------------------------------------------------ library */
 
-/* A one-run catalogue's run_info (a sweep's part) beside the config, set
- * once, read back; refused when the file is read-only. */
-START_TEST(test_run_info)
+/* A summary-only catalogue keeps every row and no array, and says so. */
+START_TEST(test_summary_only)
 {
     char *dir = tu_tmpdir(), path[4200];
-    snprintf(path, sizeof path, "%s/part.h5", dir);
+    snprintf(path, sizeof path, "%s/summary.h5", dir);
     cat_catalogue *cat;
     cat_error err = {0};
-    const char *info = "{\"index\":3,\"reason\":\"stretch exceeded 0.2\"}";
-    ck_assert_int_eq(cat_create(path, "v-test", config_text, 0, &cat, &err), CAT_OK);
-    ck_assert_msg(cat_set_run_info(cat, info, &err) == CAT_OK, "%s", err.msg);
-    ck_assert_int_eq(cat_set_run_info(cat, info, &err), CAT_EINVAL);
-    fake f;
-    fake_run(0, &f);
-    ck_assert_int_eq(cat_append(cat, &f.run, &err), CAT_OK);
-    fake_free(&f);
+    ck_assert_int_eq(cat_create(path, "v-test", config_text, CAT_SUMMARY_ONLY, &cat, &err),
+                     CAT_OK);
+    for (int i = 0; i < NRUNS; i++) {
+        fake f;
+        fake_run(i, &f);
+        ck_assert_msg(cat_append(cat, &f.run, &err) == CAT_OK, "%s", err.msg);
+        fake_free(&f);
+    }
     ck_assert_int_eq(cat_close(cat, &err), CAT_OK);
     ck_assert_msg(cat_open(path, 0, &cat, &err) == CAT_OK, "%s", err.msg);
-    ck_assert_str_eq(cat_config(cat), config_text);
-    ck_assert_str_eq(cat_run_info(cat), info);
-    ck_assert_int_eq(cat_set_run_info(cat, "{}", &err), CAT_EINVAL);
+    ck_assert_int_eq(cat_summary_only(cat), 1);
+    ck_assert_int_eq(cat_count(cat), NRUNS);
+    cat_run r;
+    ck_assert_int_eq(cat_read_run(cat, "abc0000000000002", &r, &err), CAT_OK);
+    ck_assert_double_eq(r.row.omega, 3000);
+    ck_assert(r.n == 0 && r.nbands == 0 && r.nenergy == 0 && r.nsnap == 0 && !r.x);
+    ck_assert_str_eq(r.row.class_name, "loop");
+    cat_run_free(&r);
     cat_close(cat, NULL);
     free(dir);
 }
@@ -173,7 +177,7 @@ START_TEST(test_round_trip)
     ck_assert_int_eq(cat_count(cat), NRUNS);
     ck_assert_str_eq(cat_code_version(cat), "v-test");
     ck_assert_str_eq(cat_config(cat), config_text);
-    ck_assert_ptr_null(cat_run_info(cat)); /* a catalogue of many runs has none */
+    ck_assert_int_eq(cat_summary_only(cat), 0);
     cat_row *rows;
     size_t n;
     ck_assert_int_eq(cat_read_table(cat, &rows, &n, &err), CAT_OK);
@@ -335,28 +339,42 @@ START_TEST(test_run_ids_distinct)
 }
 END_TEST
 
-/* What an append interrupted between the group and the row leaves behind is
- * replaced by the next append of that run. */
+/* What a writer killed in the middle of a block leaves, datasets longer
+ * than the root's `rows`, is not read, and the next writer cuts it away. */
 START_TEST(test_interrupted_append)
 {
     char *path = make_catalogue(NULL);
     hid_t file = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
     ck_assert_int_ge(file, 0);
-    hid_t g = H5Gcreate2(file, "/run/00000000000000aa", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    ck_assert_int_ge(g, 0);
-    H5Gclose(g);
+    const char *longer[] = {"runs/run_id", "runs/omega", "index/shape_count", "arrays/shape"};
+    for (size_t k = 0; k < sizeof longer / sizeof longer[0]; k++) {
+        hid_t d = H5Dopen2(file, longer[k], H5P_DEFAULT);
+        hid_t sp = H5Dget_space(d);
+        hsize_t dims[2];
+        H5Sget_simple_extent_dims(sp, dims, NULL);
+        dims[0] += 3;
+        ck_assert_int_ge(H5Dset_extent(d, dims), 0);
+        H5Sclose(sp);
+        H5Dclose(d);
+    }
     H5Fclose(file);
     cat_catalogue *cat;
     cat_error err = {0};
-    ck_assert_int_eq(cat_open(path, 1, &cat, &err), CAT_OK);
+    ck_assert_msg(cat_open(path, 0, &cat, &err) == CAT_OK, "%s", err.msg);
     ck_assert_int_eq(cat_count(cat), NRUNS);
+    cat_close(cat, NULL);
+    ck_assert_int_eq(cat_open(path, 1, &cat, &err), CAT_OK);
     fake f;
     fake_run(0, &f);
     snprintf(f.run.row.run_id, sizeof f.run.row.run_id, "00000000000000aa");
     ck_assert_msg(cat_append(cat, &f.run, &err) == CAT_OK, "%s", err.msg);
+    ck_assert_int_eq(cat_close(cat, &err), CAT_OK);
+    ck_assert_msg(cat_open(path, 0, &cat, &err) == CAT_OK, "%s", err.msg);
+    ck_assert_int_eq(cat_count(cat), NRUNS + 1);
     cat_run r;
     ck_assert_int_eq(cat_read_run(cat, "00000000000000aa", &r, &err), CAT_OK);
     ck_assert_int_eq(r.n, f.run.n);
+    for (size_t k = 0; k < r.n; k++) ck_assert(r.x[k] == f.run.x[k] && r.y[k] == f.run.y[k]);
     cat_run_free(&r);
     cat_close(cat, NULL);
     fake_free(&f);
@@ -618,15 +636,17 @@ START_TEST(test_h5dump)
     char *path = make_catalogue(NULL), cmd[8192], *out;
     snprintf(cmd, sizeof cmd, "h5dump -H -p %s", path);
     ck_assert_int_eq(tu_run(cmd, &out, NULL), 0);
-    const char *want[] = {"DATASET \"runs\"", "H5T_COMPOUND", "\"run_id\"", "STRSIZE 16",
-                          "H5T_STR_NULLPAD", "\"energy_final\"", "FLETCHER32",
-                          "ATTRIBUTE \"schema_version\"", "ATTRIBUTE \"config\"",
-                          "DATASET \"curvature\"", "DATASET \"position\"", "H5S_UNLIMITED"};
+    const char *want[] = {"GROUP \"runs\"", "DATASET \"run_id\"", "STRSIZE 16",
+                          "H5T_STR_NULLPAD", "DATASET \"energy_final\"", "FLETCHER32",
+                          "DEFLATE", "SHUFFLE", "ATTRIBUTE \"schema_version\"",
+                          "ATTRIBUTE \"rows\"", "ATTRIBUTE \"config\"",
+                          "DATASET \"curvature\"", "DATASET \"snapshot_position\"",
+                          "DATASET \"shape_offset\"", "H5S_UNLIMITED"};
     for (size_t i = 0; i < sizeof want / sizeof want[0]; i++)
         ck_assert_msg(strstr(out, want[i]), "h5dump -H has no %s", want[i]);
     free(out);
     /* The table itself, as any HDF5 tool sees it. */
-    snprintf(cmd, sizeof cmd, "h5dump -d /runs -A 0 %s", path);
+    snprintf(cmd, sizeof cmd, "h5dump -d /runs/run_id -A 0 %s", path);
     ck_assert_int_eq(tu_run(cmd, &out, NULL), 0);
     ck_assert_ptr_nonnull(strstr(out, "\"abc0000000000003\""));
     free(out);
@@ -677,50 +697,66 @@ START_TEST(test_damaged_files)
     ck_assert_int_eq(truncate(other, size / 2), 0);
     expect_bad_file(other, "truncated");
 
-    /* One flipped byte inside the table's data: the checksum catches it. */
+    /* One flipped byte inside a column's compressed chunk: the checksum
+     * catches it. */
     snprintf(other, sizeof other, "%s/corrupt.h5", dir);
     copy_file(path, other);
+    hid_t file = H5Fopen(other, H5F_ACC_RDONLY, H5P_DEFAULT);
+    hid_t d = H5Dopen2(file, "runs/omega", H5P_DEFAULT);
+    hsize_t origin = 0, chunk_size = 0;
+    haddr_t chunk_at = 0;
+    unsigned mask;
+    ck_assert_int_ge(H5Dget_chunk_info_by_coord(d, &origin, &mask, &chunk_at, &chunk_size), 0);
+    H5Dclose(d);
+    H5Fclose(file);
     f = fopen(other, "rb+");
-    char *bytes = malloc((size_t)size);
-    ck_assert_int_eq(fread(bytes, 1, (size_t)size, f), (size_t)size);
-    double omega = 3000.0; /* run 2's omega, stored only in /runs */
-    char *hit = memmem(bytes, (size_t)size, &omega, sizeof omega);
-    ck_assert_ptr_nonnull(hit);
-    fseek(f, (long)(hit - bytes) + 3, SEEK_SET);
-    fputc(hit[3] ^ 0x5a, f);
+    fseek(f, (long)(chunk_at + chunk_size / 2), SEEK_SET);
+    int byte = fgetc(f);
+    fseek(f, (long)(chunk_at + chunk_size / 2), SEEK_SET);
+    fputc(byte ^ 0x5a, f);
     fclose(f);
-    free(bytes);
     expect_bad_file(other, "corrupt");
 
     snprintf(other, sizeof other, "%s/plain.h5", dir);
     H5Fclose(H5Fcreate(other, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
     expect_bad_file(other, "not a shape catalogue");
 
-    snprintf(other, sizeof other, "%s/schema2.h5", dir);
-    copy_file(path, other);
-    hid_t file = H5Fopen(other, H5F_ACC_RDWR, H5P_DEFAULT);
-    hid_t a = H5Aopen(file, "schema_version", H5P_DEFAULT);
-    int two = 2;
-    H5Awrite(a, H5T_NATIVE_INT, &two);
-    H5Aclose(a);
-    H5Fclose(file);
-    expect_bad_file(other, "schema_version 2");
+    /* Another schema; the one before, named */
+    const struct {
+        int version;
+        const char *msg;
+    } schemas[] = {{3, "schema_version 3, this reader understands 2"},
+                   {1, "schema_version 1, the layout of one HDF5 group per run"}};
+    for (int k = 0; k < 2; k++) {
+        snprintf(other, sizeof other, "%s/schema%d.h5", dir, schemas[k].version);
+        copy_file(path, other);
+        file = H5Fopen(other, H5F_ACC_RDWR, H5P_DEFAULT);
+        hid_t a = H5Aopen(file, "schema_version", H5P_DEFAULT);
+        H5Awrite(a, H5T_NATIVE_INT, &schemas[k].version);
+        H5Aclose(a);
+        H5Fclose(file);
+        expect_bad_file(other, schemas[k].msg);
+    }
 
-    /* A catalogue-looking file whose table lacks a column. */
+    /* A catalogue whose table lacks a column, or whose index says a row's
+     * arrays begin elsewhere than where the row before ends. */
     snprintf(other, sizeof other, "%s/nocolumn.h5", dir);
-    file = H5Fcreate(other, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-    hid_t sp = H5Screate(H5S_SCALAR), t = H5Tcreate(H5T_COMPOUND, 8);
-    H5Tinsert(t, "omega", 0, H5T_NATIVE_DOUBLE);
-    a = H5Acreate2(file, "schema_version", H5T_NATIVE_INT, sp, H5P_DEFAULT, H5P_DEFAULT);
-    int one = 1;
-    H5Awrite(a, H5T_NATIVE_INT, &one);
-    H5Aclose(a);
-    hsize_t zero = 0;
-    hid_t sp1 = H5Screate_simple(1, &zero, NULL);
-    H5Dclose(H5Dcreate2(file, "runs", t, sp1, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
-    H5Gclose(H5Gcreate2(file, "run", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
-    H5Sclose(sp1), H5Sclose(sp), H5Tclose(t), H5Fclose(file);
-    expect_bad_file(other, "no string column 'run_id'");
+    copy_file(path, other);
+    file = H5Fopen(other, H5F_ACC_RDWR, H5P_DEFAULT);
+    H5Ldelete(file, "runs/status", H5P_DEFAULT);
+    H5Fclose(file);
+    expect_bad_file(other, "/runs/status: missing");
+    snprintf(other, sizeof other, "%s/offset.h5", dir);
+    copy_file(path, other);
+    file = H5Fopen(other, H5F_ACC_RDWR, H5P_DEFAULT);
+    d = H5Dopen2(file, "index/energy_offset", H5P_DEFAULT);
+    hid_t fs = H5Dget_space(d), ms = H5Screate(H5S_SCALAR);
+    hsize_t row = 3;
+    long long moved = 2;
+    H5Sselect_elements(fs, H5S_SELECT_SET, 1, &row);
+    ck_assert_int_ge(H5Dwrite(d, H5T_NATIVE_LLONG, ms, fs, H5P_DEFAULT, &moved), 0);
+    H5Sclose(ms), H5Sclose(fs), H5Dclose(d), H5Fclose(file);
+    expect_bad_file(other, "row 3: energy_offset 2, not 15");
     free(path);
     free(dir);
 }
@@ -928,52 +964,28 @@ END_TEST
  * one. */
 static void write_old_catalogue(const char *path)
 {
-    size_t ncol;
-    const cat_column *col = cat_columns(&ncol);
-    hid_t t = H5Tcreate(H5T_COMPOUND, sizeof(cat_row));
-    for (size_t i = 0; i < ncol; i++) {
-        if (col[i].optional) continue;
-        hid_t m;
-        if (col[i].type == CAT_COL_STRING) {
-            m = H5Tcopy(H5T_C_S1);
-            H5Tset_size(m, col[i].size);
-        } else {
-            m = H5Tcopy(col[i].type == CAT_COL_DOUBLE  ? H5T_NATIVE_DOUBLE
-                        : col[i].type == CAT_COL_INT64 ? H5T_NATIVE_INT64
-                                                        : H5T_NATIVE_INT32);
-        }
-        H5Tinsert(t, col[i].name, col[i].offset, m);
-        H5Tclose(m);
-    }
-    cat_row rows[2];
+    cat_catalogue *cat;
+    cat_error err = {0};
+    ck_assert_int_eq(cat_create(path, "v-test", config_text, 0, &cat, &err), CAT_OK);
     for (int i = 0; i < 2; i++) {
         fake f;
         fake_run(i, &f);
-        rows[i] = f.run.row;
+        snprintf(f.run.row.status, sizeof f.run.row.status, i ? "diverged" : "equilibrium");
+        if (i) f.run.row.class_name[0] = '\0';
+        ck_assert_msg(cat_append(cat, &f.run, &err) == CAT_OK, "%s", err.msg);
         fake_free(&f);
-        /* what the file does not hold must not come back */
-        rows[i].t_rest = 1.0;
-        rows[i].probes = rows[i].escapes = 7;
-        snprintf(rows[i].contact_force, sizeof rows[i].contact_force, "barrier");
-        rows[i].contact_width = rows[i].contact_drag = rows[i].energy_rise_max = 1.0;
-        rows[i].energy_rises = rows[i].energy_checked = rows[i].newton_failures = 7;
     }
-    snprintf(rows[0].status, sizeof rows[0].status, "equilibrium");
-    snprintf(rows[1].status, sizeof rows[1].status, "diverged");
-    rows[1].class_name[0] = '\0';
-    hid_t file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-    hid_t sp = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(file, "schema_version", H5T_NATIVE_INT, sp, H5P_DEFAULT, H5P_DEFAULT);
-    int one = 1;
-    H5Awrite(a, H5T_NATIVE_INT, &one);
-    H5Aclose(a);
-    hsize_t two = 2;
-    hid_t sp1 = H5Screate_simple(1, &two, NULL);
-    hid_t d = H5Dcreate2(file, "runs", t, sp1, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    ck_assert_int_ge(H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows), 0);
-    H5Dclose(d);
-    H5Gclose(H5Gcreate2(file, "run", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
-    H5Sclose(sp1), H5Sclose(sp), H5Tclose(t), H5Fclose(file);
+    ck_assert_int_eq(cat_close(cat, &err), CAT_OK);
+    hid_t file = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+    size_t ncol;
+    const cat_column *col = cat_columns(&ncol);
+    char name[96];
+    for (size_t i = 0; i < ncol; i++) {
+        if (!col[i].optional) continue;
+        snprintf(name, sizeof name, "runs/%s", col[i].name);
+        ck_assert_int_ge(H5Ldelete(file, name, H5P_DEFAULT), 0);
+    }
+    H5Fclose(file);
 }
 
 START_TEST(test_old_catalogue)
@@ -1173,10 +1185,11 @@ START_TEST(test_cli_classify_run)
 }
 END_TEST
 
-/* Every `catalogue ...` line in the ```sh blocks of docs/catalogue.md runs
- * against a test catalogue (standing in for runs/catalogue.h5, and diff's
- * second one for runs/barrier.h5), exits 0 and prints something; the
- * ```python block runs with Debian's python3 and h5py. */
+/* Every `catalogue ...` and `h5dump ...` line in the ```sh blocks of
+ * docs/catalogue.md runs against a test catalogue (standing in for
+ * runs/catalogue.h5, and diff's second one for runs/barrier.h5), exits 0
+ * and prints something; the ```python blocks run with Debian's python3 and
+ * h5py, the one with pandas when Debian's python3 has it. */
 static char *replace_all(const char *s, const char *from, const char *to)
 {
     size_t n = 0, lf = strlen(from), lt = strlen(to);
@@ -1198,21 +1211,26 @@ START_TEST(test_docs_examples)
     char *other = make_other_catalogue(dir, 0); /* runs/barrier.h5 */
     FILE *doc = fopen("docs/catalogue.md", "r");
     ck_assert_msg(doc != NULL, "docs/catalogue.md not found (run from the repository root)");
-    char bin[4096], script[4096];
+    char bin[4096], script[4096], pandas_script[4096], block[16384] = "";
     snprintf(bin, sizeof bin, "%s ", tu_bin("catalogue"));
     snprintf(script, sizeof script, "%s/snippet.py", dir);
-    FILE *py = fopen(script, "w");
+    snprintf(pandas_script, sizeof pandas_script, "%s/pandas.py", dir);
+    FILE *py = fopen(script, "w"), *pd = fopen(pandas_script, "w");
     int in_sh = 0, in_py = 0, ran = 0;
     while (fgets(line, sizeof line, doc)) {
         if (!strncmp(line, "```", 3)) {
+            if (in_py) fputs(block, strstr(block, "import pandas") ? pd : py);
+            block[0] = '\0';
             in_sh = !in_sh && !in_py && !strncmp(line, "```sh", 5);
             in_py = !in_py && !in_sh && !strncmp(line, "```python", 9);
             continue;
         }
-        if (in_py) fputs(line, py);
-        if (!in_sh || strncmp(line, "catalogue ", 10)) continue;
+        if (in_py) snprintf(block + strlen(block), sizeof block - strlen(block), "%s", line);
+        int h5dump = !strncmp(line, "h5dump ", 7);
+        if (!in_sh || (strncmp(line, "catalogue ", 10) && !h5dump)) continue;
         char *b = replace_all(line, "runs/barrier.h5", other);
-        char *a = replace_all(b, "runs/catalogue.h5", path), *cmd = replace_all(a, "catalogue ", bin);
+        char *a = replace_all(b, "runs/catalogue.h5", path);
+        char *cmd = h5dump ? strdup(a) : replace_all(a, "catalogue ", bin);
         /* the binary's own path contains no "catalogue " with a space, the verbs do not either */
         int rc = tu_run(cmd, &out, &err);
         ck_assert_msg(rc == 0 && *out, "docs example failed (%d): %s%s", rc, line, err);
@@ -1221,7 +1239,8 @@ START_TEST(test_docs_examples)
     }
     fclose(doc);
     fclose(py);
-    ck_assert_int_ge(ran, 4);
+    fclose(pd);
+    ck_assert_int_ge(ran, 8);
     /* tools/install-deps installs python3-h5py for Debian's own python3 (a
      * python3 earlier in PATH may be another one): without it the make
      * target did not do its job, and the snippet is not skipped but fails */
@@ -1239,6 +1258,17 @@ START_TEST(test_docs_examples)
     int rc = tu_run(cmd, &out, &err);
     ck_assert_msg(rc == 0 && strstr(out, "abc0000000000000"), "python snippet: %s%s", out, err);
     free(out), free(err), free(text), free(fixed);
+    snprintf(cmd, sizeof cmd, "%s -c 'import pandas' 2>/dev/null", python);
+    if (tu_run(cmd, NULL, NULL) == 0) {
+        snprintf(cmd, sizeof cmd, "cat %s", pandas_script);
+        tu_run(cmd, &text, NULL);
+        fixed = replace_all(text, "runs/catalogue.h5", path);
+        tu_write(pandas_script, fixed);
+        snprintf(cmd, sizeof cmd, "%s %s", python, pandas_script);
+        rc = tu_run(cmd, &out, &err);
+        ck_assert_msg(rc == 0 && strstr(out, "accordion"), "pandas snippet: %s%s", out, err);
+        free(out), free(err), free(text), free(fixed);
+    }
     free(other);
     free(path);
     free(dir);
@@ -1250,7 +1280,7 @@ Suite *catalogue_suite(void)
     Suite *s = suite_create("catalogue");
     TCase *lib = tcase_create("library");
     tcase_add_test(lib, test_round_trip);
-    tcase_add_test(lib, test_run_info);
+    tcase_add_test(lib, test_summary_only);
     tcase_add_test(lib, test_append_checks);
     tcase_add_test(lib, test_run_ids_distinct);
     tcase_add_test(lib, test_interrupted_append);

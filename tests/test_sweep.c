@@ -274,12 +274,12 @@ START_TEST(kill_and_resume)
         char path[4096];
         snprintf(path, sizeof path, "%s/cat.h5", dir);
         if (access(path, F_OK) == 0) cat_close(open_cat(dir, "cat.h5"), NULL);
-        char cmd[4096], *parts;
-        snprintf(cmd, sizeof cmd, "ls %s/cat.h5.parts 2>/dev/null | grep -c '[.]h5$'", dir);
-        tu_run(cmd, &parts, NULL);
-        fprintf(stderr, "kill_and_resume: killed after %.3f s, %d of 6 runs finished\n", delay,
-                atoi(parts));
-        free(parts);
+        char cmd[4096], *bytes;
+        snprintf(cmd, sizeof cmd, "stat -c %%s %s/cat.h5.parts/records.log 2>/dev/null", dir);
+        tu_run(cmd, &bytes, NULL);
+        fprintf(stderr, "kill_and_resume: killed after %.3f s, a log of %ld bytes\n", delay,
+                atol(bytes));
+        free(bytes);
     }
     snprintf(args, sizeof args, "-q %s", cfg);
     json_t *sum = sweep_ok(dir, 2, args);

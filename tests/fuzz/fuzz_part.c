@@ -1,6 +1,7 @@
-/* A sweep's part file (sweep/store.c), as the sweep reads it when it
+/* A sweep's log of records (sweep/store.c), as the sweep reads it when it
  * starts again: the store of tests/fuzz/part/config.json opened with the
- * input as the part of its first run, and the catalogue built from it. */
+ * input as its records.log, and the catalogue built from it. Byte
+ * mutations suit it: the log is the records' frames end to end. */
 #include "fuzz.h"
 #include "sweep.h"
 
@@ -28,7 +29,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     }
     free(text);
     json_decref(root);
-    snprintf(part, sizeof part, "%s.parts/%s.h5", catalogue, cfg.runs[0].id);
+    snprintf(part, sizeof part, "%s.parts/records.log", catalogue);
     /* the parts' folder and its stamp, as a sweep that ran leaves them */
     swp_store *st;
     if (swp_store_open(&cfg, 0, &st, &err)) {
