@@ -247,6 +247,11 @@ typedef struct fil_sim {
      * force * sum_k c[k] cos((k+1) pi s) while t < until */
     struct { double c[FIL_KICK_MODES], force, until; } kick;
     double *kick_fx, *kick_fy;
+    /* thermal noise (thermal.c; docs/model.md, "Thermal noise"): the
+     * scene's kT, the generator's key, the step's random force density */
+    double kT;
+    long seed, replica;
+    double *thermal_x, *thermal_y;
     /* the implicit step's workspace (implicit.c), NULL for the IMEX step;
      * with it, N holds only the explicit force Omega K (and the kick) */
     struct fil_implicit *imp;
@@ -287,6 +292,14 @@ double fil_end_row_scale(const fil_sim *sim, int m, double a0);
 void fil_end_normal(double tx, double ty, const double e[2], double F, double out[2]);
 /* r^p, by squaring when p is a whole number (contact.c) */
 double fil_contact_power(double r, double p);
+
+/* ---- thermal noise (thermal.c; docs/model.md, "Thermal noise") ---- */
+/* Two independent standard normals for (step, station), keyed by (seed,
+ * replica): Philox4x64-10, so that they depend on nothing else. */
+void fil_thermal_normals(long seed, long replica, long step, size_t station, double g[2]);
+/* The random force density of step sim->step, of size dt, into
+ * sim->thermal_x, thermal_y. */
+void fil_thermal_force(fil_sim *sim, double dt);
 
 /* ---- the implicit step (implicit.c; docs/model.md, "Implicit steps") ---- */
 int fil_implicit_new(fil_sim *sim, fil_error *err);

@@ -478,6 +478,10 @@ static void tip_contact(fil_sim *sim, const double *X, const double *Y)
     const double eps = sim->epsilon, h = sim->h;
     memset(w->Px, 0, 2 * n * sizeof(double)); /* Px, Py */
     memset(w->tip_f, 0, sizeof w->tip_f);
+    if (sim->kT > 0.0) { /* the step's random force (thermal.c) */
+        memcpy(w->Px, sim->thermal_x, n * sizeof(double));
+        memcpy(w->Py, sim->thermal_y, n * sizeof(double));
+    }
     if (sim->contact_barrier) return; /* the barrier holds the ends too (barrier_force) */
     for (int e = 0; e < 2; e++) {
         size_t t = e ? M : 0;
@@ -1057,7 +1061,7 @@ static void step_setup(fil_sim *sim, double dt, double tol)
     struct fil_implicit *w = sim->imp;
     const size_t n = sim->M + 1;
     double a0, c1, c2, e1, e2, w_ = 0.0;
-    if (sim->history == 0) {
+    if (sim->history == 0 || sim->kT > 0.0) { /* a noisy run's steps are backward Euler */
         a0 = c1 = 1.0 / dt;
         c2 = 0.0;
         e1 = 1.0;
@@ -1083,6 +1087,7 @@ static void step_setup(fil_sim *sim, double dt, double tol)
     }
     fil_fd_apply(&sim->fd, 1, w->Ex, w->Exs);
     fil_fd_apply(&sim->fd, 1, w->Ey, w->Eys);
+    if (sim->kT > 0.0) fil_thermal_force(sim, dt);
     for (size_t i = 0; i < n; i++) {
         w->z[3 * i] = (1.0 + w_) * sim->x[i] - w_ * sim->xo[i];
         w->z[3 * i + 1] = (1.0 + w_) * sim->y[i] - w_ * sim->yo[i];
@@ -1132,7 +1137,10 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
     const size_t n = sim->M + 1;
     step_setup(sim, dt, tol);
     int fresh = 0, rc; /* Jacobians formed in this step */
-    if (w->a0_J == 0.0 || fabs(w->a0 / w->a0_J - 1.0) > A0_DRIFT || w->steps_J >= REUSE_STEPS) {
+    /* a noisy step moves every station at random: the last step's Jacobian
+     * is stale, and its chord diverged at one step in ten */
+    if (w->a0_J == 0.0 || fabs(w->a0 / w->a0_J - 1.0) > A0_DRIFT || w->steps_J >= REUSE_STEPS ||
+        sim->kT > 0.0) {
         if ((rc = jacobian_here(sim, err))) return rc == FIL_ENUMERIC ? newton_failed(w) : rc;
         fresh = 1;
     }
@@ -1175,7 +1183,9 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
             /* With the barrier a chord formed before the strands closed in
              * misses the barrier's stiffness and overshoots: back to the
              * iterate before the update, and a Jacobian formed there */
-            if (!sim->contact_barrier || !isfinite(upd) || fresh >= NEWTON_REFORM) break;
+            if (!(sim->contact_barrier || sim->kT > 0.0) || !isfinite(upd) ||
+                fresh >= NEWTON_REFORM)
+                break;
             for (size_t j = 0; j < w->nz; j++) w->z[j] -= w->dz[j];
             if ((rc = jacobian_here(sim, err))) return rc == FIL_ENUMERIC ? newton_failed(w) : rc;
             fresh++;

@@ -42,6 +42,9 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
     fil_barrier_init(&sim->barrier, scene->epsilon, scene->omega, scene->contact_width,
                      scene->contact_drag, sim->h);
     sim->tension_implicit = scene->tension_implicit;
+    sim->kT = scene->kT;
+    sim->seed = scene->seed;
+    sim->replica = scene->replica;
     const size_t n = M + 1;
     /* the workspace of one array of n per station each, in one block; tri is
      * last, with the room of TRI_ARRAYS */
@@ -52,7 +55,8 @@ int fil_sim_init_at(fil_sim *sim, const fil_scene *scene, const double *x0, cons
                          &sim->Kys,  &sim->S,     &sim->rhs,   &sim->diag, &sim->bx,
                          &sim->by,   &sim->So,    &sim->x_searched, &sim->y_searched,
                          &sim->Ss,   &sim->contact_nx, &sim->contact_ny, &sim->contact_q,
-                         &sim->kick_fx, &sim->kick_fy, &sim->tri};
+                         &sim->kick_fx, &sim->kick_fy, &sim->thermal_x, &sim->thermal_y,
+                         &sim->tri};
     const size_t na = sizeof arrays / sizeof arrays[0];
     double *block = calloc((na - 1 + TRI_ARRAYS) * n, sizeof(double));
     sim->block = block;

@@ -124,7 +124,7 @@ void fil_step_start(const fil_scene *sc, fil_loop *lp, double dt_base)
      * error control, shorter. */
     lp->h = lp->h_limit_prev = dt_base;
     lp->h_tension = lp->h_newton = INFINITY;
-    lp->h_want = sc->tol > 0 ? CONTROL_FIRST * dt_base : INFINITY;
+    lp->h_want = sc->tol > 0 && sc->kT == 0.0 ? CONTROL_FIRST * dt_base : INFINITY;
 }
 
 void fil_step_limits(const fil_scene *sc, const fil_sim *sim, fil_loop *lp, double dt_base,
@@ -143,7 +143,9 @@ void fil_step_limits(const fil_scene *sc, const fil_sim *sim, fil_loop *lp, doub
      * keeps the estimate near the step's own displacement at any step, so
      * control would only shrink the step (docs/tradeoff.md). The step the
      * control wanted grows back from the last one taken. */
-    s->controlled = sc->tol > 0 && (implicit || sim->contact_active == 0);
+    /* A noisy run's step is fixed: a step refused after its noise was seen
+     * biases the ensemble (docs/model.md, "Thermal noise") */
+    s->controlled = sc->tol > 0 && sc->kT == 0.0 && (implicit || sim->contact_active == 0);
     s->h_limit = h_limit;
     s->h = lp->h = fmin(fmin(fmin(lp->h_want, h_limit), lp->h_tension), lp->h_newton);
 }
