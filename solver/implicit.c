@@ -86,6 +86,13 @@
  * 4 and 8 took 3.7 s, 5.2 s and 14.2 s, with 5, 5 and 6 Newton failures. */
 #define PARTNER_WINDOW 2
 #define CLOSEST_REACH 1
+/* With the barrier the pattern holds BARRIER_WINDOW stations each side of
+ * each partner (and one more for the neighbours' tension rows), narrower
+ * than the rule's: a pattern that misses a partner that slid is made up for
+ * by newton_krylov, which sees every coupling, and the narrower factors
+ * cost less (docs/model.md, "Implicit steps": 0.88 of the time at 2 on the
+ * three scenes measured there). */
+#define BARRIER_WINDOW 1
 /* Modified Newton: the factorised Jacobian is kept across iterations and
  * steps while a0 = (1+2w)/((1+w) dt) stays within A0_DRIFT of the one it
  * was formed with, for at most REUSE_STEPS steps, and while Newton either
@@ -120,6 +127,7 @@
 #define NEWTON_DIVERGE 0.9
 #define NEWTON_REFORM 4
 #define X_STEP 1e-5
+#define ROOT_EPS 1.4901161193847656e-08 /* sqrt(DBL_EPSILON), the step in S */
 /* Each tension row's penalty is at least BETA_BEND times its bending source
  * |4 x_ss.x_ssss + 3|x_sss|^2| at the predictor (held through the step, so
  * that Newton's rows stay fixed functions). The row's discretisation error
@@ -144,6 +152,18 @@
 #define BETA_BEND 30.0
 #define A0_DRIFT 0.3
 #define REUSE_STEPS 50
+/* Where the kept Jacobian's chord is slow or overshoots, the step's
+ * updates are found instead by GMRES on the Jacobian at the iterate,
+ * left-preconditioned by the kept factors, its products by one forward
+ * difference of the residual each (newton_krylov): an inexact Newton
+ * (Knoll and Keyes' Jacobian-free Newton-Krylov) whose iteration costs a
+ * residual and a triangular solve, against a Jacobian's 3 ncolor residuals
+ * and a factorisation, and which sees the couplings a stale pattern
+ * misses. A new Jacobian is formed only when KRYLOV_MAX iterations leave
+ * more than KRYLOV_TOL of the chord's length (docs/model.md, "Implicit
+ * steps"). */
+#define KRYLOV_MAX 10
+#define KRYLOV_TOL 0.1
 
 struct fil_implicit {
     size_t n, nz;                /* stations, unknowns 3n */
@@ -171,6 +191,9 @@ struct fil_implicit {
                                     then, with the barrier, each one's partner on the other
                                     side (2n) */
     int have_pattern;
+    int krylov;                  /* this step's updates by GMRES on the kept factors (newton_krylov) */
+    double *V, *H;               /* its basis (KRYLOV_MAX + 1 vectors), and its Hessenberg
+                                    matrix, rotations and right-hand side */
     int second[2];               /* each end's partner on another strand this step, -1: none */
     int pattern_second[2];       /* the second partner the pattern holds for each end */
     int *rev_start, *rev;        /* stations whose pattern partner window holds station k:
@@ -205,7 +228,10 @@ int fil_implicit_new(fil_sim *sim, fil_error *err)
     w->rev_start = xcalloc(n + 1, sizeof(int));
     w->rev = xcalloc((2 * PARTNER_WINDOW + 1) * 2 * n, sizeof(int));
     w->Ap = xcalloc(nz + 1, sizeof(int));
-    if (!w->z || !w->color || !w->by_colour || !w->colour_start || !w->pattern_partner || !w->mark || !w->list || !w->Ap ||
+    w->V = xcalloc((KRYLOV_MAX + 1) * nz, sizeof(double));
+    w->H = xcalloc((KRYLOV_MAX + 1) * (KRYLOV_MAX + 3), sizeof(double));
+    if (!w->V || !w->H ||
+        !w->z || !w->color || !w->by_colour || !w->colour_start || !w->pattern_partner || !w->mark || !w->list || !w->Ap ||
         !w->rev_start || !w->rev) {
         sim->imp = w;
         fil_implicit_free(sim);
@@ -254,6 +280,8 @@ void fil_implicit_free(fil_sim *sim)
     if (w->num) klu_free_numeric(&w->num, &w->common);
     if (w->sym) klu_free_symbolic(&w->sym, &w->common);
     free(w->z);
+    free(w->V);
+    free(w->H);
     free(w->color);
     free(w->by_colour);
     free(w->colour_start);
@@ -788,7 +816,7 @@ static int covered(const struct fil_implicit *w, size_t i, int side, int j)
         for (int s_ = 0; (sim)->contact_barrier && s_ < 2; s_++) {                         \
             long p_ = w_->pattern_partner[(size_t)s_ * w_->n + (size_t)k_];                 \
             if (p_ < 0) continue;                                                          \
-            long a_ = p_ - PARTNER_WINDOW - 1, b_ = p_ + PARTNER_WINDOW + 1;                 \
+            long a_ = p_ - BARRIER_WINDOW - 1, b_ = p_ + BARRIER_WINDOW + 1;                 \
             for (long i_ = a_ < 0 ? 0 : a_; i_ <= b_ && i_ <= M_; i_++) {                  \
                 long touched = i_;                                                         \
                 BODY;                                                                      \
@@ -818,16 +846,17 @@ static int covered(const struct fil_implicit *w, size_t i, int side, int j)
         }                                                                                  \
     } while (0)
 
-/* The reverse lists: the stations j whose pattern partners' windows hold
- * station k, rev[rev_start[k] .. rev_start[k+1]-1]. */
-static void reverse_lists(struct fil_implicit *w)
+/* The reverse lists: the stations j whose pattern partners' windows (of
+ * window stations each side) hold station k, rev[rev_start[k] ..
+ * rev_start[k+1]-1]. */
+static void reverse_lists(struct fil_implicit *w, int window)
 {
     const size_t n = w->n;
     memset(w->rev_start, 0, (n + 1) * sizeof(int));
     for (size_t q = 0; q < 2 * n; q++) {
         int p = w->pattern_partner[q];
         if (p < 0) continue;
-        for (int k = p - PARTNER_WINDOW; k <= p + PARTNER_WINDOW; k++)
+        for (int k = p - window; k <= p + window; k++)
             if (k >= 0 && k < (int)n) w->rev_start[k + 1]++;
     }
     for (size_t k = 0; k < n; k++) w->rev_start[k + 1] += w->rev_start[k];
@@ -835,7 +864,7 @@ static void reverse_lists(struct fil_implicit *w)
     for (size_t q = 0; q < 2 * n; q++) {
         int p = w->pattern_partner[q];
         if (p < 0) continue;
-        for (int k = p - PARTNER_WINDOW; k <= p + PARTNER_WINDOW; k++)
+        for (int k = p - window; k <= p + window; k++)
             if (k >= 0 && k < (int)n) w->rev[w->mark[k]++] = (int)(q % n);
     }
 }
@@ -901,7 +930,7 @@ static int pattern_from_partners(fil_sim *sim)
 {
     struct fil_implicit *w = sim->imp;
     const size_t n = w->n;
-    reverse_lists(w);
+    reverse_lists(w, sim->contact_barrier ? BARRIER_WINDOW : PARTNER_WINDOW);
     /* columns: for station k, each of its 3 unknowns has rows 3i..3i+2 for
      * every touched station i (deduplicated with a mark) */
     int nnz = 0;
@@ -979,6 +1008,14 @@ static int pattern_current(const fil_sim *sim)
     return second_covered(w, 0) && second_covered(w, 1);
 }
 
+/* The scale of the tension unknowns at the iterate: at least 1. */
+static double tension_scale(const struct fil_implicit *w)
+{
+    double S_scale = 1.0;
+    for (size_t i = 0; i < w->n; i++) S_scale = fmax(S_scale, fabs(w->z[3 * i + 2]));
+    return S_scale;
+}
+
 /* J = dR/dz at w->z (R0 = R(z) given) by grouped forward differences, on
  * the pattern of the current partners. */
 static int jacobian(fil_sim *sim)
@@ -988,16 +1025,14 @@ static int jacobian(fil_sim *sim)
         int rc = build_pattern(sim);
         if (rc) return rc;
     }
-    const size_t n = w->n;
-    double S_scale = 1.0;
-    for (size_t i = 0; i < n; i++) S_scale = fmax(S_scale, fabs(w->z[3 * i + 2]));
+    const double S_scale = tension_scale(w);
     /* The residual is linear in S but quadratic in the curvature terms of
      * eq. filten (4 x_ss.x_ssss + 3 |x_sss|^2): a forward difference of
      * step e in x errs by about e/h^2 relatively, 2e-3 at the usual
      * sqrt(eps) and M = 400, which the coupled tension in contact (a gain
      * near -1, sim.c) amplified into a Newton contraction of only 0.5.
      * X_STEP h^2 keeps that error at 1e-5, well above rounding. */
-    const double root_eps = 1.4901161193847656e-08, x_step = X_STEP * sim->h * sim->h;
+    const double x_step = X_STEP * sim->h * sim->h;
     memcpy(w->zp, w->z, w->nz * sizeof(double));
     for (int col = 0; col < w->ncolor; col++) {
         const int *first = w->by_colour + w->colour_start[col];
@@ -1006,7 +1041,7 @@ static int jacobian(fil_sim *sim)
             for (const int *q = first; q < last; q++) {
                 const size_t k = (size_t)*q;
                 double *v = &w->zp[3 * k + c];
-                double e = c == 2 ? root_eps * fmax(fabs(*v), S_scale) : x_step;
+                double e = c == 2 ? ROOT_EPS * fmax(fabs(*v), S_scale) : x_step;
                 *v += e;
                 w->dz[3 * k + c] = *v - w->z[3 * k + c]; /* the step actually taken */
             }
@@ -1021,11 +1056,91 @@ static int jacobian(fil_sim *sim)
         }
     }
     w->jacobians++;
+    w->krylov = 0;
     w->a0_J = w->a0;
     w->steps_J = 0;
     if (w->num) klu_free_numeric(&w->num, &w->common);
     w->num = klu_factor(w->Ap, w->Ai, w->Ax, w->sym, &w->common);
     return w->num ? FIL_OK : FIL_ENUMERIC;
+}
+
+/* The inner product of the Krylov norms, the tension weighted by wS =
+ * 1/S_scale: positions are of order the length, the tension of order
+ * S_scale. */
+static double krylov_dot(const double *a, const double *b, size_t nz, double wS)
+{
+    double pos = 0.0, ten = 0.0;
+    for (size_t j = 0; j < nz; j += 3) {
+        pos += a[j] * b[j] + a[j + 1] * b[j + 1];
+        ten += a[j + 2] * b[j + 2];
+    }
+    return pos + wS * wS * ten;
+}
+
+/* GMRES on P^-1 J(z) dz = P^-1 (-R(z)), P the kept factors, J(z) v by
+ * a forward difference of the residual along v (steps as jacobian()'s):
+ * on entry w->R0 is R(z) and w->dz the chord P^-1 (-R); on success w->dz
+ * is the update, on failure (KRYLOV_MAX iterations, or a product that
+ * is not finite) w->dz is the chord again. Returns 1 on success. */
+static int newton_krylov(fil_sim *sim, double S_scale)
+{
+    struct fil_implicit *w = sim->imp;
+    const size_t nz = w->nz, m = KRYLOV_MAX;
+    const double wS = 1.0 / S_scale, x_step = X_STEP * sim->h * sim->h;
+    double *H = w->H, *cs = H + (m + 1) * m, *sn = cs + m + 1, *g = sn + m + 1;
+    double beta = sqrt(krylov_dot(w->dz, w->dz, nz, wS));
+    if (!(beta > 0.0) || !isfinite(beta)) return 0;
+    for (size_t j = 0; j < nz; j++) w->V[j] = w->dz[j] / beta;
+    memset(g, 0, (m + 1) * sizeof *g);
+    g[0] = beta;
+    size_t k = 0;
+    int done = 0;
+    while (k < m && !done) {
+        double *v = w->V + k * nz, *t = w->V + (k + 1) * nz;
+        double big_x = 0.0, big_S = 0.0;
+        for (size_t j = 0; j < nz; j++) {
+            if (j % 3 == 2) big_S = fmax(big_S, fabs(v[j]));
+            else big_x = fmax(big_x, fabs(v[j]));
+        }
+        double e = fmin(big_x > 0.0 ? x_step / big_x : INFINITY,
+                        big_S > 0.0 ? ROOT_EPS * S_scale / big_S : INFINITY);
+        for (size_t j = 0; j < nz; j++) w->zp[j] = w->z[j] + e * v[j];
+        residual(sim, w->zp, w->R);
+        for (size_t j = 0; j < nz; j++) t[j] = (w->R[j] - w->R0[j]) / e;
+        if (!klu_solve(w->sym, w->num, (int)nz, 1, t, &w->common)) return 0;
+        double *h = H + k; /* column k, stride m */
+        for (size_t i = 0; i <= k; i++) { /* modified Gram-Schmidt */
+            double hik = krylov_dot(t, w->V + i * nz, nz, wS);
+            h[i * m] = hik;
+            for (size_t j = 0; j < nz; j++) t[j] -= hik * w->V[i * nz + j];
+        }
+        double hn = sqrt(krylov_dot(t, t, nz, wS));
+        if (!isfinite(hn)) return 0;
+        for (size_t i = 0; i < k; i++) { /* the earlier rotations */
+            double a = h[i * m], b = h[(i + 1) * m];
+            h[i * m] = cs[i] * a + sn[i] * b;
+            h[(i + 1) * m] = -sn[i] * a + cs[i] * b;
+        }
+        double r = hypot(h[k * m], hn);
+        cs[k] = r > 0.0 ? h[k * m] / r : 1.0;
+        sn[k] = r > 0.0 ? hn / r : 0.0;
+        h[k * m] = r;
+        g[k + 1] = -sn[k] * g[k];
+        g[k] *= cs[k];
+        k++;
+        done = fabs(g[k]) <= KRYLOV_TOL * beta || hn == 0.0;
+        if (!done && hn > 0.0)
+            for (size_t j = 0; j < nz; j++) t[j] /= hn;
+    }
+    if (!done) return 0;
+    for (size_t i = k; i-- > 0;) { /* back substitution: the coefficients into g */
+        for (size_t q = i + 1; q < k; q++) g[i] -= H[i * m + q] * g[q];
+        g[i] /= H[i * m + i];
+    }
+    memset(w->dz, 0, nz * sizeof(double));
+    for (size_t i = 0; i < k; i++)
+        for (size_t j = 0; j < nz; j++) w->dz[j] += g[i] * w->V[i * nz + j];
+    return 1;
 }
 
 /* How far along the update dz (interleaved as z) from the positions (X, Y)
@@ -1139,17 +1254,25 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
     int fresh = 0, rc; /* Jacobians formed in this step */
     /* a noisy step moves every station at random: the last step's Jacobian
      * is stale, and its chord diverged at one step in ten */
-    if (w->a0_J == 0.0 || fabs(w->a0 / w->a0_J - 1.0) > A0_DRIFT || w->steps_J >= REUSE_STEPS ||
-        sim->kT > 0.0) {
+    if (w->a0_J == 0.0 || fabs(w->a0 / w->a0_J - 1.0) > A0_DRIFT || w->steps_J >= REUSE_STEPS || sim->kT > 0.0) {
         if ((rc = jacobian_here(sim, err))) return rc == FIL_ENUMERIC ? newton_failed(w) : rc;
         fresh = 1;
     }
     double prev = INFINITY;
+    w->krylov = 0;
     for (int its_J = 1;; its_J++) { /* its_J: iterations on the Jacobian in hand */
-        residual(sim, w->z, w->dz);
-        for (size_t j = 0; j < w->nz; j++) w->dz[j] = -w->dz[j];
+        residual(sim, w->z, w->R0);
+        for (size_t j = 0; j < w->nz; j++) w->dz[j] = -w->R0[j];
         if (!klu_solve(w->sym, w->num, (int)w->nz, 1, w->dz, &w->common))
             return fil_error_set(err, FIL_ENUMERIC, "implicit: KLU solve failed");
+        if (w->krylov && !newton_krylov(sim, tension_scale(w))) {
+            if (fresh >= NEWTON_REFORM) break;
+            if ((rc = jacobian_here(sim, err))) return rc == FIL_ENUMERIC ? newton_failed(w) : rc;
+            fresh++;
+            prev = INFINITY;
+            its_J = 0;
+            continue;
+        }
         double cap = 1.0;
         if (sim->contact_barrier) {
             for (size_t i = 0; i < n; i++) { /* the iterate's positions (gx, gy are free) */
@@ -1182,15 +1305,20 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
         if (!isfinite(upd) || (!first && rate > NEWTON_DIVERGE)) {
             /* With the barrier a chord formed before the strands closed in
              * misses the barrier's stiffness and overshoots: back to the
-             * iterate before the update, and a Jacobian formed there */
+             * iterate before the update, and on with GMRES there, or, when
+             * it overshot too, a Jacobian formed there */
             if (!(sim->contact_barrier || sim->kT > 0.0) || !isfinite(upd) ||
                 fresh >= NEWTON_REFORM)
                 break;
             for (size_t j = 0; j < w->nz; j++) w->z[j] -= w->dz[j];
-            if ((rc = jacobian_here(sim, err))) return rc == FIL_ENUMERIC ? newton_failed(w) : rc;
-            fresh++;
             prev = INFINITY;
             its_J = 0;
+            if (!w->krylov) {
+                w->krylov = 1;
+                continue;
+            }
+            if ((rc = jacobian_here(sim, err))) return rc == FIL_ENUMERIC ? newton_failed(w) : rc;
+            fresh++;
             continue;
         }
         if (its_J >= NEWTON_MAX ||
@@ -1198,12 +1326,18 @@ int fil_implicit_solve(fil_sim *sim, double dt, double tol, int *converged, fil_
              upd * pow(rate, NEWTON_MAX - its_J) / (1.0 - rate) > NEWTON_TOL * tol)) {
             /* a chord that contracts too slowly (the Jacobian of the
              * contact rule changes fast with the gap, or its pattern
-             * misses a partner that moved): form it at this iterate */
+             * misses a partner that moved): with the barrier on with GMRES
+             * on the kept factors, else (or when GMRES is slow too) a
+             * Jacobian formed at this iterate */
+            prev = INFINITY;
+            its_J = 0;
+            if (sim->contact_barrier && !w->krylov) {
+                w->krylov = 1;
+                continue;
+            }
             if (fresh >= NEWTON_REFORM) break;
             if ((rc = jacobian_here(sim, err))) return rc == FIL_ENUMERIC ? newton_failed(w) : rc;
             fresh++;
-            prev = INFINITY;
-            its_J = 0;
             continue;
         }
         prev = upd;
@@ -1346,7 +1480,7 @@ double fil_implicit_pattern_leak(fil_sim *sim, double dt, double tol, size_t *ro
     for (size_t j = 0; j < nz; j++) {
         for (int p = w->Ap[j]; p < w->Ap[j + 1]; p++) held[w->Ai[p]] = 1;
         memcpy(w->zp, w->z, nz * sizeof(double));
-        double e = j % 3 == 2 ? 1.4901161193847656e-08 * fmax(fabs(w->z[j]), 1.0) : x_step;
+        double e = j % 3 == 2 ? ROOT_EPS * fmax(fabs(w->z[j]), 1.0) : x_step;
         w->zp[j] += e;
         residual(sim, w->zp, w->R);
         for (size_t r = 0; r < nz; r++) {
