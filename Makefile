@@ -135,6 +135,10 @@ $(TEST_RUNNER): $(call obj,$(TEST_SRC) tests/run_tests.c tests/testutil.c tests/
 $(BUILD)/bench/%.o: OPT := -O2 -march=native
 $(BUILD)/bench/%: $(BUILD)/bench/%.o $(LIBS_ALL)
 	$(CC) $(CFLAGS) -o $@ $^ $(PKG_LIBS)
+# The catalogue's benchmark writes through the sweep's store (store.c and
+# record.c need no MPI).
+$(BUILD)/bench/bench_catalogue: $(BUILD)/bench/bench_catalogue.o $(LIBSWEEP) $(LIBS_ALL)
+	$(CC) $(CFLAGS) -o $@ $^ $(PKG_LIBS)
 
 # Tests run the commands in $(BIN); FIL_TEST_FAST keeps the suite within minutes.
 MPI_ENV := OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1

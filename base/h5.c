@@ -27,7 +27,7 @@ void base_h5_restore(const base_h5_printer *saved)
     H5Eset_auto2(H5E_DEFAULT, saved->fn, saved->data);
 }
 
-/* Deflate's level for the packed datasets (docs/catalogue.md, "Size"). */
+/* Deflate's level for the packed datasets (docs/catalogue.md, "Layout"). */
 #define DEFLATE_LEVEL 4
 
 static hid_t create_dataset(hid_t loc, const char *name, hid_t file_type, int rank,

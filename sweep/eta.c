@@ -70,7 +70,9 @@ int swp_eta_init(swp_eta *e, const swp_config *cfg, swp_error *err)
     e->x = malloc((cfg->n + 1) * SWP_ETA_NFEAT * sizeof *e->x);
     e->y = malloc((cfg->n + 1) * sizeof *e->y);
     e->ratio = malloc((cfg->n + 1) * sizeof *e->ratio);
-    if (!e->x || !e->y || !e->ratio) {
+    e->sorted = malloc((cfg->n + 1) * sizeof *e->sorted);
+    e->tail = malloc((cfg->n + 2) * sizeof *e->tail);
+    if (!e->x || !e->y || !e->ratio || !e->sorted || !e->tail) {
         swp_eta_free(e);
         return swp_error_set(err, SWP_ENOMEM, "out of memory for the time-left fit");
     }
@@ -82,7 +84,29 @@ void swp_eta_free(swp_eta *e)
     free(e->x);
     free(e->y);
     free(e->ratio);
+    free(e->sorted);
+    free(e->tail);
     memset(e, 0, sizeof *e);
+}
+
+/* Below this many finished runs the fit is made again at every one; above,
+ * when they have grown by 1/16 since the last: a fit costs O(runs), and at
+ * every record of a sweep of 1e5 runs that is O(runs^2) on rank 0. */
+#define REFIT_ALWAYS 256
+
+/* The log of the cost factor the fit gives features z. */
+static double fit_of(const swp_eta *e, const double *z)
+{
+    double fit = e->b0;
+    for (int j = 0; j < SWP_ETA_NFEAT; j++)
+        if (e->scale[j] > 0) fit += e->b[j] * (z[j] - e->mean[j]) / e->scale[j];
+    return fit;
+}
+
+static int ascending(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
 }
 
 /* The fit over the e->n points: mean, scale, range, slopes, residuals. */
@@ -124,13 +148,16 @@ static void refit(swp_eta *e)
         gsl_linalg_cholesky_svx(&A.matrix, &B.vector);
         memcpy(e->b, rhs, sizeof rhs);
     }
+    e->ratio_sum = 0;
     for (size_t k = 0; k < n; k++) {
-        double fit = e->b0;
-        for (int j = 0; j < SWP_ETA_NFEAT; j++)
-            if (e->scale[j] > 0)
-                fit += e->b[j] * (e->x[k * SWP_ETA_NFEAT + j] - e->mean[j]) / e->scale[j];
-        e->ratio[k] = exp(e->y[k] - fit);
+        e->ratio[k] = exp(e->y[k] - fit_of(e, &e->x[k * SWP_ETA_NFEAT]));
+        e->ratio_sum += e->ratio[k];
     }
+    memcpy(e->sorted, e->ratio, n * sizeof *e->sorted);
+    qsort(e->sorted, n, sizeof *e->sorted, ascending);
+    e->tail[n] = 0;
+    for (size_t k = n; k-- > 0;) e->tail[k] = e->tail[k + 1] + e->sorted[k];
+    e->fitted = n;
 }
 
 void swp_eta_add(swp_eta *e, size_t i, double wall_s)
@@ -141,7 +168,14 @@ void swp_eta_add(swp_eta *e, size_t i, double wall_s)
     features(r, &e->x[e->n * SWP_ETA_NFEAT]);
     e->y[e->n] = log(wall_s / r->cost);
     e->n++;
-    refit(e);
+    if (e->n <= REFIT_ALWAYS || e->n >= e->fitted + e->fitted / 16) {
+        refit(e);
+        return;
+    }
+    /* between fits: its residual from the last fit */
+    size_t k = e->n - 1;
+    e->ratio[k] = exp(e->y[k] - fit_of(e, &e->x[k * SWP_ETA_NFEAT]));
+    e->ratio_sum += e->ratio[k];
 }
 
 double swp_eta_left_s(const swp_eta *e, size_t i, double age)
@@ -153,14 +187,17 @@ double swp_eta_left_s(const swp_eta *e, size_t i, double age)
     for (int j = 0; j < SWP_ETA_NFEAT; j++)
         if (e->scale[j] > 0)
             fit += e->b[j] * (fmin(fmax(z[j], e->lo[j]), e->hi[j]) - e->mean[j]) / e->scale[j];
-    double p = exp(fit) * r->cost, sum = 0;
-    size_t m = 0;
-    for (size_t k = 0; k < e->n; k++)
-        if (p * e->ratio[k] > age) {
-            sum += p * e->ratio[k] - age;
-            m++;
-        }
+    double p = exp(fit) * r->cost;
+    if (!(age > 0)) return p * e->ratio_sum / (double)e->n;
+    /* the ratios that take it past its age, among those of the last fit
+     * (all but at most 1/16 of the finished runs): O(log runs) */
+    size_t lo = 0, hi = e->fitted;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (p * e->sorted[mid] > age) hi = mid; else lo = mid + 1;
+    }
+    size_t m = e->fitted - lo;
     /* older than any finished run took, for its fit: no data says how much
      * longer; as long again as it has run */
-    return m ? sum / (double)m : age;
+    return m ? (p * e->tail[lo] - age * (double)m) / (double)m : age;
 }

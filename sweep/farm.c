@@ -42,6 +42,10 @@ enum {
     TAG_STOPPED = 7
 };
 
+/* The time left is worked out at most this often: it sums over the queue,
+ * O(runs) at each record, which a sweep of 1e5 short runs cannot afford. */
+#define ETA_EVERY_S 0.5
+
 /* While it waits for a message, rank 0 looks at its stop flag this often. */
 #define WAIT_POLL_S 0.002
 
@@ -118,6 +122,7 @@ struct master {
     swp_error ferr;
     double t0;
     swp_eta eta;
+    double eta_at, eta_s;          /* when the time left was last worked out, and it */
     double last_build, build_s;
     size_t fresh;                  /* parts since the last rebuild */
     swp_progress prog;
@@ -177,8 +182,13 @@ static void finished(struct master *m, size_t i, int rank, const swp_record *rec
     int status = cat_status_from_name(rec->run.row.status);
     p->failed += status == CAT_STATUS_FAILED;
     p->diverged += status == CAT_STATUS_DIVERGED;
-    p->elapsed_s = MPI_Wtime() - m->t0;
-    p->eta_s = time_left(m, MPI_Wtime());
+    double now = MPI_Wtime();
+    p->elapsed_s = now - m->t0;
+    if (m->eta_s < 0 || now - m->eta_at >= ETA_EVERY_S) {
+        m->eta_s = time_left(m, now);
+        m->eta_at = now;
+    }
+    p->eta_s = m->eta_s < 0 ? -1 : fmax(0, m->eta_s - (now - m->eta_at));
     p->index = i;
     p->rank = rank;
     p->rec = rec;
@@ -456,6 +466,7 @@ static int master(const swp_config *cfg, swp_store *st, const swp_farm_opts *opt
     m.size = size;
     m.active = size - 1;
     m.t0 = m.last_build = MPI_Wtime();
+    m.eta_s = -1;
     m.prog.total = cfg->n;
     m.prog.finished = m.prog.resumed = swp_store_count(st);
     m.ranks = malloc((size_t)size * sizeof *m.ranks);

@@ -174,6 +174,10 @@ typedef struct swp_eta {
     size_t n;                     /* finished runs in the fit */
     double *x, *y;                /* their features and log(wall_s / cost) */
     double *ratio;                /* exp(residual) of each */
+    double ratio_sum;             /* of every ratio */
+    size_t fitted;                /* runs at the last fit: refitted as they grow by 1/16 */
+    double *sorted, *tail;        /* that fit's ratios ascending, and the sums of each
+                                     one's and those above it */
     double b0, b[SWP_ETA_NFEAT];  /* intercept, slopes on the standardised features */
     double mean[SWP_ETA_NFEAT], scale[SWP_ETA_NFEAT];
     double lo[SWP_ETA_NFEAT], hi[SWP_ETA_NFEAT];  /* the finished runs' range */
