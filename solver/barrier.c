@@ -144,22 +144,38 @@ double fil_barrier_station(const fil_barrier *b, const double *X, const double *
     double E = 0.0;
     const double px = X[i], py = Y[i], reach = b->core + b->width;
     const double seg_r = reach + 0.75 * b->h, seg_r2 = seg_r * seg_r, vert_r2 = reach * reach;
-    for (long s = lo; s < hi; s++) {
-        if (segment_beyond(px, py, X, Y, s, seg_r2)) continue;
-        double t, nx, ny;
-        double d = segment_distance(px, py, X[s], Y[s], X[s + 1], Y[s + 1], &t, &nx, &ny);
-        if (d >= b->core + b->width) continue;
-        size_t k[2] = {(size_t)s, (size_t)s + 1};
-        double c[2] = {1.0 - t, t};
-        if (term(b, d, 1.0, weight, nx, ny, i, k, c, 2, &E, gx, gy)) return INFINITY;
-    }
-    for (long v = lo + 1; v < hi; v++) {
-        double dx = px - X[v], dy = py - Y[v], d2 = dx * dx + dy * dy;
+    /* A segment whose nearest point is one of its ends has that end's term
+     * b(|x_i - x_v|), which the sum over the vertices takes away again: each
+     * vertex's terms are counted first (`count`, the segments at it less
+     * one for an inner vertex) and evaluated once if they do not cancel, on
+     * a straight strand none (docs/model.md: Fig. 5a's barrier sums took a
+     * quarter of the time with every term evaluated). */
+    int prev_at_end = 0; /* segment s-1's nearest point is station s */
+    for (long s = lo; s <= hi; s++) {
+        int at_start = 0, at_end = 0;
+        if (s < hi && !segment_beyond(px, py, X, Y, s, seg_r2)) {
+            double t, nx, ny;
+            double d = segment_distance(px, py, X[s], Y[s], X[s + 1], Y[s + 1], &t, &nx, &ny);
+            if (d < reach) {
+                if (d <= b->core) return INFINITY;
+                at_start = t <= 0.0;
+                at_end = t >= 1.0;
+                if (!at_start && !at_end) {
+                    size_t k[2] = {(size_t)s, (size_t)s + 1};
+                    double c[2] = {1.0 - t, t};
+                    term(b, d, 1.0, weight, nx, ny, i, k, c, 2, &E, gx, gy);
+                }
+            }
+        }
+        int count = prev_at_end + at_start - (s > lo && s < hi);
+        prev_at_end = at_end;
+        if (!count) continue;
+        double dx = px - X[s], dy = py - Y[s], d2 = dx * dx + dy * dy;
         if (d2 >= vert_r2) continue;
         double d = sqrt(d2);
-        size_t k[1] = {(size_t)v};
+        size_t k[1] = {(size_t)s};
         double c[1] = {1.0};
-        if (term(b, d, -1.0, weight, dx / d, dy / d, i, k, c, 1, &E, gx, gy)) return INFINITY;
+        if (term(b, d, (double)count, weight, dx / d, dy / d, i, k, c, 1, &E, gx, gy)) return INFINITY;
     }
     return E;
 }
