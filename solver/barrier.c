@@ -148,8 +148,9 @@ double fil_barrier_station(const fil_barrier *b, const double *X, const double *
      * b(|x_i - x_v|), which the sum over the vertices takes away again: each
      * vertex's terms are counted first (`count`, the segments at it less
      * one for an inner vertex) and evaluated once if they do not cancel, on
-     * a straight strand none (docs/model.md: Fig. 5a's barrier sums took a
-     * quarter of the time with every term evaluated). */
+     * a straight strand all but one (the barrier sums were a quarter of
+     * the run's time with every term evaluated; docs/model.md, "Implicit
+     * steps"). */
     int prev_at_end = 0; /* segment s-1's nearest point is station s */
     for (long s = lo; s <= hi; s++) {
         int at_start = 0, at_end = 0;
