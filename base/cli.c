@@ -53,8 +53,19 @@ int cli_number(const char *sub, const char *opt, const char *text, double lo, do
 
 int cli_print_json(json_t *value)
 {
-    int rc = json_dumpf(value, stdout, JSON_REAL_PRECISION(17) | JSON_COMPACT) ? 1 : 0;
-    fputc('\n', stdout);
+    /* one fwrite of the whole line: json_dumpf's write of each piece took
+     * a fifth of `catalogue query` over 1e5 rows */
+    const size_t flags = JSON_REAL_PRECISION(17) | JSON_COMPACT;
+    char buf[16384];
+    size_t n = json_dumpb(value, buf, sizeof buf - 1, flags);
+    int rc;
+    if (n && n < sizeof buf) {
+        buf[n] = '\n';
+        rc = fwrite(buf, 1, n + 1, stdout) == n + 1 ? 0 : 1;
+    } else {
+        rc = json_dumpf(value, stdout, flags) ? 1 : 0;
+        fputc('\n', stdout);
+    }
     json_decref(value);
     return rc;
 }

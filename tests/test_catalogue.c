@@ -1214,7 +1214,8 @@ START_TEST(test_docs_examples)
     char bin[4096], script[4096], pandas_script[4096], block[16384] = "";
     snprintf(bin, sizeof bin, "%s ", tu_bin("catalogue"));
     snprintf(script, sizeof script, "%s/snippet.py", dir);
-    snprintf(pandas_script, sizeof pandas_script, "%s/pandas.py", dir);
+    /* not pandas.py, which `import pandas` would find first */
+    snprintf(pandas_script, sizeof pandas_script, "%s/snippet_pandas.py", dir);
     FILE *py = fopen(script, "w"), *pd = fopen(pandas_script, "w");
     int in_sh = 0, in_py = 0, ran = 0;
     while (fgets(line, sizeof line, doc)) {
