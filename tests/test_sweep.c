@@ -597,6 +597,46 @@ START_TEST(records_know_their_contact_model)
 }
 END_TEST
 
+/* "summary_only": the rows without their arrays, in the log and in the
+ * catalogue; on 3 ranks the parts folder holds the log, the stamp and the
+ * lock, whatever the runs. */
+START_TEST(summary_only_keeps_the_rows)
+{
+    char *dir = tu_tmpdir(), text[2048];
+    snprintf(text, sizeof text, tiny_grid, 2e-5, "");
+    char *p = strrchr(text, '}');
+    snprintf(p, sizeof text - (size_t)(p - text), ", \"summary_only\": true}\n");
+    char *cfg = write_config(dir, "summary.json", text), args[4096];
+    snprintf(args, sizeof args, "-q %s", cfg);
+    json_t *sum = sweep_ok(dir, 3, args);
+    ck_assert_int_eq(field(sum, "finished"), 6);
+    json_decref(sum);
+    cat_catalogue *cat = open_cat(dir, "cat.h5");
+    ck_assert_int_eq(cat_summary_only(cat), 1);
+    ck_assert_int_eq(cat_count(cat), 6);
+    cat_row *rows;
+    size_t n;
+    cat_error err = {0};
+    ck_assert_int_eq(cat_read_table(cat, &rows, &n, &err), CAT_OK);
+    for (size_t i = 0; i < n; i++) {
+        cat_run r;
+        ck_assert_int_eq(cat_read_run(cat, rows[i].run_id, &r, &err), CAT_OK);
+        ck_assert(r.n == 0 && r.nenergy == 0 && r.nsnap == 0 && rows[i].steps > 0);
+        ck_assert_str_ne(r.row.class_name, "");
+        cat_run_free(&r);
+    }
+    free(rows);
+    cat_close(cat, NULL);
+    char cmd[4096], *out;
+    snprintf(cmd, sizeof cmd, "ls %s/cat.h5.parts | tr '\\n' ' '", dir);
+    ck_assert_int_eq(tu_run(cmd, &out, NULL), 0);
+    ck_assert_str_eq(out, "lock records.log sweep.json ");
+    free(out);
+    free(cfg);
+    free(dir);
+}
+END_TEST
+
 /* --force keeps the runs two configs share; a catalogue whose parts are gone
  * is adopted instead of rerun. */
 START_TEST(force_and_adoption_reuse_runs)
@@ -747,6 +787,7 @@ Suite *sweep_suite(void)
     tcase_add_test(t, diverged_and_failed_runs_are_records);
     tcase_add_test(t, records_know_their_contact_model);
     tcase_add_test(t, force_and_adoption_reuse_runs);
+    tcase_add_test(t, summary_only_keeps_the_rows);
     suite_add_tcase(s, t);
     TCase *eta = tcase_create("eta");
     tcase_add_test(eta, time_left_learns_from_finished_runs);
