@@ -2,7 +2,8 @@
  * "Thermal noise"): the counter-based generator's numbers are standard
  * normals, independent between stations, steps and replicas, and depend
  * on nothing else; a run at kT = 0 is the deterministic run; a noisy run
- * is its seed and replica, bit for bit, resumed or not. */
+ * is its seed and replica, bit for bit, resumed or not; a stiff rod
+ * diffuses as fluctuation-dissipation with the model's drag says. */
 #include "fil_internal.h"
 #include "testutil.h"
 
@@ -10,6 +11,7 @@
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 /* Moments of N(0, 1) from n draws, each within 5 standard errors: mean
@@ -144,6 +146,75 @@ START_TEST(a_noisy_run_resumes_bit_for_bit)
 }
 END_TEST
 
+/* The mean of x[0..n) and its standard error from 20 batch means. */
+static void batch_mean(const double *x, size_t n, double *mean, double *err)
+{
+    enum { B = 20 };
+    double sum = 0, sum2 = 0;
+    size_t per = n / B;
+    for (int b = 0; b < B; b++) {
+        double m = 0;
+        for (size_t k = b * per; k < (b + 1) * per; k++) m += x[k] / (double)per;
+        sum += m;
+        sum2 += m * m;
+    }
+    *mean = sum / B;
+    *err = sqrt(fmax(sum2 / B - *mean * *mean, 0.0) / (B - 1));
+}
+
+/* A stiff rod (l_p = 100) diffuses along and across itself with
+ * D = kT/(zeta L), zeta = 1 in eq. filpos: the centroid's mean square
+ * displacement in the frame of the chord at the window's start, over
+ * non-overlapping windows of 2 and 20 output intervals, whose difference
+ * is 2 D (20 - 2) intervals free of the bending modes' constant share;
+ * each within 3 standard errors of batch means. M = 100: at M = 50 D_par
+ * is 2.2 times too large (docs/validation.md, "Thermal noise"). */
+START_TEST(a_stiff_rod_diffuses_along_and_across_itself)
+{
+    const double kT = 0.01, every = 4e-4;
+    fil_result r = {0};
+    tu_run_scene("{\"omega\": 0, \"contact\": false, \"initial\": {\"shape\": \"straight\"}, "
+                 "\"kT\": 0.01, \"beta\": 1e8, \"resolution\": {\"tol\": 1e-6, \"M\": 100, "
+                 "\"dt\": 4e-5, \"integrator\": \"implicit\"}, \"t_end\": 2, "
+                 "\"output\": {\"every\": 4e-4}}", &r);
+    ck_assert_msg(r.status == FIL_RUN_OK && r.steps_rejected == 0, "%s, %ld refused",
+                  fil_status_name(r.status), r.steps_rejected);
+    const size_t n = r.M + 1;
+    const int lags[2] = {2, 20};
+    double mean[2][2], err[2][2];
+    for (int q = 0; q < 2; q++) {
+        size_t nw = (r.n_snap - 1) / (size_t)lags[q];
+        double *d[2] = {calloc(nw, sizeof(double)), calloc(nw, sizeof(double))};
+        for (size_t w = 0; w < nw; w++) {
+            double c[2][2] = {{0, 0}, {0, 0}}, th = 0;
+            for (int e = 0; e < 2; e++) {
+                const double *xy = r.snap_xy + (w + (size_t)e) * (size_t)lags[q] * n * 2;
+                for (size_t i = 0; i < n; i++)
+                    for (int k = 0; k < 2; k++)
+                        c[e][k] += ((i == 0 || i + 1 == n) ? 0.5 : 1.0) * xy[2 * i + k] / (double)r.M;
+                if (e == 0) th = atan2(xy[2 * n - 1] - xy[1], xy[2 * n - 2] - xy[0]);
+            }
+            double dx = c[1][0] - c[0][0], dy = c[1][1] - c[0][1];
+            d[0][w] = pow(dx * cos(th) + dy * sin(th), 2);
+            d[1][w] = pow(dy * cos(th) - dx * sin(th), 2);
+        }
+        for (int k = 0; k < 2; k++) {
+            batch_mean(d[k], nw, &mean[q][k], &err[q][k]);
+            free(d[k]);
+        }
+    }
+    static const char *const what[2] = {"D_par", "D_perp"};
+    const double span = (lags[1] - lags[0]) * every;
+    for (int k = 0; k < 2; k++) {
+        double D = (mean[1][k] - mean[0][k]) / (2 * span);
+        double e = hypot(err[1][k], err[0][k]) / (2 * span);
+        ck_assert_msg(fabs(D - kT) < 3 * e, "%s = %g +- %g, theory %g", what[k], D, e, kT);
+        ck_assert_msg(e < 0.25 * kT, "%s's error %g is too large to test", what[k], e);
+    }
+    fil_result_free(&r);
+}
+END_TEST
+
 Suite *thermal_suite(void)
 {
     Suite *s = suite_create("thermal");
@@ -153,6 +224,7 @@ Suite *thermal_suite(void)
     tcase_add_test(tc, kT_zero_is_the_deterministic_run);
     tcase_add_test(tc, a_noisy_run_is_its_seed_and_replica);
     tcase_add_test(tc, a_noisy_run_resumes_bit_for_bit);
+    tcase_add_test(tc, a_stiff_rod_diffuses_along_and_across_itself);
     suite_add_tcase(s, tc);
     return s;
 }
