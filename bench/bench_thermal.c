@@ -205,5 +205,6 @@ int main(void)
         diffusion(0.01, 50, dt, 2.0);
     }
     diffusion(0.01, 100, 1e-5, 2.0);
+    diffusion(0.01, 100, 4e-5, 2.0);
     return 0;
 }
