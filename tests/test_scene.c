@@ -61,7 +61,7 @@ START_TEST(bad_scenes_name_the_field)
         {"{\"omega\": 0, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact\": false, \"resolution\": {\"tol\": 1e-6, \"M\": 50, \"dt\": 1e-5, \"integrator\": \"implicit\"}, \"replica\": 3}", "replica: 3 is a thermal trajectory's, and kT is 0"},
         {"{\"omega\": 0, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact\": false, \"kT\": 0.1}", "kT: 0.1 needs the implicit step at a fixed step"},
         {"{\"omega\": 0, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact\": false, \"kT\": 0.1, \"resolution\": {\"M\": 50, \"dt\": 1e-5}}", "kT: 0.1 needs the implicit step"},
-        {"{\"omega\": 0, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"resolution\": {\"tol\": 1e-6, \"M\": 50, \"dt\": 1e-5, \"integrator\": \"implicit\"}, \"kT\": 0.1}", "kT: 0.1 with contact_force \"rule\""},
+        {"{\"omega\": 0, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"resolution\": {\"tol\": 1e-6, \"M\": 50, \"dt\": 1e-5, \"integrator\": \"implicit\"}, \"contact_force\": \"rule\", \"kT\": 0.1}", "kT: 0.1 with contact_force \"rule\""},
         {"{\"omega\": 0, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact\": false, \"resolution\": {\"tol\": 1e-6, \"M\": 50, \"dt\": 1e-5, \"integrator\": \"implicit\"}, \"kT\": 0.1, \"equilibrium\": {}}", "kT: 0.1 with an equilibrium object"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"tension\": 1}", "tension: not a string"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_partners\": \"all\"}", "contact_partners: \"all\"; must be \"nearest\" or \"both_sides\""},
