@@ -20,9 +20,23 @@ int cli_diff(int argc, char **argv);
 
 /* A finite number, or null (JSON has no NaN). */
 json_t *cli_real(double v);
-/* A column's value: a string, an integer, or a number or null. */
-json_t *cli_value_json(const cat_row *row, const cat_column *col);
-/* The columns `cols` of the row as an object, in that order. */
+/* JSON text written directly, for the rows of `query` (jansson's objects
+ * took most of its time over 1e5 rows) and through json_loads for every
+ * other verb, so that a row reads the same wherever it is printed. `failed`
+ * is set when memory ran out. */
+typedef struct cli_text {
+    char *s;
+    size_t len, cap;
+    int failed;
+} cli_text;
+/* Appends n bytes. */
+void cli_text_put(cli_text *t, const char *s, size_t n);
+/* The columns `cols` of the row as an object, in that order (cols NULL:
+ * every column in table order), appended to t: numbers as jansson prints
+ * them at 17 digits, null when not finite. */
+void cli_text_columns(cli_text *t, const cat_row *row, const cat_column *const *cols,
+                      size_t ncols);
+/* The same as a jansson object (NULL when out of memory). */
 json_t *cli_columns_json(const cat_row *row, const cat_column *const *cols, size_t ncols);
 /* Every column of the row, in table order. */
 json_t *cli_row_json(const cat_row *row);

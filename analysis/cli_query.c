@@ -73,7 +73,19 @@ int cli_query(int argc, char **argv)
     cat_row *rows;
     size_t n;
     if ((rc = cli_load_rows("query", argv[optind], a.where, &rows, &n))) return rc;
-    for (size_t i = 0; i < n && !rc; i++) rc = cli_print_json(cli_row_json(&rows[i]));
+    cli_text t = {0};
+    for (size_t i = 0; i < n && !rc; i++) {
+        cli_text_columns(&t, &rows[i], NULL, 0);
+        cli_text_put(&t, "\n", 1);
+        /* written a megabyte at a time */
+        if (t.failed) rc = cli_fail("query", 1, "out of memory");
+        else if (t.len >= (1u << 20) || i + 1 == n) {
+            if (fwrite(t.s, 1, t.len, stdout) != t.len)
+                rc = cli_fail("query", 1, "stdout: write failed");
+            t.len = 0;
+        }
+    }
+    free(t.s);
     free(rows);
     return rc;
 }

@@ -822,6 +822,104 @@ START_TEST(test_cli_query)
 }
 END_TEST
 
+/* query writes its rows itself, not through jansson: each line is the text
+ * jansson printed (JSON_REAL_PRECISION(17), compact) for the same values,
+ * doubles of every magnitude, negative zero, integers near %.17g's switch
+ * to exponents and random bit patterns included, and a string's quotes,
+ * backslashes and control characters escaped; a byte that is not UTF-8
+ * (which jansson refuses) comes out as U+FFFD. */
+START_TEST(test_cli_query_prints_as_jansson)
+{
+    static const double edge[] = {0.1, -0.0, 0.0, 1e15, 999999999999999.0, -999999999999999.0,
+                                  1e16, 123456789012345678.0, 1e17, 1e21, 1e-7, 2.5e-5,
+                                  5e-324, 2.2250738585072014e-308, 1.7976931348623157e308,
+                                  -1e-300, 100.0, 0.05, 1.0 / 3.0, -2.0 / 3.0, 1e100, 4.35e-11,
+                                  NAN, INFINITY, -INFINITY};
+    const size_t nedge = sizeof edge / sizeof edge[0], nrows = 64;
+    char *dir = tu_tmpdir(), path[4096], args[8192], *out, *err;
+    snprintf(path, sizeof path, "%s/values.h5", dir);
+    size_t ncol;
+    const cat_column *col = cat_columns(&ncol);
+    cat_catalogue *cat;
+    cat_error cerr = {0};
+    ck_assert_int_eq(cat_create(path, "v-test", config_text, CAT_SUMMARY_ONLY, &cat, &cerr),
+                     CAT_OK);
+    cat_row *rows = calloc(nrows, sizeof *rows);
+    uint64_t bits = 0x9e3779b97f4a7c15ull;
+    for (size_t i = 0; i < nrows; i++) {
+        fake f;
+        fake_run((int)(i % NRUNS), &f);
+        cat_row *r = &f.run.row;
+        snprintf(r->run_id, sizeof r->run_id, "%016zx", i);
+        snprintf(r->shape, sizeof r->shape, i == 1 ? "a\"b\\c\x01\n\t/\x7f" : "sine");
+        r->seed = i % 2 ? INT64_MIN + (int64_t)i : INT64_MAX - (int64_t)i;
+        r->mode = i % 2 ? INT32_MIN : INT32_MAX;
+        for (size_t j = 0, k = 0; j < ncol; j++, k++) {
+            if (col[j].type != CAT_COL_DOUBLE) continue;
+            double v = edge[(i * 7 + k) % nedge];
+            if (i >= 16) {
+                /* a finite double of any exponent */
+                do {
+                    bits ^= bits << 13, bits ^= bits >> 7, bits ^= bits << 17;
+                    memcpy(&v, &bits, sizeof v);
+                } while (!isfinite(v));
+            }
+            memcpy((char *)r + col[j].offset, &v, sizeof v);
+        }
+        rows[i] = *r;
+        ck_assert_msg(cat_append(cat, &f.run, &cerr) == CAT_OK, "%s", cerr.msg);
+        fake_free(&f);
+    }
+    ck_assert_int_eq(cat_close(cat, &cerr), CAT_OK);
+    snprintf(args, sizeof args, "query %s", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    char *line = out;
+    for (size_t i = 0; i < nrows; i++) {
+        json_t *o = json_object();
+        for (size_t j = 0; j < ncol; j++) {
+            const char *p = (const char *)&rows[i] + col[j].offset;
+            double v;
+            memcpy(&v, p, sizeof v);
+            json_object_set_new(o, col[j].name,
+                                col[j].type == CAT_COL_STRING  ? json_string(p)
+                                : col[j].type == CAT_COL_INT   ? json_integer(*(const int32_t *)p)
+                                : col[j].type == CAT_COL_INT64 ? json_integer(*(const int64_t *)p)
+                                : isfinite(v)                  ? json_real(v)
+                                                               : json_null());
+        }
+        char *want = json_dumps(o, JSON_REAL_PRECISION(17) | JSON_COMPACT);
+        char *end = strchr(line, '\n');
+        ck_assert_ptr_nonnull(end);
+        *end = '\0';
+        ck_assert_str_eq(line, want);
+        line = end + 1;
+        free(want);
+        json_decref(o);
+    }
+    ck_assert_str_eq(line, "");
+    free(out), free(err);
+
+    /* a shape name that is not UTF-8 */
+    snprintf(path, sizeof path, "%s/latin1.h5", dir);
+    ck_assert_int_eq(cat_create(path, "v-test", config_text, CAT_SUMMARY_ONLY, &cat, &cerr),
+                     CAT_OK);
+    fake f;
+    fake_run(0, &f);
+    snprintf(f.run.row.shape, sizeof f.run.row.shape, "caf\xe9 \xe2\x82\xac");
+    ck_assert_int_eq(cat_append(cat, &f.run, &cerr), CAT_OK);
+    fake_free(&f);
+    ck_assert_int_eq(cat_close(cat, &cerr), CAT_OK);
+    snprintf(args, sizeof args, "query %s", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    json_t *j = tu_json(out);
+    ck_assert_str_eq(json_string_value(json_object_get(j, "shape")), "caf\xef\xbf\xbd \xe2\x82\xac");
+    json_decref(j);
+    free(out), free(err);
+    free(rows);
+    free(dir);
+}
+END_TEST
+
 /* The groups of `stats --json` output: checks that each group's classes and
  * loop histogram count its runs, and that the groups add up to rows_used. */
 static json_t *stats_groups(json_t *j)
@@ -1295,6 +1393,7 @@ Suite *catalogue_suite(void)
     suite_add_tcase(s, files);
     TCase *cli = tcase_create("command");
     tcase_add_test(cli, test_cli_query);
+    tcase_add_test(cli, test_cli_query_prints_as_jansson);
     tcase_add_test(cli, test_cli_stats);
     tcase_add_test(cli, test_cli_show_export);
     tcase_add_test(cli, test_cli_diff);
