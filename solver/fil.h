@@ -176,9 +176,9 @@ typedef struct fil_scene {
     int contact_barrier;        /* 1 ("contact_force": "barrier"): the strands are tubes of
                                    radius epsilon with a barrier energy between them, whose
                                    forces are equal and opposite (docs/model.md, "A contact
-                                   force with an energy"); 0 (default, "rule"): appendix A's
-                                   correction of the station's own force. The implicit
-                                   integrator only */
+                                   force with an energy"), the implicit integrator only and
+                                   its default; 0 ("rule"): appendix A's correction of the
+                                   station's own force, the IMEX integrator's default */
     double contact_width;       /* the barrier's width, in epsilon: it acts where two strands'
                                    centrelines are closer than (2 + contact_width) epsilon, and
                                    is infinite at 2 epsilon (docs/model.md). Default
@@ -278,12 +278,15 @@ int fil_scene_contact_M(const fil_scene *scene);
 int fil_scene_finest_M(const fil_scene *scene);
 
 /* Resolution presets: fills M, dt, tol, integrator, beta, refine,
- * contact_step and tension for "draft", "standard", "paper". */
+ * contact_step and tension for "draft", "standard", "paper", and the
+ * contact model of the integrator: the barrier with the implicit step,
+ * appendix A's rule with the IMEX step (paper). */
 int fil_preset(const char *name, fil_scene *scene, fil_error *err);
 
-/* The IMEX step at a fixed dt on M intervals, as resolution {"M", "dt"}:
- * what code that sets M and dt itself starts from (the default scene is the
- * standard preset, the implicit step under an error tolerance). */
+/* The IMEX step at a fixed dt on M intervals, as resolution {"M", "dt"},
+ * with appendix A's rule: what code that sets M and dt itself starts from
+ * (the default scene is the standard preset, the implicit step under an
+ * error tolerance, with the barrier). */
 void fil_scene_fixed_step(fil_scene *scene, int M, double dt);
 
 /* ---------------------------------------------------- runs (run.c, h5md.c) */

@@ -204,6 +204,29 @@ static void schedule(run *u)
     u->t_tol = 1e-9 * u->dt_base;
 }
 
+/* An initial shape with strands inside the barrier's hard core has no
+ * energy and no first step: refused as the scene's, by the first such
+ * station (a sweep records the row as failed, with this reason). */
+static int check_outside_core(const fil_sim *sim, fil_error *err)
+{
+    if (!sim->contact || !sim->contact_barrier) return FIL_OK;
+    for (size_t i = 0; i <= sim->M; i++) {
+        int j = sim->partner[i];
+        if (j < 0) continue;
+        long lo[2], hi[2];
+        int n = fil_barrier_pieces(&sim->barrier, sim->M, i, j, sim->partner_other[i], lo, hi);
+        for (int q = 0; q < n; q++)
+            if (!isfinite(fil_barrier_station(&sim->barrier, sim->x, sim->y, i, lo[q], hi[q], 1.0,
+                                              NULL, NULL)))
+                return fil_error_set(err, FIL_EINVAL, "initial: station %zu is %.3g epsilon from "
+                                     "station %d of another strand, inside the barrier's hard "
+                                     "core of 2 epsilon (contact_force \"barrier\"); open the "
+                                     "shape or set contact_force \"rule\"", i,
+                                     sim->partner_dist[i] / sim->epsilon, j);
+    }
+    return FIL_OK;
+}
+
 /* The state at t = 0 from the scene's initial shape, its first snapshot and
  * trace point. */
 static int start_fresh(run *u, fil_error *err)
@@ -217,6 +240,7 @@ static int start_fresh(run *u, fil_error *err)
     if (!rc) rc = fil_initial_shape(&sc->initial, sc->seed, u->grid.base, x0, x0 + n, err);
     if (!rc) rc = fil_sim_init(&u->sim, sc, x0, x0 + n, u->grid.base, err);
     free(x0);
+    if (!rc) rc = check_outside_core(&u->sim, err);
     if (rc) return rc;
     r->M = u->grid.base;
     lp->next_trace = u->trace_dt;

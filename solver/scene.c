@@ -161,6 +161,7 @@ int fil_preset(const char *name, fil_scene *sc, fil_error *err)
         sc->contact_step = presets[i].contact_step;
         sc->tension_implicit = presets[i].tension_implicit;
         sc->integrator = presets[i].integrator;
+        sc->contact_barrier = sc->integrator == FIL_INTEGRATOR_IMPLICIT; /* parse_contact */
         return FIL_OK;
     }
     return fil_error_set(err, FIL_EINVAL,
@@ -391,6 +392,7 @@ void fil_scene_fixed_step(fil_scene *sc, int M, double dt)
     sc->dt = dt;
     sc->tol = 0.0;
     sc->integrator = FIL_INTEGRATOR_IMEX;
+    sc->contact_barrier = 0; /* the IMEX step's contact (fil_preset) */
     sc->beta = BETA_DT / dt;
     sc->refine = REFINE;
     sc->contact_step = CONTACT_STEP_SAFE;
@@ -493,6 +495,12 @@ static int parse_contact(const json_t *root, fil_scene *sc, fil_error *err)
     TRY(get_bool(root, "", "contact", &sc->contact, err));
     static const char *const partners[] = {"nearest", "both_sides"};
     TRY(get_word(root, "contact_partners", partners, &sc->contact_both_sides, err));
+    /* The barrier is the implicit step's default: a force between the
+     * strands with an energy, converged in its width, at 1.2 times the
+     * rule's CPU time on the default sweep (docs/model.md, "Why the
+     * barrier is the default"). The IMEX step (the paper preset) keeps
+     * appendix A's rule, which is all it can take. */
+    sc->contact_barrier = sc->integrator == FIL_INTEGRATOR_IMPLICIT;
     static const char *const contact_forces[] = {"rule", "barrier"};
     TRY(get_word(root, "contact_force", contact_forces, &sc->contact_barrier, err));
     TRY(get_number(root, "", "contact_width", 0, 0.0, 2.0, 1, &sc->contact_width, err));

@@ -206,7 +206,8 @@ static double squeeze_response(const char *dir, double yB, const char *partners)
     snprintf(scene, sizeof scene,
              "{\"omega\": 2500, \"initial\": {\"shape\": \"file\", \"path\": \"%s\"},"
              " \"resolution\": {\"tol\": 1e-5, \"M\": 400, \"dt\": 1e-9, \"integrator\": \"implicit\"},"
-             " \"refine\": 0, \"contact_partners\": \"%s\", \"t_end\": 1e-9}",
+             " \"refine\": 0, \"contact_force\": \"rule\", \"contact_partners\": \"%s\","
+             " \"t_end\": 1e-9}",
              csv, partners);
     fil_result r;
     tu_run_scene(scene, &r);
@@ -263,7 +264,8 @@ END_TEST
  * the first 1.6e-11, where the bending source of its tension row is 1e12
  * and the row's error a fraction (k h)^2 = 0.06 of it; with the penalty
  * scaled with that source they stay within 8e-4 of h (the resampling of the
- * seed onto the grid leaves 2.5e-3 at t = 0, which the test skips). */
+ * seed onto the grid leaves 2.5e-3 at t = 0, which the test skips). The
+ * rule: a bend of radius epsilon/2 is inside the barrier's hard core. */
 START_TEST(a_sharp_bend_keeps_its_length)
 {
     char *dir = tu_tmpdir(), csv[4200], scene[8600];
@@ -288,7 +290,7 @@ START_TEST(a_sharp_bend_keeps_its_length)
     snprintf(scene, sizeof scene,
              "{\"omega\": 2.5e4, \"delta\": 4e-3, \"initial\": {\"shape\": \"file\", \"path\": \"%s\"},"
              " \"resolution\": {\"tol\": 1e-5, \"M\": 2000, \"integrator\": \"implicit\"},"
-             " \"t_end\": 3.2e-10, \"output\": {\"every\": 1.6e-11}}",
+             " \"contact_force\": \"rule\", \"t_end\": 3.2e-10, \"output\": {\"every\": 1.6e-11}}",
              csv);
     fil_result r;
     tu_run_scene(scene, &r);

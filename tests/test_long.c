@@ -91,14 +91,15 @@ END_TEST
  * s = 0 lies 1.9 epsilon from two strands. With the search's one partner
  * the tip flipped from one strand to the other at every step, and the run
  * to 2e-8 took 3835 steps, 116 tries failing Newton, 283 s; pushing off
- * both, 1019 steps, none failing, 13 s. */
+ * both, 1019 steps, none failing, 13 s. The rule's ends (the barrier pairs
+ * every strand near). */
 START_TEST(long_tip_in_a_corner_keeps_its_step)
 {
     fil_result r;
     tu_run_scene("{\"omega\": 3e4, \"delta\": 2e-3,"
                  " \"initial\": {\"shape\": \"file\", \"path\": \"tests/data/tip-in-corner.csv\"},"
                  " \"resolution\": {\"tol\": 1e-5, \"M\": 2000, \"integrator\": \"implicit\"},"
-                 " \"t_end\": 2e-8, \"output\": {\"every\": 1e-8}}",
+                 " \"contact_force\": \"rule\", \"t_end\": 2e-8, \"output\": {\"every\": 1e-8}}",
                  &r);
     ck_assert_msg(r.status == FIL_RUN_OK, "status %s (%s)", fil_status_name(r.status), r.reason);
     ck_assert_msg(r.steps < 2000, "%ld steps", r.steps);

@@ -169,7 +169,9 @@ END_TEST
  * (legs closer than 3 epsilon). The tighter tip takes the finest grid,
  * twice the grid in contact, at the first step and gives it back once the
  * tip has opened below 0.7/epsilon; the looser one never needs it, nor
- * does the tighter one with refine_bends off. */
+ * does the tighter one with refine_bends off. Appendix A's rule: the
+ * barrier's hard core (2 epsilon) refuses legs that start 1.8 epsilon
+ * apart. */
 static long finest_used(double gap, int refine_bends, double *t_back)
 {
     fil_result r;
@@ -177,7 +179,8 @@ static long finest_used(double gap, int refine_bends, double *t_back)
     snprintf(scene, sizeof scene,
              "{\"omega\": 1000, \"initial\": {\"shape\": \"hairpin\", \"gap\": %g},"
              " \"resolution\": {\"M\": 400, \"tol\": 1e-5, \"integrator\": \"implicit\"},"
-             " \"refine_bends\": %s, \"t_end\": 2e-4, \"output\": {\"every\": 1e-5}}",
+             " \"contact_force\": \"rule\", \"refine_bends\": %s, \"t_end\": 2e-4,"
+             " \"output\": {\"every\": 1e-5}}",
              gap, refine_bends ? "true" : "false");
     tu_run_scene(scene, &r);
     ck_assert_msg(r.status == FIL_RUN_OK, "gap %g: %s (%s)", gap, fil_status_name(r.status),
@@ -207,12 +210,13 @@ START_TEST(paper_preset_folds_like_the_refined_standard)
     /* Fig. 5a's scene: the paper preset (M = 600, beta dt = 0.05 away from
      * contact) tore at t = 1.31e-4 while the penalty kept the paper's beta dt
      * in contact; with beta dt raised to 0.25 there it folds, and agrees with
-     * the standard preset refined to M = 400 */
+     * the standard preset refined to M = 400 under the same rule */
     double energy[2];
     const char *const presets[] = {"paper", "standard"};
     for (int k = 0; k < 2; k++) {
         fil_scene sc;
         fig5a_scene(&sc, presets[k], 1.6e-4);
+        sc.contact_barrier = 0;
         fil_error err;
         fil_result r;
         ck_assert_int_eq(fil_run(&sc, &r, NULL, NULL, &err), 0);
@@ -259,6 +263,7 @@ START_TEST(an_end_pulled_into_a_strand_is_held_off)
      * filament; pulled the other way, the end forces are left as they are */
     fil_scene sc;
     fil_scene_defaults(&sc);
+    sc.contact_barrier = 0;
     sc.epsilon = sc.delta;
     sc.force.force[0] = 100.0;
     sc.initial.shape = FIL_SHAPE_HAIRPIN;

@@ -196,6 +196,7 @@ START_TEST(a_racquet_is_a_saddle_left_by_the_probe)
     fil_scene sc;
     seeded(&sc, 2000, 100, 1, 0, 5e-3);
     fil_preset("standard", &sc, NULL); /* the IMEX step at M = 100 tears at t = 1.06e-3, with or without the stop */
+    sc.contact_barrier = 0; /* the rule's racquet (the barrier's folds into three loops) */
     sc.initial.shape = FIL_SHAPE_HAIRPIN;
     fil_result r;
     fil_error err;

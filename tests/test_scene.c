@@ -74,10 +74,12 @@ START_TEST(bad_scenes_name_the_field)
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"epsilon\": 0.0005, \"refine\": 16}", "refine: 16 stations per epsilon = 0.0005 needs M = 32000 in contact, above 20000"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_force\": \"spring\"}", "contact_force: \"spring\"; must be \"rule\" or \"barrier\""},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"resolution\": \"paper\", \"contact_force\": \"barrier\"}", "contact_force: \"barrier\" needs the implicit integrator (resolution paper"},
-        {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_width\": 0.3}", "contact_width: 0.3 is the barrier's width, and contact_force is \"rule\""},
+        {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_force\": \"rule\", \"contact_width\": 0.3}", "contact_width: 0.3 is the barrier's width, and contact_force is \"rule\""},
+        {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"resolution\": \"paper\", \"contact_width\": 0.3}", "contact_width: 0.3 is the barrier's width, and contact_force is \"rule\""},
+        {"{\"omega\": 1000, \"initial\": {\"shape\": \"hairpin\", \"gap\": 0.018}, \"t_end\": 1e-4}", "initial: station 0 is 1.8 epsilon from station 200 of another strand, inside the barrier's hard core"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_force\": \"barrier\", \"contact_width\": 0}", "contact_width: 0 is out of range (0, 2]"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_force\": \"barrier\", \"contact_width\": \"wide\"}", "contact_width: \"wide\" is not a number"},
-        {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_drag\": 2}", "contact_drag: 2 is a drag between the barrier's tubes, and contact_force is \"rule\""},
+        {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_force\": \"rule\", \"contact_drag\": 2}", "contact_drag: 2 is a drag between the barrier's tubes, and contact_force is \"rule\""},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"contact_force\": \"barrier\", \"contact_drag\": -1}", "contact_drag: -1 is out of range [0, 1000]"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"equilibrium\": {\"window\": 0}}", "equilibrium.window: 0 is out of range (0, 0.01]"},
         {"{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, \"t_end\": 1, \"equilibrium\": {\"window\": 0.1}}", "equilibrium.window: 0.1 is out of range (0, 0.01]"},
@@ -465,6 +467,48 @@ START_TEST(paper_scenes_load)
 }
 END_TEST
 
+/* The contact model follows the integrator unless the scene names it
+ * (docs/scene.md): the barrier with the implicit step, appendix A's rule
+ * with the IMEX step, which cannot take the barrier. */
+START_TEST(the_contact_model_follows_the_integrator)
+{
+    static const struct {
+        const char *resolution, *force;
+        int barrier;
+    } cases[] = {
+        {"\"draft\"", "", 1},
+        {"\"standard\"", "", 1},
+        {"\"paper\"", "", 0},
+        {"{\"tol\": 1e-5, \"integrator\": \"implicit\"}", "", 1},
+        {"{\"tol\": 1e-5}", "", 0},
+        {"{\"M\": 100, \"dt\": 1e-7}", "", 0},
+        {"\"standard\"", ", \"contact_force\": \"rule\"", 0},
+        {"\"draft\"", ", \"contact_force\": \"barrier\"", 1},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char text[512];
+        snprintf(text, sizeof text, "{\"omega\": 1, \"initial\": {\"shape\": \"straight\"}, "
+                 "\"t_end\": 1, \"resolution\": %s%s}", cases[i].resolution, cases[i].force);
+        json_error_t jerr;
+        json_t *root = json_loads(text, 0, &jerr);
+        ck_assert_msg(root, "case %zu: %s", i, jerr.text);
+        fil_scene sc;
+        fil_error err = {0};
+        ck_assert_msg(fil_scene_from_json(root, &sc, &err) == FIL_OK, "case %zu: %s", i, err.msg);
+        ck_assert_msg(sc.contact_barrier == cases[i].barrier, "case %zu (%s): barrier %d", i, text,
+                      sc.contact_barrier);
+        json_decref(root);
+    }
+    fil_scene sc;
+    fil_scene_defaults(&sc);
+    ck_assert_int_eq(sc.contact_barrier, 1);
+    fil_scene_fixed_step(&sc, 100, 1e-7);
+    ck_assert_int_eq(sc.contact_barrier, 0);
+    ck_assert_int_eq(fil_preset("draft", &sc, NULL), FIL_OK);
+    ck_assert_int_eq(sc.contact_barrier, 1);
+}
+END_TEST
+
 Suite *scene_suite(void)
 {
     Suite *s = suite_create("scene");
@@ -476,6 +520,7 @@ Suite *scene_suite(void)
     tcase_add_test(tc, cli_bad_options_exit_2);
     tcase_add_test(tc, classify_every_snapshot_of_a_run);
     tcase_add_test(tc, paper_scenes_load);
+    tcase_add_test(tc, the_contact_model_follows_the_integrator);
     suite_add_tcase(s, tc);
     TCase *pos = tcase_create("positions");
     tcase_add_test(pos, positions_from_csv);

@@ -257,7 +257,8 @@ static void hairpin_run(const char *extra, double t_end, fil_result *r)
     char text[512];
     snprintf(text, sizeof text,
              "{\"omega\": 2000, \"force\": 100, \"initial\": {\"shape\": \"hairpin\"}, "
-             "\"resolution\": \"standard\", \"t_end\": %g, \"output\": {\"every\": 5e-4}%s}",
+             "\"resolution\": \"standard\", \"contact_force\": \"rule\", \"t_end\": %g, "
+             "\"output\": {\"every\": 5e-4}%s}",
              t_end, extra);
     json_error_t jerr;
     json_t *j = json_loads(text, 0, &jerr);

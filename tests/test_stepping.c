@@ -191,14 +191,16 @@ START_TEST(the_standard_grid_in_contact_is_converged)
      * energy converging as h falls (measured: -2726.11, -2729.79, -2732.44;
      * the paper's scheme at M = 600: -2734.54 at t = 2e-3). The IMEX step at
      * refine 3 kept another state, 3% lower (docs/validation.md, section 4):
-     * its rule took the nearest station for the closest point. */
+     * its rule took the nearest station for the closest point. Appendix A's
+     * rule; the barrier's limits are docs/validation.md section 10's. */
     const double refine[] = {3, 4, 6};
     double energy[3];
     for (int k = 0; k < 3; k++) {
         fil_scene sc;
         fil_error err;
         ck_assert_int_eq(parse("{\"omega\": 2500, \"initial\": {\"shape\": \"sine\", \"mode\": 1,"
-                               " \"amplitude\": 0.05}, \"resolution\": \"standard\", \"t_end\": 1e-3}",
+                               " \"amplitude\": 0.05}, \"resolution\": \"standard\", \"t_end\": 1e-3,"
+                               " \"contact_force\": \"rule\"}",
                                &sc, &err),
                          FIL_OK);
         sc.refine = refine[k];

@@ -559,13 +559,16 @@ START_TEST(records_know_their_contact_model)
         "{\"base\": {\"omega\": 2500, \"resolution\": \"draft\", \"t_end\": 2e-5,"
         "          \"initial\": {\"shape\": \"sine\", \"mode\": 2, \"amplitude\": 0.05}},"
         " \"runs\": [{}, {\"contact_force\": \"barrier\", \"contact_width\": 0.7,"
-        "            \"contact_drag\": 3}],"
+        "            \"contact_drag\": 3}, {\"contact_force\": \"rule\"}],"
         " \"output\": \"m.h5\"}";
+    /* the implicit step's default is the barrier at its default width */
+    static const char *const model[] = {"barrier", "barrier", "rule"};
+    const double width[] = {0.125, 0.7, NAN}, drag[] = {0.0, 3.0, NAN};
     swp_config cfg;
     swp_error serr = {0};
     ck_assert_msg(swp_config_parse(text, "m.json", &cfg, &serr) == SWP_OK, "%s", serr.msg);
-    ck_assert_uint_eq(cfg.n, 2);
-    for (size_t i = 0; i < 2; i++) {
+    ck_assert_uint_eq(cfg.n, 3);
+    for (size_t i = 0; i < 3; i++) {
         swp_record rec;
         swp_run_opts opts = {0};
         void *image;
@@ -578,9 +581,9 @@ START_TEST(records_know_their_contact_model)
         ck_assert_msg(fil_scene_from_json(cfg.runs[i].scene, &scene, &ferr) == 0, "%s", ferr.msg);
         ck_assert_msg(fil_run(&scene, &res, NULL, NULL, &ferr) == 0, "%s", ferr.msg);
         const cat_row *row = &rec.run.row;
-        ck_assert_str_eq(row->contact_force, i ? "barrier" : "rule");
-        ck_assert(i ? row->contact_width == 0.7 : isnan(row->contact_width));
-        ck_assert(i ? row->contact_drag == 3.0 : isnan(row->contact_drag));
+        ck_assert_str_eq(row->contact_force, model[i]);
+        ck_assert(isnan(width[i]) ? isnan(row->contact_width) : row->contact_width == width[i]);
+        ck_assert(isnan(drag[i]) ? isnan(row->contact_drag) : row->contact_drag == drag[i]);
         ck_assert(row->energy_checked == res.energy_checked && row->energy_checked > 0);
         ck_assert(row->energy_rises == res.energy_rises);
         ck_assert(row->energy_rise_max == res.energy_rise_max);
