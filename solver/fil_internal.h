@@ -297,9 +297,12 @@ double fil_contact_power(double r, double p);
 /* Two independent standard normals for (step, station), keyed by (seed,
  * replica): Philox4x64-10, so that they depend on nothing else. */
 void fil_thermal_normals(long seed, long replica, long step, size_t station, double g[2]);
-/* The random force density of step sim->step, of size dt, into
- * sim->thermal_x, thermal_y. */
+/* The random force of step sim->step, of size dt, per h, on every station,
+ * into sim->thermal_x, thermal_y. */
 void fil_thermal_force(fil_sim *sim, double dt);
+/* The end conditions' map from stations 2, 3, 4 to the stations 0 and 1
+ * they place: dx_e/dx_{2+k} = E[e][k] (mirrored at the other end). */
+void fil_thermal_slaving(const fil_fd *fd, double E[2][3]);
 
 /* ---- the implicit step (implicit.c; docs/model.md, "Implicit steps") ---- */
 int fil_implicit_new(fil_sim *sim, fil_error *err);

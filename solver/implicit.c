@@ -506,9 +506,9 @@ static void tip_contact(fil_sim *sim, const double *X, const double *Y)
     const double eps = sim->epsilon, h = sim->h;
     memset(w->Px, 0, 2 * n * sizeof(double)); /* Px, Py */
     memset(w->tip_f, 0, sizeof w->tip_f);
-    if (sim->kT > 0.0) { /* the step's random force (thermal.c) */
-        memcpy(w->Px, sim->thermal_x, n * sizeof(double));
-        memcpy(w->Py, sim->thermal_y, n * sizeof(double));
+    if (sim->kT > 0.0) { /* the step's random force (thermal.c); the end stations' in noisy_ends */
+        memcpy(w->Px + 2, sim->thermal_x + 2, (n - 4) * sizeof(double));
+        memcpy(w->Py + 2, sim->thermal_y + 2, (n - 4) * sizeof(double));
     }
     if (sim->contact_barrier) return; /* the barrier holds the ends too (barrier_force) */
     for (int e = 0; e < 2; e++) {
@@ -739,6 +739,72 @@ static void unpack(fil_sim *sim, const double *z)
     fil_sim_derivatives(sim, w->X, w->Y);
 }
 
+/* A noisy run's force balance (docs/model.md, "Thermal noise"). For the
+ * fluctuation-dissipation theorem to hold on the grid, the forces must be
+ * the gradients of what their rows impose, and every station must carry
+ * drag and noise; so in noisy runs:
+ * - the tension's force is (T x_s)_s as the central difference of T x_s,
+ *   the transpose of the stretch's central differences that the penalty
+ *   holds (the compact S_ss, x_ss form is not), so that the stiff penalty
+ *   pulls a stretched state back along its normal space;
+ * - the stations 0, 1 (M-1, M) that the end conditions place hand their
+ *   rows, drag times velocity less force, to the stations 2, 3, 4 that
+ *   place them, by the map's transpose (virtual work), and their bending
+ *   force is that of the energy (h/2) sum_{j=1}^{M-1} |x_ss,j|^2, which
+ *   the central x_ssss of stations 2..M-2 already is.
+ * Measured against the one-sided rows alone: the bending modes were 1.4
+ * times kT/(B L q^4) at M = 50, D_par 2.2 times kT/(zeta L), D_rot 1.7 times
+ * (docs/validation.md section 11). The motion rows hold the central
+ * tension on entry; the end stations' rows are added here. */
+static void noisy_tension(const fil_sim *sim, double *Gx, double *Gy)
+{
+    const struct fil_implicit *w = sim->imp;
+    const size_t M = sim->M;
+    const double ih = 0.5 / sim->h, *C = sim->kernel.C, *S = w->S;
+    double *tx = w->Xw, *ty = w->Yw; /* T x_s, in the barrier bound's scratch */
+    for (size_t j = 0; j <= M; j++) {
+        double T = S[j] - sim->omega * C[j];
+        tx[j] = T * sim->xs[j];
+        ty[j] = T * sim->ys[j];
+    }
+    for (size_t i = 1; i < M; i++) {
+        Gx[i] = ih * (tx[i + 1] - tx[i - 1]) + w->Ex[i];
+        Gy[i] = ih * (ty[i + 1] - ty[i - 1]) + w->Ey[i];
+    }
+    /* at the ends half a cell's forward difference: the force sums to the
+     * end tensions' */
+    Gx[0] = ih * (tx[1] - tx[0]) + 0.5 * w->Ex[0];
+    Gy[0] = ih * (ty[1] - ty[0]) + 0.5 * w->Ey[0];
+    Gx[M] = ih * (tx[M] - tx[M - 1]) + 0.5 * w->Ex[M];
+    Gy[M] = ih * (ty[M] - ty[M - 1]) + 0.5 * w->Ey[M];
+}
+
+static void noisy_ends(const fil_sim *sim, const double *Gx, const double *Gy, double *R)
+{
+    const struct fil_implicit *w = sim->imp;
+    const size_t M = sim->M, n = M + 1;
+    const double ih2 = 1.0 / (sim->h * sim->h), a0 = w->a0;
+    double E[2][3];
+    fil_thermal_slaving(&sim->fd, E);
+    for (int end = 0; end < 2; end++) {
+        for (size_t e = 0; e < 2; e++) { /* station e from this end, its neighbours in, in2 */
+            size_t j = end ? M - e : e, in = end ? M - e - 1 : e + 1, in2 = end ? M - e - 2 : e + 2;
+            const double wt = e ? 1.0 : 0.5;
+            /* the energy's bending force per h: -x_ss,1/h^2 at station 0,
+             * (2 x_ss,1 - x_ss,2)/h^2 at station 1 */
+            double bx = e ? ih2 * (2.0 * sim->xss[in] - sim->xss[in2]) : -ih2 * sim->xss[in];
+            double by = e ? ih2 * (2.0 * sim->yss[in] - sim->yss[in2]) : -ih2 * sim->yss[in];
+            double rx = wt * (a0 * w->X[j] - w->b[j]) - Gx[j] - bx - sim->thermal_x[j];
+            double ry = wt * (a0 * w->Y[j] - w->b[n + j]) - Gy[j] - by - sim->thermal_y[j];
+            for (size_t k = 0; k < 3; k++) {
+                size_t i = end ? M - 2 - k : 2 + k;
+                R[3 * i] += E[e][k] * rx;
+                R[3 * i + 1] += E[e][k] * ry;
+            }
+        }
+    }
+}
+
 /* The residual of the step's equations at z. */
 static void residual(fil_sim *sim, const double *z, double *R)
 {
@@ -755,10 +821,12 @@ static void residual(fil_sim *sim, const double *z, double *R)
         return;
     }
     const double a0 = w->a0;
+    if (sim->kT > 0.0) noisy_tension(sim, Gx, Gy);
     for (size_t i = 2; i + 2 <= M; i++) {
         R[3 * i] = a0 * X[i] - w->b[i] + sim->xssss[i] - Gx[i] - w->Dx[i] - w->Px[i];
         R[3 * i + 1] = a0 * Y[i] - w->b[n + i] + sim->yssss[i] - Gy[i] - w->Dy[i] - w->Py[i];
     }
+    if (sim->kT > 0.0) noisy_ends(sim, Gx, Gy, R);
     /* eqs. bcs0-bcs1 with the tangent of the new state; the force on each
      * end is the end force and its contact */
     double end_f[2][2];

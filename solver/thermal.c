@@ -28,18 +28,31 @@ void fil_thermal_normals(long seed, long replica, long step, size_t station, dou
 void fil_thermal_force(fil_sim *sim, double dt)
 {
     const size_t M = sim->M;
-    /* the drag of station i is h (unit drag per length, eq. filpos), so its
-     * random force sqrt(2 kT h/dt) W is the density sqrt(2 kT/(h dt)) W;
-     * the model's drag is isotropic, the same along and across the tangent */
+    /* the drag of station i is h w_i (unit drag per length, eq. filpos, by
+     * the trapezoidal weights w_i: 1/2 at the ends), so its random force
+     * sqrt(2 kT h w_i/dt) W is, per h, sqrt(w_i) sqrt(2 kT/(h dt)) W; the
+     * model's drag is isotropic, the same along and across the tangent. The
+     * end stations carry theirs too: the implicit step hands their share to
+     * the stations that place them (fil_thermal_slaving) */
     const double amp = sqrt(2.0 * sim->kT / (sim->h * dt));
-    memset(sim->thermal_x, 0, (M + 1) * sizeof(double));
-    memset(sim->thermal_y, 0, (M + 1) * sizeof(double));
-    /* stations 0, 1, M-1 and M are placed by the end conditions, not moved
-     * by forces: the drag, and so the noise, is on the others */
-    for (size_t i = 2; i + 2 <= M; i++) {
-        double g[2];
+    for (size_t i = 0; i <= M; i++) {
+        double g[2], a = (i == 0 || i == M) ? amp * M_SQRT1_2 : amp;
         fil_thermal_normals(sim->seed, sim->replica, sim->step, i, g);
-        sim->thermal_x[i] = amp * g[0];
-        sim->thermal_y[i] = amp * g[1];
+        sim->thermal_x[i] = a * g[0];
+        sim->thermal_y[i] = a * g[1];
+    }
+}
+
+void fil_thermal_slaving(const fil_fd *fd, double E[2][3])
+{
+    /* x_ss(0) = 0 on stations 0..3 and x_sss(0) = b on 0..4 solved for
+     * x_0 and x_1 (b, the end force's part, does not depend on x_2..x_4 at
+     * a fixed tangent) */
+    const double *w2 = fd->edge[2][0], *w3 = fd->edge[3][0];
+    const double det = w2[0] * w3[1] - w2[1] * w3[0];
+    for (int k = 0; k < 3; k++) {
+        double r2 = k < 2 ? -w2[k + 2] : 0.0, r3 = -w3[k + 2];
+        E[0][k] = (w3[1] * r2 - w2[1] * r3) / det;
+        E[1][k] = (w2[0] * r3 - w3[0] * r2) / det;
     }
 }
