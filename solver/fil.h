@@ -231,7 +231,7 @@ typedef struct fil_scene {
  * energy law above this fraction of |E| (docs/model.md, "The energy law") */
 #define FIL_ENERGY_RISE_TOL 1e-5
 /* The barrier's default width, in epsilon: near its hard-core limit at the
- * grid in contact (docs/model.md, "Why the rule stays the default";
+ * grid in contact (docs/model.md, "Why the barrier is the default";
  * docs/validation.md section 10: six of eight scenes with the limit's loops
  * at 0.125, two at 0.5, at about the same cost) */
 #define FIL_BARRIER_WIDTH 0.125
