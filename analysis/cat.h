@@ -274,9 +274,12 @@ void cat_run_free(cat_run *run);
 typedef struct cat_catalogue cat_catalogue;
 
 /* cat_create's flags: replace an existing file; keep the rows only (the
- * arrays of every run appended are dropped: an ensemble's catalogue). */
+ * arrays of every run appended are dropped: an ensemble's catalogue); keep
+ * the rows and their final shapes, curvatures and bands (the energy traces
+ * and snapshots, 80% of a near-empty run's bytes, are dropped). */
 #define CAT_OVERWRITE 1u
 #define CAT_SUMMARY_ONLY 2u
+#define CAT_FINAL_ONLY 4u
 
 /* Creates a catalogue at `path` (refused when it exists unless
  * CAT_OVERWRITE) with the provenance root attributes code_version and
@@ -302,6 +305,9 @@ int cat_close(cat_catalogue *cat, cat_error *err);
 size_t cat_count(const cat_catalogue *cat);
 /* 1 when the catalogue keeps rows without their arrays (CAT_SUMMARY_ONLY). */
 int cat_summary_only(const cat_catalogue *cat);
+/* 1 when the rows keep their final shapes without traces or snapshots
+ * (CAT_FINAL_ONLY). */
+int cat_final_only(const cat_catalogue *cat);
 /* Provenance: pointers valid until cat_close. config is the configuration
  * the runs belong to (a sweep's config text). */
 const char *cat_code_version(const cat_catalogue *cat);

@@ -70,7 +70,7 @@ typedef struct id_row {
 
 struct cat_catalogue {
     hid_t file;
-    int writable, summary_only;
+    int writable, summary_only, final_only;
     size_t nrows;      /* rows, buffered ones included */
     size_t committed;  /* rows in the file (the root attribute rows) */
     cat_row *rows;     /* every row, read at open and kept: the table is small */
@@ -415,12 +415,15 @@ static int create(const char *path, const char *code_version, const char *config
     if (strlen(config) > MAX_ATTR_TEXT || strlen(code_version) > MAX_ATTR_TEXT)
         return cat_error_set(err, CAT_EINVAL, "config: %zu bytes, at most %d fit an attribute",
                              strlen(config), MAX_ATTR_TEXT);
+    if ((flags & CAT_SUMMARY_ONLY) && (flags & CAT_FINAL_ONLY))
+        return cat_error_set(err, CAT_EINVAL, "summary-only rows have no final shape to keep");
     if (!(flags & CAT_OVERWRITE) && access(path, F_OK) == 0)
         return cat_error_set(err, CAT_EINVAL, "%s: exists (not overwritten)", path);
     cat_catalogue *c = alloc_catalogue(path);
     if (!c) return cat_error_set(err, CAT_ENOMEM, "out of memory");
     c->writable = 1;
     c->summary_only = (flags & CAT_SUMMARY_ONLY) != 0;
+    c->final_only = (flags & CAT_FINAL_ONLY) != 0;
     c->file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     if (c->file < 0) {
         release(c);
@@ -448,13 +451,14 @@ static int create(const char *path, const char *code_version, const char *config
         H5Tclose(ftype);
         bad = c->cols[j].ds < 0;
     }
-    int version = CAT_SCHEMA_VERSION, summary = c->summary_only;
+    int version = CAT_SCHEMA_VERSION, summary = c->summary_only, final = c->final_only;
     long long zero = 0;
     c->code_version = strdup(code_version);
     c->config = strdup(config);
     if (bad || !c->code_version || !c->config ||
         put_int_attr(c->file, "schema_version", H5T_STD_I32LE, H5T_NATIVE_INT, &version) ||
         put_int_attr(c->file, "summary_only", H5T_STD_I32LE, H5T_NATIVE_INT, &summary) ||
+        put_int_attr(c->file, "final_only", H5T_STD_I32LE, H5T_NATIVE_INT, &final) ||
         put_int_attr(c->file, "rows", H5T_STD_I64LE, H5T_NATIVE_LLONG, &zero) ||
         put_string_attr(c->file, "kind", KIND) ||
         put_string_attr(c->file, "code_version", code_version) ||
@@ -668,7 +672,7 @@ static int open_catalogue(const char *path, int writable, cat_catalogue **out, c
                              "%s: cannot open as HDF5 (truncated, corrupt or locked by a writer)",
                              path);
     }
-    int rc = CAT_OK, version = -1, summary = 0;
+    int rc = CAT_OK, version = -1, summary = 0, final = 0;
     long long rows = -1;
     char why[BASE_H5_WHY_MAX];
     int got = base_h5_get_number(c->file, ".", "schema_version", H5T_NATIVE_INT, &version, why);
@@ -693,7 +697,12 @@ static int open_catalogue(const char *path, int writable, cat_catalogue **out, c
     if (!rc && (got = base_h5_get_number(c->file, ".", "summary_only", H5T_NATIVE_INT, &summary,
                                          why)) < 0)
         rc = cat_error_set(err, CAT_EFORMAT, "%s: attribute summary_only: %s", path, why);
+    /* absent from catalogues written before the option */
+    if (!rc && (got = base_h5_get_number(c->file, ".", "final_only", H5T_NATIVE_INT, &final,
+                                         why)) < 0)
+        rc = cat_error_set(err, CAT_EFORMAT, "%s: attribute final_only: %s", path, why);
     c->summary_only = summary != 0;
+    c->final_only = final != 0;
     /* no more rows than the run_id column stores: `rows` sizes the table */
     hsize_t ids_len = 0;
     hid_t d = rc ? -1 : base_h5_open_dataset(c->file, "runs/run_id", BASE_H5_STRINGS, 1,
@@ -719,6 +728,7 @@ static int open_catalogue(const char *path, int writable, cat_catalogue **out, c
 
 size_t cat_count(const cat_catalogue *cat) { return cat->nrows; }
 int cat_summary_only(const cat_catalogue *cat) { return cat->summary_only; }
+int cat_final_only(const cat_catalogue *cat) { return cat->final_only; }
 const char *cat_code_version(const cat_catalogue *cat) { return cat->code_version; }
 const char *cat_config(const cat_catalogue *cat) { return cat->config; }
 
@@ -803,9 +813,9 @@ static int buffer_run(cat_catalogue *c, const cat_run *run, const double *kappa)
 {
     size_t ncol;
     const cat_column *col = cat_columns(&ncol);
-    const int keep = !c->summary_only;
+    const int keep = !c->summary_only, trace = keep && !c->final_only;
     const size_t n = keep ? run->n : 0, nb = keep ? run->nbands : 0,
-                 ne = keep ? run->nenergy : 0, ns = keep ? run->nsnap : 0;
+                 ne = trace ? run->nenergy : 0, ns = trace ? run->nsnap : 0;
     const size_t count[F_N] = {n, nb, ne, ns, ns * n};
     /* everything reserved first, so that a failure leaves the buffers whole */
     for (size_t j = 0; j < c->ncol; j++)

@@ -35,16 +35,17 @@ static void die(const char *what, const char *msg)
     exit(1);
 }
 
-/* The config of n near-empty runs, one a seed, into `out`. */
-static void config(size_t n, const char *output, int summary, swp_config *cfg)
+/* The config of n near-empty runs, one a seed, into `out`; `keep` is a
+ * config key set true ("summary_only", "final_only"), or "" for none. */
+static void config(size_t n, const char *output, const char *keep, swp_config *cfg)
 {
     char text[2048];
     snprintf(text, sizeof text,
              "{\"base\": {\"omega\": 200, \"resolution\": \"draft\", \"t_end\": 1e-6, "
              "\"initial\": {\"shape\": \"sine\", \"mode\": 1, \"amplitude\": 0.05, \"skew\": "
              "0.01}}, \"grid\": {\"seed\": {\"from\": 0, \"to\": %zu, \"count\": %zu}}, "
-             "\"summary_only\": %s, \"output\": \"%s\"}",
-             n - 1, n, summary ? "true" : "false", output);
+             "%s%s%s\"output\": \"%s\"}",
+             n - 1, n, *keep ? "\"" : "", keep, *keep ? "\": true, " : "", output);
     swp_error err = {0};
     if (swp_config_parse(text, "bench", cfg, &err)) die("config", err.msg);
 }
@@ -81,6 +82,15 @@ static double put_all(const swp_config *cfg, swp_store *st, const swp_record *ba
     return wall() - t0;
 }
 
+/* A log no longer needed (2.2 GB at 1e5 rows), out of the page cache that
+ * the next build reads and writes through. */
+static void remove_parts(const char *output)
+{
+    char cmd[FIL_PATH_MAX + 16];
+    snprintf(cmd, sizeof cmd, "rm -rf %s.parts", output);
+    if (system(cmd)) die("cleanup", cmd);
+}
+
 static double build(swp_store *st)
 {
     swp_error err = {0};
@@ -94,13 +104,15 @@ int main(void)
     const char *rows = getenv("BENCH_CATALOGUE_ROWS"), *bin = getenv("BIN");
     size_t n = rows ? strtoul(rows, NULL, 10) : 10000;
     if (n < 10) n = 10;
-    char dir[] = "/tmp/bench-catalogue-XXXXXX", full[256], summary[256], cmd[1024];
+    char dir[] = "/tmp/bench-catalogue-XXXXXX", full[256], summary[256], final[256], cmd[1024];
     if (!mkdtemp(dir)) die("mkdtemp", "failed");
     snprintf(full, sizeof full, "%s/cat.h5", dir);
     snprintf(summary, sizeof summary, "%s/summary.h5", dir);
-    swp_config cfg, cfg_s;
-    config(n, full, 0, &cfg);
-    config(n, summary, 1, &cfg_s);
+    snprintf(final, sizeof final, "%s/final.h5", dir);
+    swp_config cfg, cfg_s, cfg_f;
+    config(n, full, "", &cfg);
+    config(n, summary, "summary_only", &cfg_s);
+    config(n, final, "final_only", &cfg_f);
 
     swp_record base, rec;
     swp_run_opts ro = {0};
@@ -142,12 +154,18 @@ int main(void)
     swp_store_close(st);
     snprintf(cmd, sizeof cmd, "%s/cat.h5.parts/records.log", dir);
     double log_bytes = file_bytes(cmd), cat_bytes = file_bytes(full);
+    remove_parts(full);
 
-    if (swp_store_open(&cfg_s, 0, &st, &err)) die("store", err.msg);
-    put_all(&cfg_s, st, &base, &rec, 0, n);
-    double summary_s = build(st);
-    swp_store_close(st);
-    double summary_bytes = file_bytes(summary);
+    double trimmed_s[2], trimmed_bytes[2];
+    const swp_config *trimmed[2] = {&cfg_s, &cfg_f};
+    for (int k = 0; k < 2; k++) {
+        if (swp_store_open(trimmed[k], 0, &st, &err)) die("store", err.msg);
+        put_all(trimmed[k], st, &base, &rec, 0, n);
+        trimmed_s[k] = build(st);
+        swp_store_close(st);
+        trimmed_bytes[k] = file_bytes(trimmed[k]->output);
+        remove_parts(trimmed[k]->output);
+    }
 
     cat_catalogue *cat;
     cat_error cerr = {0};
@@ -171,11 +189,13 @@ int main(void)
     printf("  catalogue: built in %.2f s, %.0f rows/s; %zu rows in %.3f s: ratio %.2f (1: "
            "linear in the rows)\n",
            build_s, 1 / per_row, n / 10, small_s, per_row / per_small);
-    printf("  size: %.2f kB a row with the arrays (%.1f MB), %.3f kB summary-only (%.2f MB, "
-           "built in %.2f s); at 1e5 rows %.0f MB and %.1f MB\n",
-           cat_bytes / (double)n / 1e3, cat_bytes / 1e6, summary_bytes / (double)n / 1e3,
-           summary_bytes / 1e6, summary_s, cat_bytes / (double)n * 1e5 / 1e6,
-           summary_bytes / (double)n * 1e5 / 1e6);
+    printf("  size: %.2f kB a row with the arrays (%.1f MB), %.3f kB final-only (%.2f MB, built "
+           "in %.2f s), %.3f kB summary-only (%.2f MB, built in %.2f s); at 1e5 rows %.0f MB, "
+           "%.0f MB and %.1f MB\n",
+           cat_bytes / (double)n / 1e3, cat_bytes / 1e6, trimmed_bytes[1] / (double)n / 1e3,
+           trimmed_bytes[1] / 1e6, trimmed_s[1], trimmed_bytes[0] / (double)n / 1e3,
+           trimmed_bytes[0] / 1e6, trimmed_s[0], cat_bytes / (double)n * 1e5 / 1e6,
+           trimmed_bytes[1] / (double)n * 1e5 / 1e6, trimmed_bytes[0] / (double)n * 1e5 / 1e6);
     printf("  read: cat_open and cat_read_table %.3f s, `catalogue query` %.2f s\n", open_s,
            query_s);
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
@@ -184,5 +204,6 @@ int main(void)
     swp_record_free(&rec);
     swp_config_free(&cfg);
     swp_config_free(&cfg_s);
+    swp_config_free(&cfg_f);
     return 0;
 }

@@ -305,7 +305,7 @@ static int expand_grid(swp_config *cfg, const json_t *base, const struct axis *a
 static int parse_root(const json_t *root, swp_config *cfg, swp_error *err)
 {
     static const char *const keys[] = {"base",    "grid",         "runs", "output", "limits",
-                                       "comment", "summary_only", NULL};
+                                       "comment", "summary_only", "final_only", NULL};
     if (!json_is_object(root)) return swp_error_set(err, SWP_EINVAL, "config: not a JSON object");
     int rc = base_json_keys(root, "", keys, err);
     if (rc) return rc;
@@ -329,6 +329,13 @@ static int parse_root(const json_t *root, swp_config *cfg, swp_error *err)
     if (summary && !json_is_boolean(summary))
         return swp_error_set(err, SWP_EINVAL, "summary_only: not true or false");
     cfg->summary_only = json_is_true(summary);
+    const json_t *final = json_object_get(root, "final_only");
+    if (final && !json_is_boolean(final))
+        return swp_error_set(err, SWP_EINVAL, "final_only: not true or false");
+    cfg->final_only = json_is_true(final);
+    if (cfg->summary_only && cfg->final_only)
+        return swp_error_set(err, SWP_EINVAL,
+                             "final_only: summary_only drops the final shapes too (set one)");
 
     /* no grid and no runs: the base alone; runs without a grid: the runs alone */
     size_t nax = grid ? json_object_size(grid) : 0, count = grid || !runs ? 1 : 0;

@@ -190,12 +190,21 @@ static int read_at(int fd, void *buf, size_t len, uint64_t at)
     return 0;
 }
 
-/* A run's record without its arrays, for a summary-only sweep. */
-static cat_run summary_of(const cat_run *run)
+/* A run's record without its arrays, for a summary-only sweep, or with
+ * its final shape's alone, for a final-only one. */
+static cat_run trimmed(const cat_run *run, int final_only)
 {
     cat_run r;
     memset(&r, 0, sizeof r);
     r.row = run->row;
+    if (final_only) {
+        r.n = run->n;
+        r.x = run->x;
+        r.y = run->y;
+        r.curvature = run->curvature;
+        r.nbands = run->nbands;
+        r.bands = run->bands;
+    }
     return r;
 }
 
@@ -206,8 +215,8 @@ int swp_store_put(swp_store *st, size_t i, const swp_record *rec, swp_error *err
         return swp_error_set(err, SWP_EFAIL, "run %zu: record of run_id %s, expected %s", i,
                              rec->run.row.run_id, run->id);
     swp_record bare;
-    if (st->cfg->summary_only) {
-        bare.run = summary_of(&rec->run);
+    if (st->cfg->summary_only || st->cfg->final_only) {
+        bare.run = trimmed(&rec->run, st->cfg->final_only);
         memcpy(bare.reason, rec->reason, sizeof bare.reason);
         rec = &bare;
     }
@@ -717,7 +726,8 @@ int swp_store_build(swp_store *st, swp_summary *sum,
     snprintf(tmp, sizeof tmp, "%s.tmp", cfg->output);
     cat_catalogue *cat = NULL;
     cat_error cerr = {0};
-    unsigned flags = CAT_OVERWRITE | (cfg->summary_only ? CAT_SUMMARY_ONLY : 0);
+    unsigned flags = CAT_OVERWRITE | (cfg->summary_only ? CAT_SUMMARY_ONLY : 0) |
+                     (cfg->final_only ? CAT_FINAL_ONLY : 0);
     if (cat_create(tmp, fil_version(), cfg->raw, flags, &cat, &cerr))
         return swp_error_set(err, cerr.code == CAT_EINVAL ? SWP_EINVAL : SWP_EIO, "%s: %s",
                              cfg->output, cerr.msg);

@@ -59,6 +59,7 @@ typedef struct swp_config {
     char *text;                 /* canonical config without "output": its identity */
     char output[FIL_PATH_MAX];  /* the catalogue's path */
     int summary_only;           /* keep the rows, not their arrays (an ensemble's) */
+    int final_only;             /* keep the rows and final shapes, no traces or snapshots */
     size_t n;
     swp_run *runs;              /* grid runs in product order, then "runs" */
 } swp_config;

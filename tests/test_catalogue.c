@@ -101,14 +101,13 @@ static void fake_free(fake *f)
 
 static const char config_text[] = "{\"omega\": [1000, 2000], \"force\": [0, 100]}";
 
-/* A catalogue of NRUNS fake runs in a fresh directory; the path is malloc'ed. */
-static char *make_catalogue(char **dir_out)
+/* The NRUNS fake runs into a new catalogue at path, created with flags. */
+static void write_catalogue(const char *path, unsigned flags)
 {
-    char *dir = tu_tmpdir(), *path = malloc(4096);
-    snprintf(path, 4096, "%s/cat.h5", dir);
     cat_catalogue *cat;
     cat_error err = {0};
-    ck_assert_msg(cat_create(path, "v-test", config_text, 0, &cat, &err) == CAT_OK, "%s", err.msg);
+    ck_assert_msg(cat_create(path, "v-test", config_text, flags, &cat, &err) == CAT_OK, "%s",
+                  err.msg);
     for (int i = 0; i < NRUNS; i++) {
         fake f;
         fake_run(i, &f);
@@ -116,6 +115,14 @@ static char *make_catalogue(char **dir_out)
         fake_free(&f);
     }
     ck_assert_int_eq(cat_close(cat, &err), CAT_OK);
+}
+
+/* A catalogue of NRUNS fake runs in a fresh directory; the path is malloc'ed. */
+static char *make_catalogue(char **dir_out)
+{
+    char *dir = tu_tmpdir(), *path = malloc(4096);
+    snprintf(path, 4096, "%s/cat.h5", dir);
+    write_catalogue(path, 0);
     if (dir_out) *dir_out = dir;
     else free(dir);
     return path;
@@ -138,32 +145,43 @@ static int catalogue(const char *args, char **out, char **err)
 
 /* ------------------------------------------------------------ library */
 
-/* A summary-only catalogue keeps every row and no array, and says so. */
+/* A summary-only catalogue keeps every row and no array, a final-only one
+ * every row and its final shape, curvature and bands, no trace and no
+ * snapshot; each says so. */
 START_TEST(test_summary_only)
 {
     char *dir = tu_tmpdir(), path[4200];
-    snprintf(path, sizeof path, "%s/summary.h5", dir);
     cat_catalogue *cat;
     cat_error err = {0};
-    ck_assert_int_eq(cat_create(path, "v-test", config_text, CAT_SUMMARY_ONLY, &cat, &err),
-                     CAT_OK);
-    for (int i = 0; i < NRUNS; i++) {
-        fake f;
-        fake_run(i, &f);
-        ck_assert_msg(cat_append(cat, &f.run, &err) == CAT_OK, "%s", err.msg);
-        fake_free(&f);
+    snprintf(path, sizeof path, "%s/both.h5", dir);
+    ck_assert_int_eq(cat_create(path, "v-test", config_text, CAT_SUMMARY_ONLY | CAT_FINAL_ONLY,
+                                &cat, &err),
+                     CAT_EINVAL);
+    for (int final = 0; final < 2; final++) {
+        snprintf(path, sizeof path, "%s/%s.h5", dir, final ? "final" : "summary");
+        write_catalogue(path, final ? CAT_FINAL_ONLY : CAT_SUMMARY_ONLY);
+        ck_assert_msg(cat_open(path, 0, &cat, &err) == CAT_OK, "%s", err.msg);
+        ck_assert_int_eq(cat_summary_only(cat), !final);
+        ck_assert_int_eq(cat_final_only(cat), final);
+        ck_assert_int_eq(cat_count(cat), NRUNS);
+        cat_run r;
+        ck_assert_int_eq(cat_read_run(cat, "abc0000000000002", &r, &err), CAT_OK);
+        ck_assert_double_eq(r.row.omega, 3000);
+        ck_assert(r.nenergy == 0 && r.nsnap == 0);
+        if (final) {
+            fake f;
+            fake_run(2, &f);
+            ck_assert(r.n == f.run.n && r.nbands == f.run.nbands && r.curvature);
+            ck_assert_mem_eq(r.x, f.run.x, r.n * sizeof *r.x);
+            ck_assert_mem_eq(r.curvature, f.run.curvature, r.n * sizeof *r.x);
+            fake_free(&f);
+        } else {
+            ck_assert(r.n == 0 && r.nbands == 0 && !r.x);
+        }
+        ck_assert_str_eq(r.row.class_name, "loop");
+        cat_run_free(&r);
+        cat_close(cat, NULL);
     }
-    ck_assert_int_eq(cat_close(cat, &err), CAT_OK);
-    ck_assert_msg(cat_open(path, 0, &cat, &err) == CAT_OK, "%s", err.msg);
-    ck_assert_int_eq(cat_summary_only(cat), 1);
-    ck_assert_int_eq(cat_count(cat), NRUNS);
-    cat_run r;
-    ck_assert_int_eq(cat_read_run(cat, "abc0000000000002", &r, &err), CAT_OK);
-    ck_assert_double_eq(r.row.omega, 3000);
-    ck_assert(r.n == 0 && r.nbands == 0 && r.nenergy == 0 && r.nsnap == 0 && !r.x);
-    ck_assert_str_eq(r.row.class_name, "loop");
-    cat_run_free(&r);
-    cat_close(cat, NULL);
     free(dir);
 }
 END_TEST

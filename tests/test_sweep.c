@@ -640,6 +640,42 @@ START_TEST(summary_only_keeps_the_rows)
 }
 END_TEST
 
+/* "final_only": each row with its final shape, curvature and bands, and
+ * neither trace nor snapshots; it cannot be asked with summary_only. */
+START_TEST(final_only_keeps_the_final_shapes)
+{
+    char *dir = tu_tmpdir(), text[2048];
+    snprintf(text, sizeof text, tiny_grid, 2e-5, "");
+    char *p = strrchr(text, '}');
+    snprintf(p, sizeof text - (size_t)(p - text), ", \"final_only\": true, \"summary_only\": true}\n");
+    swp_config cfg;
+    swp_error serr = {0};
+    ck_assert_int_eq(swp_config_parse(text, "final.json", &cfg, &serr), SWP_EINVAL);
+    ck_assert_ptr_nonnull(strstr(serr.msg, "final_only"));
+    snprintf(p, sizeof text - (size_t)(p - text), ", \"final_only\": true}\n");
+    char *path = write_config(dir, "final.json", text), args[4096];
+    snprintf(args, sizeof args, "-q %s", path);
+    json_decref(sweep_ok(dir, 2, args));
+    cat_catalogue *cat = open_cat(dir, "cat.h5");
+    ck_assert_int_eq(cat_final_only(cat), 1);
+    ck_assert_int_eq(cat_count(cat), 6);
+    cat_row *rows;
+    size_t n;
+    cat_error err = {0};
+    ck_assert_int_eq(cat_read_table(cat, &rows, &n, &err), CAT_OK);
+    for (size_t i = 0; i < n; i++) {
+        cat_run r;
+        ck_assert_int_eq(cat_read_run(cat, rows[i].run_id, &r, &err), CAT_OK);
+        ck_assert(r.n > 0 && r.curvature && r.nenergy == 0 && r.nsnap == 0);
+        cat_run_free(&r);
+    }
+    free(rows);
+    cat_close(cat, NULL);
+    free(path);
+    free(dir);
+}
+END_TEST
+
 /* --force keeps the runs two configs share; a catalogue whose parts are gone
  * is adopted instead of rerun. */
 START_TEST(force_and_adoption_reuse_runs)
@@ -791,6 +827,7 @@ Suite *sweep_suite(void)
     tcase_add_test(t, records_know_their_contact_model);
     tcase_add_test(t, force_and_adoption_reuse_runs);
     tcase_add_test(t, summary_only_keeps_the_rows);
+    tcase_add_test(t, final_only_keeps_the_final_shapes);
     suite_add_tcase(s, t);
     TCase *eta = tcase_create("eta");
     tcase_add_test(eta, time_left_learns_from_finished_runs);
