@@ -139,14 +139,15 @@ static void modes(double kT, double dt, double t_end)
         char what[64];
         snprintf(what, sizeof what, "mode %d (q L = %.3f) <a^2>", m + 1, L);
         report(what, a2, ns, kT / pow(L, 4));
+        printf("  %-34s %.3f\n", "  backward Euler's 1/(1 + q^4 dt/2)", 1.0 / (1.0 + 0.5 * pow(L, 4) * dt));
     }
     free(a2);
     free(phi);
     fil_result_free(&r);
 }
 
-/* The centroid's displacements along and across the chord and the chord's
- * turn over non-overlapping windows of two lags; the difference of the two
+/* The centroid's displacements along and across the principal axis and the
+ * axis's turn over non-overlapping windows of two lags; the difference of the two
  * lags' mean squares is 2 D (lag2 - lag1), free of the bending modes'
  * constant share */
 static void diffusion(double kT, int M, double dt, double t_end)
@@ -171,12 +172,23 @@ static void diffusion(double kT, int M, double dt, double t_end)
                     c[0] += wt * xy[2 * i] / (double)r.M;
                     c[1] += wt * xy[2 * i + 1] / (double)r.M;
                 }
-                th[e] = atan2(xy[2 * n - 1] - xy[1], xy[2 * n - 2] - xy[0]);
+                /* the principal axis: the free-free modes are orthogonal
+                 * to its turn, not to the chord's (mode 2 moves the ends
+                 * across it, adding 9% to D_rot at M = 50) */
+                double ixx = 0, iyy = 0, ixy = 0;
+                for (size_t i = 0; i < n; i++) {
+                    double wt = (i == 0 || i + 1 == n) ? 0.5 : 1.0;
+                    double ax = xy[2 * i] - c[0], ay = xy[2 * i + 1] - c[1];
+                    ixx += wt * ax * ax;
+                    iyy += wt * ay * ay;
+                    ixy += wt * ax * ay;
+                }
+                th[e] = 0.5 * atan2(2 * ixy, ixx - iyy);
             }
             double ex = cos(th[0]), ey = sin(th[0]), dx = c1[0] - c0[0], dy = c1[1] - c0[1];
             d[0][w] = pow(dx * ex + dy * ey, 2);
             d[1][w] = pow(dy * ex - dx * ey, 2);
-            d[2][w] = pow(remainder(th[1] - th[0], 2 * M_PI), 2);
+            d[2][w] = pow(remainder(th[1] - th[0], M_PI), 2);
         }
         for (int c = 0; c < 3; c++) {
             batch_mean(d[c], nw, &mean[q][c], &err[q][c]);
