@@ -158,6 +158,8 @@ typedef struct cat_row {
     int32_t mode;
     double k, amplitude;
     int64_t seed;
+    double kT;            /* the scene's temperature, B/L (0: deterministic) */
+    int64_t replica;      /* the scene's thermal trajectory (0 at kT = 0) */
     char preset[16];
     int32_t M;
     char status[16];      /* a name of enum cat_status */
@@ -221,9 +223,15 @@ typedef struct cat_column {
     size_t offset, size;  /* of the field in cat_row */
     const char *units;    /* "" when dimensionless or not a quantity */
     const char *doc;
-    int optional;         /* absent from catalogues written before the column was
-                             added: read as NaN (double) or 0 */
+    int optional;         /* enum cat_absent */
 } cat_column;
+
+/* How a column absent from a catalogue written before it was added reads. */
+enum cat_absent {
+    CAT_REQUIRED,    /* it is not: the file is refused */
+    CAT_ABSENT_NAN,  /* NaN (double) or 0: the quantity was not recorded */
+    CAT_ABSENT_ZERO, /* 0: the runs then had no such input, which is its value 0 (kT, replica) */
+};
 
 const cat_column *cat_columns(size_t *count);
 /* The column called `name`, or NULL. */
@@ -289,7 +297,7 @@ int cat_create(const char *path, const char *code_version, const char *config, u
 /* Opens an existing catalogue, for appending when `writable`. Anything that
  * is not a readable catalogue of CAT_SCHEMA_VERSION is CAT_EFORMAT. A
  * catalogue written before an optional column existed reads with that column
- * NaN or 0, and is CAT_EFORMAT for writing. Only one process may have a
+ * as its enum cat_absent says, and is CAT_EFORMAT for writing. Only one process may have a
  * catalogue open for writing. */
 int cat_open(const char *path, int writable, cat_catalogue **out, cat_error *err);
 /* Adds one run (its run_id must be new). Rows are buffered and written a
@@ -345,14 +353,14 @@ typedef struct cat_proportion {
  * `confidence` in (0, 1) (0.95: z = 1.95996). */
 int cat_wilson(size_t k, size_t n, double confidence, cat_proportion *out, cat_error *err);
 
-#define CAT_ENSEMBLE_INPUTS 9
+#define CAT_ENSEMBLE_INPUTS 10
 
 /* The outcomes of a group of runs that should differ only in their noise
- * seed: the probability of each final class over all the runs (the last,
+ * seed or thermal replica: the probability of each final class over all the runs (the last,
  * classes[CAT_NCLASSES], is "no final shape": diverged or failed), so they
  * sum to one, and of each loop count over the runs that have a final shape
  * (`shaped`; a run without one has no loop count). `varies` names the input
- * columns (omega, force, delta, shape, mode, k, amplitude, preset, M) that
+ * columns (omega, force, delta, shape, mode, k, amplitude, kT, preset, M) that
  * are not constant across the group: when there is any, the group is not an
  * ensemble of seeds and the probabilities mix set-ups. */
 typedef struct cat_ensemble {
@@ -370,10 +378,11 @@ void cat_ensemble_free(cat_ensemble *e);
 
 /* ------------------------------- two catalogues side by side (diff.c) */
 
-/* The inputs that pair the runs of two catalogues: the set-up and the seed,
- * not the resolution (preset, M) nor the near-contact model, so that one
- * sweep run under two models, or at two resolutions, pairs up run by run. */
-#define CAT_DIFF_KEYS 8
+/* The inputs that pair the runs of two catalogues: the set-up, the seed and
+ * the thermal trajectory (kT, replica), not the resolution (preset, M) nor
+ * the near-contact model, so that one sweep run under two models, or at two
+ * resolutions, pairs up run by run. */
+#define CAT_DIFF_KEYS 10
 
 /* One pair: a run of each catalogue with the same inputs. */
 typedef struct cat_pair {
@@ -384,7 +393,7 @@ typedef struct cat_pair {
 
 typedef struct cat_diff {
     const cat_column *keys[CAT_DIFF_KEYS]; /* omega, force, delta, shape, mode, k,
-                                              amplitude, seed */
+                                              amplitude, seed, kT, replica */
     size_t npairs;
     cat_pair *pairs;      /* every pair, in the order of a's rows (malloc'ed) */
     size_t differ;        /* pairs whose class or loop count differ */

@@ -24,7 +24,7 @@ static const char query_usage[] =
     "         energy_bending energy_capillary t_final steps wall_s max_stretch\n"
     "         t_rest probes escapes generations contact_force contact_width\n"
     "         contact_drag energy_rises energy_checked energy_rise_max\n"
-    "         newton_failures growth unstable saddles\n"
+    "         newton_failures growth unstable saddles kT replica\n"
     "A certified stable shape is a row of status \"stable\" (docs/catalogue.md).\n"
     "\n"
     "  --where EXPR  keep the rows for which EXPR holds\n"

@@ -11,8 +11,8 @@
 #include <string.h>
 
 /* In the catalogue's column order, which is the order pairs sort in. */
-static const char *const key_names[CAT_DIFF_KEYS] = {"omega", "force", "delta",     "shape",
-                                                     "mode",  "k",     "amplitude", "seed"};
+static const char *const key_names[CAT_DIFF_KEYS] = {
+    "omega", "force", "delta", "shape", "mode", "k", "amplitude", "seed", "kT", "replica"};
 
 /* A row to sort; qsort has no context argument, so each entry carries the
  * key columns. */

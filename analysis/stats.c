@@ -27,10 +27,12 @@ int cat_wilson(size_t k, size_t n, double confidence, cat_proportion *out, cat_e
     return CAT_OK;
 }
 
-/* The columns that set up a run besides its seed: a group is an ensemble of
- * noise seeds only when all of them are constant across it. */
-static const char *const inputs[] = {"omega", "force",     "delta",  "shape", "mode",
-                                     "k",     "amplitude", "preset", "M"};
+/* The columns that set up a run besides its seed and replica: a group is an
+ * ensemble of noise seeds (or of thermal trajectories) only when all of them
+ * are constant across it; kT among them, as each temperature is its own
+ * ensemble. */
+static const char *const inputs[] = {"omega", "force",  "delta", "shape", "mode",
+                                     "k",     "amplitude", "kT", "preset", "M"};
 _Static_assert(sizeof inputs / sizeof inputs[0] == CAT_ENSEMBLE_INPUTS, "cat.h names them");
 
 

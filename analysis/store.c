@@ -488,8 +488,9 @@ static int read_head(hid_t d, hid_t mem, hsize_t rows, hsize_t width, void *buf)
 }
 
 /* Column i of the table into every row: absent (an optional column the
- * file was written without) reads as NaN for a quantity and 0 for a count;
- * a string column may not be longer than its field. */
+ * file was written without) reads as NaN for a quantity and 0 for a count,
+ * or as 0 for CAT_ABSENT_ZERO; a string column may not be longer than its
+ * field. */
 static int read_column(cat_catalogue *c, size_t i, hsize_t rows, cat_error *err)
 {
     size_t ncol;
@@ -507,7 +508,8 @@ static int read_column(cat_catalogue *c, size_t i, hsize_t rows, cat_error *err)
                                  "or rebuild it to append",
                                  c->path, col[i].name);
         const double nan = NAN;
-        for (size_t k = 0; col[i].type == CAT_COL_DOUBLE && k < rows; k++)
+        const int as_nan = col[i].type == CAT_COL_DOUBLE && col[i].optional == CAT_ABSENT_NAN;
+        for (size_t k = 0; as_nan && k < rows; k++)
             memcpy((char *)&c->rows[k] + col[i].offset, &nan, sizeof nan);
         return CAT_OK;
     }

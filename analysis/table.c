@@ -11,7 +11,11 @@
 #define STR(f, u, d) {#f, CAT_COL_STRING, offsetof(cat_row, f), sizeof(((cat_row *)0)->f), u, d, 0}
 #define NUM(f, t, u, d) {#f, t, offsetof(cat_row, f), sizeof(((cat_row *)0)->f), u, d, 0}
 /* A column added after catalogues were written without it. */
-#define ADDED(f, t, u, d) {#f, t, offsetof(cat_row, f), sizeof(((cat_row *)0)->f), u, d, 1}
+#define ADDED(f, t, u, d) \
+    {#f, t, offsetof(cat_row, f), sizeof(((cat_row *)0)->f), u, d, CAT_ABSENT_NAN}
+/* ... one whose absence meant the input's default, 0. */
+#define ADDED_ZERO(f, t, u, d) \
+    {#f, t, offsetof(cat_row, f), sizeof(((cat_row *)0)->f), u, d, CAT_ABSENT_ZERO}
 
 static const cat_column columns[] = {
     STR(run_id, "", "16 hex digits identifying the run (hash of its parameters)"),
@@ -23,6 +27,10 @@ static const cat_column columns[] = {
     NUM(k, CAT_COL_DOUBLE, "1/L", "wavenumber of the initial shape"),
     NUM(amplitude, CAT_COL_DOUBLE, "L", "amplitude of the initial shape"),
     NUM(seed, CAT_COL_INT64, "", "random seed of the initial noise"),
+    ADDED_ZERO(kT, CAT_COL_DOUBLE, "B/L",
+               "temperature of the thermal noise (docs/model.md); 0: a deterministic run"),
+    ADDED_ZERO(replica, CAT_COL_INT64, "",
+               "which thermal trajectory of the scene: with seed, the key of the noise"),
     STR(preset, "", "resolution preset"),
     NUM(M, CAT_COL_INT, "", "grid intervals (M + 1 stations)"),
     STR(status, "",

@@ -36,6 +36,8 @@ static void fill_params(const swp_run *run, const fil_scene *sc, cat_row *row)
     row->k = sc->initial.k;
     row->amplitude = sc->initial.amplitude;
     row->seed = sc->seed;
+    row->kT = sc->kT;
+    row->replica = sc->replica;
     snprintf(row->preset, sizeof row->preset, "%.15s", sc->preset);
     row->M = sc->M;
     snprintf(row->contact_force, sizeof row->contact_force, "%s",

@@ -540,7 +540,7 @@ START_TEST(test_diff)
                       "pair %zu: class %d loops %d", i, p->class_differs, p->loops_differ);
     }
     ck_assert_str_eq(d.keys[0]->name, "omega");
-    ck_assert_str_eq(d.keys[CAT_DIFF_KEYS - 1]->name, "seed");
+    ck_assert_str_eq(d.keys[CAT_DIFF_KEYS - 1]->name, "replica");
     cat_diff_free(&d);
     /* against itself: every run pairs, none differs */
     ck_assert_int_eq(cat_diff_rows(a, na, a, na, "A", "A", &d, &err), CAT_OK);
@@ -1074,10 +1074,97 @@ START_TEST(test_cli_stats)
 }
 END_TEST
 
-/* A catalogue as written before t_rest, probes, escapes, the contact model
- * and the energy law existed: the columns of this schema without the
- * optional ones, a run at the legacy "equilibrium" status and a diverged
- * one. */
+/* A thermal ensemble: one set-up (fake run 0's inputs) at kT 0.5 and 2, six
+ * replicas each, all "ok" as a thermal run ends; at kT 0.5 replicas 0-3 end
+ * as run 0's accordion and 4-5 as run 5's wavy shape, at kT 2 all wavy. */
+START_TEST(test_thermal_columns)
+{
+    char *dir = tu_tmpdir(), path[4096], args[8192], *out, *err;
+    snprintf(path, sizeof path, "%s/thermal.h5", dir);
+    cat_catalogue *cat;
+    cat_error cerr = {0};
+    ck_assert_int_eq(cat_create(path, "v-test", config_text, 0, &cat, &cerr), CAT_OK);
+    fake base;
+    fake_run(0, &base);
+    for (int i = 0; i < 12; i++) {
+        fake f;
+        int wavy = i >= 6 || i % 6 >= 4;
+        fake_run(wavy ? 5 : 0, &f);
+        cat_row *r = &f.run.row;
+        snprintf(r->run_id, sizeof r->run_id, "%016llx", 0xbcd0000000000000ull + (unsigned)i);
+        r->omega = base.run.row.omega;
+        r->force = base.run.row.force;
+        r->mode = base.run.row.mode;
+        r->k = base.run.row.k;
+        r->seed = base.run.row.seed;
+        r->kT = i < 6 ? 0.5 : 2;
+        r->replica = i % 6;
+        snprintf(r->status, sizeof r->status, "ok");
+        ck_assert_msg(cat_append(cat, &f.run, &cerr) == CAT_OK, "%s", cerr.msg);
+        fake_free(&f);
+    }
+    fake_free(&base);
+    ck_assert_int_eq(cat_close(cat, &cerr), CAT_OK);
+
+    size_t n;
+    cat_row *rows = read_rows(path, &n);
+    ck_assert_int_eq(n, 12);
+    for (size_t i = 0; i < n; i++)
+        ck_assert_msg(rows[i].kT == (i < 6 ? 0.5 : 2) && rows[i].replica == (int64_t)(i % 6),
+                      "row %zu: kT %g replica %lld", i, rows[i].kT, (long long)rows[i].replica);
+    /* each replica pairs with itself: the seed alone would pair six rows */
+    cat_diff d;
+    ck_assert_msg(cat_diff_rows(rows, n, rows, n, "A", "A", &d, &cerr) == CAT_OK, "%s",
+                  cerr.msg);
+    ck_assert(d.npairs == 12 && d.differ == 0);
+    cat_diff_free(&d);
+    free(rows);
+
+    snprintf(args, sizeof args, "query %s --where 'kT == 2 && replica >= 3'", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    ck_assert_int_eq(count_lines(out), 3);
+    json_t *j = tu_json(strtok(out, "\n"));
+    ck_assert_double_eq(json_real_value(json_object_get(j, "kT")), 2);
+    ck_assert_int_eq(json_integer_value(json_object_get(j, "replica")), 3);
+    json_decref(j);
+    free(out), free(err);
+
+    /* by temperature: one ensemble each, nothing varies */
+    snprintf(args, sizeof args, "stats %s --by omega,force,kT --all --json", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    j = tu_json(out);
+    json_t *groups = stats_groups(j);
+    ck_assert_int_eq(json_array_size(groups), 2);
+    static const struct { double kT; const char *cls; json_int_t k; } want[] = {
+        {0.5, "accordion", 4}, {0.5, "wavy", 2}, {2, "wavy", 6}, {2, "accordion", 0}};
+    for (size_t w = 0; w < sizeof want / sizeof want[0]; w++) {
+        json_t *g = json_array_get(groups, want[w].kT == 2);
+        ck_assert_double_eq(json_real_value(json_object_get(json_object_get(g, "key"), "kT")),
+                            want[w].kT);
+        ck_assert_int_eq(json_array_size(json_object_get(g, "varies")), 0);
+        json_t *p = json_object_get(json_object_get(g, "class_probability"), want[w].cls);
+        ck_assert_int_eq(json_integer_value(json_object_get(p, "k")), want[w].k);
+        ck_assert_int_eq(json_integer_value(json_object_get(p, "n")), 6);
+    }
+    json_decref(j);
+    free(out), free(err);
+    /* without kT in the key the two temperatures mix, and stats says so */
+    snprintf(args, sizeof args, "stats %s --by omega,force --all --json", path);
+    ck_assert_int_eq(catalogue(args, &out, &err), 0);
+    j = tu_json(out);
+    json_t *varies = json_object_get(json_array_get(stats_groups(j), 0), "varies");
+    ck_assert_int_eq(json_array_size(varies), 1);
+    ck_assert_str_eq(json_string_value(json_array_get(varies, 0)), "kT");
+    json_decref(j);
+    free(out), free(err);
+    free(dir);
+}
+END_TEST
+
+/* A catalogue as written before t_rest, probes, escapes, the contact model,
+ * the energy law and the thermal noise existed: the columns of this schema
+ * without the optional ones, a run at the legacy "equilibrium" status and
+ * a diverged one. */
 static void write_old_catalogue(const char *path)
 {
     cat_catalogue *cat;
@@ -1088,6 +1175,8 @@ static void write_old_catalogue(const char *path)
         fake_run(i, &f);
         snprintf(f.run.row.status, sizeof f.run.row.status, i ? "diverged" : "equilibrium");
         if (i) f.run.row.class_name[0] = '\0';
+        f.run.row.kT = 0.5; /* deleted below: it must not read back */
+        f.run.row.replica = 3;
         ck_assert_msg(cat_append(cat, &f.run, &err) == CAT_OK, "%s", err.msg);
         fake_free(&f);
     }
@@ -1125,6 +1214,8 @@ START_TEST(test_old_catalogue)
                   isnan(rows[i].energy_rise_max));
         ck_assert(rows[i].energy_rises == 0 && rows[i].energy_checked == 0);
         ck_assert(rows[i].newton_failures == 0);
+        /* the runs were deterministic: kT 0, the one trajectory */
+        ck_assert(rows[i].kT == 0 && rows[i].replica == 0);
     }
     ck_assert_str_eq(rows[0].status, "equilibrium");
     ck_assert(rows[0].omega == 1000 && rows[1].omega == 2000);
@@ -1132,7 +1223,7 @@ START_TEST(test_old_catalogue)
     cat_close(cat, NULL);
     /* Appending would lose the new columns' values: refused, saying why. */
     ck_assert_int_eq(cat_open(path, 1, &cat, &cerr), CAT_EFORMAT);
-    ck_assert_msg(strstr(cerr.msg, "t_rest"), "%s", cerr.msg);
+    ck_assert_msg(strstr(cerr.msg, "written before column 'kT'"), "%s", cerr.msg);
 
     snprintf(args, sizeof args, "query %s", path);
     ck_assert_int_eq(catalogue(args, &out, &err), 0);
@@ -1141,6 +1232,8 @@ START_TEST(test_old_catalogue)
     ck_assert_int_eq(json_integer_value(json_object_get(j, "probes")), 0);
     ck_assert(json_is_null(json_object_get(j, "contact_width")));
     ck_assert_str_eq(json_string_value(json_object_get(j, "contact_force")), "");
+    ck_assert(json_real_value(json_object_get(j, "kT")) == 0 &&
+              json_integer_value(json_object_get(j, "replica")) == 0);
     json_decref(j);
     free(out), free(err);
     /* An uncertified rest is not stable: only --all uses it. The contact
@@ -1413,6 +1506,7 @@ Suite *catalogue_suite(void)
     tcase_add_test(cli, test_cli_query);
     tcase_add_test(cli, test_cli_query_prints_as_jansson);
     tcase_add_test(cli, test_cli_stats);
+    tcase_add_test(cli, test_thermal_columns);
     tcase_add_test(cli, test_cli_show_export);
     tcase_add_test(cli, test_cli_diff);
     tcase_add_test(cli, test_cli_classify_run);
