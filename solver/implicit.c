@@ -743,10 +743,16 @@ static void unpack(fil_sim *sim, const double *z)
  * fluctuation-dissipation theorem to hold on the grid, the forces must be
  * the gradients of what their rows impose, and every station must carry
  * drag and noise; so in noisy runs:
- * - the tension's force is (T x_s)_s as the central difference of T x_s,
+ * - the tension's force is (S x_s)_s as the central difference of S x_s,
  *   the transpose of the stretch's central differences that the penalty
  *   holds (the compact S_ss, x_ss form is not), so that the stiff penalty
- *   pulls a stretched state back along its normal space;
+ *   pulls a stretched state back along its normal space; the capillary
+ *   -Omega C x_ss stays apart, as in the deterministic G: inside the
+ *   difference, (Omega C x_s)_s also pushes -Omega C' along the tangent,
+ *   which the tension takes up as Omega C, cancelling the capillary
+ *   compression that folds the filament (at Omega 2500 a sine's bending
+ *   energy fell 10 times in 2e-5 where the deterministic run's rose 3.5
+ *   times);
  * - the stations 0, 1 (M-1, M) that the end conditions place hand their
  *   rows, drag times velocity less force, to the stations 2, 3, 4 that
  *   place them, by the map's transpose (virtual work), and their bending
@@ -763,13 +769,12 @@ static void noisy_tension(const fil_sim *sim, double *Gx, double *Gy)
     const double ih = 0.5 / sim->h, *C = sim->kernel.C, *S = w->S;
     double *tx = w->Xw, *ty = w->Yw; /* T x_s, in the barrier bound's scratch */
     for (size_t j = 0; j <= M; j++) {
-        double T = S[j] - sim->omega * C[j];
-        tx[j] = T * sim->xs[j];
-        ty[j] = T * sim->ys[j];
+        tx[j] = S[j] * sim->xs[j];
+        ty[j] = S[j] * sim->ys[j];
     }
     for (size_t i = 1; i < M; i++) {
-        Gx[i] = ih * (tx[i + 1] - tx[i - 1]) + w->Ex[i];
-        Gy[i] = ih * (ty[i + 1] - ty[i - 1]) + w->Ey[i];
+        Gx[i] = ih * (tx[i + 1] - tx[i - 1]) - sim->omega * C[i] * sim->xss[i] + w->Ex[i];
+        Gy[i] = ih * (ty[i + 1] - ty[i - 1]) - sim->omega * C[i] * sim->yss[i] + w->Ey[i];
     }
     /* at the ends half a cell's forward difference: the force sums to the
      * end tensions' */

@@ -83,6 +83,32 @@ START_TEST(kT_zero_is_the_deterministic_run)
 }
 END_TEST
 
+/* Capillarity drives a noisy run as it drives the deterministic one: Fig.
+ * 5b's sine at Omega 2500, F 500 grows its bending energy from 0.062 to
+ * 0.22 by t = 2e-5 at kT 0; at kT 1e-9 (noise far below it) within 25% of
+ * that, where a capillary force folded into the noisy tension let it fall
+ * to 0.024. */
+#define FIG5B(kT)                                                                                \
+    "{\"omega\": 2500, \"force\": 500, \"initial\": {\"shape\": \"sine\", \"mode\": 1, "         \
+    "\"amplitude\": 0.05, \"skew\": 0.01}, \"resolution\": {\"tol\": 1e-6, \"M\": 100, \"dt\": " \
+    "1e-7, \"integrator\": \"implicit\"}, \"t_end\": 2e-5, \"output\": {\"every\": 1e-5}, "      \
+    "\"kT\": " kT "}"
+
+START_TEST(capillarity_folds_a_noisy_run_as_a_deterministic_one)
+{
+    fil_result plain = {0}, noisy = {0};
+    tu_run_scene(FIG5B("0"), &plain);
+    tu_run_scene(FIG5B("1e-9"), &noisy);
+    ck_assert_msg(plain.energy_bending > 0.15, "deterministic: bending energy %g",
+                  plain.energy_bending);
+    ck_assert_msg(fabs(noisy.energy_bending / plain.energy_bending - 1.0) < 0.25,
+                  "noisy bending energy %g, deterministic %g", noisy.energy_bending,
+                  plain.energy_bending);
+    fil_result_free(&plain);
+    fil_result_free(&noisy);
+}
+END_TEST
+
 START_TEST(a_noisy_run_is_its_seed_and_replica)
 {
     fil_result a = {0}, b = {0}, other = {0}, cold = {0};
@@ -327,6 +353,7 @@ Suite *thermal_suite(void)
     tcase_add_test(tc, generator_draws_independent_standard_normals);
     tcase_add_test(tc, kT_zero_is_the_deterministic_run);
     tcase_add_test(tc, a_noisy_run_is_its_seed_and_replica);
+    tcase_add_test(tc, capillarity_folds_a_noisy_run_as_a_deterministic_one);
     tcase_add_test(tc, a_noisy_run_resumes_bit_for_bit);
     tcase_add_test(tc, a_stiff_rod_diffuses_along_and_across_itself);
     tcase_add_test(tc, the_bending_modes_hold_kT_over_their_stiffness);
