@@ -485,6 +485,9 @@ START_TEST(a_barrier_holds_the_folded_accordion)
                       r.reason);
         int loops;
         ck_assert_str_eq(tu_final_class(&r, 0.01, &loops), "accordion");
+        /* docs/validation.md section 10: Fig. 5a closes 5 loops at this
+         * width and 4 in the barrier's hard-core limit, the rule 6 or 7 */
+        ck_assert_msg(loops == 4 || loops == 5, "delta %d: %d loops", q, loops);
         double closest = tu_closest_far_pair(&r, 4 * 0.01);
         ck_assert_msg(closest > 2.0 * 0.01, "two strands %.6g epsilon apart", closest / 0.01);
         ck_assert(r.energy_checked > 40);
