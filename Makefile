@@ -5,7 +5,7 @@
 #   make sweep    the default sweep (configs/grid.json) into runs/
 #   make bench    benchmarks (long; figures go in docs/)
 #   make figures  PNG figures into figures/
-#   make cascade  the long filament's cascade, rerun into docs/data/ (50 min)
+#   make cascade  the long filament's cascade, rerun into docs/data/ (25 min)
 #   make contact-convergence  near contact's models in their limits, into
 #                 docs/data/contact-convergence.dat (docs/validation.md
 #                 section 10; hours of one core)
