@@ -896,8 +896,8 @@ START_TEST(test_cli_query_prints_as_jansson)
         json_t *o = json_object();
         for (size_t j = 0; j < ncol; j++) {
             const char *p = (const char *)&rows[i] + col[j].offset;
-            double v;
-            memcpy(&v, p, sizeof v);
+            double v = 0.0; /* read as a double only where it is one: an int at a row's end has 4 bytes */
+            if (col[j].type == CAT_COL_DOUBLE) memcpy(&v, p, sizeof v);
             json_object_set_new(o, col[j].name,
                                 col[j].type == CAT_COL_STRING  ? json_string(p)
                                 : col[j].type == CAT_COL_INT   ? json_integer(*(const int32_t *)p)
