@@ -125,6 +125,7 @@ struct master {
     double eta_at, eta_s;          /* when the time left was last worked out, and it */
     double last_build, build_s;
     size_t fresh;                  /* parts since the last rebuild */
+    double record_s;               /* time in finished() */
     swp_progress prog;
 };
 
@@ -173,6 +174,7 @@ static double time_left(const struct master *m, double now)
 /* Run i's record is in: store it, count it, tell the caller. */
 static void finished(struct master *m, size_t i, int rank, const swp_record *rec)
 {
+    const double start = MPI_Wtime();
     swp_error e = {0};
     if (!m->fatal && swp_store_put(m->st, i, rec, &e)) fail(m, &e);
     m->fresh++;
@@ -194,6 +196,7 @@ static void finished(struct master *m, size_t i, int rank, const swp_record *rec
     p->rec = rec;
     refresh_running(m);
     if (m->opts->report) m->opts->report(p, m->opts->ctx);
+    m->record_s += MPI_Wtime() - start;
 }
 
 static void send_fail(struct master *m, int rank)
@@ -489,6 +492,7 @@ static int master(const swp_config *cfg, swp_store *st, const swp_farm_opts *opt
     }
     if (opts->interrupted) *opts->interrupted = m.interrupted;
     if (opts->continued) *opts->continued = m.prog.continued;
+    if (opts->record_s) *opts->record_s = m.record_s;
     free(m.order);
     free(m.ranks);
     swp_eta_free(&m.eta);

@@ -47,7 +47,8 @@ static const char usage[] =
     "  -h, --help          this text\n"
     "  --version           the code's version\n"
     "\n"
-    "stdout: one JSON summary object (runs, statuses, classes, failures).\n";
+    "stdout: one JSON summary object (runs, statuses, classes, failures, and\n"
+    "rank0_record_s, rank 0's seconds on storing the records and reporting).\n";
 
 struct cli {
     int rank, size, force, quiet, list;
@@ -189,6 +190,7 @@ static volatile sig_atomic_t *stop_signal;
 /* What the farm did besides finishing runs. */
 struct farm_counts {
     size_t resumed, interrupted, continued;
+    double record_s; /* rank 0's time on the records (swp_farm_opts) */
 };
 
 /* The summary: human lines on stderr, one JSON object on stdout. */
@@ -231,12 +233,13 @@ static int summarise(const struct cli *c, const swp_config *cfg, const swp_summa
                 json_string_value(json_object_get(f, "status")),
                 json_string_value(json_object_get(f, "reason")));
     }
-    json_t *o = json_pack("{ss sI sI sI sI sI sI si sf so so sO}", "output", cfg->output, "runs",
+    json_t *o = json_pack("{ss sI sI sI sI sI sI si sf sf so so sO}", "output", cfg->output, "runs",
                           (json_int_t)sum->total, "finished", (json_int_t)sum->finished, "ran",
                           (json_int_t)(sum->finished - resumed), "resumed", (json_int_t)resumed,
                           "interrupted", (json_int_t)n->interrupted, "continued",
-                          (json_int_t)n->continued, "ranks", c->size, "wall_s", wall_s, "status",
-                          status, "class", cls, "failures", failures);
+                          (json_int_t)n->continued, "ranks", c->size, "wall_s", wall_s,
+                          "rank0_record_s", n->record_s, "status", status, "class", cls,
+                          "failures", failures);
     int rc = !o || json_dumpf(o, stdout, JSON_COMPACT | JSON_REAL_PRECISION(17));
     fputc('\n', stdout);
     json_decref(o);
@@ -321,10 +324,10 @@ static int sweep(struct cli *c)
         swp_store_close(st);
         return code;
     }
-    struct farm_counts n = {st ? swp_store_count(st) : 0, 0, 0};
+    struct farm_counts n = {st ? swp_store_count(st) : 0, 0, 0, 0.0};
     struct report rep = {&cfg, c->quiet};
     swp_farm_opts opts = {c->checkpoint_s, report, &rep, stop_signal, &n.interrupted,
-                          &n.continued};
+                          &n.continued, &n.record_s};
     double t0 = base_now_s();
     code = 0;
     if (swp_farm_run(&cfg, st, &opts, &err)) code = fail(c, 1, "%s", err.msg);

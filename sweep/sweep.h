@@ -222,6 +222,10 @@ typedef struct swp_farm_opts {
     volatile sig_atomic_t *stop;
     size_t *interrupted;
     size_t *continued;     /* runs continued from a checkpoint (rank 0) */
+    /* rank 0's seconds on the records it took in (storing each, the time
+     * left, the report), the part of its load that grows with the number
+     * of records (docs/sweep.md, "Sweeps of 1e5 runs"); NULL: not asked */
+    double *record_s;
 } swp_farm_opts;
 
 /* Runs every unfinished run of cfg across the ranks of MPI_COMM_WORLD, a run

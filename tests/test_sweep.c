@@ -215,6 +215,10 @@ START_TEST(ranks_give_identical_records)
         ck_assert_int_eq(field(sum, "runs"), 6);
         ck_assert_int_eq(field(sum, "finished"), 6);
         ck_assert_int_eq(field(sum, "ranks"), np);
+        /* rank 0's time on the records it took in: some, and within the sweep */
+        double record_s = json_real_value(json_object_get(sum, "rank0_record_s"));
+        ck_assert_msg(record_s > 0 && record_s < json_real_value(json_object_get(sum, "wall_s")),
+                      "np %d: rank 0 %g s on its records", np, record_s);
         json_decref(sum);
     }
     assert_same_records(dir, "np1.h5", "np2.h5");
