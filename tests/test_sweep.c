@@ -82,6 +82,26 @@ static cat_catalogue *open_cat(const char *dir, const char *name)
     return cat;
 }
 
+/* Each row of dir/name's catalogue with its run, to `check`; returns the
+ * catalogue, open, for the caller's own checks. */
+static cat_catalogue *check_each_run(const char *dir, const char *name,
+                                     void (*check)(const cat_row *row, const cat_run *run))
+{
+    cat_catalogue *cat = open_cat(dir, name);
+    cat_row *rows;
+    size_t n;
+    cat_error err = {0};
+    ck_assert_int_eq(cat_read_table(cat, &rows, &n, &err), CAT_OK);
+    for (size_t i = 0; i < n; i++) {
+        cat_run r;
+        ck_assert_int_eq(cat_read_run(cat, rows[i].run_id, &r, &err), CAT_OK);
+        check(&rows[i], &r);
+        cat_run_free(&r);
+    }
+    free(rows);
+    return cat;
+}
+
 static int same_doubles(const double *a, const double *b, size_t n)
 {
     return n == 0 || memcmp(a, b, n * sizeof *a) == 0;
@@ -604,6 +624,12 @@ START_TEST(records_know_their_contact_model)
 }
 END_TEST
 
+static void summary_row(const cat_row *row, const cat_run *r)
+{
+    ck_assert(r->n == 0 && r->nenergy == 0 && r->nsnap == 0 && row->steps > 0);
+    ck_assert_str_ne(r->row.class_name, "");
+}
+
 /* "summary_only": the rows without their arrays, in the log and in the
  * catalogue; on 3 ranks the parts folder holds the log, the stamp and the
  * lock, whatever the runs. */
@@ -618,21 +644,9 @@ START_TEST(summary_only_keeps_the_rows)
     json_t *sum = sweep_ok(dir, 3, args);
     ck_assert_int_eq(field(sum, "finished"), 6);
     json_decref(sum);
-    cat_catalogue *cat = open_cat(dir, "cat.h5");
+    cat_catalogue *cat = check_each_run(dir, "cat.h5", summary_row);
     ck_assert_int_eq(cat_summary_only(cat), 1);
     ck_assert_int_eq(cat_count(cat), 6);
-    cat_row *rows;
-    size_t n;
-    cat_error err = {0};
-    ck_assert_int_eq(cat_read_table(cat, &rows, &n, &err), CAT_OK);
-    for (size_t i = 0; i < n; i++) {
-        cat_run r;
-        ck_assert_int_eq(cat_read_run(cat, rows[i].run_id, &r, &err), CAT_OK);
-        ck_assert(r.n == 0 && r.nenergy == 0 && r.nsnap == 0 && rows[i].steps > 0);
-        ck_assert_str_ne(r.row.class_name, "");
-        cat_run_free(&r);
-    }
-    free(rows);
     cat_close(cat, NULL);
     char cmd[4096], *out;
     snprintf(cmd, sizeof cmd, "ls %s/cat.h5.parts | tr '\\n' ' '", dir);
@@ -643,6 +657,12 @@ START_TEST(summary_only_keeps_the_rows)
     free(dir);
 }
 END_TEST
+
+static void final_row(const cat_row *row, const cat_run *r)
+{
+    (void)row;
+    ck_assert(r->n > 0 && r->curvature && r->nenergy == 0 && r->nsnap == 0);
+}
 
 /* "final_only": each row with its final shape, curvature and bands, and
  * neither trace nor snapshots; it cannot be asked with summary_only. */
@@ -660,20 +680,9 @@ START_TEST(final_only_keeps_the_final_shapes)
     char *path = write_config(dir, "final.json", text), args[4096];
     snprintf(args, sizeof args, "-q %s", path);
     json_decref(sweep_ok(dir, 2, args));
-    cat_catalogue *cat = open_cat(dir, "cat.h5");
+    cat_catalogue *cat = check_each_run(dir, "cat.h5", final_row);
     ck_assert_int_eq(cat_final_only(cat), 1);
     ck_assert_int_eq(cat_count(cat), 6);
-    cat_row *rows;
-    size_t n;
-    cat_error err = {0};
-    ck_assert_int_eq(cat_read_table(cat, &rows, &n, &err), CAT_OK);
-    for (size_t i = 0; i < n; i++) {
-        cat_run r;
-        ck_assert_int_eq(cat_read_run(cat, rows[i].run_id, &r, &err), CAT_OK);
-        ck_assert(r.n > 0 && r.curvature && r.nenergy == 0 && r.nsnap == 0);
-        cat_run_free(&r);
-    }
-    free(rows);
     cat_close(cat, NULL);
     free(path);
     free(dir);
